@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.16)
+project(offset_diff_drive LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+find_package(catkin REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES ${PROJECT_NAME}_core
+)
+
+# ---------------------------------------------------------------------------------------------
+# Core library: all of the mathematics, no ROS and no LCM.
+add_library(${PROJECT_NAME}_core
+  src/core/yaml_util.cpp
+  src/core/params.cpp
+  src/core/kinematics.cpp
+)
+target_include_directories(${PROJECT_NAME}_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+install(TARGETS ${PROJECT_NAME}_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------
+# Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
+if(CATKIN_ENABLE_TESTING)
+  set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  foreach(t params kinematics)
+    catkin_add_gtest(test_${t} tests/test_${t}.cpp)
+    target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
+    target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
+  endforeach()
+endif()

@@ -1,0 +1,57 @@
+# offset_diff_drive: the two commands a new user types are `make test` and `make demo`.
+# Everything is built under build/ (git-ignored); the source tree is never written to.
+
+BUILD      ?= build
+WS         := $(BUILD)/catkin_ws
+COLCON     := $(BUILD)/colcon
+JOBS       ?= $(shell nproc)
+PY         := /usr/bin/python3
+CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
+DEVEL      := $(WS)/devel/lib/offset_diff_drive
+DEMO_OUT   ?= $(BUILD)/demo
+
+.PHONY: all deps build test demo bench colcon-test format clean
+
+all: build
+
+deps:
+	@scripts/install_deps.sh
+
+$(WS)/src/offset_diff_drive:
+	@mkdir -p $(WS)/src
+	@ln -sfn ../../.. $@
+
+build: deps $(WS)/src/offset_diff_drive
+	@cd $(WS) && catkin_make $(CMAKE_ARGS) -j$(JOBS) > build.log 2>&1 \
+	  || { tail -n 60 build.log; echo "build failed: full log in $(WS)/build.log"; exit 1; }
+	@grep -E "warning:" $(WS)/build.log | sort -u | head -n 20 || true
+	@echo "built in $(WS)"
+
+# Runs every test through catkin and reports one closing line; non-zero on any failure.
+test: build
+	@rm -rf $(WS)/build/test_results
+	@cd $(WS) && catkin_make run_tests $(CMAKE_ARGS) -j$(JOBS) > run_tests.log 2>&1 \
+	  || { tail -n 60 run_tests.log; echo "run_tests failed: log in $(WS)/run_tests.log"; exit 1; }
+	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
+
+# Builds and tests once more through colcon (the other way users build).
+colcon-test: deps
+	@mkdir -p $(COLCON)
+	@colcon --log-base $(COLCON)/log build --base-paths . --build-base $(COLCON)/build \
+	  --install-base $(COLCON)/install --cmake-args $(CMAKE_ARGS) > $(COLCON)/build.log 2>&1 \
+	  || { tail -n 60 $(COLCON)/build.log; exit 1; }
+	@colcon --log-base $(COLCON)/log test --base-paths . --build-base $(COLCON)/build \
+	  --install-base $(COLCON)/install --event-handlers console_direct- > $(COLCON)/test.log 2>&1 || true
+	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
+
+demo: build
+	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios --out $(DEMO_OUT)
+
+bench: build
+	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
+
+format:
+	@clang-format -i $$(git ls-files '*.cpp' '*.h')
+
+clean:
+	rm -rf $(BUILD)

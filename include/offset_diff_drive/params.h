@@ -1,0 +1,66 @@
+// Robot parameters: geometry, mass properties and limits (DESIGN.md section 7).
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+namespace odd {
+
+/// Thrown for any invalid parameter or configuration value; the message names the key and value.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Every quantity in SI units. Frames and symbols follow DESIGN.md section 4.
+struct RobotParams {
+  std::string name;  ///< set name (file stem), for reports
+
+  // Geometry [m]
+  double R = 0;   ///< drive wheel radius
+  double d1 = 0;  ///< wheel-axle midpoint W to platform axis p
+  double d2 = 0;  ///< distance between the drive wheels
+  double d3 = 0;  ///< caster fork length, joint C to contact K
+  double d4 = 0;  ///< platform axis p to caster joint C (opposite side to the wheels)
+  double Rc = 0;  ///< caster wheel radius
+
+  // Mass properties [kg], [kg m^2], [m]
+  double m_b = 0;       ///< chassis
+  double I_b = 0;       ///< chassis yaw inertia about its CoM
+  double x_g = 0;       ///< chassis CoM offset along e1 from p (may be negative)
+  double m_w = 0;       ///< each drive wheel
+  double I_w_ax = 0;    ///< drive wheel spin inertia
+  double I_w_rad = 0;   ///< drive wheel yaw inertia about its centre
+  double m_p = 0;       ///< platform
+  double I_p = 0;       ///< platform yaw inertia about the axis
+  double m_cf = 0;      ///< caster fork
+  double I_cf = 0;      ///< caster fork yaw inertia about its CoM
+  double m_cw = 0;      ///< caster wheel
+  double I_cw_ax = 0;   ///< caster wheel spin inertia
+  double I_cw_rad = 0;  ///< caster wheel yaw inertia
+
+  // Payload on the platform (optional): point mass at (payload_x, payload_y) in the platform frame.
+  double payload_mass = 0;  ///< [kg], >= 0
+  double payload_x = 0;     ///< [m]
+  double payload_y = 0;     ///< [m]
+
+  // Limits (optional keys; defaults are conservative for otbot1-sized robots).
+  double wheel_speed_max = 30.0;     ///< [rad/s] each drive wheel
+  double platform_speed_max = 6.0;   ///< [rad/s] platform joint phi
+  double wheel_torque_max = 40.0;    ///< [N m] each drive wheel motor
+  double platform_torque_max = 20.0; ///< [N m] platform motor
+  double mu = 0.8;                   ///< [-] tyre-ground friction coefficient
+
+  /// Total mass including payload [kg].
+  double totalMass() const;
+
+  /// Checks every value; throws ConfigError naming the first bad key and its value.
+  void validate() const;
+};
+
+/// Loads a parameter set from YAML (keys exactly as the members above). Unknown keys, missing
+/// required keys, non-numeric, non-finite or out-of-range values throw ConfigError naming the
+/// file, the key and the value.
+RobotParams loadParams(const std::string& path);
+
+}  // namespace odd

@@ -1,0 +1,44 @@
+#!/usr/bin/env python3
+"""Reads the gtest XML results that catkin wrote and prints failures and one closing line.
+
+Exits non-zero when a test failed, errored, or when no test ran at all.
+"""
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+
+def main() -> int:
+    results = Path(sys.argv[1])
+    log = sys.argv[2] if len(sys.argv) > 2 else None
+    passed = failed = skipped = 0
+    failures = []
+    files = sorted(results.rglob("*.xml")) if results.is_dir() else []
+    for f in files:
+        try:
+            root = ET.parse(f).getroot()
+        except ET.ParseError as e:
+            failures.append(f"{f.name}: unreadable result file ({e})")
+            failed += 1
+            continue
+        for case in root.iter("testcase"):
+            name = f"{case.get('classname')}.{case.get('name')}"
+            bad = case.find("failure") if case.find("failure") is not None else case.find("error")
+            if bad is not None:
+                failed += 1
+                failures.append(f"{name}: {(bad.get('message') or bad.text or '').strip()[:400]}")
+            elif case.find("skipped") is not None or case.get("status") == "notrun":
+                skipped += 1
+            else:
+                passed += 1
+    for line in failures:
+        print("FAILED", line)
+    if failures and log:
+        print(f"(full output in {log})")
+    print(f"{len(files)} result files")
+    print(f"tests: {passed} passed, {failed} failed, {skipped} skipped")
+    return 1 if failed or passed == 0 else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

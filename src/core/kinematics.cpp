@@ -1,0 +1,205 @@
+#include "offset_diff_drive/kinematics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace odd {
+namespace {
+
+// Chassis twist (v_W [m/s] along e1, theta_c_dot [rad/s]) as rows over (alpha_L_dot, alpha_R_dot).
+Eigen::Matrix2d chassisFromWheels(const RobotParams& p) {
+  Eigen::Matrix2d m;
+  m << p.R / 2.0, p.R / 2.0,  //
+      -p.R / p.d2, p.R / p.d2;
+  return m;
+}
+
+// The passive caster rates are linear in the chassis twist (v_W, theta_c_dot):
+//   beta_dot   = kv_b v_W + kw_b theta_c_dot   (lateral no-slip, K_dot . g = 0)
+//   alpha_c_dot = kv_c v_W + kw_c theta_c_dot  (rolling, Rc alpha_c_dot = K_dot . f)
+// from p_dot = v_W e1 + d1 theta_c_dot e2 and e1.g = cos(beta), e2.g = sin(beta),
+// e1.f = sin(beta), e2.f = -cos(beta). Rows: (v_W coefficient, theta_c_dot coefficient).
+Eigen::Matrix2d casterFromChassis(const RobotParams& p, double beta) {
+  const double cb = std::cos(beta), sb = std::sin(beta);
+  Eigen::Matrix2d m;
+  m << -cb / p.d3, -((p.d1 + p.d4) * sb + p.d3) / p.d3,  //
+      sb / p.Rc, -(p.d1 + p.d4) * cb / p.Rc;
+  return m;
+}
+
+// Chassis twist (v_W, theta_c_dot) as rows over the world velocity (x_dot, y_dot) of p:
+// v_W = p_dot . e1, theta_c_dot = p_dot . e2 / d1 (no lateral slip of the axle).
+Eigen::Matrix2d chassisFromVelocity(const RobotParams& p, double theta_c) {
+  const Vec2 e1 = chassisAxis(theta_c), e2 = chassisLeft(theta_c);
+  Eigen::Matrix2d m;
+  m.row(0) = e1.transpose();
+  m.row(1) = e2.transpose() / p.d1;
+  return m;
+}
+
+}  // namespace
+
+Configuration Configuration::fromPose(double x, double y, double theta_p, double theta_c,
+                                      double beta) {
+  Configuration c;
+  c.q[kX] = x;
+  c.q[kY] = y;
+  c.q[kThetaP] = theta_p;
+  c.q[kPhi] = theta_p - theta_c;
+  c.q[kBeta] = beta;
+  return c;
+}
+
+BodyPoints bodyPoints(const RobotParams& p, const Configuration& c) {
+  const double tc = c.thetaC();
+  const Vec2 e1 = chassisAxis(tc), e2 = chassisLeft(tc);
+  BodyPoints b;
+  b.p = c.p();
+  b.axle = b.p - p.d1 * e1;
+  b.wheel_l = b.axle + 0.5 * p.d2 * e2;
+  b.wheel_r = b.axle - 0.5 * p.d2 * e2;
+  b.caster_joint = b.p + p.d4 * e1;
+  b.caster_contact = b.caster_joint + p.d3 * casterFork(tc, c.beta());
+  return b;
+}
+
+Matrix3 jacobian(const RobotParams& p, double theta_c) {
+  // p_dot = v_W e1 + d1 theta_c_dot e2, theta_p_dot = theta_c_dot + phi_dot.
+  const Vec2 e1 = chassisAxis(theta_c), e2 = chassisLeft(theta_c);
+  const Eigen::Matrix2d cw = chassisFromWheels(p);
+  Matrix3 j = Matrix3::Zero();
+  j.block<2, 2>(0, 0) = e1 * cw.row(0) + p.d1 * e2 * cw.row(1);
+  j.block<1, 2>(2, 0) = cw.row(1);
+  j(2, 2) = 1.0;
+  return j;
+}
+
+Matrix3 inverseJacobian(const RobotParams& p, double theta_c) {
+  const Eigen::Matrix2d cv = chassisFromVelocity(p, theta_c);
+  // Wheel rates from the chassis twist: alpha_dot = (v_W -/+ (d2/2) theta_c_dot) / R.
+  Eigen::Matrix2d wc;
+  wc << 1.0 / p.R, -p.d2 / (2.0 * p.R),  //
+      1.0 / p.R, p.d2 / (2.0 * p.R);
+  Matrix3 j = Matrix3::Zero();
+  j.block<2, 2>(0, 0) = wc * cv;
+  j.block<1, 2>(2, 0) = -cv.row(1);  // phi_dot = theta_p_dot - theta_c_dot
+  j(2, 2) = 1.0;
+  return j;
+}
+
+Matrix53 directJacobian(const RobotParams& p, double theta_c, double beta) {
+  Matrix53 j = Matrix53::Zero();
+  j.topRows<3>() = jacobian(p, theta_c);
+  j.block<2, 2>(3, 0) = casterFromChassis(p, beta) * chassisFromWheels(p);
+  return j;
+}
+
+Matrix53 augmentedInverseJacobian(const RobotParams& p, double theta_c, double beta) {
+  Matrix53 j = Matrix53::Zero();
+  j.topRows<3>() = inverseJacobian(p, theta_c);
+  j.block<2, 2>(3, 0) = casterFromChassis(p, beta) * chassisFromVelocity(p, theta_c);
+  return j;
+}
+
+double chassisHeadingFromWheels(const RobotParams& p, double theta_c0, double alpha_l,
+                                double alpha_r) {
+  return theta_c0 + p.R * (alpha_r - alpha_l) / p.d2;  // eq. 10
+}
+
+Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c) {
+  // Written from the geometry alone (not from the Jacobians above) so that tests can check one
+  // against the other. theta_c_dot = theta_p_dot - phi_dot.
+  const double tc = c.thetaC(), b = c.beta();
+  const double sb = std::sin(b), cb = std::cos(b);
+  const Vec2 e1 = chassisAxis(tc), e2 = chassisLeft(tc);
+  const Vec2 f = casterFork(tc, b), g = casterLateral(tc, b);
+  Matrix58 a = Matrix58::Zero();
+  auto setTurn = [&](int row, double k) {  // k theta_c_dot
+    a(row, kThetaP) = k;
+    a(row, kPhi) = -k;
+  };
+  // Left wheel centre velocity along e1 equals R alpha_L_dot.
+  a(0, kAlphaL) = -p.R;
+  a.block<1, 2>(0, kX) = e1.transpose();
+  setTurn(0, -0.5 * p.d2);
+  // Right wheel.
+  a(1, kAlphaR) = -p.R;
+  a.block<1, 2>(1, kX) = e1.transpose();
+  setTurn(1, 0.5 * p.d2);
+  // Axle midpoint has no lateral velocity: W_dot . e2 = 0.
+  a.block<1, 2>(2, kX) = e2.transpose();
+  setTurn(2, -p.d1);
+  // Caster lateral no-slip: K_dot . g = 0.
+  a.block<1, 2>(3, kX) = g.transpose();
+  setTurn(3, p.d3 + p.d4 * sb);
+  a(3, kBeta) = p.d3;
+  // Caster rolling: K_dot . f = Rc alpha_c_dot.
+  a.block<1, 2>(4, kX) = f.transpose();
+  setTurn(4, -p.d4 * cb);
+  a(4, kAlphaC) = -p.Rc;
+  return a;
+}
+
+Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates) {
+  const Vector5 passive = directJacobian(p, c.thetaC(), c.beta()) * axis_rates;
+  Vector8 qd;
+  qd << axis_rates, passive;
+  return qd;
+}
+
+Vector3 axesFromTwist(const RobotParams& p, double theta_c, const Vector3& twist) {
+  return inverseJacobian(p, theta_c) * twist;
+}
+
+LimitedTwist limitTwist(const RobotParams& p, double theta_c, const Vector3& twist) {
+  if (!twist.allFinite()) throw std::invalid_argument("limitTwist: non-finite twist");
+  const Vector3 rates = axesFromTwist(p, theta_c, twist);
+  const Vector3 limits(p.wheel_speed_max, p.wheel_speed_max, p.platform_speed_max);
+  double scale = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(rates[i]) > limits[i]) scale = std::min(scale, limits[i] / std::abs(rates[i]));
+  }
+  return {scale * twist, scale * rates, scale};
+}
+
+Configuration stepAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates,
+                       double dt) {
+  const Eigen::Vector2d chassis = chassisFromWheels(p) * axis_rates.head<2>();
+  const double v = chassis[0], w = chassis[1];
+  const double tc0 = c.thetaC();
+
+  Configuration out = c;
+  // The axle midpoint W moves on an arc of curvature w/v: exact chord of the SE(2) exponential.
+  const Vec2 w0 = c.p() - p.d1 * chassisAxis(tc0);
+  const double half = 0.5 * w * dt;
+  const Vec2 w1 = w0 + v * dt * sinc(half) * unit(tc0 + half);
+  const Vec2 p1 = w1 + p.d1 * chassisAxis(tc0 + w * dt);
+  out.q[kAlphaL] += axis_rates[0] * dt;
+  out.q[kAlphaR] += axis_rates[1] * dt;
+  out.q[kPhi] += axis_rates[2] * dt;
+  out.q[kX] = p1.x();
+  out.q[kY] = p1.y();
+  out.q[kThetaP] += (w + axis_rates[2]) * dt;
+
+  // Passive caster: (beta, alpha_c)' = casterFromChassis(beta) (v, w), autonomous in beta.
+  const double rate_bound = (std::abs(v) + (p.d1 + p.d4 + p.d3) * std::abs(w)) / p.d3;
+  const int n = std::max(1, static_cast<int>(std::ceil(rate_bound * dt / 0.01)));
+  const double h = dt / n;
+  const Eigen::Vector2d twist(v, w);
+  auto f = [&](double beta) -> Eigen::Vector2d { return casterFromChassis(p, beta) * twist; };
+  double beta = c.beta(), alpha_c = c.q[kAlphaC];
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d k1 = f(beta);
+    const Eigen::Vector2d k2 = f(beta + 0.5 * h * k1[0]);
+    const Eigen::Vector2d k3 = f(beta + 0.5 * h * k2[0]);
+    const Eigen::Vector2d k4 = f(beta + h * k3[0]);
+    beta += h / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+    alpha_c += h / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+  }
+  out.q[kBeta] = beta;
+  out.q[kAlphaC] = alpha_c;
+  return out;
+}
+
+}  // namespace odd

@@ -1,0 +1,126 @@
+#include "offset_diff_drive/params.h"
+
+#include <cmath>
+#include <filesystem>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <vector>
+
+#include "yaml_util.h"
+
+namespace odd {
+namespace {
+
+enum class Rule { kPositive, kNonNegative, kFinite };
+
+struct Field {
+  const char* key;
+  double RobotParams::*member;
+  Rule rule;
+  bool required;
+};
+
+const std::vector<Field>& fields() {
+  static const std::vector<Field> kFields = {
+      {"R", &RobotParams::R, Rule::kPositive, true},
+      {"d1", &RobotParams::d1, Rule::kPositive, true},
+      {"d2", &RobotParams::d2, Rule::kPositive, true},
+      {"d3", &RobotParams::d3, Rule::kPositive, true},
+      {"d4", &RobotParams::d4, Rule::kPositive, true},
+      {"Rc", &RobotParams::Rc, Rule::kPositive, true},
+      {"m_b", &RobotParams::m_b, Rule::kPositive, true},
+      {"I_b", &RobotParams::I_b, Rule::kPositive, true},
+      {"x_g", &RobotParams::x_g, Rule::kFinite, true},
+      {"m_w", &RobotParams::m_w, Rule::kPositive, true},
+      {"I_w_ax", &RobotParams::I_w_ax, Rule::kPositive, true},
+      {"I_w_rad", &RobotParams::I_w_rad, Rule::kPositive, true},
+      {"m_p", &RobotParams::m_p, Rule::kPositive, true},
+      {"I_p", &RobotParams::I_p, Rule::kPositive, true},
+      {"m_cf", &RobotParams::m_cf, Rule::kPositive, true},
+      {"I_cf", &RobotParams::I_cf, Rule::kPositive, true},
+      {"m_cw", &RobotParams::m_cw, Rule::kPositive, true},
+      {"I_cw_ax", &RobotParams::I_cw_ax, Rule::kPositive, true},
+      {"I_cw_rad", &RobotParams::I_cw_rad, Rule::kPositive, true},
+      {"payload_mass", &RobotParams::payload_mass, Rule::kNonNegative, false},
+      {"payload_x", &RobotParams::payload_x, Rule::kFinite, false},
+      {"payload_y", &RobotParams::payload_y, Rule::kFinite, false},
+      {"wheel_speed_max", &RobotParams::wheel_speed_max, Rule::kPositive, false},
+      {"platform_speed_max", &RobotParams::platform_speed_max, Rule::kPositive, false},
+      {"wheel_torque_max", &RobotParams::wheel_torque_max, Rule::kPositive, false},
+      {"platform_torque_max", &RobotParams::platform_torque_max, Rule::kPositive, false},
+      {"mu", &RobotParams::mu, Rule::kPositive, false},
+  };
+  return kFields;
+}
+
+std::string describe(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+void check(const Field& f, double v) {
+  // Written so that NaN fails every rule.
+  bool ok = std::isfinite(v);
+  const char* need = "finite";
+  if (ok && f.rule == Rule::kPositive) {
+    ok = v > 0.0;
+    need = "finite and > 0";
+  } else if (ok && f.rule == Rule::kNonNegative) {
+    ok = v >= 0.0;
+    need = "finite and >= 0";
+  }
+  if (!ok) {
+    throw ConfigError(std::string("parameter '") + f.key + "' = " + describe(v) + ": must be " +
+                      need);
+  }
+}
+
+}  // namespace
+
+double RobotParams::totalMass() const {
+  return m_b + 2.0 * m_w + m_p + m_cf + m_cw + payload_mass;
+}
+
+void RobotParams::validate() const {
+  for (const Field& f : fields()) check(f, this->*f.member);
+  // The caster contact must not reach back to the platform axis, or the support triangle
+  // degenerates.
+  if (!(d3 < d4)) {
+    throw ConfigError("parameters 'd3' = " + describe(d3) + " and 'd4' = " + describe(d4) +
+                      ": the caster fork must be shorter than its offset (d3 < d4)");
+  }
+}
+
+RobotParams loadParams(const std::string& path) {
+  const YAML::Node root = yaml::loadFile(path, "parameter file");
+  const std::string where = path + ": ";
+  if (!root.IsMap()) throw ConfigError(where + "top level must be a map of key: value");
+
+  std::set<std::string> known;
+  for (const Field& f : fields()) known.insert(f.key);
+  for (const auto& kv : root) {
+    const std::string key = kv.first.as<std::string>();
+    if (!known.count(key)) throw ConfigError(where + "unknown key '" + key + "'");
+  }
+
+  RobotParams p;
+  p.name = std::filesystem::path(path).stem().string();
+  try {
+    for (const Field& f : fields()) {
+      const YAML::Node n = root[f.key];
+      if (!n) {
+        if (f.required) throw ConfigError(std::string("missing required key '") + f.key + "'");
+        continue;
+      }
+      p.*f.member = yaml::asDouble(n, f.key);
+    }
+    p.validate();
+  } catch (const ConfigError& e) {
+    throw ConfigError(where + e.what());
+  }
+  return p;
+}
+
+}  // namespace odd
