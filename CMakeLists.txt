@@ -26,12 +26,28 @@ add_library(${PROJECT_NAME}_core
   src/core/yaml_util.cpp
   src/core/params.cpp
   src/core/kinematics.cpp
+  src/core/regions.cpp
+  src/core/compensation.cpp
+  src/core/path.cpp
+  src/core/speed_profile.cpp
+  src/core/strategies.cpp
+  src/core/stability.cpp
+  src/core/scenario.cpp
+  src/core/simulation.cpp
+  src/core/output.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# ---------------------------------------------------------------------------------------------
+# The oddrive command-line tool.
+add_executable(oddrive src/tools/oddrive.cpp)
+target_link_libraries(oddrive ${PROJECT_NAME}_core CLI11::CLI11)
+set_target_properties(oddrive PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS ${PROJECT_NAME}_core
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -1,0 +1,20 @@
+// Files a run writes: trajectory.csv, summary.json and reference.csv (docs/scenarios.md).
+#pragma once
+
+#include <string>
+
+#include "offset_diff_drive/simulation.h"
+
+namespace odd {
+
+/// The trajectory.csv header, exactly as documented.
+std::string trajectoryCsvHeader();
+
+/// Writes DIR/trajectory.csv, DIR/summary.json and DIR/reference.csv (creating DIR). Throws
+/// std::runtime_error naming the file when it cannot be written.
+void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult& r);
+
+/// The summary as JSON text (keys carry their unit: _s, _m, _deg).
+std::string summaryJson(const Scenario& sc, const Summary& m);
+
+}  // namespace odd

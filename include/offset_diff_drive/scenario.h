@@ -1,0 +1,71 @@
+// Scenario files (config/scenarios/*.yaml): parameter set, initial state, command, disturbances,
+// strategy and compensation settings. The format is documented in docs/scenarios.md.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/params.h"
+#include "offset_diff_drive/path.h"
+#include "offset_diff_drive/strategies.h"
+
+namespace odd {
+
+/// A velocity "hit" (paper section 7.2): added to the input command before compensation.
+struct Hit {
+  double start = 0;       ///< [s]
+  double duration = 0;    ///< [s]
+  Vec2 v = Vec2::Zero();  ///< world frame [m/s]
+  bool activeAt(double t) const { return t >= start && t < start + duration; }
+};
+
+/// How the initial chassis heading is chosen.
+enum class ChassisAlignment {
+  kExplicit,     ///< theta_c given
+  kPullTangent,  ///< pure pull direction tangent to the path at its start (rule 1)
+  kGammaGoal,    ///< velocity at gamma_goal of the path's first curvature (rule 1, curved start)
+};
+
+enum class CommandKind { kProfile, kPath };
+enum class StrategyKind { kNone, kTangentArcs, kAxleIcr };
+
+struct Scenario {
+  std::string name;
+  std::string description;
+  std::string paper;        ///< what the paper reports, for reports
+  std::string params_path;  ///< resolved path of the parameter set
+  std::string model = "kinematic";
+  double dt = 0.004;        ///< command period [s]
+  double max_duration = 0;  ///< [s] hard stop (0: 1.5 x the planned duration + 1 s)
+
+  // Initial state [m], [rad].
+  double x0 = 0, y0 = 0, theta_p0 = 0, theta_c0 = 0, beta0 = 0;
+  ChassisAlignment alignment = ChassisAlignment::kExplicit;
+
+  CommandKind command = CommandKind::kProfile;
+  std::vector<VelocityProfile::Breakpoint> profile;  ///< kProfile
+  Path path;                                         ///< kPath: the reference path
+  StrategyKind strategy = StrategyKind::kNone;
+  StrategyLimits limits;
+  double ramp_length = 0.0;    ///< axle ICR [m]
+  double replan_period = 1.0;  ///< tangent arcs [s]
+  double lookahead = 1.0;      ///< tangent arcs [m]
+
+  std::vector<Hit> hits;
+  CompensationSettings compensation;
+
+  /// The configuration at t = 0 (resolving the chassis alignment against the path).
+  Configuration initialConfiguration(const RobotParams& p) const;
+  /// A fresh command source for one run.
+  std::unique_ptr<CommandSource> makeSource(const RobotParams& p) const;
+};
+
+/// Loads and validates a scenario. `params: NAME` resolves to ../params/NAME.yaml beside the
+/// scenario's folder; a value ending in .yaml is a path relative to the scenario file. Unknown
+/// keys, missing fields and non-finite numbers throw ConfigError naming the file and the key.
+Scenario loadScenario(const std::string& path);
+
+}  // namespace odd

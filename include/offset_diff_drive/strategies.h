@@ -1,0 +1,156 @@
+// Sources of task-space setpoints, one per command period: a velocity profile and the driving
+// strategies of paper section 5 (A: tangent arcs with replanning; B: axle ICR).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/path.h"
+#include "offset_diff_drive/speed_profile.h"
+
+namespace odd {
+
+/// A task-space setpoint for one command period, before compensation.
+struct Setpoint {
+  Vec2 v = Vec2::Zero();  ///< velocity of p, world frame [m/s]
+  double wp = 0.0;        ///< platform turn rate theta_p_dot [rad/s]
+  double omega = 0.0;     ///< the path's turn rate [rad/s] (CCW > 0), for gamma_goal (eq. 22)
+};
+
+/// Statistics a source reports at the end of a run.
+struct SourceStats {
+  int replans = 0;          ///< merges planned (strategy A)
+  int failed_replans = 0;   ///< replans for which no merge met the radius rule (plan kept)
+  double min_planned_radius = 0;  ///< [m] smallest arc radius commanded (+inf for lines)
+};
+
+class CommandSource {
+ public:
+  virtual ~CommandSource() = default;
+  /// Time [s] at which the commanded motion ends (may change after a replan).
+  virtual double duration() const = 0;
+  /// The setpoint for the period [t, t + dt), given the robot's configuration now and the
+  /// velocity of p over the last period (zero at the start).
+  virtual Setpoint next(double t, const Configuration& c, const Vec2& v_last) = 0;
+  /// Distance [m] of p from where the plan meant it to be: from the intended position at t for
+  /// a velocity profile, from the reference path for the strategies.
+  virtual double referenceError(double t, const Vec2& p) const = 0;
+  /// The intended path of p (polyline), for plots.
+  virtual std::vector<Vec2> referencePolyline() const = 0;
+  virtual SourceStats stats() const { return {}; }
+};
+
+/// A world-frame velocity command, piecewise linear in time between breakpoints. Two
+/// breakpoints at the same time make a step. The path turn rate is that of the velocity's
+/// direction: omega = (v x a) / |v|^2.
+class VelocityProfile : public CommandSource {
+ public:
+  struct Breakpoint {
+    double t;   ///< [s]
+    Vec2 v;     ///< [m/s]
+    double wp;  ///< [rad/s]
+  };
+  /// Breakpoints with non-decreasing times starting at 0, finite values; else ConfigError.
+  /// p0: where p starts [m], for the intended trajectory.
+  VelocityProfile(std::vector<Breakpoint> points, const Vec2& p0);
+
+  /// Accelerate along direction [rad] for duration/4 to `speed`, hold, decelerate in the last
+  /// quarter (the paper's reversal command, section 7.1).
+  static VelocityProfile trapezoid(double direction, double speed, double duration,
+                                   double ramp_fraction, const Vec2& p0);
+
+  double duration() const override { return points_.back().t; }
+  Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
+  double referenceError(double t, const Vec2& p) const override;
+  std::vector<Vec2> referencePolyline() const override;
+
+  Setpoint at(double t) const;            ///< the setpoint at time t
+  const std::vector<Breakpoint>& breakpoints() const { return points_; }
+  Vec2 intendedPosition(double t) const;  ///< exact integral of the velocity from p0 [m]
+
+ private:
+  size_t segmentAt(double t) const;
+  std::vector<Breakpoint> points_;
+  std::vector<Vec2> positions_;  // intended position at each breakpoint
+};
+
+/// Limits and timing shared by both strategies.
+struct StrategyLimits {
+  double v_max = 1.0;         ///< [m/s]
+  double a_max = 0.5;         ///< [m/s^2]
+  double dt = 0.004;          ///< command period [s]
+  double radius_margin = 1.5; ///< arcs must have radius >= radius_margin * d1 (rule 2)
+  void validate() const;      ///< ConfigError on non-finite or non-positive values, margin < 1
+};
+
+/// Strategy B (Figs. 10, 11): every command is an arc whose centre lies on the wheel-axle line
+/// of the chassis at the start of the period, so gamma stays at gamma_goal with no compensation:
+/// the velocity of p is c at angle gamma_goal = pi - asin(d1 kappa) from the chassis axis, with
+/// kappa the path curvature ramped linearly over `ramp_length` [m] around each junction of the
+/// reference. The velocity jumps where the curvature changes; the position error grows with
+/// tighter turns because the direction of motion follows the chassis, not the reference.
+class AxleIcrStrategy : public CommandSource {
+ public:
+  /// Throws ConfigError when the reference breaks the radius rule or a value is invalid.
+  AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits);
+
+  double duration() const override { return profile_.duration(); }
+  Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
+  double referenceError(double t, const Vec2& p) const override;
+  std::vector<Vec2> referencePolyline() const override { return reference_.polyline(0.05); }
+  SourceStats stats() const override;
+
+  /// The commanded curvature [1/m] at arc length s [m] (with the ramps).
+  double curvature(double s) const;
+  const Path& reference() const { return reference_; }
+
+ private:
+  double d1_;
+  Path reference_;
+  double ramp_length_;
+  StrategyLimits limits_;
+  TrapezoidalProfile profile_;
+};
+
+/// Strategy A (rules 1 and 2 of section 5): the robot follows a G1 chain of arcs and lines. The
+/// first plan starts tangent to the chassis' pure pull direction; every `replan_period` [s] a
+/// biarc from the robot's actual position, tangent to its actual direction of motion, merges
+/// back into the reference `lookahead` [m] ahead of the closest point (doubled, up to 5 times,
+/// until both arcs keep radius >= radius_margin * d1). The chain is time-parameterised with a
+/// trapezoidal profile under v_max and a_max, starting from the speed being commanded.
+class TangentArcStrategy : public CommandSource {
+ public:
+  TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits,
+                     double replan_period, double lookahead);
+
+  double duration() const override;
+  Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
+  double referenceError(double t, const Vec2& p) const override;
+  std::vector<Vec2> referencePolyline() const override { return reference_.polyline(0.05); }
+  SourceStats stats() const override { return stats_; }
+
+  /// Plans from a pose: position [m], heading of motion [rad], current speed [m/s] at time t.
+  /// Returns false (and keeps the current plan) if no merge meets the radius rule.
+  bool plan(double t, const Vec2& position, double heading, double speed);
+  const Path& currentPlan() const { return plan_; }
+  /// The current plan sampled every dt from its start, open loop.
+  std::vector<Setpoint> plannedStream() const;
+
+ private:
+  Setpoint sample(double tau) const;
+
+  double d1_;
+  Path reference_;
+  StrategyLimits limits_;
+  double replan_period_, lookahead_;
+  Path plan_;
+  TrapezoidalProfile profile_;
+  double t_plan_ = 0.0;      // start time of the current plan [s]
+  double next_replan_ = 0.0;  // [s]
+  double last_speed_ = 0.0;
+  bool planned_ = false;
+  SourceStats stats_;
+};
+
+}  // namespace odd

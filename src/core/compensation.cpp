@@ -1,0 +1,94 @@
+#include "offset_diff_drive/compensation.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "offset_diff_drive/params.h"
+#include "offset_diff_drive/regions.h"
+
+namespace odd {
+
+GammaGoal gammaGoal(double d1, double omega, double c) {
+  if (!(c > 0.0) || !std::isfinite(c) || !std::isfinite(omega) || !(d1 > 0.0)) {
+    throw std::invalid_argument("gammaGoal: needs finite omega, c > 0 and d1 > 0");
+  }
+  const double ratio = d1 * omega / c;
+  if (ratio > 1.0) return {kPi / 2.0, true};
+  if (ratio < -1.0) return {-kPi / 2.0, true};
+  return {wrapAngle(kPi - std::asin(ratio)), false};
+}
+
+CompensationRegion::CompensationRegion(std::vector<CompensationBand> bands)
+    : bands_(std::move(bands)) {
+  if (bands_.empty()) throw ConfigError("compensation region: needs at least one band");
+  for (size_t i = 0; i < bands_.size(); ++i) {
+    const CompensationBand& b = bands_[i];
+    std::ostringstream where;
+    where << "compensation region band " << i << ": ";
+    if (!(b.speed_min >= 0.0 && b.speed_min < b.speed_max)) {
+      where << "needs 0 <= speed_min < speed_max, got " << b.speed_min << ", " << b.speed_max;
+      throw ConfigError(where.str());
+    }
+    if (!(b.offset_min >= -kPi && b.offset_min <= b.offset_max && b.offset_max <= kPi)) {
+      where << "needs -pi <= offset_min <= offset_max <= pi, got " << b.offset_min << ", "
+            << b.offset_max;
+      throw ConfigError(where.str());
+    }
+  }
+}
+
+bool CompensationRegion::contains(double gamma, double c) const {
+  const double offset = wrapAngle(gamma - kPi);
+  for (const CompensationBand& b : bands_) {
+    if (c >= b.speed_min && c < b.speed_max && offset >= b.offset_min && offset <= b.offset_max) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void CompensationSettings::validate() const {
+  if (!(gain >= 0.0 && std::isfinite(gain))) {
+    throw ConfigError("compensation gain must be finite and >= 0, got " + std::to_string(gain));
+  }
+  if (!(min_speed >= 0.0 && std::isfinite(min_speed))) {
+    throw ConfigError("compensation min_speed must be finite and >= 0, got " +
+                      std::to_string(min_speed));
+  }
+}
+
+const char* toString(CompensationStatus s) {
+  switch (s) {
+    case CompensationStatus::kApplied: return "applied";
+    case CompensationStatus::kTurnTooTight: return "turn_too_tight";
+    case CompensationStatus::kDisabled: return "disabled";
+    case CompensationStatus::kStopped: return "stopped";
+    case CompensationStatus::kOutsideRegion: return "outside_region";
+  }
+  return "unknown";
+}
+
+Compensated compensate(const CompensationSettings& s, double d1, double theta_c, const Vec2& v_in,
+                       double omega) {
+  if (!v_in.allFinite() || !std::isfinite(theta_c) || !std::isfinite(omega)) {
+    throw std::invalid_argument("compensate: non-finite input");
+  }
+  const double c = v_in.norm();
+  const std::optional<double> gamma = velocityAngle(theta_c, v_in, std::max(s.min_speed, kMinSpeed));
+  if (!gamma) return {v_in, 0.0, kPi, 0.0, CompensationStatus::kStopped};
+
+  const GammaGoal goal = gammaGoal(d1, omega, c);
+  const double err = wrapAngle(*gamma - goal.value);
+  Compensated out{v_in, *gamma, goal.value, err, CompensationStatus::kDisabled};
+  if (!s.enabled) return out;
+  if (!s.region.contains(*gamma, c)) {
+    out.status = CompensationStatus::kOutsideRegion;
+    return out;
+  }
+  out.v = rotate(v_in, -s.gain * err);  // eq. 25
+  out.status = goal.saturated ? CompensationStatus::kTurnTooTight : CompensationStatus::kApplied;
+  return out;
+}
+
+}  // namespace odd

@@ -1,0 +1,111 @@
+#include "offset_diff_drive/output.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace odd {
+namespace {
+
+using File = std::unique_ptr<FILE, int (*)(FILE*)>;
+
+File open(const std::string& path) {
+  File f(std::fopen(path.c_str(), "w"), &std::fclose);
+  if (!f) throw std::runtime_error("cannot write '" + path + "'");
+  return f;
+}
+
+nlohmann::json optionalTime(const std::optional<double>& t) {
+  return t ? nlohmann::json(*t) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
+std::string trajectoryCsvHeader() {
+  return "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
+         "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
+         "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin,"
+         "gamma_err,moving,comp_active,limit_scale,path_error";
+}
+
+std::string summaryJson(const Scenario& sc, const Summary& m) {
+  nlohmann::json j;
+  j["scenario"] = m.scenario;
+  j["description"] = sc.description;
+  j["paper_reports"] = sc.paper;
+  j["model"] = m.model;
+  j["params"] = m.params;
+  j["dt_s"] = m.dt;
+  j["steps"] = m.steps;
+  j["duration_s"] = m.duration;
+  j["t_first_pull_s"] = optionalTime(m.t_first_pull);
+  j["t_left_pull_s"] = optionalTime(m.t_left_pull);
+  j["pull_throughout"] = m.pull_throughout;
+  j["max_abs_gamma_err_deg"] = rad2deg(m.max_abs_gamma_err);
+  j["theta_c_initial_deg"] = rad2deg(m.theta_c_initial);
+  j["theta_c_final_deg"] = rad2deg(m.theta_c_final);
+  j["theta_c_change_deg"] = rad2deg(m.theta_c_final - m.theta_c_initial);
+  j["max_path_error_m"] = m.max_path_error;
+  j["final_path_error_m"] = m.final_path_error;
+  j["min_tipover_margin_m"] = m.min_tipover_margin;
+  j["compensated_steps"] = m.compensated_steps;
+  j["turn_too_tight_steps"] = m.turn_too_tight_steps;
+  j["min_limit_scale"] = m.min_limit_scale;
+  j["max_constraint_residual_m_per_s"] = m.max_constraint_residual;
+  j["hits"] = nlohmann::json::array();
+  for (const HitReport& h : m.hits) {
+    j["hits"].push_back({{"start_s", h.start},
+                         {"duration_s", h.duration},
+                         {"max_heading_deviation_deg", rad2deg(h.max_deviation)},
+                         {"final_heading_deviation_deg", rad2deg(h.final_deviation)},
+                         {"recovery_time_s", optionalTime(h.recovery_time)}});
+  }
+  j["replans"] = m.source.replans;
+  j["failed_replans"] = m.source.failed_replans;
+  j["min_planned_radius_m"] =
+      std::isfinite(m.source.min_planned_radius) ? nlohmann::json(m.source.min_planned_radius)
+                                                 : nlohmann::json(nullptr);
+  return j.dump(2) + "\n";
+}
+
+void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult& r) {
+  std::filesystem::create_directories(dir);
+  {
+    File f = open(dir + "/trajectory.csv");
+    std::fprintf(f.get(), "%s\n", trajectoryCsvHeader().c_str());
+    for (const Sample& s : r.samples) {
+      const Vector8& q = s.q.q;
+      const Vector8& d = s.qd;
+      std::fprintf(f.get(), "%.6f", s.t);
+      // Coordinates and rates in the documented order (theta_c derived: theta_p - phi).
+      auto row = [&](const Vector8& v) {
+        std::fprintf(f.get(), ",%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g", v[kX],
+                     v[kY], v[kThetaP], v[kThetaP] - v[kPhi], v[kPhi], v[kAlphaL], v[kAlphaR],
+                     v[kBeta], v[kAlphaC]);
+      };
+      row(q);
+      row(d);
+      std::fprintf(f.get(), ",%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g",
+                   s.cmd.v.x(), s.cmd.v.y(), s.cmd.wp, s.v.x(), s.v.y(), s.wp, s.gamma,
+                   s.gamma_goal, static_cast<int>(s.region), s.tipover_margin);
+      std::fprintf(f.get(), ",%.10g,%d,%d,%.10g,%.10g\n", s.gammaErr(), s.moving ? 1 : 0,
+                   isApplied(s.compensation) ? 1 : 0,
+                   s.limit_scale, s.path_error);
+    }
+    if (std::ferror(f.get())) throw std::runtime_error("error writing " + dir + "/trajectory.csv");
+  }
+  {
+    File f = open(dir + "/reference.csv");
+    std::fprintf(f.get(), "x,y\n");
+    for (const Vec2& v : r.reference) std::fprintf(f.get(), "%.10g,%.10g\n", v.x(), v.y());
+  }
+  {
+    File f = open(dir + "/summary.json");
+    const std::string text = summaryJson(sc, r.summary);
+    std::fputs(text.c_str(), f.get());
+  }
+}
+
+}  // namespace odd

@@ -1,0 +1,178 @@
+#include "offset_diff_drive/path.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace odd {
+
+PathPose Segment::at(double s) const {
+  const double turn = curvature * s;
+  // Chord of length s sinc(turn/2) at the mean heading: exact for arcs and lines.
+  const Vec2 pos = start + s * sinc(0.5 * turn) * unit(heading + 0.5 * turn);
+  return {pos, heading + turn, curvature};
+}
+
+std::optional<Segment> Segment::arcThrough(const Vec2& a, double ha, const Vec2& b) {
+  const Vec2 chord = b - a;
+  const double len = chord.norm();
+  if (len < 1e-12) return std::nullopt;
+  const Vec2 t = unit(ha);
+  // The tangent-chord angle is half the swept angle.
+  const double delta = std::atan2(cross(t, chord), t.dot(chord));
+  Segment s;
+  s.start = a;
+  s.heading = ha;
+  s.curvature = 2.0 * std::sin(delta) / len;
+  s.length = len / sinc(delta);
+  return s;
+}
+
+double Segment::closest(const Vec2& x, double* distance) const {
+  double s_best;
+  if (std::abs(curvature) < 1e-12) {
+    s_best = std::clamp((x - start).dot(unit(heading)), 0.0, length);
+  } else {
+    const double r = 1.0 / curvature;  // signed
+    const Vec2 centre = start + r * unit(heading + kPi / 2.0);
+    const Vec2 a = start - centre, b = x - centre;
+    const double u = std::atan2(cross(a, b), a.dot(b));  // angle from start, CCW
+    const double full = 2.0 * kPi / std::abs(curvature);
+    double s = std::fmod(u / curvature, full);
+    if (s < 0) s += full;
+    if (s <= length) {
+      s_best = s;
+    } else {  // beyond the arc: the nearer end
+      s_best = (x - at(0).position).norm() < (x - end().position).norm() ? 0.0 : length;
+    }
+  }
+  if (distance) *distance = (x - at(s_best).position).norm();
+  return s_best;
+}
+
+void Path::append(double curvature, double length) {
+  if (!(length > 0.0) || !std::isfinite(length) || !std::isfinite(curvature)) {
+    throw std::invalid_argument("Path::append: needs a finite curvature and a length > 0");
+  }
+  Segment s;
+  if (segments_.empty()) {
+    s.start = start_;
+    s.heading = start_heading_;
+  } else {
+    const PathPose e = segments_.back().end();
+    s.start = e.position;
+    s.heading = e.heading;
+  }
+  s.curvature = curvature;
+  s.length = length;
+  appendSegment(s);
+}
+
+void Path::appendSegment(const Segment& s) {
+  if (!(s.length > 0.0)) throw std::invalid_argument("Path::appendSegment: length must be > 0");
+  if (segments_.empty()) {
+    start_ = s.start;
+    start_heading_ = s.heading;
+  }
+  segments_.push_back(s);
+  cumulative_.push_back(length() + s.length);
+}
+
+size_t Path::segmentIndex(double s) const {
+  const auto it = std::upper_bound(cumulative_.begin(), cumulative_.end(), s);
+  return std::min<size_t>(it - cumulative_.begin(), segments_.size() - 1);
+}
+
+PathPose Path::at(double s) const {
+  if (segments_.empty()) return {start_, start_heading_, 0.0};
+  s = std::clamp(s, 0.0, length());
+  const size_t i = segmentIndex(s);
+  return segments_[i].at(s - segmentStart(i));
+}
+
+double Path::closest(const Vec2& x, double* distance) const {
+  double best_d = std::numeric_limits<double>::infinity(), best_s = 0.0;
+  for (size_t i = 0; i < segments_.size(); ++i) {
+    double d;
+    const double s = segments_[i].closest(x, &d);
+    if (d < best_d) {
+      best_d = d;
+      best_s = segmentStart(i) + s;
+    }
+  }
+  if (distance) *distance = segments_.empty() ? (x - start_).norm() : best_d;
+  return best_s;
+}
+
+Path Path::tail(double s) const {
+  Path out;
+  if (segments_.empty()) return out;
+  s = std::clamp(s, 0.0, length());
+  for (size_t i = segmentIndex(s); i < segments_.size(); ++i) {
+    Segment seg = segments_[i];
+    const double from = std::max(0.0, s - segmentStart(i));
+    if (from > 0.0) {
+      const PathPose p = seg.at(from);
+      seg.start = p.position;
+      seg.heading = p.heading;
+      seg.length -= from;
+    }
+    if (seg.length > 1e-12) out.appendSegment(seg);
+  }
+  return out;
+}
+
+void Path::g1Gap(double* position_gap, double* heading_gap) const {
+  double dp = 0, dh = 0;
+  for (size_t i = 1; i < segments_.size(); ++i) {
+    const PathPose e = segments_[i - 1].end();
+    dp = std::max(dp, (e.position - segments_[i].start).norm());
+    dh = std::max(dh, std::abs(wrapAngle(e.heading - segments_[i].heading)));
+  }
+  *position_gap = dp;
+  *heading_gap = dh;
+}
+
+double Path::minRadius() const {
+  double r = std::numeric_limits<double>::infinity();
+  for (const Segment& s : segments_) {
+    if (s.curvature != 0.0) r = std::min(r, 1.0 / std::abs(s.curvature));
+  }
+  return r;
+}
+
+std::vector<Vec2> Path::polyline(double step) const {
+  std::vector<Vec2> pts;
+  const double len = length();
+  const int n = std::max(1, static_cast<int>(std::ceil(len / step)));
+  for (int i = 0; i <= n; ++i) pts.push_back(at(len * i / n).position);
+  return pts;
+}
+
+std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, const Vec2& p1,
+                                                 double h1) {
+  const Vec2 v = p1 - p0;
+  if (v.norm() < 1e-12) return std::nullopt;
+  const Vec2 t1 = unit(h0), t2 = unit(h1);
+  const Vec2 t = t1 + t2;
+  const double vt = v.dot(t), vv = v.dot(v);
+  const double denom = 2.0 * (1.0 - t1.dot(t2));
+  double d;
+  if (denom < 1e-12) {  // parallel tangents
+    const double vt2 = v.dot(t2);
+    if (!(vt2 > 1e-12)) return std::nullopt;
+    d = vv / (4.0 * vt2);
+  } else {
+    d = (-vt + std::sqrt(vt * vt + denom * vv)) / denom;
+  }
+  if (!(d > 1e-12)) return std::nullopt;
+  const Vec2 joint = 0.5 * (p0 + d * t1 + p1 - d * t2);
+  const std::optional<Segment> a = Segment::arcThrough(p0, h0, joint);
+  if (!a) return std::nullopt;
+  const std::optional<Segment> b = Segment::arcThrough(joint, a->end().heading, p1);
+  if (!b) return std::nullopt;
+  return std::make_pair(*a, *b);
+}
+
+}  // namespace odd

@@ -1,0 +1,256 @@
+#include "offset_diff_drive/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "offset_diff_drive/regions.h"
+#include "yaml_util.h"
+
+namespace odd {
+namespace {
+
+namespace fs = std::filesystem;
+using yaml::finiteDouble;
+using yaml::rejectUnknownKeys;
+using yaml::require;
+
+double optional(const YAML::Node& map, const char* key, double fallback) {
+  const YAML::Node n = map[key];
+  return n ? finiteDouble(n, key) : fallback;
+}
+
+// An angle given in degrees under `<key>_deg` [rad]; fallback if absent.
+double angleDeg(const YAML::Node& map, const std::string& key, double fallback_rad) {
+  const std::string k = key + "_deg";
+  const YAML::Node n = map[k];
+  return n ? deg2rad(finiteDouble(n, k)) : fallback_rad;
+}
+
+double positive(const YAML::Node& map, const char* key, const std::string& section) {
+  const double v = finiteDouble(require(map, key, section), key);
+  if (!(v > 0.0)) throw ConfigError("'" + section + "." + key + "' must be > 0");
+  return v;
+}
+
+Path loadPath(const YAML::Node& n) {
+  rejectUnknownKeys(n, {"start", "heading_deg", "segments"}, "command.path");
+  const YAML::Node start = require(n, "start", "command.path");
+  if (!start.IsSequence() || start.size() != 2) {
+    throw ConfigError("'command.path.start' must be [x, y] in metres");
+  }
+  Path path(Vec2(finiteDouble(start[0], "start[0]"), finiteDouble(start[1], "start[1]")),
+            angleDeg(n, "heading", 0.0));
+  const YAML::Node segs = require(n, "segments", "command.path");
+  if (!segs.IsSequence() || segs.size() == 0) {
+    throw ConfigError("'command.path.segments' must be a non-empty list");
+  }
+  for (size_t i = 0; i < segs.size(); ++i) {
+    const std::string where = "command.path.segments[" + std::to_string(i) + "]";
+    const YAML::Node s = segs[i];
+    rejectUnknownKeys(s, {"arc", "line"}, where);
+    if (s["line"]) {
+      const double len = finiteDouble(s["line"], "line");
+      if (!(len > 0.0)) throw ConfigError("'" + where + ".line' must be a length > 0 [m]");
+      path.append(0.0, len);
+    } else if (s["arc"]) {
+      const YAML::Node a = s["arc"];
+      rejectUnknownKeys(a, {"radius", "angle_deg"}, where + ".arc");
+      const double r = positive(a, "radius", where + ".arc");
+      const double ang = deg2rad(finiteDouble(require(a, "angle_deg", where + ".arc"), "angle_deg"));
+      if (ang == 0.0) throw ConfigError("'" + where + ".arc.angle_deg' must not be 0");
+      path.append((ang > 0 ? 1.0 : -1.0) / r, r * std::abs(ang));  // CCW for positive angles
+    } else {
+      throw ConfigError("'" + where + "' must be {line: L} or {arc: {radius, angle_deg}}");
+    }
+  }
+  return path;
+}
+
+void loadCommand(const YAML::Node& n, Scenario& sc) {
+  rejectUnknownKeys(n, {"trapezoid", "profile", "path", "strategy", "v_max", "a_max",
+                        "radius_margin", "ramp_length", "replan_period", "lookahead"},
+                    "command");
+  const int kinds = (n["trapezoid"] ? 1 : 0) + (n["profile"] ? 1 : 0) + (n["path"] ? 1 : 0);
+  if (kinds != 1) throw ConfigError("'command' needs exactly one of trapezoid, profile, path");
+  if (n["trapezoid"]) {
+    const YAML::Node t = n["trapezoid"];
+    rejectUnknownKeys(t, {"direction_deg", "speed", "duration", "ramp_fraction"},
+                      "command.trapezoid");
+    sc.profile = VelocityProfile::trapezoid(
+                     deg2rad(finiteDouble(require(t, "direction_deg", "command.trapezoid"),
+                                          "direction_deg")),
+                     positive(t, "speed", "command.trapezoid"),
+                     positive(t, "duration", "command.trapezoid"),
+                     optional(t, "ramp_fraction", 0.25), Vec2::Zero())
+                     .breakpoints();
+  } else if (n["profile"]) {
+    const YAML::Node rows = n["profile"];
+    if (!rows.IsSequence()) throw ConfigError("'command.profile' must be a list of [t, vx, vy, wp]");
+    for (size_t i = 0; i < rows.size(); ++i) {
+      const std::string where = "command.profile[" + std::to_string(i) + "]";
+      if (!rows[i].IsSequence() || rows[i].size() != 4) {
+        throw ConfigError("'" + where + "' must be [t, vx, vy, wp] in s, m/s, m/s, rad/s");
+      }
+      sc.profile.push_back({finiteDouble(rows[i][0], where + "[0]"),
+                            Vec2(finiteDouble(rows[i][1], where + "[1]"),
+                                 finiteDouble(rows[i][2], where + "[2]")),
+                            finiteDouble(rows[i][3], where + "[3]")});
+    }
+    VelocityProfile check(sc.profile, Vec2::Zero());  // validates the breakpoints
+  } else {
+    sc.command = CommandKind::kPath;
+    sc.path = loadPath(n["path"]);
+    const std::string s = yaml::asString(require(n, "strategy", "command"), "strategy");
+    if (s == "tangent_arcs") {
+      sc.strategy = StrategyKind::kTangentArcs;
+    } else if (s == "axle_icr") {
+      sc.strategy = StrategyKind::kAxleIcr;
+    } else {
+      throw ConfigError("'command.strategy' = '" + s + "': expected tangent_arcs or axle_icr");
+    }
+    sc.limits.v_max = positive(n, "v_max", "command");
+    sc.limits.a_max = positive(n, "a_max", "command");
+    sc.limits.radius_margin = optional(n, "radius_margin", sc.limits.radius_margin);
+    sc.ramp_length = optional(n, "ramp_length", 0.0);
+    sc.replan_period = optional(n, "replan_period", sc.replan_period);
+    sc.lookahead = optional(n, "lookahead", sc.lookahead);
+  }
+  if (sc.command == CommandKind::kProfile) {
+    for (const char* k : {"strategy", "v_max", "a_max", "radius_margin", "ramp_length",
+                          "replan_period", "lookahead"}) {
+      if (n[k]) throw ConfigError(std::string("'command.") + k + "' applies only to a path");
+    }
+  }
+}
+
+CompensationSettings loadCompensation(const YAML::Node& n) {
+  CompensationSettings s;
+  if (!n) return s;
+  rejectUnknownKeys(n, {"enabled", "gain", "min_speed", "region"}, "compensation");
+  s.enabled = yaml::asBool(require(n, "enabled", "compensation"), "enabled");
+  s.gain = optional(n, "gain", s.gain);
+  s.min_speed = optional(n, "min_speed", s.min_speed);
+  if (const YAML::Node r = n["region"]) {
+    if (!r.IsSequence()) throw ConfigError("'compensation.region' must be a list of bands");
+    std::vector<CompensationBand> bands;
+    for (size_t i = 0; i < r.size(); ++i) {
+      const std::string where = "compensation.region[" + std::to_string(i) + "]";
+      rejectUnknownKeys(r[i], {"speed_min", "speed_max", "offset_min_deg", "offset_max_deg"}, where);
+      CompensationBand b;
+      b.speed_min = optional(r[i], "speed_min", b.speed_min);
+      if (r[i]["speed_max"]) b.speed_max = yaml::asDouble(r[i]["speed_max"], "speed_max");
+      b.offset_min = angleDeg(r[i], "offset_min", b.offset_min);
+      b.offset_max = angleDeg(r[i], "offset_max", b.offset_max);
+      bands.push_back(b);
+    }
+    s.region = CompensationRegion(bands);
+  }
+  s.validate();
+  return s;
+}
+
+}  // namespace
+
+Scenario loadScenario(const std::string& file) {
+  const YAML::Node root = yaml::loadFile(file, "scenario file");
+  Scenario sc;
+  try {
+    rejectUnknownKeys(root, {"name", "description", "paper", "params", "model", "dt",
+                             "max_duration", "initial", "command", "hits", "compensation"},
+                      "scenario");
+    sc.name = root["name"] ? yaml::asString(root["name"], "name") : fs::path(file).stem().string();
+    if (root["description"]) sc.description = yaml::asString(root["description"], "description");
+    if (root["paper"]) sc.paper = yaml::asString(root["paper"], "paper");
+    const std::string params = yaml::asString(require(root, "params", "scenario"), "params");
+    const fs::path dir = fs::path(file).parent_path();
+    const bool is_file = fs::path(params).extension() == ".yaml";
+    sc.params_path = (is_file ? dir / params : dir / ".." / "params" / (params + ".yaml"))
+                         .lexically_normal()
+                         .string();
+    if (root["model"]) sc.model = yaml::asString(root["model"], "model");
+    sc.dt = positive(root, "dt", "scenario");
+    sc.max_duration = optional(root, "max_duration", 0.0);
+
+    const YAML::Node init = require(root, "initial", "scenario");
+    rejectUnknownKeys(init, {"x", "y", "theta_p_deg", "theta_c_deg", "beta_deg", "align"},
+                      "initial");
+    sc.x0 = optional(init, "x", 0.0);
+    sc.y0 = optional(init, "y", 0.0);
+    sc.theta_p0 = angleDeg(init, "theta_p", 0.0);
+    sc.beta0 = angleDeg(init, "beta", 0.0);
+    if (init["align"]) {
+      const std::string a = yaml::asString(init["align"], "align");
+      if (a == "pull_tangent") {
+        sc.alignment = ChassisAlignment::kPullTangent;
+      } else if (a == "gamma_goal") {
+        sc.alignment = ChassisAlignment::kGammaGoal;
+      } else {
+        throw ConfigError("'initial.align' = '" + a + "': expected pull_tangent or gamma_goal");
+      }
+      if (init["theta_c_deg"]) throw ConfigError("'initial': give theta_c_deg or align, not both");
+    } else {
+      sc.theta_c0 = deg2rad(finiteDouble(require(init, "theta_c_deg", "initial"), "theta_c_deg"));
+    }
+
+    loadCommand(require(root, "command", "scenario"), sc);
+    if (sc.alignment != ChassisAlignment::kExplicit && sc.command != CommandKind::kPath) {
+      throw ConfigError("'initial.align' needs a path command");
+    }
+    if (sc.command == CommandKind::kPath && !init["x"] && !init["y"]) {
+      sc.x0 = sc.path.at(0).position.x();
+      sc.y0 = sc.path.at(0).position.y();
+    }
+    if (sc.command == CommandKind::kProfile && !init["x"] && !init["y"]) {
+      sc.x0 = sc.y0 = 0.0;
+    }
+
+    if (const YAML::Node hits = root["hits"]) {
+      if (!hits.IsSequence()) throw ConfigError("'hits' must be a list");
+      for (size_t i = 0; i < hits.size(); ++i) {
+        const std::string where = "hits[" + std::to_string(i) + "]";
+        rejectUnknownKeys(hits[i], {"start", "duration", "vx", "vy"}, where);
+        Hit h;
+        h.start = finiteDouble(require(hits[i], "start", where), "start");
+        h.duration = positive(hits[i], "duration", where);
+        h.v = Vec2(optional(hits[i], "vx", 0.0), optional(hits[i], "vy", 0.0));
+        if (!(h.start >= 0.0)) throw ConfigError("'" + where + ".start' must be >= 0");
+        if (i > 0 && !(h.start >= sc.hits.back().start + sc.hits.back().duration)) {
+          throw ConfigError("'" + where + "' must start after the previous hit ends");
+        }
+        sc.hits.push_back(h);
+      }
+    }
+    sc.compensation = loadCompensation(root["compensation"]);
+  } catch (const ConfigError& e) {
+    throw ConfigError(file + ": " + e.what());
+  }
+  return sc;
+}
+
+Configuration Scenario::initialConfiguration(const RobotParams& p) const {
+  double theta_c = theta_c0;
+  if (alignment != ChassisAlignment::kExplicit) {
+    const PathPose start = path.at(0.0);
+    // The velocity makes the angle gamma with e1: theta_c = heading - gamma.
+    double gamma = kPi;
+    if (alignment == ChassisAlignment::kGammaGoal) {
+      gamma = kPi - std::asin(std::clamp(p.d1 * start.curvature, -1.0, 1.0));
+    }
+    theta_c = start.heading - gamma;
+  }
+  return Configuration::fromPose(x0, y0, theta_p0, theta_c, beta0);
+}
+
+std::unique_ptr<CommandSource> Scenario::makeSource(const RobotParams& p) const {
+  if (command == CommandKind::kProfile) {
+    return std::make_unique<VelocityProfile>(profile, Vec2(x0, y0));
+  }
+  StrategyLimits l = limits;
+  l.dt = dt;
+  if (strategy == StrategyKind::kAxleIcr) {
+    return std::make_unique<AxleIcrStrategy>(p.d1, path, ramp_length, l);
+  }
+  return std::make_unique<TangentArcStrategy>(p.d1, path, l, replan_period, lookahead);
+}
+
+}  // namespace odd

@@ -1,0 +1,303 @@
+#include "offset_diff_drive/strategies.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "offset_diff_drive/params.h"
+
+namespace odd {
+namespace {
+
+constexpr double kTiny = 1e-12;
+
+// Commanded speed over [t, t + dt): the distance the profile covers divided by dt, so that the
+// distance travelled per period is exactly the profile's.
+double periodSpeed(const TrapezoidalProfile& p, double t, double dt) {
+  return (p.s(t + dt) - p.s(t)) / dt;
+}
+
+void checkRadiusRule(const Path& path, double d1, double margin, const char* what) {
+  if (path.minRadius() < margin * d1) {
+    std::ostringstream os;
+    os << what << ": an arc of radius " << path.minRadius() << " m breaks the radius rule (>= "
+       << margin << " x d1 = " << margin * d1 << " m)";
+    throw ConfigError(os.str());
+  }
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------
+VelocityProfile::VelocityProfile(std::vector<Breakpoint> points, const Vec2& p0)
+    : points_(std::move(points)) {
+  if (points_.size() < 2) throw ConfigError("velocity profile: needs at least two breakpoints");
+  if (points_.front().t != 0.0) throw ConfigError("velocity profile: must start at t = 0");
+  for (size_t i = 0; i < points_.size(); ++i) {
+    const Breakpoint& b = points_[i];
+    if (!std::isfinite(b.t) || !b.v.allFinite() || !std::isfinite(b.wp)) {
+      throw ConfigError("velocity profile: breakpoint " + std::to_string(i) +
+                        " has a non-finite value");
+    }
+    if (i > 0 && !(b.t >= points_[i - 1].t)) {
+      throw ConfigError("velocity profile: breakpoint times must not decrease (breakpoint " +
+                        std::to_string(i) + ")");
+    }
+  }
+  if (!(points_.back().t > 0.0)) throw ConfigError("velocity profile: duration must be > 0");
+  positions_.push_back(p0);
+  for (size_t i = 1; i < points_.size(); ++i) {
+    const double h = points_[i].t - points_[i - 1].t;
+    positions_.push_back(positions_.back() + 0.5 * h * (points_[i].v + points_[i - 1].v));
+  }
+}
+
+VelocityProfile VelocityProfile::trapezoid(double direction, double speed, double duration,
+                                           double ramp_fraction, const Vec2& p0) {
+  if (!(duration > 0.0 && std::isfinite(duration)) ||
+      !(ramp_fraction > 0.0 && ramp_fraction <= 0.5) || !std::isfinite(speed) ||
+      !std::isfinite(direction)) {
+    throw ConfigError("trapezoid: needs duration > 0, ramp_fraction in (0, 0.5], finite speed");
+  }
+  const Vec2 v = speed * unit(direction);
+  const double tr = ramp_fraction * duration;
+  return VelocityProfile({{0.0, Vec2::Zero(), 0.0},
+                          {tr, v, 0.0},
+                          {duration - tr, v, 0.0},
+                          {duration, Vec2::Zero(), 0.0}},
+                         p0);
+}
+
+size_t VelocityProfile::segmentAt(double t) const {
+  // Last breakpoint with time <= t, so that at a step the value after it applies.
+  const auto it = std::upper_bound(points_.begin(), points_.end(), t,
+                                   [](double x, const Breakpoint& b) { return x < b.t; });
+  const size_t i = it == points_.begin() ? 0 : static_cast<size_t>(it - points_.begin()) - 1;
+  return std::min(i, points_.size() - 2);
+}
+
+Setpoint VelocityProfile::at(double t) const {
+  if (t >= points_.back().t) return {points_.back().v, points_.back().wp, 0.0};
+  const size_t i = segmentAt(std::max(t, 0.0));
+  const Breakpoint &a = points_[i], &b = points_[i + 1];
+  const double h = b.t - a.t;
+  const double u = h > 0.0 ? std::clamp((t - a.t) / h, 0.0, 1.0) : 1.0;
+  Setpoint s;
+  s.v = a.v + u * (b.v - a.v);
+  s.wp = a.wp + u * (b.wp - a.wp);
+  const double v2 = s.v.squaredNorm();
+  if (h > 0.0 && v2 > 1e-18) s.omega = cross(s.v, (b.v - a.v) / h) / v2;
+  return s;
+}
+
+Setpoint VelocityProfile::next(double t, const Configuration&, const Vec2&) { return at(t); }
+
+Vec2 VelocityProfile::intendedPosition(double t) const {
+  if (t <= 0.0) return positions_.front();
+  if (t >= points_.back().t) return positions_.back();
+  const size_t i = segmentAt(t);
+  const double tau = t - points_[i].t;
+  const Vec2 v_t = at(t).v;
+  return positions_[i] + 0.5 * tau * (points_[i].v + v_t);  // exact for linear v
+}
+
+double VelocityProfile::referenceError(double t, const Vec2& p) const {
+  return (p - intendedPosition(t)).norm();
+}
+
+std::vector<Vec2> VelocityProfile::referencePolyline() const {
+  std::vector<Vec2> pts;
+  const double T = duration();
+  const int n = 400;
+  for (int i = 0; i <= n; ++i) pts.push_back(intendedPosition(T * i / n));
+  return pts;
+}
+
+// ------------------------------------------------------------------------------------------
+void StrategyLimits::validate() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0 && std::isfinite(v))) {
+      throw ConfigError(std::string("strategy: '") + name + "' must be finite and > 0, got " +
+                        std::to_string(v));
+    }
+  };
+  positive(v_max, "v_max");
+  positive(a_max, "a_max");
+  positive(dt, "dt");
+  if (!(radius_margin >= 1.0 && std::isfinite(radius_margin))) {
+    throw ConfigError("strategy: 'radius_margin' must be >= 1 (radii not below d1), got " +
+                      std::to_string(radius_margin));
+  }
+}
+
+// ------------------------------------------------------------------------------------------
+AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
+                                 const StrategyLimits& limits)
+    : d1_(d1), reference_(std::move(reference)), ramp_length_(ramp_length), limits_(limits) {
+  limits_.validate();
+  if (reference_.empty()) throw ConfigError("strategy B: the reference path is empty");
+  if (!(ramp_length >= 0.0 && std::isfinite(ramp_length))) {
+    throw ConfigError("strategy B: 'ramp_length' must be finite and >= 0");
+  }
+  for (const Segment& s : reference_.segments()) {
+    if (ramp_length > s.length) {
+      throw ConfigError("strategy B: 'ramp_length' is longer than a segment of the path");
+    }
+  }
+  checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy B");
+  profile_ = TrapezoidalProfile(reference_.length(), 0.0, limits_.v_max, limits_.a_max);
+}
+
+double AxleIcrStrategy::curvature(double s) const {
+  const auto& segs = reference_.segments();
+  const double half = 0.5 * ramp_length_;
+  for (size_t i = 1; i < segs.size() && half > 0.0; ++i) {
+    const double sj = reference_.segmentStart(i);
+    if (s >= sj - half && s < sj + half) {
+      const double u = (s - (sj - half)) / ramp_length_;
+      return segs[i - 1].curvature + u * (segs[i].curvature - segs[i - 1].curvature);
+    }
+  }
+  return reference_.at(s).curvature;
+}
+
+Setpoint AxleIcrStrategy::next(double t, const Configuration& c, const Vec2&) {
+  Setpoint sp;
+  const double speed = periodSpeed(profile_, t, limits_.dt);
+  if (speed <= 0.0) return sp;
+  const double kappa = curvature(0.5 * (profile_.s(t) + profile_.s(t + limits_.dt)));
+  // Centre of the arc on the axle line: gamma = gamma_goal = pi - asin(d1 kappa) (eq. 22 with
+  // omega = c kappa); |d1 kappa| < 1 by the radius rule checked at construction.
+  const double gamma = kPi - std::asin(d1_ * kappa);
+  sp.v = speed * unit(c.thetaC() + gamma);
+  sp.omega = speed * kappa;
+  return sp;
+}
+
+double AxleIcrStrategy::referenceError(double, const Vec2& p) const {
+  double d;
+  reference_.closest(p, &d);
+  return d;
+}
+
+SourceStats AxleIcrStrategy::stats() const {
+  SourceStats s;
+  s.min_planned_radius = reference_.minRadius();
+  return s;
+}
+
+// ------------------------------------------------------------------------------------------
+TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits,
+                                       double replan_period, double lookahead)
+    : d1_(d1),
+      reference_(std::move(reference)),
+      limits_(limits),
+      replan_period_(replan_period),
+      lookahead_(lookahead) {
+  limits_.validate();
+  if (reference_.empty()) throw ConfigError("strategy A: the reference path is empty");
+  if (!(replan_period > 0.0 && std::isfinite(replan_period))) {
+    throw ConfigError("strategy A: 'replan_period' must be finite and > 0");
+  }
+  if (!(lookahead > 0.0 && std::isfinite(lookahead))) {
+    throw ConfigError("strategy A: 'lookahead' must be finite and > 0");
+  }
+  checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy A reference");
+  stats_.min_planned_radius = std::numeric_limits<double>::infinity();
+}
+
+double TangentArcStrategy::duration() const {
+  return planned_ ? t_plan_ + profile_.duration()
+                  : TrapezoidalProfile(reference_.length(), 0.0, limits_.v_max, limits_.a_max)
+                        .duration();
+}
+
+bool TangentArcStrategy::plan(double t, const Vec2& position, double heading, double speed) {
+  const double min_radius = limits_.radius_margin * d1_;
+  double dist;
+  const double s_c = reference_.closest(position, &dist);
+  const PathPose here = reference_.at(s_c);
+  Path next;
+  if (dist < 1e-9 && std::abs(wrapAngle(heading - here.heading)) < 1e-9) {
+    next = reference_.tail(s_c);  // already on the reference and tangent to it
+  } else {
+    for (int k = 0; k < 6 && next.empty(); ++k) {
+      const double s_t = std::min(s_c + lookahead_ * std::pow(2.0, k), reference_.length());
+      const PathPose target = reference_.at(s_t);
+      const auto arcs = biarc(position, heading, target.position, target.heading);
+      if (arcs) {
+        Path candidate;
+        candidate.appendSegment(arcs->first);
+        candidate.appendSegment(arcs->second);
+        if (candidate.minRadius() >= min_radius) {
+          const Path rest = reference_.tail(s_t);
+          for (const Segment& s : rest.segments()) candidate.appendSegment(s);
+          next = candidate;
+        }
+      }
+      if (s_t >= reference_.length()) break;
+    }
+  }
+  if (next.empty()) {
+    ++stats_.failed_replans;
+    return false;
+  }
+  plan_ = std::move(next);
+  profile_ = TrapezoidalProfile(plan_.length(), speed, limits_.v_max, limits_.a_max);
+  t_plan_ = t;
+  planned_ = true;
+  ++stats_.replans;
+  stats_.min_planned_radius = std::min(stats_.min_planned_radius, plan_.minRadius());
+  return true;
+}
+
+Setpoint TangentArcStrategy::sample(double tau) const {
+  Setpoint sp;
+  const double s0 = profile_.s(tau), s1 = profile_.s(tau + limits_.dt);
+  const double speed = (s1 - s0) / limits_.dt;
+  if (speed <= 0.0) return sp;
+  const PathPose pose = plan_.at(0.5 * (s0 + s1));
+  sp.v = speed * unit(pose.heading);
+  sp.omega = speed * pose.curvature;
+  return sp;
+}
+
+Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& v_last) {
+  if (!planned_) {
+    // Rule 1: the first plan is tangent to the chassis' pure pull direction.
+    if (!plan(t, c.p(), c.thetaC() + kPi, 0.0)) {
+      throw ConfigError(
+          "strategy A: no G1 merge from the start pose into the reference meets the radius rule");
+    }
+    next_replan_ = t + replan_period_;
+  } else if (t >= next_replan_ - kTiny) {
+    next_replan_ = t + replan_period_;
+    const double s_c = reference_.closest(c.p());
+    // Near the end there is nothing left to merge into: finish the current plan.
+    if (reference_.length() - s_c > lookahead_) {
+      const double heading = v_last.norm() > 1e-9 ? std::atan2(v_last.y(), v_last.x())
+                                                  : c.thetaC() + kPi;
+      plan(t, c.p(), heading, last_speed_);  // on failure the current plan is kept (counted)
+    }
+  }
+  const Setpoint sp = sample(t - t_plan_);
+  last_speed_ = sp.v.norm();
+  return sp;
+}
+
+std::vector<Setpoint> TangentArcStrategy::plannedStream() const {
+  std::vector<Setpoint> out;
+  const int n = static_cast<int>(std::ceil(profile_.duration() / limits_.dt));
+  out.reserve(n);
+  for (int i = 0; i < n; ++i) out.push_back(sample(i * limits_.dt));
+  return out;
+}
+
+double TangentArcStrategy::referenceError(double, const Vec2& p) const {
+  double d;
+  reference_.closest(p, &d);
+  return d;
+}
+
+}  // namespace odd

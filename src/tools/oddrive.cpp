@@ -1,0 +1,104 @@
+// oddrive: command-line front end of the core library.
+//   oddrive simulate <scenario.yaml> --out DIR [--model kinematic]
+//   oddrive params <params.yaml>
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
+#include "offset_diff_drive/output.h"
+#include "offset_diff_drive/params.h"
+#include "offset_diff_drive/scenario.h"
+#include "offset_diff_drive/simulation.h"
+#include "offset_diff_drive/stability.h"
+
+namespace {
+
+int simulateCommand(const std::string& file, const std::string& out, const std::string& model,
+                    bool quiet) {
+  odd::Scenario sc = odd::loadScenario(file);
+  if (!model.empty()) sc.model = model;
+  const odd::RobotParams p = odd::loadParams(sc.params_path);
+  const auto t0 = std::chrono::steady_clock::now();
+  const odd::SimulationResult r = odd::simulate(sc, p);
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  odd::writeRun(out, sc, r);
+  if (quiet) return 0;
+  const odd::Summary& m = r.summary;
+  std::printf("%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
+              m.scenario.c_str(), m.model.c_str(), m.params.c_str(), m.steps, m.dt * 1e3,
+              m.duration, wall * 1e3, m.duration / std::max(wall, 1e-9));
+  if (!m.t_first_pull) {
+    std::printf("  never in the pull region\n");
+  } else if (m.t_left_pull) {
+    std::printf("  in pull from t = %.3f s, left it at t = %.3f s\n", *m.t_first_pull,
+                *m.t_left_pull);
+  } else {
+    std::printf("  in pull from t = %.3f s to the end\n", *m.t_first_pull);
+  }
+  std::printf("  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
+              odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
+              odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
+  for (const odd::HitReport& h : m.hits) {
+    std::printf("  hit at %.1f s for %.2f s: heading swung %.1f deg, %.2f deg off %s", h.start,
+                h.duration, odd::rad2deg(h.max_deviation), odd::rad2deg(h.final_deviation),
+                &h == &m.hits.back() ? "at the end" : "at the next hit");
+    if (h.recovery_time) {
+      std::printf(", within 1 deg %.1f s after the hit\n", *h.recovery_time);
+    } else {
+      std::printf(", not within 1 deg before %s\n", &h == &m.hits.back() ? "the end" : "the next hit");
+    }
+  }
+  std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", out.c_str());
+  return 0;
+}
+
+int paramsCommand(const std::string& file) {
+  const odd::RobotParams p = odd::loadParams(file);
+  const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 0, -odd::kPi / 2);
+  std::printf("%s: valid\n", file.c_str());
+  std::printf("  R %.3f m, d1 %.3f m, d2 %.3f m, d3 %.3f m, d4 %.3f m, Rc %.3f m\n", p.R, p.d1,
+              p.d2, p.d3, p.d4, p.Rc);
+  std::printf("  total mass %.2f kg; static tip-over margin (caster trailing) %.3f m\n",
+              p.totalMass(), odd::tipoverMargin(p, c));
+  std::printf("  tightest pull turn radius d1 = %.3f m; wheel limit %.1f rad/s = %.2f m/s\n",
+              p.d1, p.wheel_speed_max, p.wheel_speed_max * p.R);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"oddrive: offset-differential robot scenarios (kinematics, compensation, "
+               "driving strategies)"};
+  app.require_subcommand(1);
+
+  std::string scenario, out, model;
+  bool quiet = false;
+  CLI::App* sim = app.add_subcommand("simulate", "run a scenario and write its CSV and summary");
+  sim->add_option("scenario", scenario, "scenario YAML (config/scenarios/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  sim->add_option("--out,-o", out, "output folder (created)")->required();
+  sim->add_option("--model,-m", model, "model: kinematic (default: the scenario's)")
+      ->check(CLI::IsMember({"kinematic", "inverse", "forward"}));
+  sim->add_flag("--quiet,-q", quiet, "print nothing on success");
+
+  std::string params_file;
+  CLI::App* par = app.add_subcommand("params", "validate a parameter set and print key figures");
+  par->add_option("file", params_file, "parameter YAML (config/params/*.yaml)")->required();
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
+    if (par->parsed()) return paramsCommand(params_file);
+  } catch (const odd::ConfigError& e) {
+    std::fprintf(stderr, "oddrive: configuration error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "oddrive: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
