@@ -1,0 +1,93 @@
+// The oddrive tool as a user runs it: files, exact CSV header, exit codes and messages.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "offset_diff_drive/output.h"
+#include "test_fixtures.h"
+
+namespace odd {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CliRun {
+  int code;
+  std::string output;
+};
+
+CliRun oddrive(const std::string& args) {
+  const std::string log = (fs::temp_directory_path() / "odd_cli.log").string();
+  const int status = std::system((std::string(ODDRIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, ss.str()};
+}
+
+TEST(Cli, SimulateWritesTheDocumentedFiles) {
+  const fs::path out = fs::temp_directory_path() / "odd_cli_run";
+  fs::remove_all(out);
+  const CliRun r = oddrive("simulate " + test::sourcePath("config/scenarios/reversal_compensated.yaml") +
+                        " --out " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("reversal_compensated"), std::string::npos);
+
+  std::ifstream csv(out / "trajectory.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind(
+                "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
+                "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
+                "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin",
+                0),
+            0u)
+      << header;
+  EXPECT_EQ(header, trajectoryCsvHeader());
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) {
+    ++rows;
+    EXPECT_EQ(line.find("nan"), std::string::npos) << line;
+  }
+  EXPECT_EQ(rows, 6601);
+
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  EXPECT_EQ(j["scenario"], "reversal_compensated");
+  EXPECT_TRUE(j["pull_throughout"].get<bool>());
+  EXPECT_TRUE(j["t_left_pull_s"].is_null());
+  EXPECT_TRUE(fs::exists(out / "reference.csv"));
+  fs::remove_all(out);
+}
+
+TEST(Cli, BadInputGivesAClearErrorAndExitCode) {
+  const CliRun missing = oddrive("simulate /nonexistent.yaml --out /tmp/x");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("nonexistent.yaml"), std::string::npos) << missing.output;
+
+  const fs::path bad = fs::temp_directory_path() / "odd_cli_bad.yaml";
+  std::ofstream(bad) << "name: x\nparams: otbot1\ndt: 0.004\ninitial: {theta_c_deg: 0}\n"
+                        "command: {trapezoid: {direction_deg: 0, speed: 1, duration: 2}}\n"
+                        "hitz: []\n";
+  const CliRun r = oddrive("simulate " + bad.string() + " --out /tmp/odd_cli_bad");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown key 'hitz'"), std::string::npos) << r.output;
+  fs::remove(bad);
+
+  const CliRun model = oddrive("simulate " + test::sourcePath("config/scenarios/arcs.yaml") +
+                            " --out /tmp/odd_cli_m --model sideways");
+  EXPECT_NE(model.code, 0);
+}
+
+TEST(Cli, ParamsValidatesAFile) {
+  const CliRun ok = oddrive("params " + test::sourcePath("config/params/moby.yaml"));
+  EXPECT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("d1 0.145 m"), std::string::npos) << ok.output;
+}
+
+}  // namespace
+}  // namespace odd

@@ -1,0 +1,163 @@
+// The built-in scenarios reproduce what the paper reports at the kinematic level, and bad
+// scenario files fail with a message that names the problem.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "offset_diff_drive/scenario.h"
+#include "offset_diff_drive/simulation.h"
+#include "test_fixtures.h"
+
+namespace odd {
+namespace {
+
+SimulationResult run(const std::string& name) {
+  const Scenario sc = loadScenario(test::sourcePath("config/scenarios/" + name + ".yaml"));
+  return simulate(sc, loadParams(sc.params_path));
+}
+
+void expectSane(const SimulationResult& r) {
+  for (const Sample& s : r.samples) {
+    ASSERT_TRUE(s.q.q.allFinite()) << "t = " << s.t;
+    ASSERT_TRUE(s.qd.allFinite()) << "t = " << s.t;
+    ASSERT_TRUE(std::isfinite(s.gamma) && std::isfinite(s.gamma_goal)) << "t = " << s.t;
+  }
+  EXPECT_LT(r.summary.max_constraint_residual, 1e-12);  // [m/s]
+}
+
+TEST(Scenarios, ReversalUncompensatedSwitchesToPush) {
+  const SimulationResult r = run("reversal_uncompensated");
+  expectSane(r);
+  const Summary& m = r.summary;
+  ASSERT_TRUE(m.t_left_pull.has_value());
+  EXPECT_GT(*m.t_left_pull, 0.5);
+  EXPECT_LT(*m.t_left_pull, 6.6);
+  EXPECT_NEAR(wrapAngle(m.theta_c_final), 0.0, deg2rad(1.0));  // pure push along +x
+  EXPECT_NEAR(r.samples.back().t, 6.6, 1e-9);
+  EXPECT_EQ(m.steps, 6600);
+}
+
+TEST(Scenarios, ReversalCompensatedStaysInPull) {
+  const SimulationResult r = run("reversal_compensated");
+  expectSane(r);
+  const Summary& m = r.summary;
+  EXPECT_TRUE(m.pull_throughout);
+  for (const Sample& s : r.samples) {
+    if (s.moving) ASSERT_LT(std::cos(s.gamma), 0.0) << "t = " << s.t;
+  }
+  // Stated bound: |gamma_err| never exceeds the initial 1 deg perturbation.
+  EXPECT_LE(m.max_abs_gamma_err, deg2rad(1.0) + 1e-9);
+  EXPECT_NEAR(m.theta_c_final, kPi, deg2rad(0.01));
+  EXPECT_LT(m.max_path_error, 0.02);  // the correction's offset from the intended path [m]
+}
+
+TEST(Scenarios, ExperimentUncompensatedFlipsAfterTheFirstHit) {
+  const SimulationResult r = run("experiment_uncompensated");
+  expectSane(r);
+  const Summary& m = r.summary;
+  ASSERT_EQ(m.hits.size(), 2u);
+  ASSERT_TRUE(m.t_left_pull.has_value());
+  EXPECT_GE(*m.t_left_pull, 50.0);  // in pull until the first hit
+  EXPECT_LT(*m.t_left_pull, 50.4);
+  EXPECT_GT(m.hits[0].final_deviation, deg2rad(170.0));  // the flip ends near 180 deg
+  EXPECT_NEAR(m.hits[0].final_deviation, kPi, deg2rad(10.0));
+}
+
+TEST(Scenarios, ExperimentCompensatedRecoversItsHeadingAfterEachHit) {
+  const SimulationResult r = run("experiment_compensated");
+  expectSane(r);
+  const Summary& m = r.summary;
+  EXPECT_TRUE(m.pull_throughout);  // from the reverse (t = 40 s) to the end
+  ASSERT_EQ(m.hits.size(), 2u);
+  for (const HitReport& h : m.hits) {
+    EXPECT_GT(h.max_deviation, deg2rad(30.0));  // the hit does swing the chassis
+    EXPECT_LT(h.max_deviation, deg2rad(90.0));
+  }
+  // The heading returns: 1.95 deg off when the second hit comes 11.2 s later (the k = 2
+  // recovery, tan(dev/2) ~ exp(-c t / d1)), back within 1 deg by the end of the run.
+  EXPECT_LT(m.hits[0].final_deviation, deg2rad(2.5));
+  ASSERT_TRUE(m.hits[1].recovery_time.has_value());
+  EXPECT_LT(*m.hits[1].recovery_time, 15.0);
+  EXPECT_LT(m.hits[1].final_deviation, deg2rad(1.0));
+}
+
+TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
+  for (const auto& e : std::filesystem::directory_iterator(test::sourcePath("config/scenarios"))) {
+    const Scenario sc = loadScenario(e.path().string());
+    const SimulationResult r = simulate(sc, loadParams(sc.params_path));
+    SCOPED_TRACE(sc.name);
+    expectSane(r);
+    EXPECT_GT(r.summary.min_tipover_margin, 0.0);
+    EXPECT_EQ(r.summary.min_limit_scale, 1.0);  // no scenario needs the speed limits
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+class BadScenario : public ::testing::Test {
+ protected:
+  // A copy of reversal_compensated.yaml (beside the real params) with `from` replaced by `to`.
+  std::string error(const std::string& from, const std::string& to) {
+    const std::string src = test::sourcePath("config/scenarios/reversal_compensated.yaml");
+    std::ifstream in(src);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    text.replace(at, from.size(), to);
+    path_ = (std::filesystem::temp_directory_path() / "odd_bad_scenario.yaml").string();
+    std::ofstream(path_) << text;
+    try {
+      Scenario sc = loadScenario(path_);
+      sc.params_path = test::sourcePath("config/params/otbot1.yaml");
+      simulate(sc, loadParams(sc.params_path));
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  }
+  void TearDown() override { std::remove(path_.c_str()); }
+  std::string path_;
+};
+
+TEST_F(BadScenario, UnknownKeyIsNamed) {
+  const std::string e = error("dt: 0.001", "dt: 0.001\ndtt: 0.002");
+  EXPECT_NE(e.find("unknown key 'dtt'"), std::string::npos) << e;
+}
+
+TEST_F(BadScenario, MissingFieldIsNamed) {
+  const std::string e = error("dt: 0.001\n", "");
+  EXPECT_NE(e.find("missing required key 'dt'"), std::string::npos) << e;
+}
+
+TEST_F(BadScenario, NanInTheCommandIsRejected) {
+  const std::string e = error("speed: 1.2", "speed: .nan");
+  EXPECT_NE(e.find("'speed'"), std::string::npos) << e;
+  EXPECT_NE(e.find("finite"), std::string::npos) << e;
+}
+
+TEST_F(BadScenario, NanInAProfileBreakpointIsRejected) {
+  const std::string e = error("trapezoid: {direction_deg: 0.0, speed: 1.2, duration: 6.6, ramp_fraction: 0.25}",
+                              "profile:\n    - [0.0, 0.0, 0.0, 0.0]\n    - [1.0, .nan, 0.0, 0.0]");
+  EXPECT_NE(e.find("command.profile[1][1]"), std::string::npos) << e;
+}
+
+TEST_F(BadScenario, UnknownModelAndStrategyAreNamed) {
+  EXPECT_NE(error("model: kinematic", "model: forward").find("model 'forward' is not available"),
+            std::string::npos);
+  EXPECT_NE(error("initial:", "initial:\n  align: sideways\n").find("sideways"), std::string::npos);
+}
+
+TEST_F(BadScenario, BadCompensationIsRejected) {
+  EXPECT_NE(error("gain: 2.0", "gain: -1.0").find("gain"), std::string::npos);
+  EXPECT_NE(error("enabled: true", "enabled: maybe").find("'enabled'"), std::string::npos);
+}
+
+TEST_F(BadScenario, TheFileIsNamed) {
+  const std::string e = error("dt: 0.001", "dt: -0.001");
+  EXPECT_NE(e.find("odd_bad_scenario.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("'scenario.dt' must be > 0"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace odd
