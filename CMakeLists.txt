@@ -55,6 +55,16 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------
+# Benchmarks (make bench), Google Benchmark from Debian.
+find_package(benchmark QUIET)
+if(benchmark_FOUND)
+  add_executable(bench_core tests/benchmarks/bench_core.cpp)
+  target_link_libraries(bench_core ${PROJECT_NAME}_core benchmark::benchmark)
+  target_compile_definitions(bench_core PRIVATE ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  set_target_properties(bench_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+endif()
+
+# ---------------------------------------------------------------------------------------------
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -70,6 +70,7 @@ TEST(Compensation, GainTwoIsTheMirrorOfEq23) {
     ASSERT_EQ(r.status, CompensationStatus::kApplied);
     EXPECT_LT((r.v - mirrorEq23(tc, r.gamma_goal, v)).norm(), 1e-12);
     EXPECT_NEAR(r.v.norm(), v.norm(), 1e-12);  // magnitude kept
+    EXPECT_NEAR(wrapAngle(r.gamma_out - *velocityAngle(tc, r.v)), 0.0, 1e-12);
   }
 }
 

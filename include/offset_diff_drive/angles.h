@@ -28,6 +28,9 @@ inline Vec2 rotate(const Vec2& v, double a) {
   return Vec2(c * v.x() - s * v.y(), s * v.x() + c * v.y());
 }
 
+/// v turned by +90 deg (counter-clockwise).
+inline Vec2 perp(const Vec2& v) { return Vec2(-v.y(), v.x()); }
+
 /// z component of the planar cross product a x b.
 inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
 

@@ -80,6 +80,7 @@ struct Compensated {
   double gamma_in;    ///< gamma of the input [rad] (0 when stopped)
   double gamma_goal;  ///< [rad] (pi when stopped)
   double gamma_err;   ///< wrap(gamma_in - gamma_goal) [rad] (0 when stopped)
+  double gamma_out;   ///< gamma of the corrected velocity v [rad] (0 when stopped)
   CompensationStatus status;
   bool applied() const { return isApplied(status); }
 };

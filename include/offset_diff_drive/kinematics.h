@@ -91,7 +91,7 @@ LimitedTwist limitTwist(const RobotParams& p, double theta_c, const Vector3& twi
 
 /// Advances c over dt [s] with the axis rates held constant, as the PLC does for one command
 /// period. The chassis then moves on a circular arc, integrated exactly; the passive caster
-/// angles (beta, alpha_c) follow their constraint ODE with RK4 on sub-steps of at most 0.01 rad.
+/// angles (beta, alpha_c) follow their constraint ODE with RK4 on sub-steps of at most 0.05 rad.
 Configuration stepAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates,
                        double dt);
 

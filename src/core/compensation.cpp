@@ -76,17 +76,18 @@ Compensated compensate(const CompensationSettings& s, double d1, double theta_c,
   }
   const double c = v_in.norm();
   const std::optional<double> gamma = velocityAngle(theta_c, v_in, std::max(s.min_speed, kMinSpeed));
-  if (!gamma) return {v_in, 0.0, kPi, 0.0, CompensationStatus::kStopped};
+  if (!gamma) return {v_in, 0.0, kPi, 0.0, 0.0, CompensationStatus::kStopped};
 
   const GammaGoal goal = gammaGoal(d1, omega, c);
   const double err = wrapAngle(*gamma - goal.value);
-  Compensated out{v_in, *gamma, goal.value, err, CompensationStatus::kDisabled};
+  Compensated out{v_in, *gamma, goal.value, err, *gamma, CompensationStatus::kDisabled};
   if (!s.enabled) return out;
   if (!s.region.contains(*gamma, c)) {
     out.status = CompensationStatus::kOutsideRegion;
     return out;
   }
   out.v = rotate(v_in, -s.gain * err);  // eq. 25
+  out.gamma_out = wrapAngle(*gamma - s.gain * err);
   out.status = goal.saturated ? CompensationStatus::kTurnTooTight : CompensationStatus::kApplied;
   return out;
 }

@@ -7,6 +7,9 @@
 namespace odd {
 namespace {
 
+// Largest change of beta per RK4 sub-step [rad]; RK4's local error is then below 1e-9 rad.
+constexpr double kCasterSubstep = 0.05;
+
 // Chassis twist (v_W [m/s] along e1, theta_c_dot [rad/s]) as rows over (alpha_L_dot, alpha_R_dot).
 Eigen::Matrix2d chassisFromWheels(const RobotParams& p) {
   Eigen::Matrix2d m;
@@ -31,7 +34,7 @@ Eigen::Matrix2d casterFromChassis(const RobotParams& p, double beta) {
 // Chassis twist (v_W, theta_c_dot) as rows over the world velocity (x_dot, y_dot) of p:
 // v_W = p_dot . e1, theta_c_dot = p_dot . e2 / d1 (no lateral slip of the axle).
 Eigen::Matrix2d chassisFromVelocity(const RobotParams& p, double theta_c) {
-  const Vec2 e1 = chassisAxis(theta_c), e2 = chassisLeft(theta_c);
+  const Vec2 e1 = chassisAxis(theta_c), e2 = perp(e1);
   Eigen::Matrix2d m;
   m.row(0) = e1.transpose();
   m.row(1) = e2.transpose() / p.d1;
@@ -53,7 +56,7 @@ Configuration Configuration::fromPose(double x, double y, double theta_p, double
 
 BodyPoints bodyPoints(const RobotParams& p, const Configuration& c) {
   const double tc = c.thetaC();
-  const Vec2 e1 = chassisAxis(tc), e2 = chassisLeft(tc);
+  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
   BodyPoints b;
   b.p = c.p();
   b.axle = b.p - p.d1 * e1;
@@ -66,7 +69,7 @@ BodyPoints bodyPoints(const RobotParams& p, const Configuration& c) {
 
 Matrix3 jacobian(const RobotParams& p, double theta_c) {
   // p_dot = v_W e1 + d1 theta_c_dot e2, theta_p_dot = theta_c_dot + phi_dot.
-  const Vec2 e1 = chassisAxis(theta_c), e2 = chassisLeft(theta_c);
+  const Vec2 e1 = chassisAxis(theta_c), e2 = perp(e1);
   const Eigen::Matrix2d cw = chassisFromWheels(p);
   Matrix3 j = Matrix3::Zero();
   j.block<2, 2>(0, 0) = e1 * cw.row(0) + p.d1 * e2 * cw.row(1);
@@ -112,8 +115,8 @@ Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c) {
   // against the other. theta_c_dot = theta_p_dot - phi_dot.
   const double tc = c.thetaC(), b = c.beta();
   const double sb = std::sin(b), cb = std::cos(b);
-  const Vec2 e1 = chassisAxis(tc), e2 = chassisLeft(tc);
-  const Vec2 f = casterFork(tc, b), g = casterLateral(tc, b);
+  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
+  const Vec2 g = casterLateral(tc, b), f = -perp(g);
   Matrix58 a = Matrix58::Zero();
   auto setTurn = [&](int row, double k) {  // k theta_c_dot
     a(row, kThetaP) = k;
@@ -184,7 +187,7 @@ Configuration stepAxes(const RobotParams& p, const Configuration& c, const Vecto
 
   // Passive caster: (beta, alpha_c)' = casterFromChassis(beta) (v, w), autonomous in beta.
   const double rate_bound = (std::abs(v) + (p.d1 + p.d4 + p.d3) * std::abs(w)) / p.d3;
-  const int n = std::max(1, static_cast<int>(std::ceil(rate_bound * dt / 0.01)));
+  const int n = std::max(1, static_cast<int>(std::ceil(rate_bound * dt / kCasterSubstep)));
   const double h = dt / n;
   const Eigen::Vector2d twist(v, w);
   auto f = [&](double beta) -> Eigen::Vector2d { return casterFromChassis(p, beta) * twist; };

@@ -1,5 +1,6 @@
 #include "offset_diff_drive/output.h"
 
+#include <charconv>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -70,29 +71,49 @@ std::string summaryJson(const Scenario& sc, const Summary& m) {
   return j.dump(2) + "\n";
 }
 
+// Appends numbers to a line with the shortest text that reads back to the same double.
+class CsvLine {
+ public:
+  template <typename T>
+  CsvLine& operator<<(T v) {
+    if (n_ > 0) buf_[n_++] = ',';
+    // Leave room for one more separator or the newline.
+    const auto r = std::to_chars(buf_ + n_, buf_ + kSize - 2, v);
+    if (r.ec != std::errc()) throw std::runtime_error("CSV line too long");
+    n_ = static_cast<size_t>(r.ptr - buf_);
+    return *this;
+  }
+  void write(FILE* f) {
+    buf_[n_] = '\n';
+    std::fwrite(buf_, 1, n_ + 1, f);
+    n_ = 0;
+  }
+
+ private:
+  static constexpr size_t kSize = 2048;
+  char buf_[kSize];
+  size_t n_ = 0;  // always <= kSize - 2
+};
+
 void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult& r) {
   std::filesystem::create_directories(dir);
   {
     File f = open(dir + "/trajectory.csv");
     std::fprintf(f.get(), "%s\n", trajectoryCsvHeader().c_str());
+    CsvLine line;
     for (const Sample& s : r.samples) {
-      const Vector8& q = s.q.q;
-      const Vector8& d = s.qd;
-      std::fprintf(f.get(), "%.6f", s.t);
-      // Coordinates and rates in the documented order (theta_c derived: theta_p - phi).
-      auto row = [&](const Vector8& v) {
-        std::fprintf(f.get(), ",%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g", v[kX],
-                     v[kY], v[kThetaP], v[kThetaP] - v[kPhi], v[kPhi], v[kAlphaL], v[kAlphaR],
-                     v[kBeta], v[kAlphaC]);
-      };
-      row(q);
-      row(d);
-      std::fprintf(f.get(), ",%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%d,%.10g",
-                   s.cmd.v.x(), s.cmd.v.y(), s.cmd.wp, s.v.x(), s.v.y(), s.wp, s.gamma,
-                   s.gamma_goal, static_cast<int>(s.region), s.tipover_margin);
-      std::fprintf(f.get(), ",%.10g,%d,%d,%.10g,%.10g\n", s.gammaErr(), s.moving ? 1 : 0,
-                   isApplied(s.compensation) ? 1 : 0,
-                   s.limit_scale, s.path_error);
+      line << s.t;
+      // Coordinates, then rates, in the documented order (theta_c derived: theta_p - phi).
+      for (const Vector8* v : {&s.q.q, &s.qd}) {
+        const Vector8& x = *v;
+        line << x[kX] << x[kY] << x[kThetaP] << x[kThetaP] - x[kPhi] << x[kPhi] << x[kAlphaL]
+             << x[kAlphaR] << x[kBeta] << x[kAlphaC];
+      }
+      line << s.cmd.v.x() << s.cmd.v.y() << s.cmd.wp << s.v.x() << s.v.y() << s.wp << s.gamma
+           << s.gamma_goal << static_cast<int>(s.region) << s.tipover_margin;
+      line << s.gammaErr() << (s.moving ? 1 : 0) << (isApplied(s.compensation) ? 1 : 0)
+           << s.limit_scale << s.path_error;
+      line.write(f.get());
     }
     if (std::ferror(f.get())) throw std::runtime_error("error writing " + dir + "/trajectory.csv");
   }

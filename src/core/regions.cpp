@@ -10,7 +10,7 @@ namespace odd {
 
 std::optional<double> velocityAngle(double theta_c, const Vec2& v, double min_speed) {
   if (!(v.norm() >= min_speed)) return std::nullopt;  // also rejects NaN
-  const Vec2 e1 = chassisAxis(theta_c), e2 = chassisLeft(theta_c);
+  const Vec2 e1 = chassisAxis(theta_c), e2 = perp(e1);
   return wrapAngle(std::atan2(v.dot(e2), v.dot(e1)));
 }
 

@@ -53,9 +53,10 @@ SimulationResult simulate(const Scenario& sc, const RobotParams& p) {
       s.limit_scale = lim.scale;
       s.compensation = comp.status;
       s.qd = ratesFromAxes(p, c, lim.axis_rates);
-      if (const std::optional<double> g = velocityAngle(tc, s.v)) {
+      // The speed limits scale uniformly, so v keeps the direction compensation gave it.
+      if (comp.status != CompensationStatus::kStopped && lim.scale > 0.0) {
         s.moving = true;
-        gamma = *g;
+        gamma = comp.gamma_out;
         gamma_goal = comp.gamma_goal;
         s.region = classify(gamma);
       }

@@ -1,0 +1,87 @@
+// Benchmarks of the core's hot paths (make bench). Timing lives here, never in unit tests.
+#include <benchmark/benchmark.h>
+
+#include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/scenario.h"
+#include "offset_diff_drive/simulation.h"
+#include "offset_diff_drive/strategies.h"
+
+namespace {
+
+std::string source(const std::string& rel) { return std::string(ODD_SOURCE_DIR) + "/" + rel; }
+
+const odd::RobotParams& otbot1() {
+  static const odd::RobotParams p = odd::loadParams(source("config/params/otbot1.yaml"));
+  return p;
+}
+
+// One command: compensation (eq. 25) then inverse kinematics with the speed limits.
+void BM_CompensationPlusIk(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  odd::CompensationSettings s;
+  s.enabled = true;
+  double tc = 3.0;
+  for (auto _ : state) {
+    tc += 1e-7;  // defeat caching of the trigonometry
+    const odd::Compensated c = odd::compensate(s, p.d1, tc, odd::Vec2(1.2, 0.01), 0.05);
+    const odd::LimitedTwist l = odd::limitTwist(p, tc, odd::Vector3(c.v.x(), c.v.y(), 0.1));
+    benchmark::DoNotOptimize(l);
+  }
+}
+BENCHMARK(BM_CompensationPlusIk);
+
+void BM_AugmentedInverseJacobian(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  double tc = 0.3;
+  for (auto _ : state) {
+    tc += 1e-7;
+    benchmark::DoNotOptimize(odd::augmentedInverseJacobian(p, tc, 0.7));
+  }
+}
+BENCHMARK(BM_AugmentedInverseJacobian);
+
+// One command period of the kinematic model: exact chassis arc and RK4 caster.
+void BM_KinematicStep(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 3.0, 0.0);
+  const odd::Vector3 u(12.0, 11.0, 0.5);
+  for (auto _ : state) {
+    c = odd::stepAxes(p, c, u, 1e-3);
+    benchmark::DoNotOptimize(c);
+  }
+}
+BENCHMARK(BM_KinematicStep);
+
+// The whole 6.6 s reversal at 1 kHz through the runner, no file output.
+void BM_ReversalScenarioKinematic(benchmark::State& state) {
+  const odd::Scenario sc =
+      odd::loadScenario(source("config/scenarios/reversal_uncompensated.yaml"));
+  const odd::RobotParams& p = otbot1();
+  for (auto _ : state) {
+    const odd::SimulationResult r = odd::simulate(sc, p);
+    benchmark::DoNotOptimize(r.summary);
+  }
+  state.counters["sim_s_per_s"] =
+      benchmark::Counter(6.6, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ReversalScenarioKinematic)->Unit(benchmark::kMillisecond);
+
+// Strategy A on the arcs scenario: plan the G1 chain and time-parameterise it into the 4 ms
+// setpoint stream.
+void BM_PlanArcsStrategyA(benchmark::State& state) {
+  const odd::Scenario sc = odd::loadScenario(source("config/scenarios/arcs_tangent.yaml"));
+  odd::StrategyLimits l = sc.limits;
+  l.dt = sc.dt;
+  for (auto _ : state) {
+    odd::TangentArcStrategy a(otbot1().d1, sc.path, l, sc.replan_period, sc.lookahead);
+    a.plan(0.0, odd::Vec2(0.05, -0.1), 0.1, 0.0);  // a merge from off the path
+    const std::vector<odd::Setpoint> stream = a.plannedStream();
+    benchmark::DoNotOptimize(stream.data());
+  }
+}
+BENCHMARK(BM_PlanArcsStrategyA)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
