@@ -40,9 +40,11 @@ colcon-test: deps
 	@colcon --log-base $(COLCON)/log build --base-paths . --build-base $(COLCON)/build \
 	  --install-base $(COLCON)/install --cmake-args $(CMAKE_ARGS) > $(COLCON)/build.log 2>&1 \
 	  || { tail -n 60 $(COLCON)/build.log; exit 1; }
+	@rm -rf $(COLCON)/build/offset_diff_drive/test_results
 	@colcon --log-base $(COLCON)/log test --base-paths . --build-base $(COLCON)/build \
 	  --install-base $(COLCON)/install --event-handlers console_direct- > $(COLCON)/test.log 2>&1 || true
 	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
+	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log
 
 demo: build
 	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios --out $(DEMO_OUT)

@@ -12,9 +12,11 @@ std::string trajectoryCsvHeader();
 
 /// Writes DIR/trajectory.csv, DIR/summary.json and DIR/reference.csv (creating DIR). Throws
 /// std::runtime_error naming the file when it cannot be written.
-void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult& r);
+void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
+              const SimulationResult& r);
 
-/// The summary as JSON text (keys carry their unit: _s, _m, _deg).
-std::string summaryJson(const Scenario& sc, const Summary& m);
+/// The summary as JSON text (keys carry their unit: _s, _m, _deg), with the robot's geometry
+/// for plots.
+std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary& m);
 
 }  // namespace odd

@@ -31,13 +31,15 @@ std::string trajectoryCsvHeader() {
          "gamma_err,moving,comp_active,limit_scale,path_error";
 }
 
-std::string summaryJson(const Scenario& sc, const Summary& m) {
+std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary& m) {
   nlohmann::json j;
   j["scenario"] = m.scenario;
   j["description"] = sc.description;
   j["paper_reports"] = sc.paper;
   j["model"] = m.model;
   j["params"] = m.params;
+  j["geometry_m"] = {{"R", p.R}, {"d1", p.d1}, {"d2", p.d2},
+                     {"d3", p.d3}, {"d4", p.d4}, {"Rc", p.Rc}};
   j["dt_s"] = m.dt;
   j["steps"] = m.steps;
   j["duration_s"] = m.duration;
@@ -95,7 +97,8 @@ class CsvLine {
   size_t n_ = 0;  // always <= kSize - 2
 };
 
-void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult& r) {
+void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
+              const SimulationResult& r) {
   std::filesystem::create_directories(dir);
   {
     File f = open(dir + "/trajectory.csv");
@@ -124,7 +127,7 @@ void writeRun(const std::string& dir, const Scenario& sc, const SimulationResult
   }
   {
     File f = open(dir + "/summary.json");
-    const std::string text = summaryJson(sc, r.summary);
+    const std::string text = summaryJson(sc, p, r.summary);
     std::fputs(text.c_str(), f.get());
   }
 }

@@ -23,7 +23,7 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   const odd::SimulationResult r = odd::simulate(sc, p);
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  odd::writeRun(out, sc, r);
+  odd::writeRun(out, sc, p, r);
   if (quiet) return 0;
   const odd::Summary& m = r.summary;
   std::printf("%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
