@@ -52,7 +52,9 @@ demo: build
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
 
+# Formats the tree with the committed .clang-format (Debian's clang-format).
 format:
+	@command -v clang-format >/dev/null || { echo "format: apt-get install clang-format"; exit 1; }
 	@clang-format -i $$(git ls-files '*.cpp' '*.h')
 
 clean:

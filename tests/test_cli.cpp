@@ -23,7 +23,8 @@ struct CliRun {
 
 CliRun oddrive(const std::string& args) {
   const std::string log = (fs::temp_directory_path() / "odd_cli.log").string();
-  const int status = std::system((std::string(ODDRIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+  const int status =
+      std::system((std::string(ODDRIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
   std::ifstream in(log);
   std::stringstream ss;
   ss << in.rdbuf();
@@ -33,19 +34,19 @@ CliRun oddrive(const std::string& args) {
 TEST(Cli, SimulateWritesTheDocumentedFiles) {
   const fs::path out = fs::temp_directory_path() / "odd_cli_run";
   fs::remove_all(out);
-  const CliRun r = oddrive("simulate " + test::sourcePath("config/scenarios/reversal_compensated.yaml") +
-                        " --out " + out.string());
+  const CliRun r =
+      oddrive("simulate " + test::sourcePath("config/scenarios/reversal_compensated.yaml") +
+              " --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("reversal_compensated"), std::string::npos);
 
   std::ifstream csv(out / "trajectory.csv");
   std::string header;
   std::getline(csv, header);
-  EXPECT_EQ(header.rfind(
-                "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
-                "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
-                "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin",
-                0),
+  EXPECT_EQ(header.rfind("t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
+                         "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
+                         "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin",
+                         0),
             0u)
       << header;
   EXPECT_EQ(header, trajectoryCsvHeader());
@@ -79,7 +80,7 @@ TEST(Cli, BadInputGivesAClearErrorAndExitCode) {
   fs::remove(bad);
 
   const CliRun model = oddrive("simulate " + test::sourcePath("config/scenarios/arcs.yaml") +
-                            " --out /tmp/odd_cli_m --model sideways");
+                               " --out /tmp/odd_cli_m --model sideways");
   EXPECT_NE(model.code, 0);
 }
 

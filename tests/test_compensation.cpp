@@ -32,8 +32,8 @@ TEST(GammaGoal, ChassisTurnsWithThePath) {
   for (double omega : {-2.0, -0.4, 0.3, 1.5}) {
     const double c = 1.2;
     const GammaGoal g = gammaGoal(kD1, omega, c);
-    EXPECT_LT(std::cos(g.value), 0.0);                               // in pull
-    EXPECT_NEAR(chassisTurnRate(kD1, c, g.value), omega, 1e-12);     // theta_c_dot = omega
+    EXPECT_LT(std::cos(g.value), 0.0);                            // in pull
+    EXPECT_NEAR(chassisTurnRate(kD1, c, g.value), omega, 1e-12);  // theta_c_dot = omega
   }
 }
 
@@ -141,10 +141,10 @@ TEST(CompensationRegion, DependsOnSpeedAndMayReachIntoPush) {
 
 TEST(CompensationRegion, RejectsBadBands) {
   EXPECT_THROW(CompensationRegion(std::vector<CompensationBand>{}), ConfigError);
-  EXPECT_THROW(CompensationRegion({{1.0, 0.5, -1, 1}}), ConfigError);          // speed order
-  EXPECT_THROW(CompensationRegion({{0.0, 1.0, 1.0, -1.0}}), ConfigError);      // offset order
-  EXPECT_THROW(CompensationRegion({{0.0, 1.0, -4.0, 1.0}}), ConfigError);      // beyond -pi
-  EXPECT_THROW(CompensationRegion({{std::nan(""), 1.0, -1, 1}}), ConfigError); // NaN
+  EXPECT_THROW(CompensationRegion({{1.0, 0.5, -1, 1}}), ConfigError);           // speed order
+  EXPECT_THROW(CompensationRegion({{0.0, 1.0, 1.0, -1.0}}), ConfigError);       // offset order
+  EXPECT_THROW(CompensationRegion({{0.0, 1.0, -4.0, 1.0}}), ConfigError);       // beyond -pi
+  EXPECT_THROW(CompensationRegion({{std::nan(""), 1.0, -1, 1}}), ConfigError);  // NaN
 }
 
 // Closed loop on the kinematic model: k = 0 diverges, k = 1 holds the error, k = 2 removes it.

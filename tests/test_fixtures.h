@@ -11,27 +11,37 @@
 
 namespace odd::test {
 
-constexpr double kRounding = 1e-12;        // [-] relative, rounding-level agreement
-constexpr double kFdRelTolerance = 1e-7;   // [-] finite differences vs analytic
-constexpr double kAngleTolerance = 1e-9;   // [rad]
+constexpr double kRounding = 1e-12;          // [-] relative, rounding-level agreement
+constexpr double kFdRelTolerance = 1e-7;     // [-] finite differences vs analytic
+constexpr double kAngleTolerance = 1e-9;     // [rad]
 constexpr double kPositionTolerance = 1e-9;  // [m]
 
-inline std::string sourcePath(const std::string& rel) { return std::string(ODD_SOURCE_DIR) + "/" + rel; }
+inline std::string sourcePath(const std::string& rel) {
+  return std::string(ODD_SOURCE_DIR) + "/" + rel;
+}
 
-inline RobotParams otbot1() { return loadParams(sourcePath("config/params/otbot1.yaml")); }
-inline RobotParams moby() { return loadParams(sourcePath("config/params/moby.yaml")); }
+inline RobotParams otbot1() {
+  return loadParams(sourcePath("config/params/otbot1.yaml"));
+}
+inline RobotParams moby() {
+  return loadParams(sourcePath("config/params/moby.yaml"));
+}
 
 /// Random configurations with angles over full turns, fixed seed for reproducibility.
 class RandomStates {
  public:
   explicit RandomStates(unsigned seed = 42) : gen_(seed) {}
-  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(gen_); }
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(gen_);
+  }
   Configuration configuration() {
     Configuration c;
     for (int i = 0; i < 8; ++i) c.q[i] = uniform(-4.0, 4.0);
     return c;
   }
-  Vector3 vector3(double scale) { return Vector3(uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale)); }
+  Vector3 vector3(double scale) {
+    return Vector3(uniform(-scale, scale), uniform(-scale, scale), uniform(-scale, scale));
+  }
 
  private:
   std::mt19937 gen_;

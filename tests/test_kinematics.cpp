@@ -102,7 +102,7 @@ TEST(Kinematics, MatchesThePapersPrintedJacobians) {
         -R / d2, R / d2, 1;
     Matrix3 j12;
     j12 << (2 * d1 * c + d2 * s) / (2 * R * d1), (2 * d1 * s - d2 * c) / (2 * R * d1), 0,  //
-        (2 * d1 * c - d2 * s) / (2 * R * d1), (2 * d1 * s + d2 * c) / (2 * R * d1), 0,      //
+        (2 * d1 * c - d2 * s) / (2 * R * d1), (2 * d1 * s + d2 * c) / (2 * R * d1), 0,     //
         s / d1, -c / d1, 1;
     EXPECT_TRUE(jacobian(p, tc).isApprox(j9, 1e-14));
     EXPECT_TRUE(inverseJacobian(p, tc).isApprox(j12, 1e-14));
@@ -214,8 +214,8 @@ TEST(Kinematics, SpeedLimitScalesUniformlyAndKeepsDirection) {
   EXPECT_LT(lim.scale, 1.0);
   EXPECT_GT(lim.scale, 0.0);
   EXPECT_TRUE(lim.twist.isApprox(lim.scale * fast, 1e-15));
-  EXPECT_NEAR(std::max(std::abs(lim.axis_rates[0]), std::abs(lim.axis_rates[1])),
-              p.wheel_speed_max, 1e-9);
+  EXPECT_NEAR(std::max(std::abs(lim.axis_rates[0]), std::abs(lim.axis_rates[1])), p.wheel_speed_max,
+              1e-9);
   EXPECT_LE(std::abs(lim.axis_rates[2]), p.platform_speed_max + 1e-12);
 
   const Vector3 slow(0.2, 0.1, 0.3);

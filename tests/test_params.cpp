@@ -101,7 +101,8 @@ TEST(Params, MissingFileAndBadSyntaxAreReported) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.yaml"), std::string::npos);
   }
-  const std::string path = (std::filesystem::temp_directory_path() / "odd_bad_syntax.yaml").string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "odd_bad_syntax.yaml").string();
   std::ofstream(path) << "R: [0.1\n";
   EXPECT_THROW(loadParams(path), ConfigError);
   std::remove(path.c_str());

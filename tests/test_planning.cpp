@@ -73,7 +73,8 @@ TEST(Biarc, JoinsAnyTwoPosesG1) {
   test::RandomStates rnd(17);
   int built = 0;
   for (int i = 0; i < 500; ++i) {
-    const Vec2 p0(rnd.uniform(-5, 5), rnd.uniform(-5, 5)), p1(rnd.uniform(-5, 5), rnd.uniform(-5, 5));
+    const Vec2 p0(rnd.uniform(-5, 5), rnd.uniform(-5, 5)),
+        p1(rnd.uniform(-5, 5), rnd.uniform(-5, 5));
     const double h0 = rnd.uniform(-kPi, kPi), h1 = rnd.uniform(-kPi, kPi);
     const auto b = biarc(p0, h0, p1, h1);
     if (!b) continue;
@@ -213,8 +214,8 @@ TEST(AxleIcr, KeepsGammaAtGoalAndErrorGrowsForTighterTurns) {
   EXPECT_TRUE(wide.pull_throughout);
   EXPECT_LT(wide.max_abs_gamma_err, 1e-9);  // gamma = gamma_goal with no compensation
   EXPECT_EQ(wide.compensated_steps, 0);
-  EXPECT_LT(wide.max_path_error, 1.0);      // stated bound for Fig. 10 [m]
-  const Summary tight = runArcs("arcs.yaml", 0.4);  // radii 2 m and 3.2 m
+  EXPECT_LT(wide.max_path_error, 1.0);                // stated bound for Fig. 10 [m]
+  const Summary tight = runArcs("arcs.yaml", 0.4);    // radii 2 m and 3.2 m
   const Summary tighter = runArcs("arcs.yaml", 0.2);  // radii 1 m and 1.6 m
   EXPECT_GT(tight.max_path_error, wide.max_path_error);
   EXPECT_GT(tighter.max_path_error, tight.max_path_error);
@@ -226,8 +227,8 @@ TEST(TangentArcs, ReplanningMergesBackIntoThePath) {
   EXPECT_GT(a.source.replans, 10);
   EXPECT_EQ(a.source.failed_replans, 0);
   EXPECT_GE(a.source.min_planned_radius, 1.5 * 0.25);
-  EXPECT_LT(a.max_path_error, 0.05);    // [m]
-  EXPECT_LT(a.final_path_error, 0.005); // [m]
+  EXPECT_LT(a.max_path_error, 0.05);     // [m]
+  EXPECT_LT(a.final_path_error, 0.005);  // [m]
   // Strategy A with replanning is far more accurate than strategy B on the same path.
   EXPECT_LT(a.max_path_error, 0.2 * runArcs("arcs.yaml", 1.0).max_path_error);
 }

@@ -24,7 +24,9 @@ Configuration drive(const RobotParams& p, Configuration c, const Vec2& v, int st
 }
 
 // gamma of a world-fixed velocity along +x for a chassis at theta_c.
-double gammaOf(double theta_c) { return *velocityAngle(theta_c, Vec2(1, 0)); }
+double gammaOf(double theta_c) {
+  return *velocityAngle(theta_c, Vec2(1, 0));
+}
 
 TEST(Regions, ClassifiesWithTolerance) {
   EXPECT_EQ(classify(0.0), Region::kPush);

@@ -137,8 +137,9 @@ TEST_F(BadScenario, NanInTheCommandIsRejected) {
 }
 
 TEST_F(BadScenario, NanInAProfileBreakpointIsRejected) {
-  const std::string e = error("trapezoid: {direction_deg: 0.0, speed: 1.2, duration: 6.6, ramp_fraction: 0.25}",
-                              "profile:\n    - [0.0, 0.0, 0.0, 0.0]\n    - [1.0, .nan, 0.0, 0.0]");
+  const std::string e =
+      error("trapezoid: {direction_deg: 0.0, speed: 1.2, duration: 6.6, ramp_fraction: 0.25}",
+            "profile:\n    - [0.0, 0.0, 0.0, 0.0]\n    - [1.0, .nan, 0.0, 0.0]");
   EXPECT_NE(e.find("command.profile[1][1]"), std::string::npos) << e;
 }
 

@@ -34,7 +34,8 @@ TEST(Stability, PayloadOffsetTurnsWithThePlatformAndCanTip) {
   EXPECT_LT(tipoverMargin(p, facing_x), 0.0);  // beyond the left edge: it would tip
   // Turning the platform by -90 deg swings the payload forward, along the chassis axis.
   const Configuration facing_down = Configuration::fromPose(0, 0, -kPi / 2, 0.0, -kPi / 2);
-  EXPECT_NEAR(centreOfMass(p, facing_down).y(), centreOfMass(p, facing_x).y() - 0.5 * 200.0 / p.totalMass(), 1e-12);
+  EXPECT_NEAR(centreOfMass(p, facing_down).y(),
+              centreOfMass(p, facing_x).y() - 0.5 * 200.0 / p.totalMass(), 1e-12);
   EXPECT_GT(tipoverMargin(p, facing_down), tipoverMargin(p, facing_x));
   // A payload on the axis does not care about theta_p.
   p.payload_y = 0.0;

@@ -16,11 +16,17 @@ inline double wrapAngle(double a) {
   return a <= -kPi ? a + 2.0 * kPi : a;
 }
 
-inline double deg2rad(double d) { return d * kPi / 180.0; }
-inline double rad2deg(double r) { return r * 180.0 / kPi; }
+inline double deg2rad(double d) {
+  return d * kPi / 180.0;
+}
+inline double rad2deg(double r) {
+  return r * 180.0 / kPi;
+}
 
 /// Unit vector at angle a [rad] from +x.
-inline Vec2 unit(double a) { return Vec2(std::cos(a), std::sin(a)); }
+inline Vec2 unit(double a) {
+  return Vec2(std::cos(a), std::sin(a));
+}
 
 /// v rotated counter-clockwise by a [rad] (eq. 18).
 inline Vec2 rotate(const Vec2& v, double a) {
@@ -29,10 +35,14 @@ inline Vec2 rotate(const Vec2& v, double a) {
 }
 
 /// v turned by +90 deg (counter-clockwise).
-inline Vec2 perp(const Vec2& v) { return Vec2(-v.y(), v.x()); }
+inline Vec2 perp(const Vec2& v) {
+  return Vec2(-v.y(), v.x());
+}
 
 /// z component of the planar cross product a x b.
-inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline double cross(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 /// sin(u)/u, accurate near 0.
 inline double sinc(double u) {

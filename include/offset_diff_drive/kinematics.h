@@ -34,20 +34,28 @@ struct Configuration {
 
 /// Positions of the robot's characteristic points in the world frame [m].
 struct BodyPoints {
-  Vec2 p;        ///< platform axis
-  Vec2 axle;     ///< wheel-axle midpoint W
-  Vec2 wheel_l;  ///< left wheel centre (its ground contact on flat ground)
-  Vec2 wheel_r;  ///< right wheel centre
+  Vec2 p;               ///< platform axis
+  Vec2 axle;            ///< wheel-axle midpoint W
+  Vec2 wheel_l;         ///< left wheel centre (its ground contact on flat ground)
+  Vec2 wheel_r;         ///< right wheel centre
   Vec2 caster_joint;    ///< fork joint C
   Vec2 caster_contact;  ///< caster contact K
 };
 
 /// Chassis axis e1 (from W towards p) and its left normal e2.
-inline Vec2 chassisAxis(double theta_c) { return unit(theta_c); }
-inline Vec2 chassisLeft(double theta_c) { return unit(theta_c + kPi / 2.0); }
+inline Vec2 chassisAxis(double theta_c) {
+  return unit(theta_c);
+}
+inline Vec2 chassisLeft(double theta_c) {
+  return unit(theta_c + kPi / 2.0);
+}
 /// Caster fork direction f (from C towards K) and the caster's lateral direction g.
-inline Vec2 casterFork(double theta_c, double beta) { return unit(theta_c + beta - kPi / 2.0); }
-inline Vec2 casterLateral(double theta_c, double beta) { return unit(theta_c + beta); }
+inline Vec2 casterFork(double theta_c, double beta) {
+  return unit(theta_c + beta - kPi / 2.0);
+}
+inline Vec2 casterLateral(double theta_c, double beta) {
+  return unit(theta_c + beta);
+}
 
 BodyPoints bodyPoints(const RobotParams& p, const Configuration& c);
 

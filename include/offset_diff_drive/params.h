@@ -45,11 +45,11 @@ struct RobotParams {
   double payload_y = 0;     ///< [m]
 
   // Limits (optional keys; defaults are conservative for otbot1-sized robots).
-  double wheel_speed_max = 30.0;     ///< [rad/s] each drive wheel
-  double platform_speed_max = 6.0;   ///< [rad/s] platform joint phi
-  double wheel_torque_max = 40.0;    ///< [N m] each drive wheel motor
-  double platform_torque_max = 20.0; ///< [N m] platform motor
-  double mu = 0.8;                   ///< [-] tyre-ground friction coefficient
+  double wheel_speed_max = 30.0;      ///< [rad/s] each drive wheel
+  double platform_speed_max = 6.0;    ///< [rad/s] platform joint phi
+  double wheel_torque_max = 40.0;     ///< [N m] each drive wheel motor
+  double platform_torque_max = 20.0;  ///< [N m] platform motor
+  double mu = 0.8;                    ///< [-] tyre-ground friction coefficient
 
   /// Total mass including payload [kg].
   double totalMass() const;

@@ -22,20 +22,20 @@ class SimulationError : public std::runtime_error {
 
 /// One row of the trajectory: the state at t and the rates held over [t, t + dt).
 struct Sample {
-  double t = 0;                 ///< [s]
-  Configuration q;              ///< state at t
-  Vector8 qd = Vector8::Zero(); ///< rates of q over the period
-  Setpoint cmd;                 ///< command before compensation (hits included) [m/s], [rad/s]
-  Vec2 v = Vec2::Zero();        ///< velocity of p after compensation and limits [m/s]
-  double wp = 0;                ///< platform rate after limits [rad/s]
-  double gamma = kPi;           ///< of v [rad]; held from the last motion while stopped
-  double gamma_goal = kPi;      ///< [rad]; held while stopped
+  double t = 0;                      ///< [s]
+  Configuration q;                   ///< state at t
+  Vector8 qd = Vector8::Zero();      ///< rates of q over the period
+  Setpoint cmd;                      ///< command before compensation (hits included) [m/s], [rad/s]
+  Vec2 v = Vec2::Zero();             ///< velocity of p after compensation and limits [m/s]
+  double wp = 0;                     ///< platform rate after limits [rad/s]
+  double gamma = kPi;                ///< of v [rad]; held from the last motion while stopped
+  double gamma_goal = kPi;           ///< [rad]; held while stopped
   Region region = Region::kNeutral;  ///< of v; kNeutral (0) also while stopped
-  bool moving = false;          ///< |v| above the minimum speed
+  bool moving = false;               ///< |v| above the minimum speed
   CompensationStatus compensation = CompensationStatus::kStopped;
-  double limit_scale = 1;       ///< speed-limit scaling applied (1: none)
-  double tipover_margin = 0;    ///< [m]
-  double path_error = 0;        ///< [m] distance from the intended trajectory / path
+  double limit_scale = 1;     ///< speed-limit scaling applied (1: none)
+  double tipover_margin = 0;  ///< [m]
+  double path_error = 0;      ///< [m] distance from the intended trajectory / path
 
   double gammaErr() const { return wrapAngle(gamma - gamma_goal); }
 };
@@ -56,20 +56,20 @@ struct HitReport {
 
 struct Summary {
   std::string scenario, model, params;
-  double dt = 0;       ///< [s]
+  double dt = 0;  ///< [s]
   int steps = 0;
-  double duration = 0; ///< simulated time [s]
-  std::optional<double> t_left_pull;  ///< first time a pull motion left the pull region [s]
-  std::optional<double> t_first_pull; ///< first time in the pull region [s]
-  bool pull_throughout = false;       ///< every moving sample after t_first_pull in pull
-  double max_abs_gamma_err = 0;       ///< over samples in the pull region [rad]
-  double theta_c_initial = 0, theta_c_final = 0;  ///< [rad], unwrapped
+  double duration = 0;                 ///< simulated time [s]
+  std::optional<double> t_left_pull;   ///< first time a pull motion left the pull region [s]
+  std::optional<double> t_first_pull;  ///< first time in the pull region [s]
+  bool pull_throughout = false;        ///< every moving sample after t_first_pull in pull
+  double max_abs_gamma_err = 0;        ///< over samples in the pull region [rad]
+  double theta_c_initial = 0, theta_c_final = 0;    ///< [rad], unwrapped
   double max_path_error = 0, final_path_error = 0;  ///< [m]
-  double min_tipover_margin = 0;      ///< [m]
-  int compensated_steps = 0;          ///< periods in which eq. 25 was applied
-  int turn_too_tight_steps = 0;       ///< periods with a saturated gamma_goal
-  double min_limit_scale = 1;         ///< smallest speed-limit scaling [-]
-  double max_constraint_residual = 0; ///< max |A q_dot| over the run [m/s]
+  double min_tipover_margin = 0;                    ///< [m]
+  int compensated_steps = 0;                        ///< periods in which eq. 25 was applied
+  int turn_too_tight_steps = 0;                     ///< periods with a saturated gamma_goal
+  double min_limit_scale = 1;                       ///< smallest speed-limit scaling [-]
+  double max_constraint_residual = 0;               ///< max |A q_dot| over the run [m/s]
   std::vector<HitReport> hits;
   SourceStats source;
 };

@@ -14,8 +14,8 @@ class TrapezoidalProfile {
   TrapezoidalProfile(double length, double v0, double v_max, double a_max);
 
   double duration() const { return t1_ + t2_ + t3_; }  ///< [s]
-  double length() const { return length_; }           ///< [m]
-  double peakSpeed() const { return v_peak_; }          ///< [m/s]
+  double length() const { return length_; }            ///< [m]
+  double peakSpeed() const { return v_peak_; }         ///< [m/s]
   bool withinLimits() const { return within_limits_; }
 
   double s(double t) const;  ///< arc length at time t [m], clamped to [0, length]

@@ -20,8 +20,8 @@ struct Setpoint {
 
 /// Statistics a source reports at the end of a run.
 struct SourceStats {
-  int replans = 0;          ///< merges planned (strategy A)
-  int failed_replans = 0;   ///< replans for which no merge met the radius rule (plan kept)
+  int replans = 0;                ///< merges planned (strategy A)
+  int failed_replans = 0;         ///< replans for which no merge met the radius rule (plan kept)
   double min_planned_radius = 0;  ///< [m] smallest arc radius commanded (+inf for lines)
 };
 
@@ -65,7 +65,7 @@ class VelocityProfile : public CommandSource {
   double referenceError(double t, const Vec2& p) const override;
   std::vector<Vec2> referencePolyline() const override;
 
-  Setpoint at(double t) const;            ///< the setpoint at time t
+  Setpoint at(double t) const;  ///< the setpoint at time t
   const std::vector<Breakpoint>& breakpoints() const { return points_; }
   Vec2 intendedPosition(double t) const;  ///< exact integral of the velocity from p0 [m]
 
@@ -77,11 +77,11 @@ class VelocityProfile : public CommandSource {
 
 /// Limits and timing shared by both strategies.
 struct StrategyLimits {
-  double v_max = 1.0;         ///< [m/s]
-  double a_max = 0.5;         ///< [m/s^2]
-  double dt = 0.004;          ///< command period [s]
-  double radius_margin = 1.5; ///< arcs must have radius >= radius_margin * d1 (rule 2)
-  void validate() const;      ///< ConfigError on non-finite or non-positive values, margin < 1
+  double v_max = 1.0;          ///< [m/s]
+  double a_max = 0.5;          ///< [m/s^2]
+  double dt = 0.004;           ///< command period [s]
+  double radius_margin = 1.5;  ///< arcs must have radius >= radius_margin * d1 (rule 2)
+  void validate() const;       ///< ConfigError on non-finite or non-positive values, margin < 1
 };
 
 /// Strategy B (Figs. 10, 11): every command is an arc whose centre lies on the wheel-axle line
@@ -121,8 +121,8 @@ class AxleIcrStrategy : public CommandSource {
 /// trapezoidal profile under v_max and a_max, starting from the speed being commanded.
 class TangentArcStrategy : public CommandSource {
  public:
-  TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits,
-                     double replan_period, double lookahead);
+  TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits, double replan_period,
+                     double lookahead);
 
   double duration() const override;
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
@@ -146,7 +146,7 @@ class TangentArcStrategy : public CommandSource {
   double replan_period_, lookahead_;
   Path plan_;
   TrapezoidalProfile profile_;
-  double t_plan_ = 0.0;      // start time of the current plan [s]
+  double t_plan_ = 0.0;       // start time of the current plan [s]
   double next_replan_ = 0.0;  // [s]
   double last_speed_ = 0.0;
   bool planned_ = false;

@@ -60,11 +60,16 @@ void CompensationSettings::validate() const {
 
 const char* toString(CompensationStatus s) {
   switch (s) {
-    case CompensationStatus::kApplied: return "applied";
-    case CompensationStatus::kTurnTooTight: return "turn_too_tight";
-    case CompensationStatus::kDisabled: return "disabled";
-    case CompensationStatus::kStopped: return "stopped";
-    case CompensationStatus::kOutsideRegion: return "outside_region";
+    case CompensationStatus::kApplied:
+      return "applied";
+    case CompensationStatus::kTurnTooTight:
+      return "turn_too_tight";
+    case CompensationStatus::kDisabled:
+      return "disabled";
+    case CompensationStatus::kStopped:
+      return "stopped";
+    case CompensationStatus::kOutsideRegion:
+      return "outside_region";
   }
   return "unknown";
 }
@@ -75,7 +80,8 @@ Compensated compensate(const CompensationSettings& s, double d1, double theta_c,
     throw std::invalid_argument("compensate: non-finite input");
   }
   const double c = v_in.norm();
-  const std::optional<double> gamma = velocityAngle(theta_c, v_in, std::max(s.min_speed, kMinSpeed));
+  const std::optional<double> gamma =
+      velocityAngle(theta_c, v_in, std::max(s.min_speed, kMinSpeed));
   if (!gamma) return {v_in, 0.0, kPi, 0.0, 0.0, CompensationStatus::kStopped};
 
   const GammaGoal goal = gammaGoal(d1, omega, c);

@@ -38,7 +38,7 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
   j["paper_reports"] = sc.paper;
   j["model"] = m.model;
   j["params"] = m.params;
-  j["geometry_m"] = {{"R", p.R}, {"d1", p.d1}, {"d2", p.d2},
+  j["geometry_m"] = {{"R", p.R},   {"d1", p.d1}, {"d2", p.d2},
                      {"d3", p.d3}, {"d4", p.d4}, {"Rc", p.Rc}};
   j["dt_s"] = m.dt;
   j["steps"] = m.steps;
@@ -67,9 +67,9 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
   }
   j["replans"] = m.source.replans;
   j["failed_replans"] = m.source.failed_replans;
-  j["min_planned_radius_m"] =
-      std::isfinite(m.source.min_planned_radius) ? nlohmann::json(m.source.min_planned_radius)
-                                                 : nlohmann::json(nullptr);
+  j["min_planned_radius_m"] = std::isfinite(m.source.min_planned_radius)
+                                  ? nlohmann::json(m.source.min_planned_radius)
+                                  : nlohmann::json(nullptr);
   return j.dump(2) + "\n";
 }
 

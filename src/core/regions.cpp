@@ -22,9 +22,13 @@ Region classify(double gamma, double tol) {
   return Region::kNeutral;
 }
 
-double chassisTurnRate(double d1, double c, double gamma) { return c * std::sin(gamma) / d1; }
+double chassisTurnRate(double d1, double c, double gamma) {
+  return c * std::sin(gamma) / d1;
+}
 
-double gammaRate(double d1, double c, double gamma) { return -chassisTurnRate(d1, c, gamma); }
+double gammaRate(double d1, double c, double gamma) {
+  return -chassisTurnRate(d1, c, gamma);
+}
 
 double turnRadius(double d1, double gamma) {
   const double s = std::sin(gamma);

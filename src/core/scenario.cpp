@@ -56,7 +56,8 @@ Path loadPath(const YAML::Node& n) {
       const YAML::Node a = s["arc"];
       rejectUnknownKeys(a, {"radius", "angle_deg"}, where + ".arc");
       const double r = positive(a, "radius", where + ".arc");
-      const double ang = deg2rad(finiteDouble(require(a, "angle_deg", where + ".arc"), "angle_deg"));
+      const double ang =
+          deg2rad(finiteDouble(require(a, "angle_deg", where + ".arc"), "angle_deg"));
       if (ang == 0.0) throw ConfigError("'" + where + ".arc.angle_deg' must not be 0");
       path.append((ang > 0 ? 1.0 : -1.0) / r, r * std::abs(ang));  // CCW for positive angles
     } else {
@@ -67,8 +68,9 @@ Path loadPath(const YAML::Node& n) {
 }
 
 void loadCommand(const YAML::Node& n, Scenario& sc) {
-  rejectUnknownKeys(n, {"trapezoid", "profile", "path", "strategy", "v_max", "a_max",
-                        "radius_margin", "ramp_length", "replan_period", "lookahead"},
+  rejectUnknownKeys(n,
+                    {"trapezoid", "profile", "path", "strategy", "v_max", "a_max", "radius_margin",
+                     "ramp_length", "replan_period", "lookahead"},
                     "command");
   const int kinds = (n["trapezoid"] ? 1 : 0) + (n["profile"] ? 1 : 0) + (n["path"] ? 1 : 0);
   if (kinds != 1) throw ConfigError("'command' needs exactly one of trapezoid, profile, path");
@@ -76,25 +78,26 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
     const YAML::Node t = n["trapezoid"];
     rejectUnknownKeys(t, {"direction_deg", "speed", "duration", "ramp_fraction"},
                       "command.trapezoid");
-    sc.profile = VelocityProfile::trapezoid(
-                     deg2rad(finiteDouble(require(t, "direction_deg", "command.trapezoid"),
-                                          "direction_deg")),
-                     positive(t, "speed", "command.trapezoid"),
-                     positive(t, "duration", "command.trapezoid"),
-                     optional(t, "ramp_fraction", 0.25), Vec2::Zero())
-                     .breakpoints();
+    sc.profile =
+        VelocityProfile::trapezoid(
+            deg2rad(
+                finiteDouble(require(t, "direction_deg", "command.trapezoid"), "direction_deg")),
+            positive(t, "speed", "command.trapezoid"), positive(t, "duration", "command.trapezoid"),
+            optional(t, "ramp_fraction", 0.25), Vec2::Zero())
+            .breakpoints();
   } else if (n["profile"]) {
     const YAML::Node rows = n["profile"];
-    if (!rows.IsSequence()) throw ConfigError("'command.profile' must be a list of [t, vx, vy, wp]");
+    if (!rows.IsSequence())
+      throw ConfigError("'command.profile' must be a list of [t, vx, vy, wp]");
     for (size_t i = 0; i < rows.size(); ++i) {
       const std::string where = "command.profile[" + std::to_string(i) + "]";
       if (!rows[i].IsSequence() || rows[i].size() != 4) {
         throw ConfigError("'" + where + "' must be [t, vx, vy, wp] in s, m/s, m/s, rad/s");
       }
-      sc.profile.push_back({finiteDouble(rows[i][0], where + "[0]"),
-                            Vec2(finiteDouble(rows[i][1], where + "[1]"),
-                                 finiteDouble(rows[i][2], where + "[2]")),
-                            finiteDouble(rows[i][3], where + "[3]")});
+      sc.profile.push_back(
+          {finiteDouble(rows[i][0], where + "[0]"),
+           Vec2(finiteDouble(rows[i][1], where + "[1]"), finiteDouble(rows[i][2], where + "[2]")),
+           finiteDouble(rows[i][3], where + "[3]")});
     }
     VelocityProfile check(sc.profile, Vec2::Zero());  // validates the breakpoints
   } else {
@@ -135,7 +138,8 @@ CompensationSettings loadCompensation(const YAML::Node& n) {
     std::vector<CompensationBand> bands;
     for (size_t i = 0; i < r.size(); ++i) {
       const std::string where = "compensation.region[" + std::to_string(i) + "]";
-      rejectUnknownKeys(r[i], {"speed_min", "speed_max", "offset_min_deg", "offset_max_deg"}, where);
+      rejectUnknownKeys(r[i], {"speed_min", "speed_max", "offset_min_deg", "offset_max_deg"},
+                        where);
       CompensationBand b;
       b.speed_min = optional(r[i], "speed_min", b.speed_min);
       if (r[i]["speed_max"]) b.speed_max = yaml::asDouble(r[i]["speed_max"], "speed_max");
@@ -155,8 +159,9 @@ Scenario loadScenario(const std::string& file) {
   const YAML::Node root = yaml::loadFile(file, "scenario file");
   Scenario sc;
   try {
-    rejectUnknownKeys(root, {"name", "description", "paper", "params", "model", "dt",
-                             "max_duration", "initial", "command", "hits", "compensation"},
+    rejectUnknownKeys(root,
+                      {"name", "description", "paper", "params", "model", "dt", "max_duration",
+                       "initial", "command", "hits", "compensation"},
                       "scenario");
     sc.name = root["name"] ? yaml::asString(root["name"], "name") : fs::path(file).stem().string();
     if (root["description"]) sc.description = yaml::asString(root["description"], "description");

@@ -95,8 +95,8 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
     m.max_path_error = std::max(m.max_path_error, s.path_error);
     m.min_tipover_margin = std::min(m.min_tipover_margin, s.tipover_margin);
     m.min_limit_scale = std::min(m.min_limit_scale, s.limit_scale);
-    m.max_constraint_residual =
-        std::max(m.max_constraint_residual, (constraintMatrix(p, s.q) * s.qd).cwiseAbs().maxCoeff());
+    m.max_constraint_residual = std::max(m.max_constraint_residual,
+                                         (constraintMatrix(p, s.q) * s.qd).cwiseAbs().maxCoeff());
     if (isApplied(s.compensation)) ++m.compensated_steps;
     if (s.compensation == CompensationStatus::kTurnTooTight) ++m.turn_too_tight_steps;
     if (!s.moving) continue;

@@ -8,8 +8,8 @@ namespace odd {
 
 TrapezoidalProfile::TrapezoidalProfile(double length, double v0, double v_max, double a_max)
     : length_(length), v0_(v0) {
-  if (!(length >= 0.0 && std::isfinite(length) && v0 >= 0.0 && std::isfinite(v0) &&
-        v_max > 0.0 && std::isfinite(v_max) && a_max > 0.0 && std::isfinite(a_max))) {
+  if (!(length >= 0.0 && std::isfinite(length) && v0 >= 0.0 && std::isfinite(v0) && v_max > 0.0 &&
+        std::isfinite(v_max) && a_max > 0.0 && std::isfinite(a_max))) {
     throw std::invalid_argument(
         "TrapezoidalProfile: needs length >= 0, v0 >= 0, v_max > 0, a_max > 0, all finite");
   }

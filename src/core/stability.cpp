@@ -12,8 +12,8 @@ std::array<Vec2, 3> triangleOf(const BodyPoints& b) {
 }
 
 Vec2 centreOfMassOf(const RobotParams& p, const Configuration& c, const BodyPoints& b) {
-  const Vec2 chassis = b.p + (p.x_g / p.d1) * (b.p - b.axle);       // p + x_g e1
-  const Vec2 fork = 0.5 * (b.caster_joint + b.caster_contact);      // C + (d3/2) f
+  const Vec2 chassis = b.p + (p.x_g / p.d1) * (b.p - b.axle);   // p + x_g e1
+  const Vec2 fork = 0.5 * (b.caster_joint + b.caster_contact);  // C + (d3/2) f
   const Vec2 payload = b.p + rotate(Vec2(p.payload_x, p.payload_y), c.q[kThetaP]);
   const Vec2 weighted = p.m_b * chassis + p.m_w * (b.wheel_l + b.wheel_r) + p.m_p * b.p +
                         p.m_cf * fork + p.m_cw * b.caster_contact + p.payload_mass * payload;

@@ -21,8 +21,8 @@ double periodSpeed(const TrapezoidalProfile& p, double t, double dt) {
 void checkRadiusRule(const Path& path, double d1, double margin, const char* what) {
   if (path.minRadius() < margin * d1) {
     std::ostringstream os;
-    os << what << ": an arc of radius " << path.minRadius() << " m breaks the radius rule (>= "
-       << margin << " x d1 = " << margin * d1 << " m)";
+    os << what << ": an arc of radius " << path.minRadius()
+       << " m breaks the radius rule (>= " << margin << " x d1 = " << margin * d1 << " m)";
     throw ConfigError(os.str());
   }
 }
@@ -91,7 +91,9 @@ Setpoint VelocityProfile::at(double t) const {
   return s;
 }
 
-Setpoint VelocityProfile::next(double t, const Configuration&, const Vec2&) { return at(t); }
+Setpoint VelocityProfile::next(double t, const Configuration&, const Vec2&) {
+  return at(t);
+}
 
 Vec2 VelocityProfile::intendedPosition(double t) const {
   if (t <= 0.0) return positions_.front();
@@ -276,8 +278,8 @@ Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& 
     const double s_c = reference_.closest(c.p());
     // Near the end there is nothing left to merge into: finish the current plan.
     if (reference_.length() - s_c > lookahead_) {
-      const double heading = v_last.norm() > 1e-9 ? std::atan2(v_last.y(), v_last.x())
-                                                  : c.thetaC() + kPi;
+      const double heading =
+          v_last.norm() > 1e-9 ? std::atan2(v_last.y(), v_last.x()) : c.thetaC() + kPi;
       plan(t, c.p(), heading, last_speed_);  // on failure the current plan is kept (counted)
     }
   }

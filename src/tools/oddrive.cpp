@@ -21,14 +21,14 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   const odd::RobotParams p = odd::loadParams(sc.params_path);
   const auto t0 = std::chrono::steady_clock::now();
   const odd::SimulationResult r = odd::simulate(sc, p);
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   odd::writeRun(out, sc, p, r);
   if (quiet) return 0;
   const odd::Summary& m = r.summary;
-  std::printf("%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
-              m.scenario.c_str(), m.model.c_str(), m.params.c_str(), m.steps, m.dt * 1e3,
-              m.duration, wall * 1e3, m.duration / std::max(wall, 1e-9));
+  std::printf(
+      "%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
+      m.scenario.c_str(), m.model.c_str(), m.params.c_str(), m.steps, m.dt * 1e3, m.duration,
+      wall * 1e3, m.duration / std::max(wall, 1e-9));
   if (!m.t_first_pull) {
     std::printf("  never in the pull region\n");
   } else if (m.t_left_pull) {
@@ -37,9 +37,10 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   } else {
     std::printf("  in pull from t = %.3f s to the end\n", *m.t_first_pull);
   }
-  std::printf("  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
-              odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
-              odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
+  std::printf(
+      "  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
+      odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
+      odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
   for (const odd::HitReport& h : m.hits) {
     std::printf("  hit at %.1f s for %.2f s: heading swung %.1f deg, %.2f deg off %s", h.start,
                 h.duration, odd::rad2deg(h.max_deviation), odd::rad2deg(h.final_deviation),
@@ -47,7 +48,8 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
     if (h.recovery_time) {
       std::printf(", within 1 deg %.1f s after the hit\n", *h.recovery_time);
     } else {
-      std::printf(", not within 1 deg before %s\n", &h == &m.hits.back() ? "the end" : "the next hit");
+      std::printf(", not within 1 deg before %s\n",
+                  &h == &m.hits.back() ? "the end" : "the next hit");
     }
   }
   std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", out.c_str());
@@ -62,16 +64,17 @@ int paramsCommand(const std::string& file) {
               p.d2, p.d3, p.d4, p.Rc);
   std::printf("  total mass %.2f kg; static tip-over margin (caster trailing) %.3f m\n",
               p.totalMass(), odd::tipoverMargin(p, c));
-  std::printf("  tightest pull turn radius d1 = %.3f m; wheel limit %.1f rad/s = %.2f m/s\n",
-              p.d1, p.wheel_speed_max, p.wheel_speed_max * p.R);
+  std::printf("  tightest pull turn radius d1 = %.3f m; wheel limit %.1f rad/s = %.2f m/s\n", p.d1,
+              p.wheel_speed_max, p.wheel_speed_max * p.R);
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"oddrive: offset-differential robot scenarios (kinematics, compensation, "
-               "driving strategies)"};
+  CLI::App app{
+      "oddrive: offset-differential robot scenarios (kinematics, compensation, "
+      "driving strategies)"};
   app.require_subcommand(1);
 
   std::string scenario, out, model;

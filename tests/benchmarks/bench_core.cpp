@@ -9,7 +9,9 @@
 
 namespace {
 
-std::string source(const std::string& rel) { return std::string(ODD_SOURCE_DIR) + "/" + rel; }
+std::string source(const std::string& rel) {
+  return std::string(ODD_SOURCE_DIR) + "/" + rel;
+}
 
 const odd::RobotParams& otbot1() {
   static const odd::RobotParams p = odd::loadParams(source("config/params/otbot1.yaml"));
