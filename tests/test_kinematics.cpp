@@ -2,7 +2,7 @@
 // matrices (with its erratum), constraint residuals and the exact per-period step.
 #include <gtest/gtest.h>
 
-#include <Eigen/SVD>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 
 #include "offset_diff_drive/kinematics.h"
@@ -153,8 +153,9 @@ TEST(Kinematics, ConstraintMatrixHasFullRankAndJDirSpansItsNullSpace) {
   for (int i = 0; i < 20; ++i) {
     const Configuration c = rnd.configuration();
     const Matrix58 a = constraintMatrix(p, c);
-    Eigen::JacobiSVD<Matrix58> svd(a);
-    EXPECT_GT(svd.singularValues().minCoeff(), 1e-3);
+    // Full row rank: the smallest singular value of A, sqrt(min eig(A A^T)), is well above 0.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 5, 5>> eig(a * a.transpose());
+    EXPECT_GT(std::sqrt(eig.eigenvalues().minCoeff()), 1e-3);
     Eigen::Matrix<double, 8, 3> n;
     for (int k = 0; k < 3; ++k) n.col(k) = ratesFromAxes(p, c, Vector3::Unit(k));
     EXPECT_LT((a * n).norm(), 1e-13);

@@ -37,3 +37,15 @@ platform_speed_max: 6.0    # [rad/s]
 wheel_torque_max: 40.0     # [N m]
 platform_torque_max: 20.0  # [N m]
 mu: 0.8                    # [-]
+
+# Viscous joint friction [N m s/rad] (the paper's simulations use none)
+friction_wheel: 0.0
+friction_platform: 0.0
+friction_caster_fork: 0.0
+friction_caster_wheel: 0.0
+
+# Motor velocity loops of the forward model (torque saturated at the limits above)
+wheel_kp: 30.0       # [N m s/rad]
+wheel_ki: 300.0      # [N m/rad]
+platform_kp: 30.0    # [N m s/rad]
+platform_ki: 300.0   # [N m/rad]

@@ -80,6 +80,10 @@ double chassisHeadingFromWheels(const RobotParams& p, double theta_c0, double al
 /// a velocity [m/s], so that a Lagrange multiplier is a contact force [N]. A q_dot = 0.
 Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c);
 
+/// A_dot(q, q_dot) q_dot [m/s^2], the velocity-product term of the differentiated constraints
+/// (A q_ddot + A_dot q_dot = 0).
+Vector5 constraintBias(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
 /// The rates q_dot of all coordinates from the three axis rates (alpha_L, alpha_R, phi) [rad/s].
 Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates);
 

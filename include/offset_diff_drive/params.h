@@ -51,6 +51,18 @@ struct RobotParams {
   double platform_torque_max = 20.0;  ///< [N m] platform motor
   double mu = 0.8;                    ///< [-] tyre-ground friction coefficient
 
+  // Viscous joint friction (section 6.4) [N m s/rad]; zero, as in the paper's simulations.
+  double friction_wheel = 0.0;         ///< each drive wheel axle
+  double friction_platform = 0.0;      ///< platform joint phi
+  double friction_caster_fork = 0.0;   ///< caster fork joint beta
+  double friction_caster_wheel = 0.0;  ///< caster wheel axle alpha_c
+
+  // Per-axis motor velocity loops of the forward model: tau = kp e + ki integral(e), saturated.
+  double wheel_kp = 30.0;      ///< [N m s/rad]
+  double wheel_ki = 300.0;     ///< [N m/rad]
+  double platform_kp = 30.0;   ///< [N m s/rad]
+  double platform_ki = 300.0;  ///< [N m/rad]
+
   /// Total mass including payload [kg].
   double totalMass() const;
 

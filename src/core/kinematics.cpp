@@ -110,38 +110,64 @@ double chassisHeadingFromWheels(const RobotParams& p, double theta_c0, double al
   return theta_c0 + p.R * (alpha_r - alpha_l) / p.d2;  // eq. 10
 }
 
-Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c) {
-  // Written from the geometry alone (not from the Jacobians above) so that tests can check one
-  // against the other. theta_c_dot = theta_p_dot - phi_dot.
-  const double tc = c.thetaC(), b = c.beta();
-  const double sb = std::sin(b), cb = std::cos(b);
-  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
-  const Vec2 g = casterLateral(tc, b), f = -perp(g);
+namespace {
+
+// A(q) = constraintConstants(p) + constraintVarying(p, e1, e2, g, f, sin(beta), cos(beta)), the
+// second linear in its vector and trigonometric arguments, so that dA/dtheta_c and dA/dbeta are
+// the same function of those arguments' derivatives. Written from the geometry alone (not from
+// the Jacobians above) so that tests can check one against the other; theta_c_dot enters as
+// theta_p_dot - phi_dot.
+Matrix58 constraintConstants(const RobotParams& p) {
   Matrix58 a = Matrix58::Zero();
   auto setTurn = [&](int row, double k) {  // k theta_c_dot
     a(row, kThetaP) = k;
     a(row, kPhi) = -k;
   };
-  // Left wheel centre velocity along e1 equals R alpha_L_dot.
-  a(0, kAlphaL) = -p.R;
-  a.block<1, 2>(0, kX) = e1.transpose();
+  a(0, kAlphaL) = -p.R;  // left wheel centre velocity along e1 is R alpha_L_dot
   setTurn(0, -0.5 * p.d2);
-  // Right wheel.
-  a(1, kAlphaR) = -p.R;
-  a.block<1, 2>(1, kX) = e1.transpose();
+  a(1, kAlphaR) = -p.R;  // right wheel
   setTurn(1, 0.5 * p.d2);
-  // Axle midpoint has no lateral velocity: W_dot . e2 = 0.
-  a.block<1, 2>(2, kX) = e2.transpose();
-  setTurn(2, -p.d1);
-  // Caster lateral no-slip: K_dot . g = 0.
-  a.block<1, 2>(3, kX) = g.transpose();
-  setTurn(3, p.d3 + p.d4 * sb);
+  setTurn(2, -p.d1);  // axle midpoint: no lateral velocity
+  setTurn(3, p.d3);   // caster lateral no-slip, K_dot . g = 0
   a(3, kBeta) = p.d3;
-  // Caster rolling: K_dot . f = Rc alpha_c_dot.
-  a.block<1, 2>(4, kX) = f.transpose();
-  setTurn(4, -p.d4 * cb);
-  a(4, kAlphaC) = -p.Rc;
+  a(4, kAlphaC) = -p.Rc;  // caster rolling, K_dot . f = Rc alpha_c_dot
   return a;
+}
+
+Matrix58 constraintVarying(const RobotParams& p, const Vec2& e1, const Vec2& e2, const Vec2& g,
+                           const Vec2& f, double sb, double cb) {
+  Matrix58 a = Matrix58::Zero();
+  a.block<1, 2>(0, kX) = e1.transpose();
+  a.block<1, 2>(1, kX) = e1.transpose();
+  a.block<1, 2>(2, kX) = e2.transpose();
+  a.block<1, 2>(3, kX) = g.transpose();
+  a(3, kThetaP) = p.d4 * sb;
+  a(3, kPhi) = -p.d4 * sb;
+  a.block<1, 2>(4, kX) = f.transpose();
+  a(4, kThetaP) = -p.d4 * cb;
+  a(4, kPhi) = p.d4 * cb;
+  return a;
+}
+
+}  // namespace
+
+Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c) {
+  const double tc = c.thetaC(), b = c.beta();
+  const Vec2 e1 = chassisAxis(tc), g = casterLateral(tc, b);
+  return constraintConstants(p) +
+         constraintVarying(p, e1, perp(e1), g, -perp(g), std::sin(b), std::cos(b));
+}
+
+Vector5 constraintBias(const RobotParams& p, const Configuration& c, const Vector8& qd) {
+  const double tc = c.thetaC(), b = c.beta();
+  const double sb = std::sin(b), cb = std::cos(b);
+  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
+  const Vec2 g = casterLateral(tc, b), f = -perp(g);
+  // d/dtheta_c: e1 -> e2, e2 -> -e1, g -> -f, f -> g; d/dbeta: g -> -f, f -> g, sb -> cb, cb -> -sb.
+  const Matrix58 d_tc = constraintVarying(p, e2, -e1, -f, g, 0.0, 0.0);
+  const Matrix58 d_b = constraintVarying(p, Vec2::Zero(), Vec2::Zero(), -f, g, cb, -sb);
+  const double wc = qd[kThetaP] - qd[kPhi];
+  return (wc * d_tc + qd[kBeta] * d_b) * qd;
 }
 
 Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates) {

@@ -50,6 +50,14 @@ const std::vector<Field>& fields() {
       {"wheel_torque_max", &RobotParams::wheel_torque_max, Rule::kPositive, false},
       {"platform_torque_max", &RobotParams::platform_torque_max, Rule::kPositive, false},
       {"mu", &RobotParams::mu, Rule::kPositive, false},
+      {"friction_wheel", &RobotParams::friction_wheel, Rule::kNonNegative, false},
+      {"friction_platform", &RobotParams::friction_platform, Rule::kNonNegative, false},
+      {"friction_caster_fork", &RobotParams::friction_caster_fork, Rule::kNonNegative, false},
+      {"friction_caster_wheel", &RobotParams::friction_caster_wheel, Rule::kNonNegative, false},
+      {"wheel_kp", &RobotParams::wheel_kp, Rule::kPositive, false},
+      {"wheel_ki", &RobotParams::wheel_ki, Rule::kNonNegative, false},
+      {"platform_kp", &RobotParams::platform_kp, Rule::kPositive, false},
+      {"platform_ki", &RobotParams::platform_ki, Rule::kNonNegative, false},
   };
   return kFields;
 }

@@ -1,0 +1,128 @@
+// Lagrangian dynamics with the caster (paper section 6), on the coordinates
+// q = (alpha_L, alpha_R, phi, x, y, theta_p, beta, alpha_c) and the bodies of DESIGN.md section 6.
+#pragma once
+
+#include <array>
+
+#include "offset_diff_drive/kinematics.h"
+
+namespace odd {
+
+using Matrix8 = Eigen::Matrix<double, 8, 8>;
+
+constexpr double kGravity = 9.81;  ///< [m/s^2]
+
+/// M(q) from the kinetic energy of chassis, wheels, platform (and payload), caster fork and
+/// caster wheel. Symmetric positive definite for valid parameters.
+Matrix8 massMatrix(const RobotParams& p, const Configuration& c);
+
+/// dM/dq_k. Only k = kPhi, kThetaP and kBeta give a non-zero matrix.
+Matrix8 massMatrixDerivative(const RobotParams& p, const Configuration& c, int k);
+
+/// C(q, q_dot) by Christoffel symbols of the first kind (eq. 27); M_dot - 2 C is skew-symmetric.
+Matrix8 coriolisMatrix(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
+/// Kinetic energy 1/2 q_dot^T M q_dot [J].
+double kineticEnergy(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
+/// Viscous joint friction tau_f = -b q_dot on alpha_L, alpha_R, phi, beta, alpha_c (section 6.4).
+Vector8 jointFriction(const RobotParams& p, const Vector8& qd);
+
+/// Points of the robot an external force can act on.
+enum class ForcePoint {
+  kCentre,      ///< the platform axis p
+  kCasterFork,  ///< the caster fork's centre of mass C + (d3/2) f
+};
+
+/// World position of a force point [m].
+Vec2 forcePointPosition(const RobotParams& p, const Configuration& c, ForcePoint at);
+
+/// Generalised force J_P^T F of a world-frame force F [N] at a point of the robot.
+Vector8 generalizedForce(const RobotParams& p, const Configuration& c, ForcePoint at,
+                         const Vec2& force);
+
+/// q_ddot and the five constraint forces lambda [N] (rows of constraintMatrix: left and right
+/// rolling along e1, axle lateral along e2, caster lateral along g, caster rolling along f).
+struct DynamicsSolution {
+  Vector8 qdd;
+  Vector5 lambda;
+};
+
+/// Forward dynamics (eq. 28): M q_ddot - A^T lambda = T_u u + q_ext - C q_dot and
+/// A q_ddot = -A_dot q_dot. u = motor torques (tau_L, tau_R, tau_phi) [N m]; q_ext = joint
+/// friction plus external generalised forces. Throws std::invalid_argument on non-finite input.
+DynamicsSolution forwardDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                                 const Vector3& u, const Vector8& q_ext);
+
+struct InverseSolution {
+  Vector3 u;      ///< motor torques [N m]
+  Vector5 lambda; ///< constraint forces [N]
+};
+
+/// Inverse dynamics (eq. 30): the torques and constraint forces that produce q_ddot, which must
+/// satisfy the differentiated constraints (see constrainedAcceleration); throws
+/// std::invalid_argument if it does not, or on non-finite input.
+InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                                const Vector8& qdd, const Vector8& q_ext);
+
+/// The q_ddot whose actuated part is qdd_axes [rad/s^2] and whose passive part satisfies
+/// A q_ddot + A_dot q_dot = 0.
+Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                                const Vector3& qdd_axes);
+
+/// The velocity closest to qd in the kinetic-energy metric with A q_dot = 0: removes constraint
+/// drift and never adds energy.
+Vector8 projectVelocity(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
+/// Static normal loads [N] on the left wheel, right wheel and caster from the centre of mass
+/// over the support triangle; a negative load means the robot would tip.
+std::array<double, 3> staticNormalLoads(const RobotParams& p, const Configuration& c);
+
+/// Horizontal contact forces of the ground on the robot and what they ask of friction.
+struct ContactForces {
+  Vec2 left, right, caster;           ///< world frame [N]
+  std::array<double, 3> normal;       ///< static normal loads [N] (left, right, caster)
+  std::array<double, 3> traction_use; ///< |F| / (mu N) [-]; +inf where N <= 0
+  double friction_demand;             ///< |F_left| + |F_right| + |F_caster| [N]
+  double traction_use_max;            ///< largest of traction_use [-]
+};
+
+/// Contact forces from the multipliers. The axle's lateral force is shared between the wheels in
+/// proportion to their normal loads.
+ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda);
+
+/// Time integrators for the forward dynamics.
+enum class Integrator {
+  kEuler,  ///< forward Euler, as the paper's simulations (first order)
+  kRk4,    ///< classical Runge-Kutta (fourth order), the default
+};
+
+/// Advances (c, qd) by h [s] with the motor torques u held, then projects qd back onto the
+/// constraints (projectVelocity) so that drift cannot accumulate over long runs. q_ext(t, c, qd)
+/// gives friction and external generalised forces; t is the step's start time [s].
+template <typename External>
+void stepDynamics(const RobotParams& p, Configuration& c, Vector8& qd, const Vector3& u, double t,
+                  double h, Integrator method, External&& q_ext) {
+  auto accel = [&](double tt, const Configuration& cc, const Vector8& v) {
+    return forwardDynamics(p, cc, v, u, q_ext(tt, cc, v)).qdd;
+  };
+  if (method == Integrator::kEuler) {
+    const Vector8 a = accel(t, c, qd);
+    c.q += h * qd;
+    qd += h * a;
+  } else {
+    Configuration c2 = c, c3 = c, c4 = c;
+    const Vector8 v1 = qd, a1 = accel(t, c, v1);
+    c2.q = c.q + 0.5 * h * v1;
+    const Vector8 v2 = qd + 0.5 * h * a1, a2 = accel(t + 0.5 * h, c2, v2);
+    c3.q = c.q + 0.5 * h * v2;
+    const Vector8 v3 = qd + 0.5 * h * a2, a3 = accel(t + 0.5 * h, c3, v3);
+    c4.q = c.q + h * v3;
+    const Vector8 v4 = qd + h * a3, a4 = accel(t + h, c4, v4);
+    c.q += h / 6.0 * (v1 + 2.0 * v2 + 2.0 * v3 + v4);
+    qd += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+  }
+  qd = projectVelocity(p, c, qd);
+}
+
+}  // namespace odd
