@@ -49,7 +49,7 @@ TEST(Cli, SimulateWritesTheDocumentedFiles) {
                          0),
             0u)
       << header;
-  EXPECT_EQ(header, trajectoryCsvHeader());
+  EXPECT_EQ(header, trajectoryCsvHeader(Model::kKinematic));
   int rows = 0;
   for (std::string line; std::getline(csv, line);) {
     ++rows;

@@ -35,9 +35,12 @@ double geometricKineticEnergy(const RobotParams& p, const Configuration& c, cons
     const BodyPoints b = bodyPoints(p, x);
     const Vec2 e1 = chassisAxis(x.thetaC());
     const Vec2 f = casterFork(x.thetaC(), x.beta());
-    return std::array<Vec2, 6>{b.p + p.x_g * e1, b.wheel_l, b.wheel_r,
+    return std::array<Vec2, 6>{b.p + p.x_g * e1,
+                               b.wheel_l,
+                               b.wheel_r,
                                b.p + rotate(Vec2(p.payload_x, p.payload_y), x.q[kThetaP]),
-                               b.caster_joint + 0.5 * p.d3 * f, b.caster_contact};
+                               b.caster_joint + 0.5 * p.d3 * f,
+                               b.caster_contact};
   };
   Configuration a = c, b = c;
   a.q += kFd * qd;
@@ -132,6 +135,9 @@ TEST(Dynamics, CoriolisTermIsTheLagrangiansVelocityProduct) {
     }
     const Vector8 want = massMatrixDot(p, c, qd) * qd - dtdq;
     EXPECT_LT((coriolisMatrix(p, c, qd) * qd - want).norm(), kFdRel * (1.0 + want.norm()));
+    // The fast path the dynamics use is the same vector.
+    EXPECT_LT((coriolisForces(p, c, qd) - coriolisMatrix(p, c, qd) * qd).norm(),
+              1e-12 * (1.0 + want.norm()));
   }
 }
 
@@ -162,7 +168,8 @@ TEST(Dynamics, MotorPowerEqualsTheRateOfKineticEnergy) {
     const Vector8 qd = consistentRates(p, c, rnd);
     const Vector3 u = rnd.vector3(20.0);  // [N m]
     const DynamicsSolution s = forwardDynamics(p, c, qd, u, Vector8::Zero());
-    const double dtdt = qd.dot(massMatrix(p, c) * s.qdd) + 0.5 * qd.dot(massMatrixDot(p, c, qd) * qd);
+    const double dtdt =
+        qd.dot(massMatrix(p, c) * s.qdd) + 0.5 * qd.dot(massMatrixDot(p, c, qd) * qd);
     const double power = u.dot(qd.head<3>());
     EXPECT_NEAR(dtdt, power, kRoundRel * (1.0 + std::abs(power) + qd.squaredNorm()));
     // The accelerations keep the constraints.
@@ -194,6 +201,41 @@ TEST(Dynamics, InverseDynamicsFedToForwardReproducesTheMotion) {
 
 // Newton for the whole robot: the ground's horizontal forces (plus any external force) equal
 // the total mass times the acceleration of the centre of mass, computed here from the geometry.
+TEST(Dynamics, HeldRateAccelerationsKeepTheConstraints) {
+  const RobotParams p = test::otbot1();
+  RandomStates rnd(41);
+  for (int i = 0; i < 100; ++i) {
+    const Configuration c = rnd.configuration();
+    const Vector3 nu = rnd.vector3(10.0);
+    const Vector8 qd = ratesFromAxes(p, c, nu);
+    const Vector8 a = heldRateAccelerations(p, c, nu);
+    // What the differentiated constraints give for zero axis accelerations ...
+    EXPECT_LT((a - constrainedAcceleration(p, c, qd, Vector3::Zero())).norm(),
+              1e-10 * (1.0 + a.norm()));
+    // ... and the derivative of N(q) nu along the motion.
+    Configuration fwd = c, back = c;
+    fwd.q += kFd * qd;
+    back.q -= kFd * qd;
+    const Vector8 fd = (ratesFromAxes(p, fwd, nu) - ratesFromAxes(p, back, nu)) / (2 * kFd);
+    EXPECT_LT((a - fd).norm(), kFdRel * (1.0 + a.norm()));
+  }
+}
+
+TEST(Dynamics, NullSpaceDynamicsEqualTheFullSolution) {
+  const RobotParams p = withPayload();
+  RandomStates rnd(42);
+  for (int i = 0; i < 100; ++i) {
+    const Configuration c = rnd.configuration();
+    const Vector3 nu = rnd.vector3(10.0), u = rnd.vector3(20.0);
+    const Vector8 qd = ratesFromAxes(p, c, nu);
+    const Vector8 ext = jointFriction(p, qd) +
+                        generalizedForce(p, c, ForcePoint::kCentre, Vec2(rnd.uniform(-90, 90), 30));
+    const DynamicsSolution full = forwardDynamics(p, c, qd, u, ext);
+    EXPECT_LT((axisAccelerations(p, c, nu, u, ext) - full.qdd.head<3>()).norm(),
+              1e-10 * (1.0 + full.qdd.norm()));
+  }
+}
+
 TEST(Dynamics, ContactForcesBalanceTheCentreOfMassAcceleration) {
   const RobotParams p = withPayload();
   RandomStates rnd(39);
@@ -238,7 +280,8 @@ TEST(Dynamics, FreeMotionConservesKineticEnergy) {
     worst = std::max(worst, std::abs(kineticEnergy(p, c, qd) - t0) / t0);
   }
   EXPECT_LT(worst, 1e-6);
-  EXPECT_LT((constraintMatrix(p, c) * qd).norm(), 1e-12);
+  // q_dot = N(q) nu at every stage: the velocity constraints hold to rounding after 10 s.
+  EXPECT_LT((constraintMatrix(p, c) * qd).cwiseAbs().maxCoeff(), 1e-14 * qd.norm());
   // Forward Euler, the paper's integrator, is much worse at the same step.
   Configuration ce = Configuration::fromPose(0, 0, 0, 0.5, 0.3);
   Vector8 qe = ratesFromAxes(p, ce, Vector3(6.0, 9.0, 1.5));
@@ -254,7 +297,9 @@ TEST(Dynamics, ViscousFrictionOnlyDissipates) {
   p.friction_caster_fork = 0.05;
   Configuration c = Configuration::fromPose(0, 0, 0, 0.5, 0.3);
   Vector8 qd = ratesFromAxes(p, c, Vector3(6.0, 9.0, 1.5));
-  auto friction = [&](double, const Configuration&, const Vector8& v) { return jointFriction(p, v); };
+  auto friction = [&](double, const Configuration&, const Vector8& v) {
+    return jointFriction(p, v);
+  };
   double prev = kineticEnergy(p, c, qd);
   for (int k = 0; k < 2000; ++k) {
     stepDynamics(p, c, qd, Vector3::Zero(), k * 1e-3, 1e-3, Integrator::kRk4, friction);

@@ -57,12 +57,12 @@ TEST(Scenarios, ExperimentUncompensatedFlipsAfterTheFirstHit) {
   const SimulationResult r = run("experiment_uncompensated");
   expectSane(r);
   const Summary& m = r.summary;
-  ASSERT_EQ(m.hits.size(), 2u);
+  ASSERT_EQ(m.disturbances.size(), 2u);
   ASSERT_TRUE(m.t_left_pull.has_value());
   EXPECT_GE(*m.t_left_pull, 50.0);  // in pull until the first hit
   EXPECT_LT(*m.t_left_pull, 50.4);
-  EXPECT_GT(m.hits[0].final_deviation, deg2rad(170.0));  // the flip ends near 180 deg
-  EXPECT_NEAR(m.hits[0].final_deviation, kPi, deg2rad(10.0));
+  EXPECT_GT(m.disturbances[0].final_deviation, deg2rad(170.0));  // the flip ends near 180 deg
+  EXPECT_NEAR(m.disturbances[0].final_deviation, kPi, deg2rad(10.0));
 }
 
 TEST(Scenarios, ExperimentCompensatedRecoversItsHeadingAfterEachHit) {
@@ -70,17 +70,17 @@ TEST(Scenarios, ExperimentCompensatedRecoversItsHeadingAfterEachHit) {
   expectSane(r);
   const Summary& m = r.summary;
   EXPECT_TRUE(m.pull_throughout);  // from the reverse (t = 40 s) to the end
-  ASSERT_EQ(m.hits.size(), 2u);
-  for (const HitReport& h : m.hits) {
+  ASSERT_EQ(m.disturbances.size(), 2u);
+  for (const DisturbanceReport& h : m.disturbances) {
     EXPECT_GT(h.max_deviation, deg2rad(30.0));  // the hit does swing the chassis
     EXPECT_LT(h.max_deviation, deg2rad(90.0));
   }
   // The heading returns: 1.95 deg off when the second hit comes 11.2 s later (the k = 2
   // recovery, tan(dev/2) ~ exp(-c t / d1)), back within 1 deg by the end of the run.
-  EXPECT_LT(m.hits[0].final_deviation, deg2rad(2.5));
-  ASSERT_TRUE(m.hits[1].recovery_time.has_value());
-  EXPECT_LT(*m.hits[1].recovery_time, 15.0);
-  EXPECT_LT(m.hits[1].final_deviation, deg2rad(1.0));
+  EXPECT_LT(m.disturbances[0].final_deviation, deg2rad(2.5));
+  ASSERT_TRUE(m.disturbances[1].recovery_time.has_value());
+  EXPECT_LT(*m.disturbances[1].recovery_time, 15.0);
+  EXPECT_LT(m.disturbances[1].final_deviation, deg2rad(1.0));
 }
 
 TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
@@ -144,7 +144,7 @@ TEST_F(BadScenario, NanInAProfileBreakpointIsRejected) {
 }
 
 TEST_F(BadScenario, UnknownModelAndStrategyAreNamed) {
-  EXPECT_NE(error("model: kinematic", "model: forward").find("model 'forward' is not available"),
+  EXPECT_NE(error("model: kinematic", "model: sideways").find("model 'sideways' is not one of"),
             std::string::npos);
   EXPECT_NE(error("initial:", "initial:\n  align: sideways\n").find("sideways"), std::string::npos);
 }

@@ -5,6 +5,7 @@
 #include <array>
 
 #include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/stability.h"
 
 namespace odd {
 
@@ -21,6 +22,9 @@ Matrix8 massMatrixDerivative(const RobotParams& p, const Configuration& c, int k
 
 /// C(q, q_dot) by Christoffel symbols of the first kind (eq. 27); M_dot - 2 C is skew-symmetric.
 Matrix8 coriolisMatrix(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
+/// The Coriolis and centrifugal forces C(q, q_dot) q_dot [N, N m], computed without forming C.
+Vector8 coriolisForces(const RobotParams& p, const Configuration& c, const Vector8& qd);
 
 /// Kinetic energy 1/2 q_dot^T M q_dot [J].
 double kineticEnergy(const RobotParams& p, const Configuration& c, const Vector8& qd);
@@ -55,8 +59,8 @@ DynamicsSolution forwardDynamics(const RobotParams& p, const Configuration& c, c
                                  const Vector3& u, const Vector8& q_ext);
 
 struct InverseSolution {
-  Vector3 u;      ///< motor torques [N m]
-  Vector5 lambda; ///< constraint forces [N]
+  Vector3 u;       ///< motor torques [N m]
+  Vector5 lambda;  ///< constraint forces [N]
 };
 
 /// Inverse dynamics (eq. 30): the torques and constraint forces that produce q_ddot, which must
@@ -70,26 +74,34 @@ InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, co
 Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                 const Vector3& qdd_axes);
 
-/// The velocity closest to qd in the kinetic-energy metric with A q_dot = 0: removes constraint
-/// drift and never adds energy.
-Vector8 projectVelocity(const RobotParams& p, const Configuration& c, const Vector8& qd);
+/// Forward dynamics in the constraints' null space: with q_dot = N(q) nu, nu the axis rates
+/// (alpha_L, alpha_R, phi) and N = [I; J_dir], the accelerations nu_dot [rad/s^2] from
+/// (N^T M N) nu_dot = N^T (T_u u + q_ext - C q_dot - M N_dot nu). The same motion as
+/// forwardDynamics without the multipliers, at a fraction of the cost.
+Vector3 axisAccelerations(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                          const Vector3& u, const Vector8& q_ext);
 
 /// Static normal loads [N] on the left wheel, right wheel and caster from the centre of mass
 /// over the support triangle; a negative load means the robot would tip.
 std::array<double, 3> staticNormalLoads(const RobotParams& p, const Configuration& c);
+/// The same from an already computed support.
+std::array<double, 3> normalLoads(const RobotParams& p, const Support& s);
 
 /// Horizontal contact forces of the ground on the robot and what they ask of friction.
 struct ContactForces {
-  Vec2 left, right, caster;           ///< world frame [N]
-  std::array<double, 3> normal;       ///< static normal loads [N] (left, right, caster)
-  std::array<double, 3> traction_use; ///< |F| / (mu N) [-]; +inf where N <= 0
-  double friction_demand;             ///< |F_left| + |F_right| + |F_caster| [N]
-  double traction_use_max;            ///< largest of traction_use [-]
+  Vec2 left, right, caster;            ///< world frame [N]
+  std::array<double, 3> normal;        ///< static normal loads [N] (left, right, caster)
+  std::array<double, 3> traction_use;  ///< |F| / (mu N) [-]; +inf where N <= 0
+  double friction_demand;              ///< |F_left| + |F_right| + |F_caster| [N]
+  double traction_use_max;             ///< largest of traction_use [-]
 };
 
 /// Contact forces from the multipliers. The axle's lateral force is shared between the wheels in
 /// proportion to their normal loads.
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda);
+/// The same with the support already computed.
+ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda,
+                            const Support& sup);
 
 /// Time integrators for the forward dynamics.
 enum class Integrator {
@@ -97,32 +109,40 @@ enum class Integrator {
   kRk4,    ///< classical Runge-Kutta (fourth order), the default
 };
 
-/// Advances (c, qd) by h [s] with the motor torques u held, then projects qd back onto the
-/// constraints (projectVelocity) so that drift cannot accumulate over long runs. q_ext(t, c, qd)
-/// gives friction and external generalised forces; t is the step's start time [s].
+/// Advances (c, qd) by h [s] with the motor torques u held. Integrates the configuration and
+/// the axis rates nu = qd.head<3>() (only those are read: the passive rates follow from the
+/// constraints), q_dot = N(q) nu, so the velocity constraints hold exactly at every stage and
+/// there is no drift to correct; on return qd = N(q) nu. q_ext(t, c, qd) gives friction and
+/// external generalised forces; t is the step's start time [s]. Returns the full dynamics
+/// (eq. 28, accelerations and constraint forces) at the start of the step.
 template <typename External>
-void stepDynamics(const RobotParams& p, Configuration& c, Vector8& qd, const Vector3& u, double t,
-                  double h, Integrator method, External&& q_ext) {
-  auto accel = [&](double tt, const Configuration& cc, const Vector8& v) {
-    return forwardDynamics(p, cc, v, u, q_ext(tt, cc, v)).qdd;
-  };
+DynamicsSolution stepDynamics(const RobotParams& p, Configuration& c, Vector8& qd, const Vector3& u,
+                              double t, double h, Integrator method, External&& q_ext) {
+  const Vector3 nu = qd.head<3>();
+  const Vector8 v1 = ratesFromAxes(p, c, nu);
+  const DynamicsSolution start = forwardDynamics(p, c, v1, u, q_ext(t, c, v1));
+  const Vector3 a1 = start.qdd.head<3>();
+  Vector3 nu_next;
   if (method == Integrator::kEuler) {
-    const Vector8 a = accel(t, c, qd);
-    c.q += h * qd;
-    qd += h * a;
+    c.q += h * v1;
+    nu_next = nu + h * a1;
   } else {
-    Configuration c2 = c, c3 = c, c4 = c;
-    const Vector8 v1 = qd, a1 = accel(t, c, v1);
-    c2.q = c.q + 0.5 * h * v1;
-    const Vector8 v2 = qd + 0.5 * h * a1, a2 = accel(t + 0.5 * h, c2, v2);
-    c3.q = c.q + 0.5 * h * v2;
-    const Vector8 v3 = qd + 0.5 * h * a2, a3 = accel(t + 0.5 * h, c3, v3);
-    c4.q = c.q + h * v3;
-    const Vector8 v4 = qd + h * a3, a4 = accel(t + h, c4, v4);
+    // Stage derivative of (q, nu): (N(q) nu, nu_dot(q, nu)).
+    auto stage = [&](double tt, const Vector8& q, const Vector3& n, Vector8* qdot) {
+      Configuration cc;
+      cc.q = q;
+      *qdot = ratesFromAxes(p, cc, n);
+      return axisAccelerations(p, cc, n, u, q_ext(tt, cc, *qdot));
+    };
+    Vector8 v2, v3, v4;
+    const Vector3 a2 = stage(t + 0.5 * h, c.q + 0.5 * h * v1, nu + 0.5 * h * a1, &v2);
+    const Vector3 a3 = stage(t + 0.5 * h, c.q + 0.5 * h * v2, nu + 0.5 * h * a2, &v3);
+    const Vector3 a4 = stage(t + h, c.q + h * v3, nu + h * a3, &v4);
     c.q += h / 6.0 * (v1 + 2.0 * v2 + 2.0 * v3 + v4);
-    qd += h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+    nu_next = nu + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
   }
-  qd = projectVelocity(p, c, qd);
+  qd = ratesFromAxes(p, c, nu_next);
+  return start;
 }
 
 }  // namespace odd

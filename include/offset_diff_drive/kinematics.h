@@ -87,6 +87,11 @@ Vector5 constraintBias(const RobotParams& p, const Configuration& c, const Vecto
 /// The rates q_dot of all coordinates from the three axis rates (alpha_L, alpha_R, phi) [rad/s].
 Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates);
 
+/// d/dt of ratesFromAxes with the axis rates held: the accelerations of all coordinates
+/// [m/s^2, rad/s^2] when the axes turn at constant rates (zero for the axes themselves).
+Vector8 heldRateAccelerations(const RobotParams& p, const Configuration& c,
+                              const Vector3& axis_rates);
+
 /// The three axis rates for a task-space twist (x_dot, y_dot, theta_p_dot) [m/s, m/s, rad/s].
 Vector3 axesFromTwist(const RobotParams& p, double theta_c, const Vector3& twist);
 

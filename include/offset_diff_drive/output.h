@@ -7,8 +7,8 @@
 
 namespace odd {
 
-/// The trajectory.csv header, exactly as documented.
-std::string trajectoryCsvHeader();
+/// The trajectory.csv header, exactly as documented; the dynamic models add their columns.
+std::string trajectoryCsvHeader(Model model);
 
 /// Writes DIR/trajectory.csv, DIR/summary.json and DIR/reference.csv (creating DIR). Throws
 /// std::runtime_error naming the file when it cannot be written.

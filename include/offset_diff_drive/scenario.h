@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/params.h"
 #include "offset_diff_drive/path.h"
@@ -21,6 +22,32 @@ struct Hit {
   Vec2 v = Vec2::Zero();  ///< world frame [m/s]
   bool activeAt(double t) const { return t >= start && t < start + duration; }
 };
+
+/// An external force on the robot (paper Fig. 9: a blow to the caster fork), for the dynamic
+/// models. Its direction is fixed in the world or turns with the chassis.
+struct Impact {
+  enum class Direction { kChassisLeft, kChassisRight, kWorld };
+  double start = 0;     ///< [s]
+  double duration = 0;  ///< [s]
+  double force = 0;     ///< magnitude [N]
+  ForcePoint point = ForcePoint::kCasterFork;
+  Direction direction = Direction::kChassisLeft;
+  double world_angle = 0;  ///< [rad] for kWorld
+  bool activeAt(double t) const { return t >= start && t < start + duration; }
+  /// The force [N], world frame, for the robot in configuration c.
+  Vec2 forceAt(const Configuration& c) const;
+};
+
+/// Models of the scenario runner.
+enum class Model {
+  kKinematic,  ///< perfect velocity tracking at the command period
+  kInverse,    ///< the kinematic motion, with torques and contact forces by inverse dynamics
+  kForward,    ///< forward dynamics driven by per-axis motor velocity loops with saturation
+};
+
+/// "kinematic", "inverse" or "forward"; anything else throws ConfigError naming it.
+Model parseModel(const std::string& name);
+const char* toString(Model m);
 
 /// How the initial chassis heading is chosen.
 enum class ChassisAlignment {
@@ -37,8 +64,10 @@ struct Scenario {
   std::string description;
   std::string paper;        ///< what the paper reports, for reports
   std::string params_path;  ///< resolved path of the parameter set
-  std::string model = "kinematic";
-  double dt = 0.004;        ///< command period [s]
+  Model model = Model::kKinematic;
+  double dt = 0.004;                         ///< command period [s]
+  double dynamics_dt = 0.001;                ///< forward model step [s]; dt must be a multiple
+  Integrator integrator = Integrator::kRk4;  ///< forward model
   double max_duration = 0;  ///< [s] hard stop (0: 1.5 x the planned duration + 1 s)
 
   // Initial state [m], [rad].
@@ -55,6 +84,7 @@ struct Scenario {
   double lookahead = 1.0;      ///< tangent arcs [m]
 
   std::vector<Hit> hits;
+  std::vector<Impact> impacts;
   CompensationSettings compensation;
 
   /// The configuration at t = 0 (resolving the chassis alignment against the path).

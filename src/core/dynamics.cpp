@@ -1,12 +1,13 @@
 #include "offset_diff_drive/dynamics.h"
 
-#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 
+#include "frame.h"
 #include "offset_diff_drive/stability.h"
+#include "small_cholesky.h"
 
 namespace odd {
 namespace {
@@ -59,8 +60,9 @@ Moments moments(const RobotParams& p) {
   return m;
 }
 
-// Payload position relative to p, world frame [m].
-Vec2 payloadOffset(const RobotParams& p, const Configuration& c) {
+// Payload position relative to p, world frame [m] (zero without a payload).
+Vec2 payload(const RobotParams& p, const Configuration& c) {
+  if (p.payload_mass == 0.0) return Vec2::Zero();
   return rotate(Vec2(p.payload_x, p.payload_y), c.q[kThetaP]);
 }
 
@@ -74,52 +76,247 @@ void setColumn2(Matrix8& m, int j, const Vec2& v) {
   setSym(m, kUy, j, v.y());
 }
 
-// Mb: every body's velocity is p_dot plus rotations about p (chassis group, platform), about C
-// (caster group, whose joint C = p + d4 e1 moves with the chassis):
+// Mb and its derivatives with respect to theta_c (e2 -> -e1, g -> -f), beta (g -> -f,
+// sin -> cos) and theta_p through the payload alone (perp(r) -> -r). Every body's velocity is
+// p_dot plus rotations about p (chassis group, platform) and about C (caster group, whose joint
+// C = p + d4 e1 moves with the chassis):
 //   T = 1/2 m_tot |p_dot|^2 + w_c p_dot.(mu e2) + w_f p_dot.(s1 g) + w_p p_dot.(m_pl perp(r))
 //     + 1/2 jc w_c^2 + 1/2 jf w_f^2 + s1 d4 sin(beta) w_c w_f + 1/2 (I_p + m_pl r^2) w_p^2
 //     + 1/2 I_w_ax (alpha_L_dot^2 + alpha_R_dot^2) + 1/2 I_cw_ax alpha_c_dot^2.
-Matrix8 bodyMassMatrix(const RobotParams& p, const Configuration& c) {
+// The configuration-dependent part of Mb, and of each of its derivatives: the (x, y) columns
+// of w_c, w_f and w_p, and the w_c-w_f coupling. Everything else in Mb is constant.
+struct MassTerms {
+  Vec2 wc = Vec2::Zero(), wf = Vec2::Zero(), wp = Vec2::Zero();
+  double cf = 0.0;
+
+  // The dense symmetric matrix with these entries (and nothing else).
+  Matrix8 dense() const {
+    Matrix8 m = Matrix8::Zero();
+    setColumn2(m, kWc, wc);
+    setColumn2(m, kWf, wf);
+    setColumn2(m, kWp, wp);
+    setSym(m, kWc, kWf, cf);
+    return m;
+  }
+  // (dense() * u), from the non-zero entries only.
+  Vector8 times(const Vector8& u) const {
+    const Vec2 v(u[kUx], u[kUy]);
+    Vector8 r = Vector8::Zero();
+    r.head<2>() = wc * u[kWc] + wf * u[kWf] + wp * u[kWp];
+    r[kWc] = wc.dot(v) + cf * u[kWf];
+    r[kWf] = wf.dot(v) + cf * u[kWc];
+    r[kWp] = wp.dot(v);
+    return r;
+  }
+};
+
+struct BodyMass {
+  Vector8 diag;               // constant diagonal of Mb
+  MassTerms terms;            // its configuration-dependent entries
+  MassTerms d_tc, d_b, d_tp;  // dMb/dtheta_c, dMb/dbeta, dMb/dtheta_p
+
+  Matrix8 dense() const {
+    Matrix8 m = terms.dense();
+    m.diagonal() = diag;
+    return m;
+  }
+  Vector8 times(const Vector8& u) const { return diag.cwiseProduct(u) + terms.times(u); }
+};
+
+BodyMass bodyMass(const RobotParams& p, const Configuration& c, const Frame& fr) {
   const Moments m = moments(p);
-  const double tc = c.thetaC(), b = c.beta();
-  const Vec2 e2 = perp(chassisAxis(tc)), g = casterLateral(tc, b);
-  const Vec2 r = payloadOffset(p, c);
-  Matrix8 mb = Matrix8::Zero();
-  mb(kUx, kUx) = mb(kUy, kUy) = m.m_tot;
-  setColumn2(mb, kWc, m.mu * e2);
-  setColumn2(mb, kWf, m.s1 * g);
-  setColumn2(mb, kWp, p.payload_mass * perp(r));
-  mb(kWc, kWc) = m.jc;
-  mb(kWf, kWf) = m.jf;
-  setSym(mb, kWc, kWf, m.s1 * p.d4 * std::sin(b));
-  mb(kWp, kWp) = p.I_p + p.payload_mass * r.squaredNorm();
-  mb(kUl, kUl) = mb(kUr, kUr) = p.I_w_ax;
-  mb(kUc, kUc) = p.I_cw_ax;
-  return mb;
+  const Vec2 r = payload(p, c);
+  BodyMass out;
+  out.terms.wc = m.mu * fr.e2;
+  out.terms.wf = m.s1 * fr.g;
+  out.terms.wp = p.payload_mass * perp(r);
+  out.terms.cf = m.s1 * p.d4 * fr.sb;
+  out.diag << m.m_tot, m.m_tot, m.jc, m.jf, p.I_p + p.payload_mass * r.squaredNorm(), p.I_w_ax,
+      p.I_w_ax, p.I_cw_ax;
+  out.d_tc.wc = -m.mu * fr.e1;
+  out.d_tc.wf = -m.s1 * fr.f;
+  out.d_b.wf = -m.s1 * fr.f;
+  out.d_b.cf = m.s1 * p.d4 * fr.cb;
+  out.d_tp.wp = -p.payload_mass * r;
+  return out;
 }
 
-// dMb/dtheta_c (e2 -> -e1, g -> -f), dMb/dbeta (g -> -f, sin -> cos) and dMb/dtheta_p through
-// the payload alone (perp(r) -> -r).
-Matrix8 bodyMassDerivative(const RobotParams& p, const Configuration& c, int which) {
-  const Moments m = moments(p);
-  const double tc = c.thetaC(), b = c.beta();
-  const Vec2 e1 = chassisAxis(tc), f = -perp(casterLateral(tc, b));
-  Matrix8 d = Matrix8::Zero();
-  if (which == 0) {  // theta_c
-    setColumn2(d, kWc, -m.mu * e1);
-    setColumn2(d, kWf, -m.s1 * f);
-  } else if (which == 1) {  // beta
-    setColumn2(d, kWf, -m.s1 * f);
-    setSym(d, kWc, kWf, m.s1 * p.d4 * std::cos(b));
-  } else {  // theta_p, payload
-    setColumn2(d, kWp, -p.payload_mass * payloadOffset(p, c));
-  }
-  return d;
+BodyMass bodyMass(const RobotParams& p, const Configuration& c) {
+  return bodyMass(p, c, Frame::of(c));
+}
+
+Matrix8 bodyMassMatrix(const RobotParams& p, const Configuration& c) {
+  return bodyMass(p, c).dense();
 }
 
 Matrix8 toCoordinates(const Matrix8& body) {
   const Matrix8& t = bodyRateMap();
   return t.transpose() * body * t;
+}
+
+// T and its inverse applied without dense products. T^-1: phi_dot = w_p - w_c,
+// theta_p_dot = w_p, beta_dot = w_f - w_c.
+Vector8 toBodyRates(const Vector8& qd) {
+  Vector8 u = qd;
+  u[kUx] = qd[kX];
+  u[kUy] = qd[kY];
+  u[kWc] = qd[kThetaP] - qd[kPhi];
+  u[kWf] = u[kWc] + qd[kBeta];
+  u[kWp] = qd[kThetaP];
+  u[kUl] = qd[kAlphaL];
+  u[kUr] = qd[kAlphaR];
+  u[kUc] = qd[kAlphaC];
+  return u;
+}
+
+Vector8 fromBodyRates(const Vector8& u) {
+  Vector8 qd;
+  qd[kAlphaL] = u[kUl];
+  qd[kAlphaR] = u[kUr];
+  qd[kPhi] = u[kWp] - u[kWc];
+  qd[kX] = u[kUx];
+  qd[kY] = u[kUy];
+  qd[kThetaP] = u[kWp];
+  qd[kBeta] = u[kWf] - u[kWc];
+  qd[kAlphaC] = u[kUc];
+  return qd;
+}
+
+// Generalised forces: power Q . q_dot = Qb . u, so Qb = T^-T Q and Q = T^T Qb.
+Vector8 forcesToBody(const Vector8& q) {
+  Vector8 b;
+  b[kUx] = q[kX];
+  b[kUy] = q[kY];
+  b[kWc] = -q[kPhi] - q[kBeta];
+  b[kWf] = q[kBeta];
+  b[kWp] = q[kPhi] + q[kThetaP];
+  b[kUl] = q[kAlphaL];
+  b[kUr] = q[kAlphaR];
+  b[kUc] = q[kAlphaC];
+  return b;
+}
+
+Vector8 forcesFromBody(const Vector8& b) {
+  return bodyRateMap().transpose() * b;
+}
+
+// A T^-1: the constraints acting on body rates (columns for w_c, w_f, w_p from those of phi,
+// theta_p and beta).
+Matrix58 constraintsOnBodyRates(const Matrix58& a) {
+  Matrix58 ab;
+  ab.col(kUx) = a.col(kX);
+  ab.col(kUy) = a.col(kY);
+  ab.col(kWc) = -a.col(kPhi) - a.col(kBeta);
+  ab.col(kWf) = a.col(kBeta);
+  ab.col(kWp) = a.col(kPhi) + a.col(kThetaP);
+  ab.col(kUl) = a.col(kAlphaL);
+  ab.col(kUr) = a.col(kAlphaR);
+  ab.col(kUc) = a.col(kAlphaC);
+  return ab;
+}
+
+// Everything the dynamics needs at one state, in body rates.
+struct BodyState {
+  Matrix8 mb;      // Mb
+  Vector8 u;       // body rates
+  Vector8 bias;    // Coriolis forces C q_dot, in body rates (T^-T C q_dot) [N, N m]
+  Matrix58 ab;     // A T^-1: constraints on body rates
+  Vector5 a_bias;  // A_dot q_dot
+};
+
+// T^-T C q_dot, the Coriolis forces in body rates. C q_dot = M_dot q_dot - dT/dq; with
+// M = T^T Mb T that is T^-T C q_dot = Mb_dot u - T^-T dT/dq, and Mb depends on q through
+// theta_c, beta and theta_p only.
+Vector8 coriolisBody(const BodyMass& m, const Vector8& u, const Vector8& qd) {
+  const double wc = u[kWc], wb = qd[kBeta], wp = u[kWp];
+  const Vector8 du_tc = m.d_tc.times(u), du_b = m.d_b.times(u), du_tp = m.d_tp.times(u);
+  Vector8 grad = Vector8::Zero();  // dT/dq in coordinates
+  grad[kPhi] = -0.5 * u.dot(du_tc);
+  grad[kThetaP] = 0.5 * u.dot(du_tc + du_tp);
+  grad[kBeta] = 0.5 * u.dot(du_b);
+  return wc * du_tc + wb * du_b + wp * du_tp - forcesToBody(grad);
+}
+
+BodyState bodyState(const RobotParams& p, const Configuration& c, const Vector8& qd) {
+  BodyState b;
+  const Frame fr = Frame::of(c);
+  const BodyMass m = bodyMass(p, c, fr);
+  b.mb = m.dense();
+  b.u = toBodyRates(qd);
+  b.bias = coriolisBody(m, b.u, qd);
+  b.ab = constraintsOnBodyRates(constraintMatrix(p, fr));
+  b.a_bias = constraintBias(p, fr, qd);
+  return b;
+}
+
+// The constrained system on body rates. Mb is block diagonal: a dense 5x5 block over
+// (x, y, w_c, w_f, w_p) and the spin inertias of the three wheels, so Mb^-1 Ab^T and the Schur
+// complement S = Ab Mb^-1 Ab^T need only a 5x5 factorisation.
+class ConstrainedSystem {
+ public:
+  ConstrainedSystem(const Matrix8& mb, const Matrix58& ab) : ab_(ab) {
+    if (!m5_.compute(mb.topLeftCorner<5, 5>())) {
+      throw std::invalid_argument("dynamics: mass matrix not positive definite");
+    }
+    spin_ = mb.diagonal().tail<3>();
+    // With M5 = L L^T: W = L^-1 A5^T, so A5 M5^-1 A5^T = W^T W (forward substitutions only).
+    w_ = ab.leftCols<5>().transpose();
+    m5_.forwardInPlace(w_);
+    for (int i = 0; i < 3; ++i) xs_.row(i) = ab.col(5 + i).transpose() * (1.0 / spin_[i]);
+    // S = W^T W + A3 D^-1 A3^T, lower triangle only (all SmallCholesky reads).
+    Eigen::Matrix<double, 5, 5> s;
+    for (int i = 0; i < 5; ++i) {
+      for (int j = 0; j <= i; ++j) {
+        double v = 0.0;
+        for (int k = 0; k < 5; ++k) v += w_(k, i) * w_(k, j);
+        for (int m = 0; m < 3; ++m) v += ab(i, 5 + m) * xs_(m, j);
+        s(i, j) = v;
+      }
+    }
+    if (!s_.compute(s)) {
+      throw std::invalid_argument("dynamics: singular constraints");
+    }
+  }
+
+  /// Mb^-1 v.
+  Vector8 massSolve(const Vector8& v) const {
+    Vector8 out;
+    out.head<5>() = m5_.solve<1>(v.head<5>());
+    out.tail<3>() = v.tail<3>().cwiseQuotient(spin_);
+    return out;
+  }
+
+  /// Mb^-1 Ab^T lambda.
+  Vector8 constraintResponse(const Vector5& lambda) const {
+    Eigen::Matrix<double, 5, 1> head = w_ * lambda;
+    m5_.backwardInPlace(head);
+    Vector8 out;
+    out.head<5>() = head;
+    out.tail<3>() = xs_ * lambda;
+    return out;
+  }
+
+  /// S^-1 r.
+  Vector5 schurSolve(const Vector5& r) const { return s_.solve<1>(r); }
+
+  const Matrix58& ab() const { return ab_; }
+
+ private:
+  Matrix58 ab_;
+  SmallCholesky<5> m5_, s_;
+  Eigen::Vector3d spin_;
+  Eigen::Matrix<double, 5, 5> w_;
+  Eigen::Matrix<double, 3, 5> xs_;
+};
+
+// Mb u_dot = rhs + Ab^T lambda with Ab u_dot = -a_bias.
+DynamicsSolution solveConstrained(const BodyState& b, const Vector8& rhs) {
+  const ConstrainedSystem sys(b.mb, b.ab);
+  const Vector8 y = sys.massSolve(rhs);
+  DynamicsSolution out;
+  out.lambda = sys.schurSolve(-b.a_bias - b.ab * y);
+  out.qdd = fromBodyRates(y + sys.constraintResponse(out.lambda));
+  return out;
 }
 
 void requireFinite(bool ok, const char* what) {
@@ -134,12 +331,16 @@ Matrix8 massMatrix(const RobotParams& p, const Configuration& c) {
 
 Matrix8 massMatrixDerivative(const RobotParams& p, const Configuration& c, int k) {
   // theta_c = theta_p - phi.
+  const BodyMass b = bodyMass(p, c);
   switch (k) {
-    case kPhi: return -toCoordinates(bodyMassDerivative(p, c, 0));
+    case kPhi:
+      return -toCoordinates(b.d_tc.dense());
     case kThetaP:
-      return toCoordinates(bodyMassDerivative(p, c, 0) + bodyMassDerivative(p, c, 2));
-    case kBeta: return toCoordinates(bodyMassDerivative(p, c, 1));
-    default: return Matrix8::Zero();
+      return toCoordinates(b.d_tc.dense() + b.d_tp.dense());
+    case kBeta:
+      return toCoordinates(b.d_b.dense());
+    default:
+      return Matrix8::Zero();
   }
 }
 
@@ -159,8 +360,12 @@ Matrix8 coriolisMatrix(const RobotParams& p, const Configuration& c, const Vecto
 }
 
 double kineticEnergy(const RobotParams& p, const Configuration& c, const Vector8& qd) {
-  const Vector8 u = bodyRateMap() * qd;
-  return 0.5 * u.dot(bodyMassMatrix(p, c) * u);
+  const Vector8 u = toBodyRates(qd);
+  return 0.5 * u.dot(bodyMass(p, c).times(u));
+}
+
+Vector8 coriolisForces(const RobotParams& p, const Configuration& c, const Vector8& qd) {
+  return forcesFromBody(bodyState(p, c, qd).bias);
 }
 
 Vector8 jointFriction(const RobotParams& p, const Vector8& qd) {
@@ -189,43 +394,36 @@ Vector8 generalizedForce(const RobotParams& p, const Configuration& c, ForcePoin
     qb[kWc] = force.dot(p.d4 * perp(chassisAxis(tc)));
     qb[kWf] = force.dot(0.5 * p.d3 * casterLateral(tc, c.beta()));
   }
-  return bodyRateMap().transpose() * qb;
+  return forcesFromBody(qb);
 }
 
 DynamicsSolution forwardDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                  const Vector3& u, const Vector8& q_ext) {
   requireFinite(c.q.allFinite() && qd.allFinite() && u.allFinite() && q_ext.allFinite(),
                 "forwardDynamics");
-  const Matrix8 m = massMatrix(p, c);
-  const Matrix58 a = constraintMatrix(p, c);
-  Vector8 rhs = q_ext - coriolisMatrix(p, c, qd) * qd;
-  rhs.head<3>() += u;  // T_u u
-  // Schur complement on the constraint forces: A M^-1 A^T lambda = -A_dot qd - A M^-1 rhs.
-  const Eigen::LLT<Matrix8> llt(m);
-  const Eigen::Matrix<double, 8, 5> x = llt.solve(a.transpose());
-  const Vector8 y = llt.solve(rhs);
-  const Eigen::Matrix<double, 5, 5> s = a * x;
-  DynamicsSolution out;
-  out.lambda = s.llt().solve(-constraintBias(p, c, qd) - a * y);
-  out.qdd = y + x * out.lambda;
-  return out;
+  const BodyState b = bodyState(p, c, qd);
+  Vector8 q = q_ext;
+  q.head<3>() += u;  // T_u u
+  return solveConstrained(b, forcesToBody(q) - b.bias);
 }
 
 InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                 const Vector8& qdd, const Vector8& q_ext) {
   requireFinite(c.q.allFinite() && qd.allFinite() && qdd.allFinite() && q_ext.allFinite(),
                 "inverseDynamics");
-  const Matrix58 a = constraintMatrix(p, c);
-  const Vector5 residual = a * qdd + constraintBias(p, c, qd);
-  const double scale = 1.0 + (a.cwiseAbs() * qdd.cwiseAbs()).maxCoeff();
+  const BodyState b = bodyState(p, c, qd);
+  const Vector8 udd = toBodyRates(qdd);  // T is constant
+  const Vector5 residual = b.ab * udd + b.a_bias;
+  const double scale = 1.0 + (b.ab.cwiseAbs() * udd.cwiseAbs()).maxCoeff();
   if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
     throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
   }
-  // [T_u A^T] [u; lambda] = M q_ddot + C q_dot - q_ext (eq. 30, multipliers kept).
+  // In body rates: [T^-T T_u, Ab^T] [u; lambda] = Mb u_ddot + bias - T^-T q_ext (eq. 30 with
+  // the multipliers kept).
   Matrix8 k = Matrix8::Zero();
-  k.block<3, 3>(0, 0).setIdentity();
-  k.block<8, 5>(0, 3) = a.transpose();
-  const Vector8 rhs = massMatrix(p, c) * qdd + coriolisMatrix(p, c, qd) * qd - q_ext;
+  for (int i = 0; i < 3; ++i) k.col(i) = forcesToBody(Vector8::Unit(i));
+  k.rightCols<5>() = b.ab.transpose();
+  const Vector8 rhs = b.mb * udd + b.bias - forcesToBody(q_ext);
   const Vector8 sol = k.partialPivLu().solve(rhs);
   return {sol.head<3>(), sol.tail<5>()};
 }
@@ -240,30 +438,59 @@ Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, co
   return qdd;
 }
 
-Vector8 projectVelocity(const RobotParams& p, const Configuration& c, const Vector8& qd) {
-  const Matrix58 a = constraintMatrix(p, c);
-  const Eigen::LLT<Matrix8> llt(massMatrix(p, c));
-  const Eigen::Matrix<double, 8, 5> x = llt.solve(a.transpose());
-  const Eigen::Matrix<double, 5, 5> s = a * x;
-  return qd - x * s.llt().solve(a * qd);
+Vector3 axisAccelerations(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                          const Vector3& u, const Vector8& q_ext) {
+  requireFinite(c.q.allFinite() && nu.allFinite() && u.allFinite() && q_ext.allFinite(),
+                "axisAccelerations");
+  // q_dot = N nu with N = [I; J_dir] spans the motions the constraints allow, and A N = 0, so
+  // N^T removes the constraint forces: (N^T M N) nu_dot = N^T (Q - C q_dot - M N_dot nu). In
+  // body rates (u = T q_dot) the same with Nb = T N and Mb.
+  const Frame fr = Frame::of(c);
+  const Matrix53 jd = directJacobian(p, fr);
+  Vector8 qd;
+  qd << nu, jd * nu;
+  Eigen::Matrix<double, 8, 3> nb;
+  for (int k = 0; k < 3; ++k) {
+    Vector8 col;
+    col << Vector3::Unit(k), jd.col(k);
+    nb.col(k) = toBodyRates(col);
+  }
+  const BodyMass m = bodyMass(p, c, fr);
+  const Vector8 u_b = toBodyRates(qd);
+  Vector8 q = q_ext;
+  q.head<3>() += u;  // T_u u
+  const Vector8 rhs = forcesToBody(q) - coriolisBody(m, u_b, qd) -
+                      m.times(toBodyRates(heldRateAccelerations(p, fr, nu)));
+  Eigen::Matrix<double, 8, 3> mn;
+  for (int k = 0; k < 3; ++k) mn.col(k) = m.times(nb.col(k));
+  SmallCholesky<3> reduced;
+  if (!reduced.compute(nb.transpose() * mn)) {
+    throw std::invalid_argument("axisAccelerations: reduced mass matrix not positive definite");
+  }
+  return reduced.solve<1>(nb.transpose() * rhs);
 }
 
 std::array<double, 3> staticNormalLoads(const RobotParams& p, const Configuration& c) {
-  const std::array<Vec2, 3> t = supportTriangle(p, c);
-  const Vec2 g = centreOfMass(p, c);
-  const double area = cross(t[1] - t[0], t[2] - t[0]);
+  return normalLoads(p, support(p, c));
+}
+
+std::array<double, 3> normalLoads(const RobotParams& p, const Support& s) {
+  const std::array<double, 3> share = s.loadShares();
   const double weight = p.totalMass() * kGravity;
-  // Barycentric coordinates of the centre of mass: the static load shares of the contacts.
-  return {weight * cross(t[1] - g, t[2] - g) / area, weight * cross(t[2] - g, t[0] - g) / area,
-          weight * cross(t[0] - g, t[1] - g) / area};
+  return {weight * share[0], weight * share[1], weight * share[2]};
 }
 
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda) {
+  return contactForces(p, c, lambda, support(p, c));
+}
+
+ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda,
+                            const Support& sup) {
   const double tc = c.thetaC(), b = c.beta();
   const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
   const Vec2 g = casterLateral(tc, b), f = -perp(g);
   ContactForces out;
-  out.normal = staticNormalLoads(p, c);
+  out.normal = normalLoads(p, sup);
   const double nl = std::max(out.normal[0], 0.0), nr = std::max(out.normal[1], 0.0);
   const double share_l = nl + nr > 0.0 ? nl / (nl + nr) : 0.5;
   out.left = lambda[0] * e1 + share_l * lambda[2] * e2;

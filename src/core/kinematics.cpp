@@ -1,5 +1,7 @@
 #include "offset_diff_drive/kinematics.h"
 
+#include "frame.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -23,11 +25,22 @@ Eigen::Matrix2d chassisFromWheels(const RobotParams& p) {
 //   alpha_c_dot = kv_c v_W + kw_c theta_c_dot  (rolling, Rc alpha_c_dot = K_dot . f)
 // from p_dot = v_W e1 + d1 theta_c_dot e2 and e1.g = cos(beta), e2.g = sin(beta),
 // e1.f = sin(beta), e2.f = -cos(beta). Rows: (v_W coefficient, theta_c_dot coefficient).
-Eigen::Matrix2d casterFromChassis(const RobotParams& p, double beta) {
-  const double cb = std::cos(beta), sb = std::sin(beta);
+Eigen::Matrix2d casterFromChassis(const RobotParams& p, double sb, double cb) {
   Eigen::Matrix2d m;
   m << -cb / p.d3, -((p.d1 + p.d4) * sb + p.d3) / p.d3,  //
       sb / p.Rc, -(p.d1 + p.d4) * cb / p.Rc;
+  return m;
+}
+
+Eigen::Matrix2d casterFromChassis(const RobotParams& p, double beta) {
+  return casterFromChassis(p, std::sin(beta), std::cos(beta));
+}
+
+// d/dbeta of casterFromChassis.
+Eigen::Matrix2d casterFromChassisDerivative(const RobotParams& p, double sb, double cb) {
+  Eigen::Matrix2d m;
+  m << sb / p.d3, -(p.d1 + p.d4) * cb / p.d3,  //
+      cb / p.Rc, (p.d1 + p.d4) * sb / p.Rc;
   return m;
 }
 
@@ -67,15 +80,23 @@ BodyPoints bodyPoints(const RobotParams& p, const Configuration& c) {
   return b;
 }
 
-Matrix3 jacobian(const RobotParams& p, double theta_c) {
+namespace {
+
+Matrix3 jacobianFrom(const RobotParams& p, const Vec2& e1) {
   // p_dot = v_W e1 + d1 theta_c_dot e2, theta_p_dot = theta_c_dot + phi_dot.
-  const Vec2 e1 = chassisAxis(theta_c), e2 = perp(e1);
+  const Vec2 e2 = perp(e1);
   const Eigen::Matrix2d cw = chassisFromWheels(p);
   Matrix3 j = Matrix3::Zero();
   j.block<2, 2>(0, 0) = e1 * cw.row(0) + p.d1 * e2 * cw.row(1);
   j.block<1, 2>(2, 0) = cw.row(1);
   j(2, 2) = 1.0;
   return j;
+}
+
+}  // namespace
+
+Matrix3 jacobian(const RobotParams& p, double theta_c) {
+  return jacobianFrom(p, chassisAxis(theta_c));
 }
 
 Matrix3 inverseJacobian(const RobotParams& p, double theta_c) {
@@ -91,11 +112,15 @@ Matrix3 inverseJacobian(const RobotParams& p, double theta_c) {
   return j;
 }
 
-Matrix53 directJacobian(const RobotParams& p, double theta_c, double beta) {
+Matrix53 directJacobian(const RobotParams& p, const Frame& fr) {
   Matrix53 j = Matrix53::Zero();
-  j.topRows<3>() = jacobian(p, theta_c);
-  j.block<2, 2>(3, 0) = casterFromChassis(p, beta) * chassisFromWheels(p);
+  j.topRows<3>() = jacobianFrom(p, fr.e1);
+  j.block<2, 2>(3, 0) = casterFromChassis(p, fr.sb, fr.cb) * chassisFromWheels(p);
   return j;
+}
+
+Matrix53 directJacobian(const RobotParams& p, double theta_c, double beta) {
+  return directJacobian(p, Frame::at(theta_c, beta));
 }
 
 Matrix53 augmentedInverseJacobian(const RobotParams& p, double theta_c, double beta) {
@@ -151,23 +176,26 @@ Matrix58 constraintVarying(const RobotParams& p, const Vec2& e1, const Vec2& e2,
 
 }  // namespace
 
+Matrix58 constraintMatrix(const RobotParams& p, const Frame& fr) {
+  return constraintConstants(p) + constraintVarying(p, fr.e1, fr.e2, fr.g, fr.f, fr.sb, fr.cb);
+}
+
+Vector5 constraintBias(const RobotParams& p, const Frame& fr, const Vector8& qd) {
+  // A_dot = wc dA/dtheta_c + wb dA/dbeta, with d/dtheta_c: e1 -> e2, e2 -> -e1, g -> -f, f -> g
+  // and d/dbeta: g -> -f, f -> g, sb -> cb, cb -> -sb; constraintVarying is linear in all of
+  // them, so A_dot is one call.
+  const double wc = qd[kThetaP] - qd[kPhi], wb = qd[kBeta], wf = wc + wb;
+  return constraintVarying(p, wc * fr.e2, -wc * fr.e1, -wf * fr.f, wf * fr.g, wb * fr.cb,
+                           -wb * fr.sb) *
+         qd;
+}
+
 Matrix58 constraintMatrix(const RobotParams& p, const Configuration& c) {
-  const double tc = c.thetaC(), b = c.beta();
-  const Vec2 e1 = chassisAxis(tc), g = casterLateral(tc, b);
-  return constraintConstants(p) +
-         constraintVarying(p, e1, perp(e1), g, -perp(g), std::sin(b), std::cos(b));
+  return constraintMatrix(p, Frame::of(c));
 }
 
 Vector5 constraintBias(const RobotParams& p, const Configuration& c, const Vector8& qd) {
-  const double tc = c.thetaC(), b = c.beta();
-  const double sb = std::sin(b), cb = std::cos(b);
-  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
-  const Vec2 g = casterLateral(tc, b), f = -perp(g);
-  // d/dtheta_c: e1 -> e2, e2 -> -e1, g -> -f, f -> g; d/dbeta: g -> -f, f -> g, sb -> cb, cb -> -sb.
-  const Matrix58 d_tc = constraintVarying(p, e2, -e1, -f, g, 0.0, 0.0);
-  const Matrix58 d_b = constraintVarying(p, Vec2::Zero(), Vec2::Zero(), -f, g, cb, -sb);
-  const double wc = qd[kThetaP] - qd[kPhi];
-  return (wc * d_tc + qd[kBeta] * d_b) * qd;
+  return constraintBias(p, Frame::of(c), qd);
 }
 
 Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates) {
@@ -175,6 +203,24 @@ Vector8 ratesFromAxes(const RobotParams& p, const Configuration& c, const Vector
   Vector8 qd;
   qd << axis_rates, passive;
   return qd;
+}
+
+Vector8 heldRateAccelerations(const RobotParams& p, const Frame& fr, const Vector3& axis_rates) {
+  // d/dt (N(q) nu) with nu constant: the chassis twist (v, w) stays, the frame turns.
+  const Eigen::Vector2d chassis = chassisFromWheels(p) * axis_rates.head<2>();
+  const double v = chassis[0], w = chassis[1];
+  const double beta_dot = (casterFromChassis(p, fr.sb, fr.cb) * chassis)[0];
+  Vector8 a = Vector8::Zero();
+  const Vec2 pdd = v * w * fr.e2 - p.d1 * w * w * fr.e1;  // of p_dot = v e1 + d1 w e2
+  a[kX] = pdd.x();
+  a[kY] = pdd.y();
+  a.tail<2>() = beta_dot * (casterFromChassisDerivative(p, fr.sb, fr.cb) * chassis);
+  return a;
+}
+
+Vector8 heldRateAccelerations(const RobotParams& p, const Configuration& c,
+                              const Vector3& axis_rates) {
+  return heldRateAccelerations(p, Frame::of(c), axis_rates);
 }
 
 Vector3 axesFromTwist(const RobotParams& p, double theta_c, const Vector3& twist) {

@@ -24,11 +24,17 @@ nlohmann::json optionalTime(const std::optional<double>& t) {
 
 }  // namespace
 
-std::string trajectoryCsvHeader() {
-  return "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
-         "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
-         "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin,"
-         "gamma_err,moving,comp_active,limit_scale,path_error";
+std::string trajectoryCsvHeader(Model model) {
+  std::string h =
+      "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
+      "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
+      "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin,"
+      "gamma_err,moving,comp_active,limit_scale,path_error";
+  if (model != Model::kKinematic) {
+    h += ",tau_l,tau_r,tau_phi,f_left,f_right,f_caster,friction_demand,traction_use_max,"
+         "kinetic_energy";
+  }
+  return h;
 }
 
 std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary& m) {
@@ -36,7 +42,7 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
   j["scenario"] = m.scenario;
   j["description"] = sc.description;
   j["paper_reports"] = sc.paper;
-  j["model"] = m.model;
+  j["model"] = toString(m.model);
   j["params"] = m.params;
   j["geometry_m"] = {{"R", p.R},   {"d1", p.d1}, {"d2", p.d2},
                      {"d3", p.d3}, {"d4", p.d4}, {"Rc", p.Rc}};
@@ -57,13 +63,25 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
   j["turn_too_tight_steps"] = m.turn_too_tight_steps;
   j["min_limit_scale"] = m.min_limit_scale;
   j["max_constraint_residual_m_per_s"] = m.max_constraint_residual;
-  j["hits"] = nlohmann::json::array();
-  for (const HitReport& h : m.hits) {
-    j["hits"].push_back({{"start_s", h.start},
-                         {"duration_s", h.duration},
-                         {"max_heading_deviation_deg", rad2deg(h.max_deviation)},
-                         {"final_heading_deviation_deg", rad2deg(h.final_deviation)},
-                         {"recovery_time_s", optionalTime(h.recovery_time)}});
+  j["t_caster_departed_s"] = optionalTime(m.t_caster_departed);
+  j["disturbances"] = nlohmann::json::array();
+  for (const DisturbanceReport& h : m.disturbances) {
+    j["disturbances"].push_back({{"kind", h.kind},
+                                 {"start_s", h.start},
+                                 {"duration_s", h.duration},
+                                 {"max_heading_deviation_deg", rad2deg(h.max_deviation)},
+                                 {"final_heading_deviation_deg", rad2deg(h.final_deviation)},
+                                 {"recovery_time_s", optionalTime(h.recovery_time)}});
+  }
+  if (m.model != Model::kKinematic) {
+    auto peak = [](const Peak& pk) { return nlohmann::json{{"value", pk.value}, {"t_s", pk.t}}; };
+    j["peak_torque_left_nm"] = peak(m.peak_torque[0]);
+    j["peak_torque_right_nm"] = peak(m.peak_torque[1]);
+    j["peak_torque_platform_nm"] = peak(m.peak_torque[2]);
+    j["peak_wheel_torque_nm"] = m.peakWheelTorque();
+    j["peak_friction_demand_n"] = peak(m.peak_friction_demand);
+    j["peak_traction_use"] = peak(m.peak_traction_use);
+    j["max_kinetic_energy_j"] = m.max_kinetic_energy;
   }
   j["replans"] = m.source.replans;
   j["failed_replans"] = m.source.failed_replans;
@@ -102,7 +120,8 @@ void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
   std::filesystem::create_directories(dir);
   {
     File f = open(dir + "/trajectory.csv");
-    std::fprintf(f.get(), "%s\n", trajectoryCsvHeader().c_str());
+    const bool dynamic = r.summary.model != Model::kKinematic;
+    std::fprintf(f.get(), "%s\n", trajectoryCsvHeader(r.summary.model).c_str());
     CsvLine line;
     for (const Sample& s : r.samples) {
       line << s.t;
@@ -116,6 +135,10 @@ void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
            << s.gamma_goal << static_cast<int>(s.region) << s.tipover_margin;
       line << s.gammaErr() << (s.moving ? 1 : 0) << (isApplied(s.compensation) ? 1 : 0)
            << s.limit_scale << s.path_error;
+      if (dynamic) {
+        line << s.tau[0] << s.tau[1] << s.tau[2] << s.contact_force[0] << s.contact_force[1]
+             << s.contact_force[2] << s.friction_demand << s.traction_use_max << s.kinetic_energy;
+      }
       line.write(f.get());
     }
     if (std::ferror(f.get())) throw std::runtime_error("error writing " + dir + "/trajectory.csv");

@@ -153,7 +153,73 @@ CompensationSettings loadCompensation(const YAML::Node& n) {
   return s;
 }
 
+Impact loadImpact(const YAML::Node& n, const std::string& where) {
+  rejectUnknownKeys(n, {"start", "duration", "force", "point", "direction", "direction_deg"},
+                    where);
+  Impact im;
+  im.start = finiteDouble(require(n, "start", where), "start");
+  if (!(im.start >= 0.0)) throw ConfigError("'" + where + ".start' must be >= 0");
+  im.duration = positive(n, "duration", where);
+  im.force = positive(n, "force", where);
+  const std::string point = n["point"] ? yaml::asString(n["point"], "point") : "caster_fork";
+  if (point == "caster_fork") {
+    im.point = ForcePoint::kCasterFork;
+  } else if (point == "centre") {
+    im.point = ForcePoint::kCentre;
+  } else {
+    throw ConfigError("'" + where + ".point' = '" + point + "': expected caster_fork or centre");
+  }
+  if (n["direction_deg"]) {
+    if (n["direction"]) throw ConfigError("'" + where + "': give direction or direction_deg");
+    im.direction = Impact::Direction::kWorld;
+    im.world_angle = deg2rad(finiteDouble(n["direction_deg"], "direction_deg"));
+  } else {
+    const std::string d =
+        n["direction"] ? yaml::asString(n["direction"], "direction") : "chassis_left";
+    if (d == "chassis_left") {
+      im.direction = Impact::Direction::kChassisLeft;
+    } else if (d == "chassis_right") {
+      im.direction = Impact::Direction::kChassisRight;
+    } else {
+      throw ConfigError("'" + where + ".direction' = '" + d +
+                        "': expected chassis_left, chassis_right (or direction_deg)");
+    }
+  }
+  return im;
+}
+
 }  // namespace
+
+Model parseModel(const std::string& name) {
+  if (name == "kinematic") return Model::kKinematic;
+  if (name == "inverse") return Model::kInverse;
+  if (name == "forward") return Model::kForward;
+  throw ConfigError("model '" + name + "' is not one of kinematic, inverse, forward");
+}
+
+const char* toString(Model m) {
+  switch (m) {
+    case Model::kKinematic:
+      return "kinematic";
+    case Model::kInverse:
+      return "inverse";
+    case Model::kForward:
+      return "forward";
+  }
+  return "unknown";
+}
+
+Vec2 Impact::forceAt(const Configuration& c) const {
+  switch (direction) {
+    case Direction::kChassisLeft:
+      return force * chassisLeft(c.thetaC());
+    case Direction::kChassisRight:
+      return -force * chassisLeft(c.thetaC());
+    case Direction::kWorld:
+      break;
+  }
+  return force * unit(world_angle);
+}
 
 Scenario loadScenario(const std::string& file) {
   const YAML::Node root = yaml::loadFile(file, "scenario file");
@@ -172,8 +238,23 @@ Scenario loadScenario(const std::string& file) {
     sc.params_path = (is_file ? dir / params : dir / ".." / "params" / (params + ".yaml"))
                          .lexically_normal()
                          .string();
-    if (root["model"]) sc.model = yaml::asString(root["model"], "model");
+    if (root["model"]) sc.model = parseModel(yaml::asString(root["model"], "model"));
     sc.dt = positive(root, "dt", "scenario");
+    if (root["dynamics_dt"]) sc.dynamics_dt = positive(root, "dynamics_dt", "scenario");
+    const double ratio = sc.dt / sc.dynamics_dt;
+    if (!(ratio >= 1.0 - 1e-9) || std::abs(ratio - std::round(ratio)) > 1e-6) {
+      throw ConfigError("'dt' must be a whole multiple of 'dynamics_dt'");
+    }
+    if (root["integrator"]) {
+      const std::string m = yaml::asString(root["integrator"], "integrator");
+      if (m == "rk4") {
+        sc.integrator = Integrator::kRk4;
+      } else if (m == "euler") {
+        sc.integrator = Integrator::kEuler;
+      } else {
+        throw ConfigError("'integrator' = '" + m + "': expected rk4 or euler");
+      }
+    }
     sc.max_duration = optional(root, "max_duration", 0.0);
 
     const YAML::Node init = require(root, "initial", "scenario");
@@ -223,6 +304,12 @@ Scenario loadScenario(const std::string& file) {
           throw ConfigError("'" + where + "' must start after the previous hit ends");
         }
         sc.hits.push_back(h);
+      }
+    }
+    if (const YAML::Node impacts = root["impacts"]) {
+      if (!impacts.IsSequence()) throw ConfigError("'impacts' must be a list");
+      for (size_t i = 0; i < impacts.size(); ++i) {
+        sc.impacts.push_back(loadImpact(impacts[i], "impacts[" + std::to_string(i) + "]"));
       }
     }
     sc.compensation = loadCompensation(root["compensation"]);

@@ -15,49 +15,87 @@ std::string at(double t) {
   return os.str();
 }
 
-}  // namespace
+// The command pipeline of one period, shared by every model: setpoint, hits, compensation on
+// the actual chassis heading, speed limits, axis rates.
+struct Command {
+  Setpoint cmd;
+  Compensated comp;
+  LimitedTwist lim;
+};
 
-SimulationResult simulate(const Scenario& sc, const RobotParams& p) {
-  if (sc.model != "kinematic") {
-    throw ConfigError("scenario '" + sc.name + "': model '" + sc.model +
-                      "' is not available in this build (models: kinematic)");
+Command command(const Scenario& sc, const RobotParams& p, CommandSource& source, double t,
+                const Configuration& c, const Vec2& v_last) {
+  Command out;
+  out.cmd = source.next(t, c, v_last);
+  for (const Hit& h : sc.hits) {
+    if (h.activeAt(t)) out.cmd.v += h.v;
   }
-  std::unique_ptr<CommandSource> source = sc.makeSource(p);
+  if (!out.cmd.v.allFinite() || !std::isfinite(out.cmd.wp) || !std::isfinite(out.cmd.omega)) {
+    throw SimulationError("non-finite command at " + at(t));
+  }
+  const double tc = c.thetaC();
+  out.comp = compensate(sc.compensation, p.d1, tc, out.cmd.v, out.cmd.omega);
+  out.lim = limitTwist(p, tc, Vector3(out.comp.v.x(), out.comp.v.y(), out.cmd.wp));
+  return out;
+}
+
+void recordCommand(Sample& s, const Command& k) {
+  s.cmd = k.cmd;
+  s.v = k.lim.twist.head<2>();
+  s.wp = k.lim.twist[2];
+  s.limit_scale = k.lim.scale;
+  s.compensation = k.comp.status;
+}
+
+// Friction plus the impacts active at t, as generalised forces.
+Vector8 externalForces(const Scenario& sc, const RobotParams& p, double t, const Configuration& c,
+                       const Vector8& qd) {
+  Vector8 q = jointFriction(p, qd);
+  for (const Impact& im : sc.impacts) {
+    if (im.activeAt(t)) q += generalizedForce(p, c, im.point, im.forceAt(c));
+  }
+  return q;
+}
+
+void recordDynamics(Sample& s, const RobotParams& p, const Vector3& tau, const Vector5& lambda) {
+  const Support sup = support(p, s.q);
+  s.tipover_margin = sup.tipoverMargin();
+  const ContactForces f = contactForces(p, s.q, lambda, sup);
+  s.tau = tau;
+  s.contact_force = {f.left.norm(), f.right.norm(), f.caster.norm()};
+  s.friction_demand = f.friction_demand;
+  s.traction_use_max = f.traction_use_max;
+  s.kinetic_energy = kineticEnergy(p, s.q, s.qd);
+}
+
+double commandDuration(const Scenario& sc, const CommandSource& source) {
+  return sc.max_duration > 0.0 ? std::min(sc.max_duration, source.duration()) : source.duration();
+}
+
+// Kinematic model: exact per-period steps with the axis rates held.
+std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, CommandSource& source) {
   Configuration c = sc.initialConfiguration(p);
   const double dt = sc.dt;
-  const double t_max = sc.max_duration > 0.0 ? sc.max_duration : 1.5 * source->duration() + 1.0;
-
-  SimulationResult res;
-  res.samples.reserve(static_cast<size_t>(std::ceil(source->duration() / dt)) + 2);
+  const double t_max = sc.max_duration > 0.0 ? sc.max_duration : 1.5 * source.duration() + 1.0;
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<size_t>(std::ceil(source.duration() / dt)) + 2);
   Vec2 v_last = Vec2::Zero();
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
   for (long k = 0;; ++k) {
     const double t = k * dt;
-    const bool running = t < source->duration() - 1e-9 && t < t_max;
+    const bool running = t < source.duration() - 1e-9 && t < t_max;
     Sample s;
     s.t = t;
     s.q = c;
     if (running) {
-      s.cmd = source->next(t, c, v_last);
-      for (const Hit& h : sc.hits) {
-        if (h.activeAt(t)) s.cmd.v += h.v;
-      }
-      if (!s.cmd.v.allFinite() || !std::isfinite(s.cmd.wp) || !std::isfinite(s.cmd.omega)) {
-        throw SimulationError("non-finite command at " + at(t));
-      }
-      const double tc = c.thetaC();
-      const Compensated comp = compensate(sc.compensation, p.d1, tc, s.cmd.v, s.cmd.omega);
-      const LimitedTwist lim = limitTwist(p, tc, Vector3(comp.v.x(), comp.v.y(), s.cmd.wp));
-      s.v = lim.twist.head<2>();
-      s.wp = lim.twist[2];
-      s.limit_scale = lim.scale;
-      s.compensation = comp.status;
-      s.qd = ratesFromAxes(p, c, lim.axis_rates);
+      const Command cmd = command(sc, p, source, t, c, v_last);
+      recordCommand(s, cmd);
+      s.qd = ratesFromAxes(p, c, cmd.lim.axis_rates);
       // The speed limits scale uniformly, so v keeps the direction compensation gave it.
-      if (comp.status != CompensationStatus::kStopped && lim.scale > 0.0) {
+      if (cmd.comp.status != CompensationStatus::kStopped && cmd.lim.scale > 0.0) {
         s.moving = true;
-        gamma = comp.gamma_out;
-        gamma_goal = comp.gamma_goal;
+        gamma = cmd.comp.gamma_out;
+        gamma_goal = cmd.comp.gamma_goal;
         s.region = classify(gamma);
       }
       v_last = s.v;
@@ -65,11 +103,118 @@ SimulationResult simulate(const Scenario& sc, const RobotParams& p) {
     s.gamma = gamma;
     s.gamma_goal = gamma_goal;
     s.tipover_margin = tipoverMargin(p, c);
-    s.path_error = source->referenceError(t, c.p());
-    res.samples.push_back(s);
+    s.path_error = source.referenceError(t, c.p());
+    samples.push_back(s);
     if (!running) break;
     c = stepAxes(p, c, s.qd.head<3>(), dt);
     if (!c.q.allFinite()) throw SimulationError("non-finite state at " + at(t + dt));
+  }
+  return samples;
+}
+
+// Inverse model: torques and contact forces for the kinematic motion, with the axis rates
+// ramping over each period from one command to the next.
+void addInverseDynamics(const Scenario& sc, const RobotParams& p, std::vector<Sample>& samples) {
+  for (size_t k = 0; k < samples.size(); ++k) {
+    Sample& s = samples[k];
+    const Vector3 qdd_axes = k + 1 < samples.size()
+                                 ? ((samples[k + 1].qd.head<3>() - s.qd.head<3>()) / sc.dt).eval()
+                                 : Vector3::Zero().eval();
+    const Vector8 qdd = constrainedAcceleration(p, s.q, s.qd, qdd_axes);
+    const InverseSolution inv =
+        inverseDynamics(p, s.q, s.qd, qdd, externalForces(sc, p, s.t, s.q, s.qd));
+    recordDynamics(s, p, inv.u, inv.lambda);
+  }
+}
+
+// Per-axis PI velocity loop with saturation; the integral stops growing while saturated in the
+// direction of the error (anti-windup).
+struct AxisLoops {
+  Vector3 integral = Vector3::Zero();
+
+  Vector3 torque(const RobotParams& p, const Vector3& error, double h) {
+    const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
+    const Vector3 ki(p.wheel_ki, p.wheel_ki, p.platform_ki);
+    const Vector3 limit(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
+    Vector3 tau;
+    for (int i = 0; i < 3; ++i) {
+      const double raw = kp[i] * error[i] + ki[i] * (integral[i] + error[i] * h);
+      tau[i] = std::clamp(raw, -limit[i], limit[i]);
+      if (tau[i] == raw || raw * error[i] < 0.0) integral[i] += error[i] * h;
+    }
+    return tau;
+  }
+};
+
+// Forward model: dynamics at dynamics_dt, commands held for dt.
+std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, CommandSource& source) {
+  Configuration c = sc.initialConfiguration(p);
+  Vector8 qd = Vector8::Zero();
+  const int sub = static_cast<int>(std::lround(sc.dt / sc.dynamics_dt));
+  const double h = sc.dt / sub;
+  const double t_end = commandDuration(sc, source);
+  std::vector<Sample> samples;
+  samples.reserve(static_cast<size_t>(std::ceil(t_end / h)) + 2);
+  AxisLoops loops;
+  double gamma = kPi, gamma_goal = kPi;
+  auto external = [&](double t, const Configuration& cc, const Vector8& v) {
+    return externalForces(sc, p, t, cc, v);
+  };
+  for (long k = 0;; ++k) {
+    const double t_cmd = k * sc.dt;
+    const bool running = t_cmd < source.duration() - 1e-9 && t_cmd < t_end - 1e-9;
+    Command cmd;
+    if (running) cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]));
+    for (int j = 0; j < (running ? sub : 1); ++j) {
+      Sample s;
+      s.t = t_cmd + j * h;
+      s.q = c;
+      s.qd = qd;
+      const Vector3 target = running ? cmd.lim.axis_rates : Vector3::Zero();
+      if (running) {
+        recordCommand(s, cmd);
+        gamma_goal = cmd.comp.gamma_goal;
+      }
+      if (const std::optional<double> g = velocityAngle(c.thetaC(), Vec2(qd[kX], qd[kY]), 1e-6)) {
+        s.moving = true;
+        gamma = *g;
+        s.region = classify(gamma);
+      }
+      s.gamma = gamma;
+      s.gamma_goal = gamma_goal;
+      s.path_error = source.referenceError(s.t, c.p());
+      const Vector3 tau = running ? loops.torque(p, target - qd.head<3>(), h) : Vector3::Zero();
+      if (!running) {  // final state: its dynamics with no torque, for the record
+        recordDynamics(s, p, tau, forwardDynamics(p, c, qd, tau, external(s.t, c, qd)).lambda);
+        samples.push_back(s);
+        break;
+      }
+      const DynamicsSolution d = stepDynamics(p, c, qd, tau, s.t, h, sc.integrator, external);
+      recordDynamics(s, p, tau, d.lambda);
+      samples.push_back(s);
+      if (!c.q.allFinite() || !qd.allFinite()) {
+        throw SimulationError("non-finite state at " + at(s.t + h));
+      }
+    }
+    if (!running) break;
+  }
+  return samples;
+}
+
+void updatePeak(Peak& peak, double value, double t) {
+  if (value > peak.value) peak = {value, t};
+}
+
+}  // namespace
+
+SimulationResult simulate(const Scenario& sc, const RobotParams& p) {
+  std::unique_ptr<CommandSource> source = sc.makeSource(p);
+  SimulationResult res;
+  if (sc.model == Model::kForward) {
+    res.samples = runForward(sc, p, *source);
+  } else {
+    res.samples = runKinematic(sc, p, *source);
+    if (sc.model == Model::kInverse) addInverseDynamics(sc, p, res.samples);
   }
   res.summary = summarize(sc, p, res.samples);
   res.summary.source = source->stats();
@@ -90,6 +235,7 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
   m.theta_c_final = samples.back().q.thetaC();
   m.final_path_error = samples.back().path_error;
   m.min_tipover_margin = samples.front().tipover_margin;
+  const double beta0 = samples.front().q.beta();
   m.pull_throughout = true;
   for (const Sample& s : samples) {
     m.max_path_error = std::max(m.max_path_error, s.path_error);
@@ -99,6 +245,11 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
                                          (constraintMatrix(p, s.q) * s.qd).cwiseAbs().maxCoeff());
     if (isApplied(s.compensation)) ++m.compensated_steps;
     if (s.compensation == CompensationStatus::kTurnTooTight) ++m.turn_too_tight_steps;
+    if (!m.t_caster_departed && std::abs(s.q.beta() - beta0) > 0.1) m.t_caster_departed = s.t;
+    for (int i = 0; i < 3; ++i) updatePeak(m.peak_torque[i], std::abs(s.tau[i]), s.t);
+    updatePeak(m.peak_friction_demand, s.friction_demand, s.t);
+    updatePeak(m.peak_traction_use, s.traction_use_max, s.t);
+    m.max_kinetic_energy = std::max(m.max_kinetic_energy, s.kinetic_energy);
     if (!s.moving) continue;
     if (s.region == Region::kPull) {
       if (!m.t_first_pull) m.t_first_pull = s.t;
@@ -110,30 +261,41 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
   }
   m.pull_throughout = m.pull_throughout && m.t_first_pull.has_value();
 
+  // Hits and impacts, in time order.
+  std::vector<DisturbanceReport> events;
+  for (const Hit& h : sc.hits) events.push_back({"hit", h.start, h.duration, 0, 0, {}});
+  for (const Impact& im : sc.impacts) events.push_back({"impact", im.start, im.duration, 0, 0, {}});
+  std::sort(
+      events.begin(), events.end(),
+      [](const DisturbanceReport& a, const DisturbanceReport& b) { return a.start < b.start; });
   std::optional<double> undisturbed;
-  for (size_t i = 0; i < sc.hits.size(); ++i) {
-    const Hit& h = sc.hits[i];
-    const double end = i + 1 < sc.hits.size() ? sc.hits[i + 1].start : m.duration + sc.dt;
-    HitReport r;
-    r.start = h.start;
-    r.duration = h.duration;
-    std::optional<double> last_outside;  // last time off by more than kHeadingRecovered
+  for (size_t i = 0; i < events.size(); ++i) {
+    DisturbanceReport& r = events[i];
+    const double end = i + 1 < events.size() ? events[i + 1].start : m.duration + sc.dt;
+    constexpr double kNever = -1.0;  // sample times are >= 0
+    double last_outside = kNever;    // last time off by more than kHeadingRecovered
+    double back = kNever;            // first time within it after last_outside
     for (const Sample& s : samples) {
-      if (s.t < h.start - 1e-9 || s.t >= end - 1e-9) continue;
+      if (s.t < r.start - 1e-9 || s.t >= end - 1e-9) continue;
       if (!undisturbed) undisturbed = s.q.thetaC();
       const double dev = std::abs(s.q.thetaC() - *undisturbed);
       r.max_deviation = std::max(r.max_deviation, dev);
       r.final_deviation = dev;
-      if (dev > kHeadingRecovered) last_outside = s.t;
+      if (dev > kHeadingRecovered) {
+        last_outside = s.t;
+        back = kNever;
+      } else if (back == kNever) {
+        back = s.t;
+      }
     }
-    const double hit_end = h.start + h.duration;
-    if (!last_outside || *last_outside < hit_end) {
+    const double over = r.start + r.duration;
+    if (last_outside < over) {
       r.recovery_time = 0.0;
-    } else if (*last_outside + sc.dt < end - 1e-9) {
-      r.recovery_time = *last_outside + sc.dt - hit_end;
+    } else if (back != kNever) {
+      r.recovery_time = back - over;
     }
-    m.hits.push_back(r);
   }
+  m.disturbances = events;
   return m;
 }
 

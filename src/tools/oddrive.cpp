@@ -17,7 +17,7 @@ namespace {
 int simulateCommand(const std::string& file, const std::string& out, const std::string& model,
                     bool quiet) {
   odd::Scenario sc = odd::loadScenario(file);
-  if (!model.empty()) sc.model = model;
+  if (!model.empty()) sc.model = odd::parseModel(model);
   const odd::RobotParams p = odd::loadParams(sc.params_path);
   const auto t0 = std::chrono::steady_clock::now();
   const odd::SimulationResult r = odd::simulate(sc, p);
@@ -27,7 +27,7 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   const odd::Summary& m = r.summary;
   std::printf(
       "%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
-      m.scenario.c_str(), m.model.c_str(), m.params.c_str(), m.steps, m.dt * 1e3, m.duration,
+      m.scenario.c_str(), odd::toString(m.model), m.params.c_str(), m.steps, m.dt * 1e3, m.duration,
       wall * 1e3, m.duration / std::max(wall, 1e-9));
   if (!m.t_first_pull) {
     std::printf("  never in the pull region\n");
@@ -41,16 +41,25 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
       "  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
       odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
       odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
-  for (const odd::HitReport& h : m.hits) {
-    std::printf("  hit at %.1f s for %.2f s: heading swung %.1f deg, %.2f deg off %s", h.start,
-                h.duration, odd::rad2deg(h.max_deviation), odd::rad2deg(h.final_deviation),
-                &h == &m.hits.back() ? "at the end" : "at the next hit");
+  for (const odd::DisturbanceReport& h : m.disturbances) {
+    const bool last = &h == &m.disturbances.back();
+    std::printf("  %s at %.2f s for %.3f s: heading swung %.1f deg, %.2f deg off %s",
+                h.kind.c_str(), h.start, h.duration, odd::rad2deg(h.max_deviation),
+                odd::rad2deg(h.final_deviation), last ? "at the end" : "at the next disturbance");
     if (h.recovery_time) {
-      std::printf(", within 1 deg %.1f s after the hit\n", *h.recovery_time);
+      std::printf(", within 1 deg %.1f s after it\n", *h.recovery_time);
     } else {
-      std::printf(", not within 1 deg before %s\n",
-                  &h == &m.hits.back() ? "the end" : "the next hit");
+      std::printf(", not within 1 deg before %s\n", last ? "the end" : "the next disturbance");
     }
+  }
+  if (m.model != odd::Model::kKinematic) {
+    std::printf(
+        "  peak torque: left %.2f N m (t = %.3f s), right %.2f N m (t = %.3f s), platform %.2f N "
+        "m\n",
+        m.peak_torque[0].value, m.peak_torque[0].t, m.peak_torque[1].value, m.peak_torque[1].t,
+        m.peak_torque[2].value);
+    std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %.2f of mu N\n",
+                m.peak_friction_demand.value, m.peak_friction_demand.t, m.peak_traction_use.value);
   }
   std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", out.c_str());
   return 0;
@@ -84,7 +93,7 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   sim->add_option("--out,-o", out, "output folder (created)")->required();
-  sim->add_option("--model,-m", model, "model: kinematic (default: the scenario's)")
+  sim->add_option("--model,-m", model, "kinematic, inverse or forward (default: the scenario's)")
       ->check(CLI::IsMember({"kinematic", "inverse", "forward"}));
   sim->add_flag("--quiet,-q", quiet, "print nothing on success");
 

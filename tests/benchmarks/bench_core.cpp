@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/simulation.h"
@@ -68,6 +69,62 @@ void BM_ReversalScenarioKinematic(benchmark::State& state) {
       benchmark::Counter(6.6, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_ReversalScenarioKinematic)->Unit(benchmark::kMillisecond);
+
+// One evaluation of the forward dynamics (M, C q_dot, A, A_dot q_dot and the KKT solve).
+void BM_ForwardDynamics(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 3.0, 0.4);
+  const odd::Vector8 qd = odd::ratesFromAxes(p, c, odd::Vector3(12.0, 11.0, 0.5));
+  for (auto _ : state) {
+    c.q[odd::kPhi] += 1e-9;
+    benchmark::DoNotOptimize(
+        odd::forwardDynamics(p, c, qd, odd::Vector3(3.0, -2.0, 0.1), odd::Vector8::Zero()));
+  }
+}
+BENCHMARK(BM_ForwardDynamics);
+
+// One evaluation of the inverse dynamics, torques and multipliers.
+void BM_InverseDynamics(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 3.0, 0.4);
+  const odd::Vector8 qd = odd::ratesFromAxes(p, c, odd::Vector3(12.0, 11.0, 0.5));
+  const odd::Vector8 qdd = odd::constrainedAcceleration(p, c, qd, odd::Vector3(4.0, -3.0, 1.0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(odd::inverseDynamics(p, c, qd, qdd, odd::Vector8::Zero()));
+  }
+}
+BENCHMARK(BM_InverseDynamics);
+
+// One 1 ms step of the forward model: RK4 (four evaluations) and the constraint check.
+void BM_ForwardStepRk4(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 3.0, 0.4);
+  odd::Vector8 qd = odd::ratesFromAxes(p, c, odd::Vector3(12.0, 11.0, 0.5));
+  auto none = [](double, const odd::Configuration&, const odd::Vector8&) {
+    return odd::Vector8::Zero().eval();
+  };
+  double t = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(odd::stepDynamics(p, c, qd, odd::Vector3(0.5, -0.5, 0.0), t, 1e-3,
+                                               odd::Integrator::kRk4, none));
+    t += 1e-3;
+  }
+}
+BENCHMARK(BM_ForwardStepRk4);
+
+// The whole 6.6 s compensated reversal at 1 kHz with each dynamic model.
+void BM_ReversalScenarioDynamic(benchmark::State& state) {
+  odd::Scenario sc = odd::loadScenario(source("config/scenarios/reversal_compensated.yaml"));
+  sc.model = state.range(0) == 0 ? odd::Model::kInverse : odd::Model::kForward;
+  state.SetLabel(odd::toString(sc.model));
+  for (auto _ : state) {
+    const odd::SimulationResult r = odd::simulate(sc, otbot1());
+    benchmark::DoNotOptimize(r.summary);
+  }
+  state.counters["sim_s_per_s"] =
+      benchmark::Counter(6.6, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ReversalScenarioDynamic)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Strategy A on the arcs scenario: plan the G1 chain and time-parameterise it into the 4 ms
 // setpoint stream.
