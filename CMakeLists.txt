@@ -69,7 +69,8 @@ endif()
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  foreach(t params kinematics regions compensation stability dynamics planning scenarios cli)
+  foreach(t params kinematics regions compensation stability dynamics planning scenarios
+            dynamic_scenarios cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})

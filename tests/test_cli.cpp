@@ -49,7 +49,10 @@ TEST(Cli, SimulateWritesTheDocumentedFiles) {
                          0),
             0u)
       << header;
-  EXPECT_EQ(header, trajectoryCsvHeader(Model::kKinematic));
+  EXPECT_EQ(header, trajectoryCsvHeader(Model::kInverse));  // the scenario's model
+  EXPECT_NE(header.find(",tau_l,tau_r,tau_phi,f_left,f_right,f_caster,friction_demand,"
+                        "traction_use_max,kinetic_energy"),
+            std::string::npos);
   int rows = 0;
   for (std::string line; std::getline(csv, line);) {
     ++rows;
@@ -61,6 +64,9 @@ TEST(Cli, SimulateWritesTheDocumentedFiles) {
   EXPECT_EQ(j["scenario"], "reversal_compensated");
   EXPECT_TRUE(j["pull_throughout"].get<bool>());
   EXPECT_TRUE(j["t_left_pull_s"].is_null());
+  EXPECT_EQ(j["model"], "inverse");
+  EXPECT_GT(j["peak_torque_left_nm"]["value"].get<double>(), 0.0);
+  EXPECT_TRUE(j["peak_friction_demand_n"].contains("t_s"));
   EXPECT_TRUE(fs::exists(out / "reference.csv"));
   fs::remove_all(out);
 }

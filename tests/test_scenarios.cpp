@@ -144,7 +144,7 @@ TEST_F(BadScenario, NanInAProfileBreakpointIsRejected) {
 }
 
 TEST_F(BadScenario, UnknownModelAndStrategyAreNamed) {
-  EXPECT_NE(error("model: kinematic", "model: sideways").find("model 'sideways' is not one of"),
+  EXPECT_NE(error("model: inverse", "model: sideways").find("model 'sideways' is not one of"),
             std::string::npos);
   EXPECT_NE(error("initial:", "initial:\n  align: sideways\n").find("sideways"), std::string::npos);
 }

@@ -6,7 +6,7 @@ description: >-
   commands at 1 kHz. Compensation (eq. 25, k = 2) on from the start.
 paper: "chassis stays in pull (Fig. 7); peak wheel torque 5.22 N m; friction demand near the 94.5 N the acceleration alone needs"
 params: otbot1
-model: kinematic
+model: inverse
 dt: 0.001
 initial:
   x: 0.0

@@ -6,7 +6,7 @@ description: >-
   commands at 1 kHz. No compensation.
 paper: "chassis switches pull to push (Fig. 6); peak wheel torque 12.38 N m; peak friction demand 225.1 N"
 params: otbot1
-model: kinematic
+model: inverse
 dt: 0.001
 initial:
   x: 0.0

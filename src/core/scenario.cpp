@@ -225,10 +225,11 @@ Scenario loadScenario(const std::string& file) {
   const YAML::Node root = yaml::loadFile(file, "scenario file");
   Scenario sc;
   try {
-    rejectUnknownKeys(root,
-                      {"name", "description", "paper", "params", "model", "dt", "max_duration",
-                       "initial", "command", "hits", "compensation"},
-                      "scenario");
+    rejectUnknownKeys(
+        root,
+        {"name", "description", "paper", "params", "model", "dt", "dynamics_dt", "integrator",
+         "max_duration", "initial", "command", "hits", "impacts", "compensation"},
+        "scenario");
     sc.name = root["name"] ? yaml::asString(root["name"], "name") : fs::path(file).stem().string();
     if (root["description"]) sc.description = yaml::asString(root["description"], "description");
     if (root["paper"]) sc.paper = yaml::asString(root["paper"], "paper");

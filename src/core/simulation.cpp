@@ -191,10 +191,12 @@ std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, Command
       }
       const DynamicsSolution d = stepDynamics(p, c, qd, tau, s.t, h, sc.integrator, external);
       recordDynamics(s, p, tau, d.lambda);
-      samples.push_back(s);
-      if (!c.q.allFinite() || !qd.allFinite()) {
-        throw SimulationError("non-finite state at " + at(s.t + h));
+      if (!c.q.allFinite() || !qd.allFinite() || !std::isfinite(s.kinetic_energy) ||
+          !std::isfinite(s.friction_demand)) {
+        throw SimulationError("the forward dynamics diverged (non-finite state or forces) at " +
+                              at(s.t + h));
       }
+      samples.push_back(s);
     }
     if (!running) break;
   }
