@@ -23,16 +23,49 @@ def headline(s: dict) -> str:
     parts.append(f"theta_c {s['theta_c_initial_deg']:.0f} -> {s['theta_c_final_deg']:.1f} deg")
     if s["pull_throughout"]:
         parts.append(f"max |gamma_err| {s['max_abs_gamma_err_deg']:.2f} deg")
-    for i, h in enumerate(s["hits"], 1):
+    for i, h in enumerate(s["disturbances"], 1):
         rec = h["recovery_time_s"]
         after = f", within 1 deg {rec:.1f} s after it" if rec is not None else ""
-        when = "at the end" if i == len(s["hits"]) else "when the next hit comes"
-        parts.append(f"hit {i}: swung {h['max_heading_deviation_deg']:.0f} deg, "
+        when = "at the end" if i == len(s["disturbances"]) else "when the next one comes"
+        parts.append(f"{h['kind']} {i}: swung {h['max_heading_deviation_deg']:.0f} deg, "
                      f"{h['final_heading_deviation_deg']:.1f} deg off {when}{after}")
     if s["replans"]:
         parts.append(f"{s['replans']} replans, min radius {s['min_planned_radius_m']:.2f} m")
+    if s["t_caster_departed_s"] is not None and s["model"] != "kinematic":
+        parts.append(f"caster left beta(0) at {s['t_caster_departed_s']:.2f} s")
+    if "peak_wheel_torque_nm" in s:
+        left, right = s["peak_torque_left_nm"], s["peak_torque_right_nm"]
+        side = "right" if right["value"] > left["value"] else "left"
+        peak = max(left, right, key=lambda x: x["value"])
+        parts.append(f"peak wheel torque {peak['value']:.2f} N m ({side}, t = {peak['t_s']:.2f} s)")
+        parts.append(f"peak friction demand {s['peak_friction_demand_n']['value']:.1f} N")
+        parts.append(f"peak traction use {s['peak_traction_use']['value']:.2f} of mu N")
     parts.append(f"max path error {s['max_path_error_m']:.3f} m")
     return "; ".join(parts)
+
+
+# The paper's section 8.1 figures and where ours come from.
+PAPER_81 = [
+    ("peak wheel torque, uncompensated [N m]", 12.38, "reversal_uncompensated",
+     lambda s: s["peak_wheel_torque_nm"]),
+    ("peak wheel torque, compensated [N m]", 5.22, "reversal_compensated",
+     lambda s: s["peak_wheel_torque_nm"]),
+    ("peak friction demand, uncompensated [N]", 225.1, "reversal_uncompensated",
+     lambda s: s["peak_friction_demand_n"]["value"]),
+    ("friction demand, compensated [N] (acceleration alone)", 94.5, "reversal_compensated",
+     lambda s: s["peak_friction_demand_n"]["value"]),
+]
+
+
+def paper_table(summaries: dict) -> None:
+    print("\nPaper section 8.1 against this build (inverse dynamics, otbot1):")
+    print(f"  {'figure':<56}{'paper':>9}{'ours':>9}{'diff':>8}")
+    for label, paper, scenario, get in PAPER_81:
+        s = summaries.get(scenario)
+        if s is None or "peak_wheel_torque_nm" not in s:
+            continue
+        ours = get(s)
+        print(f"  {label:<56}{paper:>9.2f}{ours:>9.2f}{100 * (ours - paper) / paper:>+7.1f}%")
 
 
 def main() -> int:
@@ -65,19 +98,28 @@ def main() -> int:
     width = 100
     print()
     print("=" * width)
-    print("offset_diff_drive demo: the paper's scenarios, kinematic model".center(width))
+    print("offset_diff_drive demo: the paper's scenarios, each with its model".center(width))
     print("=" * width)
     for name, s, run in rows:
-        print(f"\n{name}  ({s['params']}, {s['steps']} steps of {s['dt_s'] * 1e3:.0f} ms)")
+        print(f"\n{name}  ({s['model']} model, {s['params']}, {s['steps']} rows, "
+              f"commands every {s['dt_s'] * 1e3:.0f} ms)")
         for label, text in (("measured", headline(s)), ("paper", s["paper_reports"])):
             lines = textwrap.wrap(text, width - 14)
             print(f"  {label:<10}  {lines[0]}")
             for line in lines[1:]:
                 print(f"  {'':<10}  {line}")
         print(f"  {'files':<10}  {run}/{{trajectory.csv,summary.json,path.png,angles.png,velocities.png}}")
-    print()
-    print("Torques and friction demand (the paper's Figs. 14-16) need the dynamic model, not in "
-          "this build.")
+    summaries = {name: s for name, s, _ in rows}
+    paper_table(summaries)
+    if "reversal_uncompensated" in summaries and "reversal_compensated" in summaries:
+        page = out / "reversal_dynamics.png"
+        r = subprocess.run([sys.executable, str(HERE / "plot_dynamics.py"),
+                            str(out / "reversal_uncompensated"), str(out / "reversal_compensated"),
+                            str(page)], capture_output=True, text=True)
+        if r.returncode != 0:
+            print(r.stderr, file=sys.stderr)
+            return r.returncode
+        print(f"  torques and friction demand like Figs. 14-16: {page}")
     return 0
 
 
