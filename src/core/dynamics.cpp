@@ -17,7 +17,6 @@ namespace {
 // theta_c_dot + beta_dot (caster fork and wheel), w_p = theta_p_dot (platform). u = T q_dot with
 // T constant, so M = T^T Mb T and dM/dq = T^T (dMb/dq) T.
 enum BodyRate : int { kUx = 0, kUy, kWc, kWf, kWp, kUl, kUr, kUc };
-using Matrix8 = Eigen::Matrix<double, 8, 8>;
 
 const Matrix8& bodyRateMap() {
   static const Matrix8 t = [] {
@@ -76,13 +75,6 @@ void setColumn2(Matrix8& m, int j, const Vec2& v) {
   setSym(m, kUy, j, v.y());
 }
 
-// Mb and its derivatives with respect to theta_c (e2 -> -e1, g -> -f), beta (g -> -f,
-// sin -> cos) and theta_p through the payload alone (perp(r) -> -r). Every body's velocity is
-// p_dot plus rotations about p (chassis group, platform) and about C (caster group, whose joint
-// C = p + d4 e1 moves with the chassis):
-//   T = 1/2 m_tot |p_dot|^2 + w_c p_dot.(mu e2) + w_f p_dot.(s1 g) + w_p p_dot.(m_pl perp(r))
-//     + 1/2 jc w_c^2 + 1/2 jf w_f^2 + s1 d4 sin(beta) w_c w_f + 1/2 (I_p + m_pl r^2) w_p^2
-//     + 1/2 I_w_ax (alpha_L_dot^2 + alpha_R_dot^2) + 1/2 I_cw_ax alpha_c_dot^2.
 // The configuration-dependent part of Mb, and of each of its derivatives: the (x, y) columns
 // of w_c, w_f and w_p, and the w_c-w_f coupling. Everything else in Mb is constant.
 struct MassTerms {
@@ -123,6 +115,13 @@ struct BodyMass {
   Vector8 times(const Vector8& u) const { return diag.cwiseProduct(u) + terms.times(u); }
 };
 
+// Mb and its derivatives with respect to theta_c (e2 -> -e1, g -> -f), beta (g -> -f,
+// sin -> cos) and theta_p through the payload alone (perp(r) -> -r). Every body's velocity is
+// p_dot plus rotations about p (chassis group, platform) and about C (caster group, whose joint
+// C = p + d4 e1 moves with the chassis):
+//   T = 1/2 m_tot |p_dot|^2 + w_c p_dot.(mu e2) + w_f p_dot.(s1 g) + w_p p_dot.(m_pl perp(r))
+//     + 1/2 jc w_c^2 + 1/2 jf w_f^2 + s1 d4 sin(beta) w_c w_f + 1/2 (I_p + m_pl r^2) w_p^2
+//     + 1/2 I_w_ax (alpha_L_dot^2 + alpha_R_dot^2) + 1/2 I_cw_ax alpha_c_dot^2.
 BodyMass bodyMass(const RobotParams& p, const Configuration& c, const Frame& fr) {
   const Moments m = moments(p);
   const Vec2 r = payload(p, c);
@@ -143,10 +142,6 @@ BodyMass bodyMass(const RobotParams& p, const Configuration& c, const Frame& fr)
 
 BodyMass bodyMass(const RobotParams& p, const Configuration& c) {
   return bodyMass(p, c, Frame::of(c));
-}
-
-Matrix8 bodyMassMatrix(const RobotParams& p, const Configuration& c) {
-  return bodyMass(p, c).dense();
 }
 
 Matrix8 toCoordinates(const Matrix8& body) {
@@ -326,7 +321,7 @@ void requireFinite(bool ok, const char* what) {
 }  // namespace
 
 Matrix8 massMatrix(const RobotParams& p, const Configuration& c) {
-  return toCoordinates(bodyMassMatrix(p, c));
+  return toCoordinates(bodyMass(p, c).dense());
 }
 
 Matrix8 massMatrixDerivative(const RobotParams& p, const Configuration& c, int k) {

@@ -146,49 +146,51 @@ struct AxisLoops {
   }
 };
 
-// Forward model: dynamics at dynamics_dt, commands held for dt.
+// Forward model: dynamics at dynamics_dt, commands held for dt, one row per dynamics step.
 std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, CommandSource& source) {
   Configuration c = sc.initialConfiguration(p);
   Vector8 qd = Vector8::Zero();
   const int sub = static_cast<int>(std::lround(sc.dt / sc.dynamics_dt));
   const double h = sc.dt / sub;
-  const double t_end = commandDuration(sc, source);
   std::vector<Sample> samples;
-  samples.reserve(static_cast<size_t>(std::ceil(t_end / h)) + 2);
+  samples.reserve(static_cast<size_t>(std::ceil(commandDuration(sc, source) / h)) + 2);
   AxisLoops loops;
-  double gamma = kPi, gamma_goal = kPi;
+  double gamma = kPi, gamma_goal = kPi;  // held while stopped
   auto external = [&](double t, const Configuration& cc, const Vector8& v) {
     return externalForces(sc, p, t, cc, v);
   };
+  // The fields of a row that come from the actual state.
+  auto observe = [&](double t) {
+    Sample s;
+    s.t = t;
+    s.q = c;
+    s.qd = qd;
+    if (const std::optional<double> g = velocityAngle(c.thetaC(), Vec2(qd[kX], qd[kY]), 1e-6)) {
+      s.moving = true;
+      gamma = *g;
+      s.region = classify(gamma);
+    }
+    s.gamma = gamma;
+    s.gamma_goal = gamma_goal;
+    s.path_error = source.referenceError(t, c.p());
+    return s;
+  };
   for (long k = 0;; ++k) {
     const double t_cmd = k * sc.dt;
-    const bool running = t_cmd < source.duration() - 1e-9 && t_cmd < t_end - 1e-9;
-    Command cmd;
-    if (running) cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]));
-    for (int j = 0; j < (running ? sub : 1); ++j) {
-      Sample s;
-      s.t = t_cmd + j * h;
-      s.q = c;
-      s.qd = qd;
-      const Vector3 target = running ? cmd.lim.axis_rates : Vector3::Zero();
-      if (running) {
-        recordCommand(s, cmd);
-        gamma_goal = cmd.comp.gamma_goal;
-      }
-      if (const std::optional<double> g = velocityAngle(c.thetaC(), Vec2(qd[kX], qd[kY]), 1e-6)) {
-        s.moving = true;
-        gamma = *g;
-        s.region = classify(gamma);
-      }
-      s.gamma = gamma;
-      s.gamma_goal = gamma_goal;
-      s.path_error = source.referenceError(s.t, c.p());
-      const Vector3 tau = running ? loops.torque(p, target - qd.head<3>(), h) : Vector3::Zero();
-      if (!running) {  // final state: its dynamics with no torque, for the record
-        recordDynamics(s, p, tau, forwardDynamics(p, c, qd, tau, external(s.t, c, qd)).lambda);
-        samples.push_back(s);
-        break;
-      }
+    // The planned duration may change when strategy A replans.
+    if (!(t_cmd < commandDuration(sc, source) - 1e-9)) {  // the final state, with no torque
+      Sample s = observe(t_cmd);
+      recordDynamics(s, p, Vector3::Zero(),
+                     forwardDynamics(p, c, qd, Vector3::Zero(), external(t_cmd, c, qd)).lambda);
+      samples.push_back(s);
+      break;
+    }
+    const Command cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]));
+    gamma_goal = cmd.comp.gamma_goal;
+    for (int j = 0; j < sub; ++j) {
+      Sample s = observe(t_cmd + j * h);
+      recordCommand(s, cmd);
+      const Vector3 tau = loops.torque(p, cmd.lim.axis_rates - qd.head<3>(), h);
       const DynamicsSolution d = stepDynamics(p, c, qd, tau, s.t, h, sc.integrator, external);
       recordDynamics(s, p, tau, d.lambda);
       if (!c.q.allFinite() || !qd.allFinite() || !std::isfinite(s.kinetic_energy) ||
@@ -198,7 +200,6 @@ std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, Command
       }
       samples.push_back(s);
     }
-    if (!running) break;
   }
   return samples;
 }

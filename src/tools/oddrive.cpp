@@ -26,9 +26,10 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   if (quiet) return 0;
   const odd::Summary& m = r.summary;
   std::printf(
-      "%s: %s model, %s, %d steps of %.0f ms, %.2f s simulated in %.1f ms (%.0fx real time)\n",
-      m.scenario.c_str(), odd::toString(m.model), m.params.c_str(), m.steps, m.dt * 1e3, m.duration,
-      wall * 1e3, m.duration / std::max(wall, 1e-9));
+      "%s: %s model, %s, %d rows, commands every %.0f ms; %.2f s simulated in %.1f ms "
+      "(%.0fx real time)\n",
+      m.scenario.c_str(), odd::toString(m.model), m.params.c_str(), m.steps + 1, m.dt * 1e3,
+      m.duration, wall * 1e3, m.duration / std::max(wall, 1e-9));
   if (!m.t_first_pull) {
     std::printf("  never in the pull region\n");
   } else if (m.t_left_pull) {
