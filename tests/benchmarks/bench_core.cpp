@@ -58,8 +58,8 @@ BENCHMARK(BM_KinematicStep);
 
 // The whole 6.6 s reversal at 1 kHz through the runner, no file output.
 void BM_ReversalScenarioKinematic(benchmark::State& state) {
-  const odd::Scenario sc =
-      odd::loadScenario(source("config/scenarios/reversal_uncompensated.yaml"));
+  odd::Scenario sc = odd::loadScenario(source("config/scenarios/reversal_uncompensated.yaml"));
+  sc.model = odd::Model::kKinematic;
   const odd::RobotParams& p = otbot1();
   for (auto _ : state) {
     const odd::SimulationResult r = odd::simulate(sc, p);
