@@ -36,6 +36,7 @@ add_library(${PROJECT_NAME}_core
   src/core/scenario.cpp
   src/core/simulation.cpp
   src/core/output.cpp
+  src/core/plc_protocol.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -70,7 +71,7 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios cli)
+            dynamic_scenarios plc_protocol cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
