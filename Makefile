@@ -10,7 +10,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench colcon-test format clean
+.PHONY: all deps build test demo bench colcon-test fuzz format clean
 
 all: build
 
@@ -51,6 +51,18 @@ demo: build
 
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
+
+# libFuzzer over the PLC frame decoders with clang (FUZZ_SECONDS, default 60).
+FUZZ_SECONDS ?= 60
+FUZZ_BIN     := $(BUILD)/fuzz/fuzz_plc_decode
+fuzz: deps
+	@command -v clang++ >/dev/null || { echo "fuzz: apt-get install clang libclang-rt-14-dev"; exit 1; }
+	@mkdir -p $(BUILD)/fuzz/corpus
+	@clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude \
+	  tests/fuzz/fuzz_plc_decode.cpp src/core/plc_protocol.cpp -o $(FUZZ_BIN)
+	@cp -n tests/fuzz/corpus/* $(BUILD)/fuzz/corpus/ 2>/dev/null || true
+	@$(FUZZ_BIN) -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(BUILD)/fuzz/corpus 2>&1 \
+	  | grep -E "^(stat::number_of_executed_units|stat::peak_rss|Done|==.*ERROR)|INFO: -max_total" || true
 
 # Formats the tree with the committed .clang-format (Debian's clang-format).
 format:
