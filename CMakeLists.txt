@@ -14,6 +14,12 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)  # Debian's LCM has no CMake config
+find_package(Threads REQUIRED)
+find_program(LCM_GEN lcm-gen REQUIRED)
+find_program(JAVAC javac REQUIRED)
+find_program(JAR jar REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -37,11 +43,46 @@ add_library(${PROJECT_NAME}_core
   src/core/simulation.cpp
   src/core/output.cpp
   src/core/plc_protocol.cpp
+  src/core/timing_stats.cpp
+  src/core/bridge.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ---------------------------------------------------------------------------------------------
+# LCM types (lcm_types/*.lcm): C++ headers into the build tree, and a jar for lcm-spy.
+set(ODD_LCM_TYPES axis_command_t axis_feedback_t bridge_status_t)
+set(ODD_LCM_GEN ${CMAKE_CURRENT_BINARY_DIR}/lcm_gen)
+set(ODD_LCM_JAR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/java/odd_lcm_types.jar)
+set(odd_lcm_sources "")
+set(odd_lcm_headers "")
+set(odd_lcm_java "")
+foreach(t ${ODD_LCM_TYPES})
+  list(APPEND odd_lcm_sources ${CMAKE_CURRENT_SOURCE_DIR}/lcm_types/${t}.lcm)
+  list(APPEND odd_lcm_headers ${ODD_LCM_GEN}/odd_lcm/${t}.hpp)
+  list(APPEND odd_lcm_java ${ODD_LCM_GEN}/java/odd_lcm/${t}.java)
+endforeach()
+add_custom_command(
+  OUTPUT ${odd_lcm_headers} ${odd_lcm_java}
+  COMMAND ${LCM_GEN} --cpp --cpp-hpath ${ODD_LCM_GEN} ${odd_lcm_sources}
+  COMMAND ${LCM_GEN} --java --jpath ${ODD_LCM_GEN}/java ${odd_lcm_sources}
+  DEPENDS ${odd_lcm_sources}
+  COMMENT "lcm-gen: C++ and Java for the LCM types")
+add_custom_command(
+  OUTPUT ${ODD_LCM_JAR}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${ODD_LCM_GEN}/classes ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/java
+  COMMAND ${JAVAC} -nowarn -source 8 -target 8 -cp /usr/share/java/lcm.jar -d ${ODD_LCM_GEN}/classes ${odd_lcm_java}
+  COMMAND ${JAR} cf ${ODD_LCM_JAR} -C ${ODD_LCM_GEN}/classes .
+  DEPENDS ${odd_lcm_java}
+  COMMENT "javac: the LCM types jar for lcm-spy")
+add_custom_target(odd_lcm_gen ALL DEPENDS ${odd_lcm_headers} ${ODD_LCM_JAR})
+add_library(odd_lcm INTERFACE)
+add_dependencies(odd_lcm odd_lcm_gen)
+target_include_directories(odd_lcm INTERFACE ${ODD_LCM_GEN})
+target_link_libraries(odd_lcm INTERFACE PkgConfig::LCM)
+install(FILES ${ODD_LCM_JAR} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/java)
 
 # ---------------------------------------------------------------------------------------------
 # The oddrive command-line tool.
@@ -71,12 +112,13 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios plc_protocol cli)
+            dynamic_scenarios plc_protocol bridge_core cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
+  target_link_libraries(test_bridge_core Threads::Threads)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
 endif()

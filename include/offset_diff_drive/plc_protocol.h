@@ -26,8 +26,8 @@ constexpr std::uint32_t kFeedbackCasterValid = 1u << 0;
 struct CommandFrame {
   std::uint32_t sequence = 0;
   std::uint32_t flags = 0;
-  std::uint64_t timestamp_ns = 0;  ///< sender's CLOCK_MONOTONIC [ns]
-  std::uint32_t timeout_us = 0;    ///< command timeout [us]
+  std::uint64_t timestamp_ns = 0;    ///< sender's CLOCK_MONOTONIC [ns]
+  std::uint32_t timeout_us = 0;      ///< command timeout [us]
   std::array<double, 3> velocity{};  ///< left, right [rad/s], platform [rad/s]
 };
 

@@ -68,7 +68,9 @@ class Reader {
   const std::uint8_t* p_;
 };
 
-std::uint32_t readU32(const std::uint8_t* p) { return Reader(p).u32(); }
+std::uint32_t readU32(const std::uint8_t* p) {
+  return Reader(p).u32();
+}
 
 // The checks every frame type shares, in the documented order.
 DecodeError checkFrame(const std::uint8_t* data, std::size_t n, std::size_t size,
@@ -95,14 +97,22 @@ bool finite(const std::array<double, N>& a) {
 
 const char* toString(DecodeError e) {
   switch (e) {
-    case DecodeError::kOk: return "ok";
-    case DecodeError::kShort: return "short";
-    case DecodeError::kLong: return "long";
-    case DecodeError::kBadMagic: return "bad_magic";
-    case DecodeError::kBadVersion: return "bad_version";
-    case DecodeError::kBadLength: return "bad_length";
-    case DecodeError::kBadCrc: return "bad_crc";
-    case DecodeError::kBadValue: return "bad_value";
+    case DecodeError::kOk:
+      return "ok";
+    case DecodeError::kShort:
+      return "short";
+    case DecodeError::kLong:
+      return "long";
+    case DecodeError::kBadMagic:
+      return "bad_magic";
+    case DecodeError::kBadVersion:
+      return "bad_version";
+    case DecodeError::kBadLength:
+      return "bad_length";
+    case DecodeError::kBadCrc:
+      return "bad_crc";
+    case DecodeError::kBadValue:
+      return "bad_value";
   }
   return "unknown";
 }

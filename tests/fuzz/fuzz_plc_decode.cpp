@@ -16,7 +16,9 @@ void requireFinite(const std::array<double, N>& a) {
   }
 }
 
-void requireFinite(const odd::plc::CommandFrame& f) { requireFinite(f.velocity); }
+void requireFinite(const odd::plc::CommandFrame& f) {
+  requireFinite(f.velocity);
+}
 void requireFinite(const odd::plc::FeedbackFrame& f) {
   requireFinite(f.position);
   requireFinite(f.velocity);
