@@ -91,6 +91,16 @@ target_link_libraries(oddrive ${PROJECT_NAME}_core CLI11::CLI11)
 set_target_properties(oddrive PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------
+# The hardware link: plc_bridge (no ROS) and the PLC emulator used by the tests.
+add_executable(plc_bridge src/bridge/plc_bridge.cpp)
+target_link_libraries(plc_bridge ${PROJECT_NAME}_core odd_lcm CLI11::CLI11 yaml-cpp Threads::Threads)
+add_executable(plc_emulator src/bridge/plc_emulator.cpp)
+target_link_libraries(plc_emulator ${PROJECT_NAME}_core CLI11::CLI11)
+set_target_properties(plc_bridge plc_emulator PROPERTIES
+  RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS ${PROJECT_NAME}_core
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
@@ -119,6 +129,14 @@ if(CATKIN_ENABLE_TESTING)
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
   target_link_libraries(test_bridge_core Threads::Threads)
+
+  # Cross-process: its own main() moves into a private network namespace first.
+  catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)
+  target_link_libraries(test_bridge_link gtest odd_lcm Threads::Threads)
+  target_compile_definitions(test_bridge_link PRIVATE
+    PLC_BRIDGE_BIN="$<TARGET_FILE:plc_bridge>" PLC_EMULATOR_BIN="$<TARGET_FILE:plc_emulator>"
+    BRIDGE_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/bridge.yaml")
+  add_dependencies(test_bridge_link plc_bridge plc_emulator)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
 endif()

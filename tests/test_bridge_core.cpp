@@ -198,7 +198,7 @@ class FakeLink : public Link {
     sent.push_back(f);
     sent_at.push_back(clock->now());
   }
-  std::size_t receive(std::uint8_t*, std::size_t, bool*) override { return 0; }
+  std::size_t receive(std::uint8_t*, std::size_t, bool*, std::int64_t*) override { return 0; }
   FakeClock* clock = nullptr;
   std::vector<plc::CommandFrame> sent;
   std::vector<std::int64_t> sent_at;

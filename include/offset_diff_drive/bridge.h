@@ -76,7 +76,7 @@ class Core {
  public:
   explicit Core(const Config& c);
 
-  /// A datagram received; from_peer is false for any other address or port.
+  /// A datagram that arrived at now_ns; from_peer is false for any other address or port.
   /// Returns true (and fills *out) for accepted feedback.
   bool onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
                   FeedbackSample* out);
@@ -133,8 +133,10 @@ class Link {
   virtual ~Link() = default;
   virtual void send(const std::uint8_t* data, std::size_t n) = 0;
   /// One waiting datagram into buf (returns its size, 0 if none); *from_peer tells whether it
-  /// came from the configured PLC address and port.
-  virtual std::size_t receive(std::uint8_t* buf, std::size_t cap, bool* from_peer) = 0;
+  /// came from the configured PLC address and port, *arrival_ns when it arrived
+  /// (CLOCK_MONOTONIC [ns]; the kernel's receive time where available).
+  virtual std::size_t receive(std::uint8_t* buf, std::size_t cap, bool* from_peer,
+                              std::int64_t* arrival_ns) = 0;
 };
 
 /// Hand-over points between the loop and the other threads.

@@ -183,9 +183,10 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     if (stop.load(std::memory_order_relaxed)) core.requestStop();
 
     bool from_peer = false;
-    for (std::size_t n; (n = link.receive(rx, sizeof rx, &from_peer)) > 0;) {
+    std::int64_t arrival = now;
+    for (std::size_t n; (n = link.receive(rx, sizeof rx, &from_peer, &arrival)) > 0;) {
       FeedbackSample fb;
-      if (core.onDatagram(now, rx, n, from_peer, &fb)) mail.feedback.write(fb);
+      if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb)) mail.feedback.write(fb);
     }
     AxisCommand cmd;
     const bool fresh = mail.command.read(&cmd);

@@ -1,0 +1,19 @@
+# plc_bridge configuration (every key can be overridden on the command line; see --help).
+plc_address: 127.0.0.1       # the PLC (or plc_emulator / physics_node)
+plc_port: 30001
+local_address: 127.0.0.1     # the bridge's own socket
+local_port: 30002
+lcm_url: "udpm://239.255.76.67:7667?ttl=0"
+period_ms: 4.0               # command period
+command_timeout: 0.1         # [s] no fresh command: ramp the axes to zero
+feedback_timeout: 0.1        # [s] no valid feedback: fault, command zero
+plc_timeout: 0.02            # [s] carried in every frame: the PLC stops without frames
+deceleration: 20.0           # [rad/s^2] of the ramp to zero
+axis_limits: [30.0, 30.0, 6.0]  # [rad/s] left, right, platform; beyond: rejected
+stop_periods: 10             # zero frames before the disable frame on SIGINT/SIGTERM
+priority: 80                 # SCHED_FIFO priority of the loop
+cpu: -1                      # pin the loop to this CPU (-1: no pinning)
+realtime: best_effort        # best_effort: warn and run without; required: refuse to start
+channel_command: ODD_AXIS_COMMAND
+channel_feedback: ODD_AXIS_FEEDBACK
+channel_status: ODD_BRIDGE_STATUS
