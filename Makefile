@@ -10,7 +10,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench colcon-test fuzz format clean
+.PHONY: all deps build test demo bench bench-bridge colcon-test fuzz format clean
 
 all: build
 
@@ -51,6 +51,12 @@ demo: build
 
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
+
+# Timing of the bridge's loop against cyclictest, idle and under stress-ng (needs root).
+BENCH_SECONDS ?= 15
+bench-bridge: build
+	@$(PY) scripts/bridge_timing.py --bridge $(DEVEL)/plc_bridge --emulator $(DEVEL)/plc_emulator \
+	  --config config/bridge.yaml --seconds $(BENCH_SECONDS)
 
 # libFuzzer over the PLC frame decoders with clang (FUZZ_SECONDS, default 60).
 FUZZ_SECONDS ?= 60

@@ -16,6 +16,8 @@
   <depend>yaml-cpp</depend>
   <depend>nlohmann-json-dev</depend>
   <build_depend>cli11</build_depend>
+  <depend>lcm</depend>
+  <build_depend>default-jdk</build_depend>
 
   <test_depend>gtest</test_depend>
   <test_depend>benchmark</test_depend>

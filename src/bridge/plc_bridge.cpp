@@ -353,6 +353,14 @@ int main(int argc, char** argv) {
     loop_done = true;
   });
   while (!setup_done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  if (o.cpu >= 0) {  // keep this (LCM) thread off the loop's CPU
+    cpu_set_t others;
+    CPU_ZERO(&others);
+    for (int c = 0; c < CPU_SETSIZE && c < static_cast<int>(std::thread::hardware_concurrency()); ++c) {
+      if (c != o.cpu) CPU_SET(c, &others);
+    }
+    if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
+  }
   std::printf("plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s\n", o.plc_address.c_str(),
               o.plc_port, o.local_address.c_str(), o.local_port, o.period_ms, o.lcm_url.c_str());
   std::printf("plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s%s%s\n",

@@ -1,0 +1,127 @@
+#!/usr/bin/python3
+"""Timing of plc_bridge's loop against cyclictest on this kernel (make bench-bridge).
+
+For each phase (idle, then under stress-ng CPU load) it runs plc_bridge against plc_emulator for
+SECONDS, then cyclictest at the same period and SCHED_FIFO priority for SECONDS, and prints both
+lateness distributions (p50, p99, p99.9, max, in microseconds) and their ratio. cyclictest is the
+reference for what this kernel allows in the same session. Runs in a private network namespace
+(it re-executes itself under `unshare -n`); needs root for SCHED_FIFO and the namespace.
+"""
+import argparse
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+
+def percentiles_from_histogram(hist: dict, overflow_max: float):
+    total = sum(hist.values())
+    if total == 0:
+        return None
+    out, seen = [], 0
+    targets = [0.5, 0.99, 0.999]
+    keys = sorted(hist)
+    i = 0
+    for q in targets:
+        rank = q * total
+        while i < len(keys) and seen + hist[keys[i]] < rank:
+            seen += hist[keys[i]]
+            i += 1
+        out.append(min(keys[min(i, len(keys) - 1)] + 1, overflow_max))
+    return [keys[0]] + out + [overflow_max]
+
+
+def run_cyclictest(seconds, period_us, priority, cpu):
+    pin = ["-a", str(cpu)] if cpu >= 0 else []
+    r = subprocess.run(["cyclictest", "-m", "-q", "-p", str(priority), "-i", str(period_us),
+                        "-D", str(seconds), "-h", "20000"] + pin, capture_output=True, text=True)
+    hist, mx = {}, 0.0
+    for line in r.stdout.splitlines():
+        m = re.match(r"^(\d+)\s+(\d+)$", line.strip())
+        if m and int(m.group(2)):
+            hist[int(m.group(1))] = int(m.group(2))
+        m = re.match(r"# Max Latencies:\s+(\d+)", line)
+        if m:
+            mx = float(m.group(1))
+    return percentiles_from_histogram(hist, mx), r
+
+
+def run_bridge(args, seconds):
+    # The emulator stands in for a PLC on another machine: keep it off the loop's CPU.
+    others = [c for c in range(os.cpu_count()) if c != args.cpu] if args.cpu >= 0 else []
+    pin = ["taskset", "-c", ",".join(map(str, others))] if others else []
+    emulator = subprocess.Popen(pin + [args.emulator, "--port", "32001"],
+                                stdout=subprocess.DEVNULL)
+    bridge = subprocess.Popen([args.bridge, "--config", args.config, "--plc-port", "32001",
+                               "--local-port", "32002", "--priority", str(args.priority),
+                               "--cpu", str(args.cpu)],
+                              stdout=subprocess.PIPE, text=True)
+    time.sleep(seconds)
+    bridge.send_signal(signal.SIGTERM)
+    out, _ = bridge.communicate(timeout=10)
+    emulator.send_signal(signal.SIGTERM)
+    emulator.wait(timeout=5)
+    line = [l for l in out.splitlines() if "stopped:" in l]
+    rt = [l for l in out.splitlines() if "real-time:" in l]
+    if not line:
+        sys.exit("bridge_timing: plc_bridge printed no final status:\n" + out)
+    m = re.search(r"misses (\d+); lateness us p50 (\S+) p99 (\S+) p99.9 (\S+) max (\S+)", line[0])
+    sent = re.search(r"sent (\d+)", line[0])
+    p = [0.0] + [float(m.group(i)) for i in range(2, 6)]
+    return p, int(m.group(1)), int(sent.group(1)), (rt[0] if rt else "")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bridge", required=True)
+    ap.add_argument("--emulator", required=True)
+    ap.add_argument("--config", required=True)
+    ap.add_argument("--seconds", type=int, default=15)
+    ap.add_argument("--priority", type=int, default=80)
+    ap.add_argument("--cpu", type=int, default=os.cpu_count() - 1,
+                    help="CPU for the loop and for cyclictest (-1: no pinning)")
+    ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if not args.inner:
+        os.execvp("unshare", ["unshare", "-n", sys.executable] + sys.argv + ["--inner"])
+    subprocess.run("ip link set lo up && ip link set lo multicast on && "
+                   "ip route add 224.0.0.0/4 dev lo", shell=True, check=True)
+    period_us = 4000
+    rows = []
+    for phase in ("idle", "load"):
+        stress = None
+        if phase == "load":
+            stress = subprocess.Popen(["stress-ng", "--cpu", str(os.cpu_count()), "--timeout",
+                                       str(2 * args.seconds + 10), "--quiet"])
+            time.sleep(1)
+        print(f"[{phase}] plc_bridge for {args.seconds} s ...", flush=True)
+        bridge, misses, sent, rt = run_bridge(args, args.seconds)
+        print(f"[{phase}] cyclictest for {args.seconds} s ...", flush=True)
+        cyc, _ = run_cyclictest(args.seconds, period_us, args.priority, args.cpu)
+        if stress:
+            stress.terminate()
+            stress.wait()
+        rows.append((phase, bridge, misses, sent, cyc))
+        if rt:
+            print("  " + rt.strip())
+    print()
+    where = f"CPU {args.cpu}" if args.cpu >= 0 else "no pinning"
+    print(f"lateness against the {period_us / 1000:.0f} ms grid, SCHED_FIFO {args.priority}, "
+          f"{where} [us]")
+    print(f"  {'phase':<6}{'source':<12}{'p50':>8}{'p99':>8}{'p99.9':>9}{'max':>9}   notes")
+    for phase, b, misses, sent, c in rows:
+        expected = args.seconds * 1e6 / period_us
+        print(f"  {phase:<6}{'plc_bridge':<12}{b[1]:>8.0f}{b[2]:>8.0f}{b[3]:>9.0f}{b[4]:>9.0f}"
+              f"   {sent} frames ({sent / expected * 100:.1f}% of the grid), {misses} missed")
+        if c:
+            print(f"  {phase:<6}{'cyclictest':<12}{c[1]:>8.0f}{c[2]:>8.0f}{c[3]:>9.0f}{c[4]:>9.0f}")
+            ratio = b[2] / max(c[2], 1.0)
+            verdict = "within" if ratio <= 1.5 else "beyond"
+            print(f"  {phase:<6}{'ratio p99':<12}{ratio:>8.2f}   ({verdict} the 1.5x goal)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
