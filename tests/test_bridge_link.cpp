@@ -334,6 +334,28 @@ TEST_F(BridgeLink, SigtermSendsZeroFramesThenADisable) {
   EXPECT_EQ(rec[rec.size() - 12].v[0], 1.5);  // moving until the signal
 }
 
+TEST(BridgeConfig, BadConfigurationIsRefusedWithTheKeyNamed) {
+  auto run = [](const std::string& yaml, std::string* output) {
+    const std::string file = tmp("bad_config.yaml"), log = tmp("bad_config.log");
+    std::ofstream(file) << yaml;
+    Process p({PLC_BRIDGE_BIN, "--config", file}, log);
+    const int code = p.wait(5.0);
+    std::ifstream in(log);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    *output = ss.str();
+    return code;
+  };
+  std::string out;
+  EXPECT_EQ(run("plc_port: 30001\nperiod_msec: 4\n", &out), 2);
+  EXPECT_NE(out.find("unknown key 'period_msec'"), std::string::npos) << out;
+  EXPECT_EQ(run("deceleration: -3\n", &out), 2);
+  EXPECT_NE(out.find("deceleration"), std::string::npos) << out;
+  EXPECT_EQ(run("plc_address: not.an.address\n", &out), 2);
+  EXPECT_NE(out.find("not.an.address"), std::string::npos) << out;
+  EXPECT_EQ(run("plc_port: [1, 2]\n", &out), 2);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -267,7 +267,7 @@ int main(int argc, char** argv) {
   // Flags override the file: parse once for --config, load it, then parse again.
   std::string plc_address, local_address, lcm_url, realtime;
   int plc_port = -1, local_port = -1, priority = -1, cpu = -2;
-  double period_ms = -1, command_timeout = -1, feedback_timeout = -1;
+  double period_ms = -1, command_timeout = -1, feedback_timeout = -1, deceleration = -1;
   app.add_option("--plc-address", plc_address, "PLC IPv4 address");
   app.add_option("--plc-port", plc_port, "PLC UDP port");
   app.add_option("--local-address", local_address, "own IPv4 address to bind");
@@ -276,6 +276,7 @@ int main(int argc, char** argv) {
   app.add_option("--period-ms", period_ms, "command period [ms]");
   app.add_option("--command-timeout", command_timeout, "stale command timeout [s]");
   app.add_option("--feedback-timeout", feedback_timeout, "feedback timeout [s]");
+  app.add_option("--deceleration", deceleration, "ramp to zero on a stale command [rad/s^2]");
   app.add_option("--priority", priority, "SCHED_FIFO priority");
   app.add_option("--cpu", cpu, "CPU to pin the loop to (-1: none)");
   app.add_option("--realtime", realtime, "required or best_effort")
@@ -283,6 +284,9 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (!o.config.empty()) loadYaml(o.config, o);
+  } catch (const YAML::Exception& e) {
+    std::fprintf(stderr, "plc_bridge: configuration error: %s: %s\n", o.config.c_str(), e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_bridge: configuration error: %s\n", e.what());
     return 2;
@@ -298,6 +302,7 @@ int main(int argc, char** argv) {
   if (period_ms > 0) o.period_ms = period_ms;
   if (command_timeout > 0) o.core.command_timeout = command_timeout;
   if (feedback_timeout > 0) o.core.feedback_timeout = feedback_timeout;
+  if (deceleration > 0) o.core.deceleration = deceleration;
   o.core.period_ns = static_cast<std::int64_t>(o.period_ms * 1e6);
 
   int fd = -1;
@@ -356,7 +361,8 @@ int main(int argc, char** argv) {
   if (o.cpu >= 0) {  // keep this (LCM) thread off the loop's CPU
     cpu_set_t others;
     CPU_ZERO(&others);
-    for (int c = 0; c < CPU_SETSIZE && c < static_cast<int>(std::thread::hardware_concurrency()); ++c) {
+    for (int c = 0; c < CPU_SETSIZE && c < static_cast<int>(std::thread::hardware_concurrency());
+         ++c) {
       if (c != o.cpu) CPU_SET(c, &others);
     }
     if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
