@@ -13,6 +13,7 @@ axis_limits: [30.0, 30.0, 6.0]  # [rad/s] left, right, platform; beyond: rejecte
 stop_periods: 10             # zero frames before the disable frame on SIGINT/SIGTERM
 priority: 80                 # SCHED_FIFO priority of the loop
 cpu: -1                      # pin the loop to this CPU (-1: no pinning)
+cpu_dma_latency_us: 0        # PM QoS request, as cyclictest makes (-1: none)
 realtime: best_effort        # best_effort: warn and run without; required: refuse to start
 channel_command: ODD_AXIS_COMMAND
 channel_feedback: ODD_AXIS_FEEDBACK

@@ -1,6 +1,7 @@
 // plc_bridge: LCM axis commands -> one UDP frame to the PLC every period; PLC feedback -> LCM.
 // The loop (src/core/bridge.cpp) runs in its own thread with absolute deadlines, SCHED_FIFO and
 // locked memory where permitted; LCM is handled on the main thread and handed over lock-free.
+#include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/mman.h>
@@ -38,6 +39,7 @@ struct Options {
   double period_ms = 4.0;
   odd::bridge::Config core;
   int priority = 80, cpu = -1;
+  int cpu_dma_latency_us = 0;  // written to /dev/cpu_dma_latency (-1: leave the idle states alone)
   std::string realtime = "best_effort";
   std::string channel_command = "ODD_AXIS_COMMAND", channel_feedback = "ODD_AXIS_FEEDBACK",
               channel_status = "ODD_BRIDGE_STATUS";
@@ -45,11 +47,16 @@ struct Options {
 
 void loadYaml(const std::string& file, Options& o) {
   const YAML::Node y = YAML::LoadFile(file);
-  static const char* known[] = {
-      "plc_address",     "plc_port",         "local_address",    "local_port",  "lcm_url",
-      "period_ms",       "command_timeout",  "feedback_timeout", "plc_timeout", "deceleration",
-      "axis_limits",     "stop_periods",     "priority",         "cpu",         "realtime",
-      "channel_command", "channel_feedback", "channel_status"};
+  static const char* known[] = {"plc_address",       "plc_port",
+                                "local_address",     "local_port",
+                                "lcm_url",           "period_ms",
+                                "command_timeout",   "feedback_timeout",
+                                "plc_timeout",       "deceleration",
+                                "axis_limits",       "stop_periods",
+                                "priority",          "cpu",
+                                "realtime",          "channel_command",
+                                "channel_feedback",  "channel_status",
+                                "cpu_dma_latency_us"};
   for (const auto& kv : y) {
     const std::string k = kv.first.as<std::string>();
     bool ok = false;
@@ -72,6 +79,7 @@ void loadYaml(const std::string& file, Options& o) {
   get("stop_periods", o.core.stop_periods);
   get("priority", o.priority);
   get("cpu", o.cpu);
+  get("cpu_dma_latency_us", o.cpu_dma_latency_us);
   get("realtime", o.realtime);
   get("channel_command", o.channel_command);
   get("channel_feedback", o.channel_feedback);
@@ -335,6 +343,18 @@ int main(int argc, char** argv) {
                                                    : "") +
                 "); ";
   }
+  // Like cyclictest: hold a PM QoS request that keeps the CPUs out of deep idle states, whose
+  // exit latency would otherwise add to every wake-up. Released when the process exits.
+  int dma_fd = -1;
+  if (o.cpu_dma_latency_us >= 0) {
+    dma_fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+    const std::int32_t v = o.cpu_dma_latency_us;
+    if (dma_fd < 0 || ::write(dma_fd, &v, sizeof v) != static_cast<ssize_t>(sizeof v)) {
+      rt.notes += std::string("/dev/cpu_dma_latency not set (") + std::strerror(errno) + "); ";
+      if (dma_fd >= 0) ::close(dma_fd);
+      dma_fd = -1;
+    }
+  }
   struct sigaction sa {};
   sa.sa_handler = onSignal;
   sigaction(SIGINT, &sa, nullptr);
@@ -369,9 +389,12 @@ int main(int argc, char** argv) {
   }
   std::printf("plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s\n", o.plc_address.c_str(),
               o.plc_port, o.local_address.c_str(), o.local_port, o.period_ms, o.lcm_url.c_str());
-  std::printf("plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s%s%s\n",
-              rt.fifo ? "on" : "off", rt.priority, rt.locked ? "on" : "off",
-              rt.notes.empty() ? "" : "; ", rt.notes.c_str());
+  std::printf(
+      "plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s, "
+      "cpu_dma_latency %s%s%s\n",
+      rt.fifo ? "on" : "off", rt.priority, rt.locked ? "on" : "off",
+      dma_fd >= 0 ? (std::to_string(o.cpu_dma_latency_us) + " us").c_str() : "off",
+      rt.notes.empty() ? "" : "; ", rt.notes.c_str());
   if (!setup_ok) {
     std::fprintf(stderr, "plc_bridge: real-time set-up required but not achieved; exiting\n");
     loop.join();
@@ -397,5 +420,6 @@ int main(int argc, char** argv) {
   if (mail.status.read(&st)) last = side.publishStatus(st, rt);
   printStatus(last, "plc_bridge: stopped: ");
   ::close(fd);
+  if (dma_fd >= 0) ::close(dma_fd);
   return 0;
 }
