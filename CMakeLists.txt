@@ -8,6 +8,15 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# make sanitize: every target with AddressSanitizer and UndefinedBehaviorSanitizer.
+option(ODD_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+# UBSan's vptr check is off: it breaks LCM 1.3.1's header-only C++ wrapper (its message callback
+# fails even in a minimal subscriber that works without the check; ASan alone is fine).
+if(ODD_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
+endif()
 
 find_package(catkin REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -10,7 +10,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench bench-bridge colcon-test fuzz format clean
+.PHONY: all deps build test demo bench bench-bridge colcon-test sanitize fuzz format clean
 
 all: build
 
@@ -33,6 +33,15 @@ test: build
 	@cd $(WS) && catkin_make run_tests $(CMAKE_ARGS) -j$(JOBS) > run_tests.log 2>&1 \
 	  || { tail -n 60 run_tests.log; echo "run_tests failed: log in $(WS)/run_tests.log"; exit 1; }
 	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
+
+# The unit tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree.
+SAN := $(BUILD)/sanitize_ws
+sanitize: deps
+	@mkdir -p $(SAN)/src && ln -sfn ../../.. $(SAN)/src/offset_diff_drive
+	@rm -rf $(SAN)/build/test_results
+	@cd $(SAN) && catkin_make run_tests $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON \
+	  -j$(JOBS) > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }
+	@$(PY) scripts/test_summary.py $(SAN)/build/test_results $(SAN)/run_tests.log
 
 # Builds and tests once more through colcon (the other way users build).
 colcon-test: deps
