@@ -70,8 +70,8 @@ bench-bridge: build
 # libFuzzer over the PLC frame decoders with clang (FUZZ_SECONDS, default 60).
 FUZZ_SECONDS ?= 60
 FUZZ_BIN     := $(BUILD)/fuzz/fuzz_plc_decode
-fuzz: deps
-	@command -v clang++ >/dev/null || { echo "fuzz: apt-get install clang libclang-rt-14-dev"; exit 1; }
+fuzz:
+	@scripts/install_deps.sh clang libclang-rt-14-dev
 	@mkdir -p $(BUILD)/fuzz/corpus
 	@clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude \
 	  tests/fuzz/fuzz_plc_decode.cpp src/core/plc_protocol.cpp -o $(FUZZ_BIN)

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Installs the Debian packages listed in scripts/debian-packages.txt that are missing.
-# Idempotent and quiet when everything is present; needs root (or sudo) only when installing.
+# Installs the Debian packages listed in scripts/debian-packages.txt (and any named as
+# arguments, e.g. for optional targets) that are missing. Idempotent and quiet when everything
+# is present; needs root (or sudo) only when installing.
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 mapfile -t wanted < <(grep -vE '^\s*(#|$)' "$here/debian-packages.txt")
+wanted+=("$@")
 
 missing=()
 for pkg in "${wanted[@]}"; do
