@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """Timing of plc_bridge's loop against cyclictest on this kernel (make bench-bridge).
 
-For each phase (idle, then under stress-ng CPU load) it runs plc_bridge against plc_emulator for
-SECONDS, then cyclictest at the same period and SCHED_FIFO priority for SECONDS, and prints both
-lateness distributions (p50, p99, p99.9, max, in microseconds) and their ratio. cyclictest is the
+For each phase (idle, then under stress-ng CPU load) it alternates SLICES runs of plc_bridge
+against plc_emulator and of cyclictest at the same period, priority and CPU, SECONDS/SLICES each,
+so that both meet the machine's noise alike; it prints each slice's lateness (p50, p99, p99.9,
+max, in microseconds), the median of the slices' p99 and the worst maximum, and their ratio. cyclictest is the
 reference for what this kernel allows in the same session. Runs in a private network namespace
 (it re-executes itself under `unshare -n`); needs root for SCHED_FIFO and the namespace.
 """
@@ -78,7 +79,8 @@ def main() -> int:
     ap.add_argument("--bridge", required=True)
     ap.add_argument("--emulator", required=True)
     ap.add_argument("--config", required=True)
-    ap.add_argument("--seconds", type=int, default=15)
+    ap.add_argument("--seconds", type=int, default=15, help="per program and phase")
+    ap.add_argument("--slices", type=int, default=3, help="alternations per phase")
     ap.add_argument("--priority", type=int, default=80)
     ap.add_argument("--cpu", type=int, default=os.cpu_count() - 1,
                     help="CPU for the loop and for cyclictest (-1: no pinning)")
@@ -89,37 +91,51 @@ def main() -> int:
     subprocess.run("ip link set lo up && ip link set lo multicast on && "
                    "ip route add 224.0.0.0/4 dev lo", shell=True, check=True)
     period_us = 4000
+    slice_s = max(1, round(args.seconds / args.slices))
     rows = []
     for phase in ("idle", "load"):
         stress = None
         if phase == "load":
             stress = subprocess.Popen(["stress-ng", "--cpu", str(os.cpu_count()), "--timeout",
-                                       str(2 * args.seconds + 10), "--quiet"])
+                                       str(2 * args.slices * slice_s + 30), "--quiet"])
             time.sleep(1)
-        print(f"[{phase}] plc_bridge for {args.seconds} s ...", flush=True)
-        bridge, misses, sent, rt = run_bridge(args, args.seconds)
-        print(f"[{phase}] cyclictest for {args.seconds} s ...", flush=True)
-        cyc, _ = run_cyclictest(args.seconds, period_us, args.priority, args.cpu)
+        bridge_slices, cyc_slices, misses, sent, rt = [], [], 0, 0, ""
+        for k in range(args.slices):
+            print(f"[{phase}] slice {k + 1}/{args.slices}: plc_bridge, then cyclictest, "
+                  f"{slice_s} s each ...", flush=True)
+            b, m, n, rt = run_bridge(args, slice_s)
+            bridge_slices.append(b)
+            misses += m
+            sent += n
+            c, _ = run_cyclictest(slice_s, period_us, args.priority, args.cpu)
+            if c:
+                cyc_slices.append(c)
         if stress:
             stress.terminate()
             stress.wait()
-        rows.append((phase, bridge, misses, sent, cyc))
+        rows.append((phase, bridge_slices, misses, sent, cyc_slices))
         if rt:
             print("  " + rt.strip())
     print()
     where = f"CPU {args.cpu}" if args.cpu >= 0 else "no pinning"
     print(f"lateness against the {period_us / 1000:.0f} ms grid, SCHED_FIFO {args.priority}, "
-          f"{where} [us]")
-    print(f"  {'phase':<6}{'source':<12}{'p50':>8}{'p99':>8}{'p99.9':>9}{'max':>9}   notes")
-    for phase, b, misses, sent, c in rows:
-        expected = args.seconds * 1e6 / period_us
-        print(f"  {phase:<6}{'plc_bridge':<12}{b[1]:>8.0f}{b[2]:>8.0f}{b[3]:>9.0f}{b[4]:>9.0f}"
-              f"   {sent} frames ({sent / expected * 100:.1f}% of the grid), {misses} missed")
-        if c:
-            print(f"  {phase:<6}{'cyclictest':<12}{c[1]:>8.0f}{c[2]:>8.0f}{c[3]:>9.0f}{c[4]:>9.0f}")
-            ratio = b[2] / max(c[2], 1.0)
+          f"{where}, {args.slices} alternating slices of {slice_s} s [us]")
+    print(f"  {'phase':<6}{'source':<12}{'p50':>8}{'p99':>8}{'p99.9':>9}{'max':>9}")
+    median = lambda xs: sorted(xs)[len(xs) // 2]
+    for phase, bs, misses, sent, cs in rows:
+        for name, slices in (("plc_bridge", bs), ("cyclictest", cs)):
+            for p in slices:
+                print(f"  {phase:<6}{name:<12}{p[1]:>8.0f}{p[2]:>8.0f}{p[3]:>9.0f}{p[4]:>9.0f}")
+        expected = len(bs) * slice_s * 1e6 / period_us
+        b99, bmax = median([p[2] for p in bs]), max(p[4] for p in bs)
+        print(f"  {phase:<6}bridge: median p99 {b99:.0f}, worst max {bmax:.0f}; {sent} frames "
+              f"({sent / expected * 100:.1f}% of the grid), {misses} missed")
+        if cs:
+            c99, cmax = median([p[2] for p in cs]), max(p[4] for p in cs)
+            ratio = b99 / max(c99, 1.0)
             verdict = "within" if ratio <= 1.5 else "beyond"
-            print(f"  {phase:<6}{'ratio p99':<12}{ratio:>8.2f}   ({verdict} the 1.5x goal)")
+            print(f"  {phase:<6}cyclictest: median p99 {c99:.0f}, worst max {cmax:.0f}; "
+                  f"ratio of median p99 {ratio:.2f} ({verdict} the 1.5x goal)")
     return 0
 
 
