@@ -131,14 +131,9 @@ TEST(Dynamics, DivergenceIsAnErrorNotNanOutput) {
 }
 
 TEST(Dynamics, BadImpactsAndIntegratorsAreRejected) {
-  const std::string src = test::sourcePath("config/scenarios/impact.yaml");
   auto error = [&](const std::string& from, const std::string& to) {
-    std::ifstream in(src);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    text.replace(text.find(from), from.size(), to);
     const std::string path =
-        (std::filesystem::temp_directory_path() / "odd_bad_impact.yaml").string();
-    std::ofstream(path) << text;
+        test::editedCopy("config/scenarios/impact.yaml", from, to, "odd_bad_impact.yaml");
     std::string msg;
     try {
       loadScenario(path);

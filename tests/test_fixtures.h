@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 
@@ -18,6 +21,23 @@ constexpr double kPositionTolerance = 1e-9;  // [m]
 
 inline std::string sourcePath(const std::string& rel) {
   return std::string(ODD_SOURCE_DIR) + "/" + rel;
+}
+
+/// Writes a copy of the source-tree file `rel` with the first `from` replaced by `to` into the
+/// temporary folder as `name`, and returns its path. A missing `from` fails the test.
+inline std::string editedCopy(const std::string& rel, const std::string& from,
+                              const std::string& to, const std::string& name) {
+  std::ifstream in(sourcePath(rel));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t at = text.find(from);
+  if (at == std::string::npos) {
+    ADD_FAILURE() << "'" << from << "' is not in " << rel;
+  } else {
+    text.replace(at, from.size(), to);
+  }
+  const std::string path = (std::filesystem::temp_directory_path() / name).string();
+  std::ofstream(path) << text;
+  return path;
 }
 
 inline RobotParams otbot1() {

@@ -97,16 +97,10 @@ TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
 // ---------------------------------------------------------------------------------------------
 class BadScenario : public ::testing::Test {
  protected:
-  // A copy of reversal_compensated.yaml (beside the real params) with `from` replaced by `to`.
+  // A copy of reversal_compensated.yaml with `from` replaced by `to`, loaded and run: the error.
   std::string error(const std::string& from, const std::string& to) {
-    const std::string src = test::sourcePath("config/scenarios/reversal_compensated.yaml");
-    std::ifstream in(src);
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    const size_t at = text.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-    path_ = (std::filesystem::temp_directory_path() / "odd_bad_scenario.yaml").string();
-    std::ofstream(path_) << text;
+    path_ = test::editedCopy("config/scenarios/reversal_compensated.yaml", from, to,
+                             "odd_bad_scenario.yaml");
     try {
       Scenario sc = loadScenario(path_);
       sc.params_path = test::sourcePath("config/params/otbot1.yaml");
