@@ -32,7 +32,7 @@ find_program(JAR jar REQUIRED)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_link
 )
 
 # ---------------------------------------------------------------------------------------------
@@ -51,14 +51,22 @@ add_library(${PROJECT_NAME}_core
   src/core/scenario.cpp
   src/core/simulation.cpp
   src/core/output.cpp
-  src/core/plc_protocol.cpp
-  src/core/timing_stats.cpp
-  src/core/bridge.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The link library: the PLC protocol's codec, the bridge's state machine and real-time loop,
+# the lock-free hand-over and the timing statistics. No sockets, threads, ROS or LCM.
+add_library(${PROJECT_NAME}_link
+  src/link/plc_protocol.cpp
+  src/link/timing_stats.cpp
+  src/link/bridge.cpp
+)
+target_include_directories(${PROJECT_NAME}_link PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---------------------------------------------------------------------------------------------
 # LCM types (lcm_types/*.lcm): C++ headers into the build tree, and a jar for lcm-spy.
@@ -104,13 +112,13 @@ install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # ---------------------------------------------------------------------------------------------
 # The hardware link: plc_bridge (no ROS) and the PLC emulator used by the tests.
 add_executable(plc_bridge src/bridge/plc_bridge.cpp)
-target_link_libraries(plc_bridge ${PROJECT_NAME}_core odd_lcm CLI11::CLI11 yaml-cpp Threads::Threads)
+target_link_libraries(plc_bridge ${PROJECT_NAME}_link odd_lcm CLI11::CLI11 yaml-cpp Threads::Threads)
 add_executable(plc_emulator src/bridge/plc_emulator.cpp)
-target_link_libraries(plc_emulator ${PROJECT_NAME}_core CLI11::CLI11)
+target_link_libraries(plc_emulator ${PROJECT_NAME}_link CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS ${PROJECT_NAME}_core
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_link
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -137,7 +145,8 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
-  target_link_libraries(test_bridge_core Threads::Threads)
+  target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
+  target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
 
   # Cross-process: its own main() moves into a private network namespace first.
   catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)

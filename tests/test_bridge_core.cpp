@@ -6,7 +6,7 @@
 #include <thread>
 #include <vector>
 
-#include "offset_diff_drive/bridge.h"
+#include "offset_diff_drive/link/bridge.h"
 
 namespace odd::bridge {
 namespace {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "offset_diff_drive/plc_protocol.h"
+#include "offset_diff_drive/link/plc_protocol.h"
 
 namespace odd::plc {
 namespace {

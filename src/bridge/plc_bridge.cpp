@@ -18,7 +18,7 @@
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
-#include "offset_diff_drive/bridge.h"
+#include "offset_diff_drive/link/bridge.h"
 #include "udp.h"
 
 namespace {

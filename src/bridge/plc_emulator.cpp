@@ -12,7 +12,7 @@
 #include <deque>
 #include <vector>
 
-#include "offset_diff_drive/plc_protocol.h"
+#include "offset_diff_drive/link/plc_protocol.h"
 #include "udp.h"
 
 namespace {

@@ -5,7 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "offset_diff_drive/plc_protocol.h"
+#include "offset_diff_drive/link/plc_protocol.h"
 
 namespace {
 

@@ -1,4 +1,4 @@
-#include "offset_diff_drive/plc_protocol.h"
+#include "offset_diff_drive/link/plc_protocol.h"
 
 #include <cmath>
 #include <cstring>

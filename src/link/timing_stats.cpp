@@ -1,4 +1,4 @@
-#include "offset_diff_drive/timing_stats.h"
+#include "offset_diff_drive/link/timing_stats.h"
 
 #include <algorithm>
 #include <cmath>

@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <string>
 
-#include "offset_diff_drive/latest_value.h"
-#include "offset_diff_drive/plc_protocol.h"
-#include "offset_diff_drive/timing_stats.h"
+#include "offset_diff_drive/link/latest_value.h"
+#include "offset_diff_drive/link/plc_protocol.h"
+#include "offset_diff_drive/link/timing_stats.h"
 
 namespace odd::bridge {
 

@@ -1,4 +1,4 @@
-#include "offset_diff_drive/bridge.h"
+#include "offset_diff_drive/link/bridge.h"
 
 #include <algorithm>
 #include <cmath>
