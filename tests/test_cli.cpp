@@ -73,7 +73,7 @@ TEST(Cli, SimulateWritesTheDocumentedFiles) {
 
 TEST(Cli, BadInputGivesAClearErrorAndExitCode) {
   const CliRun missing = oddrive("simulate /nonexistent.yaml --out /tmp/x");
-  EXPECT_NE(missing.code, 0);
+  EXPECT_EQ(missing.code, 2);  // a configuration error, as the README promises (CLI11 gave 105)
   EXPECT_NE(missing.output.find("nonexistent.yaml"), std::string::npos) << missing.output;
 
   const fs::path bad = fs::temp_directory_path() / "odd_cli_bad.yaml";
@@ -87,7 +87,8 @@ TEST(Cli, BadInputGivesAClearErrorAndExitCode) {
 
   const CliRun model = oddrive("simulate " + test::sourcePath("config/scenarios/arcs.yaml") +
                                " --out /tmp/odd_cli_m --model sideways");
-  EXPECT_NE(model.code, 0);
+  EXPECT_EQ(model.code, 2);
+  EXPECT_EQ(oddrive("--help").code, 0);
 }
 
 TEST(Cli, ParamsValidatesAFile) {

@@ -102,7 +102,13 @@ int main(int argc, char** argv) {
   CLI::App* par = app.add_subcommand("params", "validate a parameter set and print key figures");
   par->add_option("file", params_file, "parameter YAML (config/params/*.yaml)")->required();
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // A missing file, an unknown model or flag is a configuration error too: exit 2, not
+    // CLI11's own codes (105 for a failed check); --help is success.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
   try {
     if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
     if (par->parsed()) return paramsCommand(params_file);
