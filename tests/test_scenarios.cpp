@@ -45,7 +45,9 @@ TEST(Scenarios, ReversalCompensatedStaysInPull) {
   const Summary& m = r.summary;
   EXPECT_TRUE(m.pull_throughout);
   for (const Sample& s : r.samples) {
-    if (s.moving) ASSERT_LT(std::cos(s.gamma), 0.0) << "t = " << s.t;
+    if (s.moving) {
+      ASSERT_LT(std::cos(s.gamma), 0.0) << "t = " << s.t;
+    }
   }
   // Stated bound: |gamma_err| never exceeds the initial 1 deg perturbation.
   EXPECT_LE(m.max_abs_gamma_err, deg2rad(1.0) + 1e-9);
