@@ -63,6 +63,7 @@ add_library(${PROJECT_NAME}_link
   src/link/plc_protocol.cpp
   src/link/timing_stats.cpp
   src/link/bridge.cpp
+  src/link/plc_side.cpp
 )
 target_include_directories(${PROJECT_NAME}_link PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -139,13 +140,14 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios plc_protocol bridge_core cli)
+            dynamic_scenarios plc_protocol plc_side bridge_core cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
+  target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
 
   # Cross-process: its own main() moves into a private network namespace first.

@@ -1,8 +1,11 @@
-// The bridge's logic with a fake clock and link: what it sends, how it ramps, when it faults,
-// what it counts, how it stops, and that a missed period keeps the grid.
+// The bridge's logic with a fake PLC, clock and link, finding by finding of the protocol review
+// (docs/plc_protocol.md, version 2): what it sends in every state, how it ramps and stops, when
+// it faults and how the faults clear, what it counts, how it checks LCM commands, and that a
+// missed period keeps the grid.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -12,7 +15,9 @@ namespace odd::bridge {
 namespace {
 
 constexpr std::int64_t kPeriod = 4'000'000;  // [ns]
+constexpr std::uint32_t kSession = 0x5E55;   // the bridge's session in these tests
 constexpr double kRateTolerance = 1e-12;     // [rad/s]
+constexpr double kRatioTolerance = 1e-9;     // [-] of the axis ratios during a ramp
 
 Config config() {
   Config c;
@@ -24,156 +29,474 @@ Config config() {
   return c;
 }
 
-AxisCommand command(std::int64_t t, double left, double right, double platform) {
-  AxisCommand c;
-  c.received_ns = t;
-  c.rate = {left, right, platform};
-  c.enable = true;
-  return c;
+bool enabled(const plc::CommandFrame& f) {
+  return f.flags & plc::kFlagEnable;
+}
+bool stopping(const plc::CommandFrame& f) {
+  return f.flags & plc::kFlagStopping;
+}
+bool faulted(const plc::CommandFrame& f) {
+  return f.flags & plc::kFlagFault;
+}
+bool zero(const plc::CommandFrame& f) {
+  return f.velocity == std::array<double, 3>{0.0, 0.0, 0.0};
 }
 
-std::vector<std::uint8_t> feedback(std::uint32_t seq, std::uint32_t echo) {
-  plc::FeedbackFrame f;
-  f.sequence = seq;
-  f.echo_sequence = echo;
-  std::vector<std::uint8_t> b(plc::kFeedbackSize);
-  plc::encode(f, b.data());
-  return b;
+// Largest difference of the axis ratios between two rate vectors (0: parallel, same sense).
+double ratioError(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  const double na = std::hypot(a[0], a[1], a[2]), nb = std::hypot(b[0], b[1], b[2]);
+  double e = 0;
+  for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(a[i] / na - b[i] / nb));
+  return e;
 }
 
-// Feeds valid feedback every period so that the core stays out of its fault state.
+// A fake PLC and publisher around one Core: each step the PLC answers the last frame (unless
+// told not to), then the core makes the next frame.
 struct Harness {
-  Core core{config()};
-  std::int64_t t = 0;
-  std::uint32_t plc_seq = 0;
+  explicit Harness(Config c = config()) : core(c, kSession) {}
+  Core core;
+  std::int64_t t = 1'000'000'000;  // [ns]
+  std::uint32_t plc_session = 0xA1, plc_seq = 0, plc_status = plc::kStatusEnabled, faults = 0;
+  std::int64_t cmd_session = 0xC0, cmd_seq = 0, resets = 0;
   plc::CommandFrame last;
+  std::vector<plc::CommandFrame> sent;
+
+  AxisCommand command(double left, double right, double platform, bool enable = true) {
+    AxisCommand c;
+    c.stamp_ns = c.received_ns = t + kPeriod;
+    c.session = cmd_session;
+    c.sequence = ++cmd_seq;
+    c.rate = {left, right, platform};
+    c.enable = enable;
+    c.resets = resets;
+    return c;
+  }
+  AxisCommand reset(double left = 0, double right = 0, double platform = 0) {
+    ++resets;
+    return command(left, right, platform);
+  }
+  std::vector<std::uint8_t> feedback() {
+    plc::FeedbackFrame f;
+    f.session = plc_session;
+    f.sequence = ++plc_seq;
+    f.echo_session = last.session;
+    f.echo_sequence = last.sequence;
+    f.status = plc_status;
+    f.faults = faults;
+    std::vector<std::uint8_t> b(plc::kFeedbackSize);
+    plc::encode(f, b.data());
+    return b;
+  }
   plc::CommandFrame step(const AxisCommand* cmd, bool with_feedback = true) {
     t += kPeriod;
     if (with_feedback) {
-      const auto fb = feedback(++plc_seq, last.sequence);
+      const auto fb = feedback();
       FeedbackSample s;
-      core.onDatagram(t, fb.data(), fb.size(), true, &s);
+      core.onDatagram(t - kPeriod / 2, fb.data(), fb.size(), true, &s);
     }
     last = core.tick(t, cmd);
+    sent.push_back(last);
     return last;
+  }
+  plc::CommandFrame step(const AxisCommand& cmd, bool with_feedback = true) {
+    return step(&cmd, with_feedback);
+  }
+  /// Keeps commanding (left, right, platform) for n periods.
+  void drive(int n, double left, double right, double platform) {
+    for (int i = 0; i < n; ++i) step(command(left, right, platform));
   }
 };
 
-TEST(BridgeCore, SendsTheCommandedRates) {
+TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
   Harness h;
-  EXPECT_EQ(h.step(nullptr).flags & plc::kFlagEnable, 0u);  // nothing commanded yet
+  const plc::CommandFrame first = h.step(nullptr);
+  EXPECT_EQ(first.sequence, 1u);  // the session's first frame
+  EXPECT_EQ(first.session, kSession);
   EXPECT_EQ(h.core.state(), State::kStarting);
-  const AxisCommand c = command(h.t + kPeriod, 1.0, -2.0, 0.5);
-  const plc::CommandFrame f = h.step(&c);
+  const plc::CommandFrame f = h.step(h.command(1.0, -2.0, 0.5));
   EXPECT_EQ(h.core.state(), State::kRunning);
   EXPECT_EQ(f.velocity, (std::array<double, 3>{1.0, -2.0, 0.5}));
-  EXPECT_TRUE(f.flags & plc::kFlagEnable);
+  EXPECT_EQ(f.flags, plc::kFlagEnable);
   EXPECT_EQ(f.timeout_us, 20000u);
   EXPECT_EQ(f.sequence, 2u);
 }
 
-TEST(BridgeCore, StaleCommandsRampToZeroAtTheDecelerationAndResume) {
+// Finding 2: ENABLE only after a command that asked for it, never from a fault or a stop.
+TEST(BridgeCore, NoEnableWithoutAnEnablingCommand) {
   Harness h;
-  const AxisCommand c = command(h.t + kPeriod, 2.0, -2.0, 0.4);
-  h.step(&c);
-  // No new command: after command_timeout (0.1 s = 25 periods) the ramp starts.
+  for (int i = 0; i < 60; ++i) h.step(nullptr, /*with_feedback=*/false);  // well past 0.1 s
+  EXPECT_EQ(h.core.state(), State::kStarting);  // never heard from the PLC: not a fault
+  EXPECT_STREQ(h.core.reason(), "waiting for the PLC's first feedback");
+  for (int i = 0; i < 10; ++i) h.step(nullptr);
+  EXPECT_STREQ(h.core.reason(), "waiting for the first command");
+  for (int i = 0; i < 10; ++i) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
+  EXPECT_EQ(h.core.state(), State::kDisabled);
+  for (int i = 0; i < 60; ++i) h.step(nullptr, /*with_feedback=*/false);  // feedback lost
+  EXPECT_EQ(h.core.state(), State::kFault);
+  h.core.requestStop();
+  while (!h.core.finished()) h.step(nullptr);
+  for (const plc::CommandFrame& f : h.sent) {
+    EXPECT_FALSE(enabled(f)) << "frame " << f.sequence << " flags " << f.flags;
+    EXPECT_TRUE(zero(f)) << f.sequence;
+  }
+  EXPECT_TRUE(stopping(h.sent.back()));
+  EXPECT_TRUE(faulted(h.sent.back()));  // Finding 7: the stop frames keep FAULT
+}
+
+// Finding 3: the stale ramp keeps the axis ratios, so the robot does not turn while it stops;
+// the drives stay enabled at zero (category 2) and STOPPING clears at zero (finding 7).
+TEST(BridgeCore, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
+  Config c = config();
+  c.deceleration = 20.0;
+  Harness h(c);
+  h.drive(3, 10.0, -8.0, 2.0);
+  const std::array<double, 3> v0 = h.last.velocity;
   int periods = 0;
   while (h.core.state() != State::kStale) {
     h.step(nullptr);
     ASSERT_LT(++periods, 40);
   }
-  EXPECT_TRUE(h.last.flags & plc::kFlagStopping);
-  double prev = h.last.velocity[0];
-  int ramp = 0;
-  while (h.last.velocity[0] != 0.0) {
+  EXPECT_EQ(periods, 26);  // fresh up to 0.1 s of age (25 periods), stale after
+  int ramp = 1;
+  while (!zero(h.last)) {
+    ASSERT_TRUE(stopping(h.last)) << ramp;
+    ASSERT_TRUE(enabled(h.last)) << ramp;
+    ASSERT_LT(ratioError(h.last.velocity, v0), kRatioTolerance) << ramp;
+    // The fastest axis falls at the deceleration: 20 rad/s^2 x 4 ms.
+    EXPECT_NEAR(std::abs(h.sent[h.sent.size() - 2].velocity[0]) - std::abs(h.last.velocity[0]),
+                0.08, kRateTolerance);
     h.step(nullptr);
-    EXPECT_NEAR(prev - h.last.velocity[0], std::min(prev, 10.0 * 0.004), kRateTolerance);
-    prev = h.last.velocity[0];
-    ASSERT_LT(++ramp, 100);
+    ASSERT_LT(++ramp, 200);
   }
-  EXPECT_EQ(ramp + 1, 50);  // 2 rad/s at 10 rad/s^2 = 0.2 s = 50 periods, the first included
-  EXPECT_EQ(h.last.velocity[2], 0.0);
-  EXPECT_GE(h.core.counters().stale_periods, 50);
-  const AxisCommand again = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-  EXPECT_EQ(h.step(&again).velocity[0], 1.0);
+  EXPECT_EQ(ramp, 125);  // all three reach zero together after 10 / 20 = 0.5 s
+  h.step(nullptr);
+  EXPECT_FALSE(stopping(h.last));
+  EXPECT_TRUE(enabled(h.last));  // held at zero with the drives on
+  EXPECT_EQ(h.core.state(), State::kStale);
+  EXPECT_GE(h.core.counters().stale_periods, 125);
+  EXPECT_EQ(h.step(h.command(1.0, 1.0, 0.0)).velocity[0], 1.0);
   EXPECT_EQ(h.core.state(), State::kRunning);
 }
 
-TEST(BridgeCore, LostFeedbackIsAFaultUntilResetWithFeedbackBack) {
+// Findings 3 and 7: SIGTERM ramps with the ratios kept, every stop frame carries STOPPING, the
+// zero frames keep ENABLE and the last one drops it.
+TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   Harness h;
-  const AxisCommand c = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-  h.step(&c);
-  for (int i = 0; i < 30; ++i) {
-    AxisCommand keep = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-    h.step(&keep, /*with_feedback=*/false);
+  h.drive(3, 3.0, 1.5, -1.0);
+  const std::array<double, 3> v0 = h.last.velocity;
+  h.core.requestStop();
+  int ramp = 0;
+  do {
+    h.step(nullptr);
+    EXPECT_EQ(h.core.state(), State::kStopping);
+    EXPECT_TRUE(stopping(h.last));
+    EXPECT_TRUE(enabled(h.last));
+    if (!zero(h.last)) {
+      EXPECT_LT(ratioError(h.last.velocity, v0), kRatioTolerance);
+    }
+    ++ramp;
+  } while (!zero(h.last));
+  EXPECT_EQ(ramp, 75);  // 3 rad/s at 10 rad/s^2 = 0.3 s
+  for (int i = 0; i < 5; ++i) {
+    h.step(nullptr);
+    EXPECT_TRUE(zero(h.last) && enabled(h.last) && stopping(h.last)) << i;
+    EXPECT_FALSE(h.core.finished());
   }
+  h.step(nullptr);
+  EXPECT_TRUE(zero(h.last));
+  EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
+  EXPECT_TRUE(h.core.finished());
+}
+
+TEST(BridgeCore, ACommandWithoutEnableRampsThenDisables) {
+  Harness h;
+  h.drive(3, 2.0, 2.0, 0.0);
+  for (int i = 0; i < 60; ++i) h.step(h.command(2.0, 2.0, 0.0, /*enable=*/false));
+  EXPECT_EQ(h.core.state(), State::kDisabled);
+  EXPECT_TRUE(zero(h.last));
+  EXPECT_EQ(h.last.flags, 0u);
+  const auto ramp_frames = std::count_if(h.sent.begin(), h.sent.end(), stopping);
+  EXPECT_EQ(ramp_frames, 50);  // 2 rad/s at 10 rad/s^2, enabled throughout
+  h.step(h.command(1.0, 1.0, 0.0));
+  EXPECT_EQ(h.core.state(), State::kRunning);
+}
+
+// Lost feedback: a category 1 stop (the ramp, then disabled) with FAULT, latched until a reset
+// command arrives while feedback is back.
+TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
+  Harness h;
+  h.drive(3, 1.0, 1.0, 0.0);
+  for (int i = 0; i < 60; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
   EXPECT_EQ(h.core.state(), State::kFault);
-  EXPECT_TRUE(h.last.flags & plc::kFlagFault);
-  EXPECT_EQ(h.last.velocity, (std::array<double, 3>{0.0, 0.0, 0.0}));
-  EXPECT_GT(h.core.counters().feedback_lost, 0);
+  EXPECT_TRUE(faulted(h.last));
+  EXPECT_TRUE(zero(h.last));
+  EXPECT_FALSE(enabled(h.last));
+  EXPECT_GT(h.core.counters().feedback_missed_periods, 50);
   // Feedback back is not enough: the fault is latched until a command asks for a reset.
-  AxisCommand keep = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-  h.step(&keep);
+  h.drive(3, 1.0, 1.0, 0.0);
   EXPECT_EQ(h.core.state(), State::kFault);
-  AxisCommand reset = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-  reset.reset = true;
-  h.step(&reset);
+  EXPECT_STREQ(h.core.reason(), "feedback back: waiting for a reset command");
+  h.step(h.reset(1.0, 1.0, 0.0));
   EXPECT_EQ(h.core.state(), State::kRunning);
   EXPECT_EQ(h.last.velocity[0], 1.0);
 }
 
-TEST(BridgeCore, BadFramesAreCountedAndNeverAccepted) {
-  Core core(config());
+// Finding 4: the PLC's FAULT is a state of the bridge's own, reported and latched; only a reset
+// (RESET sent to the PLC, and the PLC's answer to it clean) leaves it.
+TEST(BridgeCore, APlcFaultLatchesAndClearsOnlyThroughReset) {
+  Harness h;
+  h.drive(3, 5.0, -5.0, 1.0);
+  h.plc_status = plc::kStatusFault;
+  h.faults = 0xDEADBEEF;
+  h.step(h.command(5.0, -5.0, 1.0));
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_TRUE(zero(h.last));
+  EXPECT_EQ(h.last.flags, plc::kFlagFault);  // no ENABLE, at once
+  EXPECT_EQ(h.core.status(h.t).plc_faults, 0xDEADBEEFu);
+  // The PLC clears its status by itself: the bridge stays latched.
+  h.plc_status = 0;
+  h.faults = 0;
+  h.drive(5, 5.0, -5.0, 1.0);
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  // A reset while the PLC still faults: RESET goes out once, the answer keeps the latch.
+  h.plc_status = plc::kStatusFault;
+  h.step(h.reset(5.0, -5.0, 1.0));
+  EXPECT_EQ(h.last.flags, plc::kFlagFault | plc::kFlagReset);
+  h.step(h.command(5.0, -5.0, 1.0));
+  EXPECT_EQ(h.last.flags, plc::kFlagFault);
+  h.step(h.command(5.0, -5.0, 1.0));
+  EXPECT_STREQ(h.core.reason(), "the PLC still reports a fault after the reset");
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  // A reset the PLC answers clean: running again.
+  h.plc_status = 0;
+  h.step(h.reset(5.0, -5.0, 1.0));
+  EXPECT_TRUE(h.last.flags & plc::kFlagReset);
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  h.step(h.command(5.0, -5.0, 1.0));
+  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.last.velocity[0], 5.0);
+}
+
+TEST(BridgeCore, APlcTimeoutLatchesLikeAFault) {
+  Harness h;
+  h.drive(3, 2.0, 2.0, 0.0);
+  h.plc_status = plc::kStatusTimeout;
+  h.step(h.command(2.0, 2.0, 0.0));
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_NE(std::string(h.core.reason()).find("TIMEOUT"), std::string::npos);
+  EXPECT_FALSE(enabled(h.last));  // the disabled frames clear the PLC's TIMEOUT
+  h.plc_status = 0;
+  h.drive(3, 2.0, 2.0, 0.0);
+  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  h.step(h.reset(2.0, 2.0, 0.0));
+  h.step(h.command(2.0, 2.0, 0.0));
+  EXPECT_EQ(h.core.state(), State::kRunning);
+}
+
+// Finding 1: a restarted PLC (new session, sequence back at 1) is followed at once, no fault.
+TEST(BridgeCore, APlcRestartResynchronisesAtOnce) {
+  Harness h;
+  h.plc_seq = 0x21e3;
+  h.drive(20, 1.0, 1.0, 0.0);
+  h.plc_session = 0xB2;  // restarted
+  h.plc_seq = 0;
+  h.plc_status = 0;  // fresh from power-up: not enabled yet
+  h.drive(20, 1.0, 1.0, 0.0);
+  EXPECT_EQ(h.core.state(), State::kRunning);
+  const Counters& k = h.core.counters();
+  EXPECT_EQ(k.feedback.sessions, 2);
+  EXPECT_EQ(k.feedback.count(plc::Receipt::kAccepted), 40);
+  EXPECT_EQ(k.feedback.count(plc::Receipt::kOutOfOrder), 0);
+  EXPECT_EQ(k.feedback_missed_periods, 0);
+  EXPECT_EQ(h.core.status(h.t).plc_session, 0xB2u);
+}
+
+// Finding 6: missed periods and sequence gaps are separate, and follow their definitions.
+TEST(BridgeCore, MissedPeriodsAndSequenceGapsAreCountedSeparately) {
+  Config c = config();
+  c.feedback_timeout = 1.0;
+  Harness h(c);
+  h.drive(5, 1.0, 1.0, 0.0);
+  for (int i = 0; i < 5; ++i) {  // five replies dropped, the PLC counting them
+    ++h.plc_seq;
+    h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+    h.step(h.command(1.0, 1.0, 0.0));
+  }
+  EXPECT_EQ(h.core.counters().feedback_missed_periods, 5);
+  EXPECT_EQ(h.core.counters().feedback.sequence_gaps, 5);
+  // 300 ms of silence with the PLC not counting (it did not send): 75 missed periods, no gap.
+  for (int i = 0; i < 75; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+  h.step(h.command(1.0, 1.0, 0.0));
+  EXPECT_EQ(h.core.counters().feedback_missed_periods, 80);
+  EXPECT_EQ(h.core.counters().feedback.sequence_gaps, 5);
+  EXPECT_EQ(h.core.state(), State::kRunning);  // within the 1 s timeout
+}
+
+TEST(BridgeCore, BadDatagramsAreCountedByReasonAndNeverAccepted) {
+  Core core(config(), kSession);
   FeedbackSample s;
-  std::vector<std::uint8_t> good = feedback(1, 0);
+  plc::FeedbackFrame f;
+  f.session = 0xA1;
+  f.sequence = 1;
+  std::vector<std::uint8_t> good(plc::kFeedbackSize);
+  plc::encode(f, good.data());
   EXPECT_TRUE(core.onDatagram(1, good.data(), good.size(), true, &s));
   EXPECT_FALSE(core.onDatagram(2, good.data(), good.size(), true, &s));  // duplicate
-  std::vector<std::uint8_t> newer = feedback(5, 0), older = feedback(3, 0);
-  EXPECT_TRUE(core.onDatagram(3, newer.data(), newer.size(), true, &s));   // 2, 3, 4 lost
-  EXPECT_FALSE(core.onDatagram(4, older.data(), older.size(), true, &s));  // reordered
-  std::vector<std::uint8_t> bad = feedback(6, 0);
-  bad[50] ^= 1;
-  EXPECT_FALSE(core.onDatagram(5, bad.data(), bad.size(), true, &s));  // corrupted
-  std::vector<std::uint8_t> cut = feedback(7, 0);
-  EXPECT_FALSE(core.onDatagram(6, cut.data(), cut.size() - 9, true, &s));  // truncated
-  std::vector<std::uint8_t> foreign = feedback(8, 0);
-  EXPECT_FALSE(core.onDatagram(7, foreign.data(), foreign.size(), false, &s));
-  const Counters& k = core.counters();
-  EXPECT_EQ(k.feedback_received, 2);
-  EXPECT_EQ(k.feedback_duplicate, 1);
-  EXPECT_EQ(k.feedback_out_of_order, 1);
-  EXPECT_EQ(k.feedback_lost, 3);
-  EXPECT_EQ(k.feedback_invalid, 2);
-  EXPECT_EQ(k.invalid_by_reason[static_cast<int>(plc::DecodeError::kBadCrc)], 1);
-  EXPECT_EQ(k.invalid_by_reason[static_cast<int>(plc::DecodeError::kShort)], 1);
-  EXPECT_EQ(k.foreign_frames, 1);
+  EXPECT_FALSE(core.onDatagram(3, good.data(), 0, true, &s));            // empty: short
+  std::vector<std::uint8_t> bad = good;
+  bad[60] ^= 1;
+  EXPECT_FALSE(core.onDatagram(4, bad.data(), bad.size(), true, &s));
+  EXPECT_FALSE(core.onDatagram(5, good.data(), good.size(), false, &s));
+  const plc::ReceiverCounters& k = core.counters().feedback;
+  EXPECT_EQ(k.count(plc::Receipt::kAccepted), 1);
+  EXPECT_EQ(k.count(plc::Receipt::kDuplicate), 1);
+  EXPECT_EQ(k.count(plc::Receipt::kShort), 1);
+  EXPECT_EQ(k.count(plc::Receipt::kBadCrc), 1);
+  EXPECT_EQ(k.count(plc::Receipt::kForeign), 1);
 }
 
-TEST(BridgeCore, BadCommandsAreRejectedAndNotSent) {
+TEST(BridgeCore, TheEchoGivesTheLatencyOnlyForOurOwnSession) {
   Harness h;
-  const AxisCommand ok = command(h.t + kPeriod, 1.0, 1.0, 0.0);
-  h.step(&ok);
-  const AxisCommand nan = command(h.t + kPeriod, std::nan(""), 1.0, 0.0);
-  EXPECT_EQ(h.step(&nan).velocity[0], 1.0);                         // the last good one stays
-  const AxisCommand fast = command(h.t + kPeriod, 1.0, 31.0, 0.0);  // beyond 30 rad/s
-  EXPECT_EQ(h.step(&fast).velocity[1], 1.0);
-  EXPECT_EQ(h.core.counters().rejected_commands, 2);
+  h.drive(3, 1.0, 1.0, 0.0);
+  FeedbackSample s;
+  auto fb = h.feedback();
+  ASSERT_TRUE(h.core.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
+  EXPECT_NEAR(s.latency_ms, 1.0, 1e-9);  // a quarter period after the frame went out
+  h.last.session = 0x0DD;                // the echo of another bridge's frame
+  fb = h.feedback();
+  ASSERT_TRUE(h.core.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
+  EXPECT_EQ(s.latency_ms, -1.0);
 }
 
-TEST(BridgeCore, StopSendsZeroFramesThenADisable) {
+// Finding 8: LCM commands are checked; duplicates and old ones are dropped, a restarted
+// publisher (new session, sequence from 1) is not locked out, and the age decides staleness.
+TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) {
+  Config c = config();
+  CommandFilter filter(c);
+  const std::int64_t now = 5'000'000'000;
+  AxisCommand cmd;
+  cmd.stamp_ns = now - 1'000'000;
+  cmd.session = 42;
+  cmd.sequence = 100;
+  cmd.rate = {1.0, 1.0, 0.0};
+  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kAccepted);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kDuplicate);
+  cmd.sequence = 99;
+  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kOld);
+  cmd.sequence = 101;
+  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kAccepted);
+  AxisCommand restarted = cmd;  // the publisher restarted: a new session, sequence from 1
+  restarted.session = 43;
+  restarted.sequence = 1;
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kAccepted);
+  cmd.sequence = 102;  // the old publisher's late message
+  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kOld);
+  restarted.sequence = 2;
+  restarted.stamp_ns = 0;  // utime 0 was accepted by version 1
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kBadTime);
+  restarted.stamp_ns = now + 1;  // another computer's clock
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kBadTime);
+  restarted.stamp_ns = now - 200'000'000;  // 0.2 s old, timeout 0.1 s
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kExpired);
+  restarted.stamp_ns = now;
+  restarted.rate[1] = std::nan("");
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kNonFinite);
+  restarted.rate[1] = 31.0;  // beyond 30 rad/s
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kRange);
+  restarted.rate[1] = -30.0;
+  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kAccepted);
+  const CommandCounters& k = filter.counters();
+  EXPECT_EQ(k.count(CommandVerdict::kAccepted), 4);
+  EXPECT_EQ(k.count(CommandVerdict::kDuplicate), 7);
+  EXPECT_EQ(k.count(CommandVerdict::kOld), 2);
+  EXPECT_EQ(k.count(CommandVerdict::kBadTime), 2);
+  EXPECT_EQ(k.count(CommandVerdict::kExpired), 1);
+  EXPECT_EQ(k.count(CommandVerdict::kNonFinite), 1);
+  EXPECT_EQ(k.count(CommandVerdict::kRange), 1);
+  EXPECT_EQ(k.sessions, 2);
+}
+
+// A reset survives being overwritten by a newer command before the loop reads it.
+TEST(BridgeCore, AResetIsActedOnWhenItsCountRises) {
   Harness h;
-  const AxisCommand c = command(h.t + kPeriod, 3.0, 3.0, 1.0);
-  h.step(&c);
-  h.core.requestStop();
-  for (int i = 0; i < 5; ++i) {
-    const plc::CommandFrame f = h.step(nullptr);
-    EXPECT_EQ(f.velocity, (std::array<double, 3>{0.0, 0.0, 0.0}));
-    EXPECT_TRUE(f.flags & plc::kFlagEnable);
-    EXPECT_FALSE(h.core.finished());
+  h.drive(3, 1.0, 1.0, 0.0);
+  for (int i = 0; i < 40; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+  ASSERT_EQ(h.core.state(), State::kFault);
+  h.drive(2, 1.0, 1.0, 0.0);
+  ++h.resets;  // a reset was accepted by the LCM side, then overwritten by this command
+  h.step(h.command(1.0, 1.0, 0.0));
+  EXPECT_EQ(h.core.state(), State::kRunning);
+}
+
+// The flags follow the state table in every state, over random sequences of events: no ENABLE
+// before an enabling command, never ENABLE with a fault or stop alone, zero velocity without
+// ENABLE, FAULT exactly in the fault states, RESET only in plc_fault, ramps parallel.
+TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
+  std::mt19937 gen(7);
+  std::uniform_int_distribution<int> event(0, 11);
+  std::uniform_real_distribution<double> rate(-6.0, 6.0);
+  int states_seen[7] = {};
+  for (int run = 0; run < 40; ++run) {
+    Harness h;
+    bool ever_enabled = false, feedback = true;
+    std::array<double, 3> v{rate(gen), rate(gen), rate(gen)};
+    plc::CommandFrame prev;
+    int last_reset = -10;
+    for (int k = 0; k < 1500; ++k) {
+      const int e = event(gen);
+      if (k == 1200) h.core.requestStop();  // the stop sequence takes at most 156 periods
+      if (e == 0) v = {rate(gen), rate(gen), rate(gen)};
+      if (k % 50 == 0 && event(gen) < 4) feedback = !feedback;
+      if (k % 97 == 0 && event(gen) < 4) h.plc_status ^= plc::kStatusFault;
+      if (k % 89 == 0 && event(gen) < 3) h.plc_status ^= plc::kStatusTimeout;
+      AxisCommand cmd;
+      const bool send = e < 9 && (k / 100) % 3 != 2;  // long gaps make commands stale
+      if (send) cmd = e == 4 ? h.reset(v[0], v[1], v[2]) : h.command(v[0], v[1], v[2], e != 5);
+      if (send && cmd.enable) ever_enabled = true;
+      if (send && e == 4) last_reset = k;
+      const plc::CommandFrame f = h.step(send ? &cmd : nullptr, feedback);
+      const State s = h.core.state();
+      ++states_seen[static_cast<int>(s)];
+      const std::string at = "run " + std::to_string(run) + " period " + std::to_string(k) +
+                             " state " + toString(s) + " flags " + std::to_string(f.flags);
+      if (enabled(f)) {
+        ASSERT_TRUE(ever_enabled) << at;
+        ASSERT_TRUE(s == State::kRunning || enabled(prev)) << at;  // set only by running
+      } else {
+        ASSERT_TRUE(zero(f)) << at;
+      }
+      if (s == State::kStopping) {
+        if (faulted(prev) && k - last_reset > 2) {
+          ASSERT_TRUE(faulted(f)) << at;  // a latched fault persists unless reset
+        }
+      } else {
+        ASSERT_EQ(faulted(f), s == State::kFault || s == State::kPlcFault) << at;
+      }
+      if (f.flags & plc::kFlagReset) {
+        ASSERT_EQ(s, State::kPlcFault) << at;
+      }
+      if (s == State::kPlcFault) {
+        ASSERT_TRUE(zero(f) && !enabled(f)) << at;
+      }
+      if (s == State::kStopping) {
+        ASSERT_TRUE(stopping(f)) << at;
+      }
+      if (stopping(f) && s != State::kStopping) {
+        ASSERT_TRUE(s == State::kStale || s == State::kDisabled || s == State::kFault) << at;
+      }
+      if (stopping(f) && !zero(f) && !zero(prev)) {
+        ASSERT_LT(ratioError(f.velocity, prev.velocity), kRatioTolerance) << at;
+      }
+      if (s == State::kRunning) {
+        ASSERT_EQ(f.flags, plc::kFlagEnable) << at;
+      }
+      prev = f;
+      if (h.core.finished()) break;
+    }
+    ASSERT_TRUE(h.core.finished()) << "run " << run;
+    ASSERT_FALSE(enabled(h.last));
   }
-  const plc::CommandFrame last = h.step(nullptr);
-  EXPECT_EQ(last.flags & plc::kFlagEnable, 0u);
-  EXPECT_TRUE(h.core.finished());
+  for (int i = 0; i < 7; ++i) EXPECT_GT(states_seen[i], 0) << toString(static_cast<State>(i));
 }
 
 // Fakes for the loop: time advances only by sleeping; a chosen wake-up is late.
@@ -193,11 +516,13 @@ class FakeLink : public Link {
  public:
   void send(const std::uint8_t* d, std::size_t n) override {
     plc::CommandFrame f;
-    ASSERT_EQ(plc::decode(d, n, &f), plc::DecodeError::kOk);
+    ASSERT_EQ(plc::decode(d, n, &f), plc::Receipt::kAccepted);
     sent.push_back(f);
     sent_at.push_back(clock->now());
   }
-  std::size_t receive(std::uint8_t*, std::size_t, bool*, std::int64_t*) override { return 0; }
+  bool receive(std::uint8_t*, std::size_t, std::size_t*, bool*, std::int64_t*) override {
+    return false;
+  }
   FakeClock* clock = nullptr;
   std::vector<plc::CommandFrame> sent;
   std::vector<std::int64_t> sent_at;
@@ -206,7 +531,7 @@ class FakeLink : public Link {
 TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
   Config c = config();
   c.feedback_timeout = 100.0;  // no feedback in this test
-  Core core(c);
+  Core core(c, kSession);
   FakeClock clock;
   clock.late_at_ = 10;
   clock.late_by_ = 3 * kPeriod + kPeriod / 2;  // wake 3.5 periods late once
@@ -229,7 +554,9 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
   const std::int64_t start = counting.sent_at.front();
   for (size_t i = 1; i < counting.sent_at.size(); ++i) {
     EXPECT_GE(counting.sent_at[i] - counting.sent_at[i - 1], kPeriod / 2) << i;
-    if (i != 9) EXPECT_EQ((counting.sent_at[i] - start) % kPeriod, 0) << i;
+    if (i != 9) {
+      EXPECT_EQ((counting.sent_at[i] - start) % kPeriod, 0) << i;
+    }
   }
   EXPECT_TRUE(core.finished());
   Status s;
@@ -284,6 +611,7 @@ TEST(BridgeConfig, RejectsBadValues) {
   Config c = config();
   c.deceleration = std::nan("");
   EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_THROW(Core(config(), 0), std::invalid_argument);  // session 0 is never valid
   c = config();
   c.plc_timeout = 0.001;  // shorter than a period
   EXPECT_THROW(c.validate(), std::invalid_argument);

@@ -1,7 +1,9 @@
 // plc_bridge and plc_emulator as separate processes, LCM in this one, all inside a private
-// network namespace (DESIGN.md section 10): commands reach the PLC and feedback comes back,
-// stale commands ramp to zero, faulty frames are counted, lost feedback is a fault, SIGTERM
-// ends with zero frames and a disable.
+// network namespace (DESIGN.md section 10), against docs/plc_protocol.md version 2: commands
+// reach the PLC and feedback comes back; the stale and SIGTERM ramps keep the axis ratios;
+// faulty frames are counted by reason; lost feedback, the PLC's FAULT and TIMEOUT latch until a
+// reset; restarts of either side resynchronise without a fault; nothing enables the drives
+// without an enabling command; LCM commands are checked; the command line matches the file.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sched.h>
@@ -18,6 +20,10 @@
 #include <fstream>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
+#include <memory>
+#include <random>
+#include <regex>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -33,7 +39,10 @@ namespace {
 
 std::string g_netns_error;  // empty when the private namespace is up
 constexpr double kPeriodMs = 4.0;
+constexpr double kRatioTolerance = 1e-9;  // [-] axis ratios during a ramp
 const char* kLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
+constexpr std::uint32_t kFlagEnable = 1, kFlagStopping = 2, kFlagFault = 4, kFlagReset = 8;
+enum BridgeState { kStarting = 0, kRunning = 1, kStale = 2, kFault = 3, kPlcFault = 5 };
 
 std::int64_t nowNs() {
   timespec ts;
@@ -41,14 +50,27 @@ std::int64_t nowNs() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+std::int64_t wallUs() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+
 std::string tmp(const std::string& name) {
   return "/tmp/odd_link_" + name;
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
 }
 
 // A child process with its output in a log file; killed if still running at the end.
 class Process {
  public:
-  Process(std::vector<std::string> args, const std::string& log) {
+  Process(std::vector<std::string> args, const std::string& log) : log_(log) {
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -80,16 +102,19 @@ class Process {
     }
     return -1;
   }
+  std::string output() const { return readFile(log_); }
 
  private:
   pid_t pid_ = -1;
+  std::string log_;
 };
 
-// The commands the emulator accepted, from its --record file.
+// The command frames the emulator accepted, from its --record file.
 struct Recorded {
   std::int64_t t;
-  std::uint32_t seq, flags;
-  double v[3];
+  std::uint32_t session, seq, flags;
+  std::array<double, 3> v;
+  bool zero() const { return v == std::array<double, 3>{}; }
 };
 
 std::vector<Recorded> readRecord(const std::string& file) {
@@ -97,17 +122,26 @@ std::vector<Recorded> readRecord(const std::string& file) {
   std::ifstream in(file);
   Recorded r;
   long long t;
-  while (in >> t >> r.seq >> r.flags >> r.v[0] >> r.v[1] >> r.v[2]) {
+  while (in >> t >> r.session >> r.seq >> r.flags >> r.v[0] >> r.v[1] >> r.v[2]) {
     r.t = t;
     out.push_back(r);
   }
   return out;
 }
 
-// This process's side of LCM: publishes commands, collects feedback and status.
+// Largest difference of the axis ratios of a and b (0: parallel, same sense).
+double ratioError(const std::array<double, 3>& a, const std::array<double, 3>& b) {
+  const double na = std::hypot(a[0], a[1], a[2]), nb = std::hypot(b[0], b[1], b[2]);
+  double e = 0;
+  for (int i = 0; i < 3; ++i) e = std::max(e, std::abs(a[i] / na - b[i] / nb));
+  return e;
+}
+
+// This process's side of LCM: publishes commands (as a drive node would), collects feedback
+// and status.
 class Client {
  public:
-  Client() : lcm_(kLcmUrl) {
+  Client() : lcm_(kLcmUrl), session_(newSession()) {
     lcm_.subscribe("ODD_AXIS_FEEDBACK", &Client::onFeedback, this);
     lcm_.subscribe("ODD_BRIDGE_STATUS", &Client::onStatus, this);
   }
@@ -118,17 +152,29 @@ class Client {
   }
   void onStatus(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::bridge_status_t* m) {
     status = *m;
+    states_seen.insert(m->state);
     ++statuses;
   }
-  void command(double left, double right, double platform, int flags = 1) {
+  odd_lcm::axis_command_t make(double left, double right, double platform, int flags = 1) {
     odd_lcm::axis_command_t c;
-    c.utime = nowNs() / 1000;
+    c.utime = wallUs();
+    c.monotonic_ns = nowNs();
+    c.session = session_;
     c.sequence = ++seq_;
     c.wheel_left = left;
     c.wheel_right = right;
     c.platform = platform;
     c.flags = flags;
-    lcm_.publish("ODD_AXIS_COMMAND", &c);
+    return c;
+  }
+  void publish(const odd_lcm::axis_command_t& c) { lcm_.publish("ODD_AXIS_COMMAND", &c); }
+  void command(double left, double right, double platform, int flags = 1) {
+    publish(make(left, right, platform, flags));
+  }
+  /// As a restarted publisher: a new session, the sequence from 1.
+  void restart() {
+    session_ = newSession();
+    seq_ = 0;
   }
   /// Handles LCM for `seconds`, calling `each` every 10 ms (e.g. to keep commanding).
   void spin(double seconds, const std::function<void()>& each = {}) {
@@ -149,35 +195,54 @@ class Client {
     while (nowNs() < end && !pred()) spin(0.01, each);
     return pred();
   }
+  /// Waits for a status newer than now (the counters then include what happened until now).
+  bool freshStatus(double seconds, const std::function<void()>& each = {}) {
+    const std::int64_t t0 = wallUs();
+    return until(seconds, [&] { return status.utime > t0; }, each);
+  }
 
   std::vector<odd_lcm::axis_feedback_t> feedback;
   odd_lcm::bridge_status_t status{};
+  std::set<int> states_seen;
   int statuses = 0;
 
  private:
+  static std::int64_t newSession() {
+    static std::mt19937_64 gen(std::random_device{}());
+    return static_cast<std::int64_t>(gen() >> 1) | 1;
+  }
   lcm::LCM lcm_;
+  std::int64_t session_;
   std::int64_t seq_ = 0;
 };
 
+int g_port = 31000;  // each link gets fresh ports
+
+std::unique_ptr<Process> startBridge(const std::string& name, int plc_port,
+                                     std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {
+      PLC_BRIDGE_BIN,   "--config",          BRIDGE_CONFIG,           "--plc-port",
+      std::to_string(plc_port), "--local-port", std::to_string(plc_port + 1), "--command-timeout",
+      "0.2",            "--feedback-timeout", "0.2",                   "--priority",
+      "20"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return std::make_unique<Process>(args, tmp(name + "_bridge.log"));
+}
+
 // One emulator and one bridge on fresh ports.
 struct Link {
-  explicit Link(const std::string& name, std::vector<std::string> emulator_flags = {})
-      : record(tmp(name + ".rec")) {
-    static int port = 31000;
-    port += 10;
+  explicit Link(const std::string& name, std::vector<std::string> emulator_flags = {},
+                std::vector<std::string> bridge_flags = {})
+      : name(name), record(tmp(name + ".rec")), port(g_port += 10) {
     std::vector<std::string> em = {
         PLC_EMULATOR_BIN, "--port",         std::to_string(port),    "--record",
         record,           "--foreign-port", std::to_string(port + 5)};
     em.insert(em.end(), emulator_flags.begin(), emulator_flags.end());
     emulator = std::make_unique<Process>(em, tmp(name + "_emulator.log"));
-    bridge = std::make_unique<Process>(
-        std::vector<std::string>{PLC_BRIDGE_BIN, "--config", BRIDGE_CONFIG, "--plc-port",
-                                 std::to_string(port), "--local-port", std::to_string(port + 1),
-                                 "--command-timeout", "0.2", "--feedback-timeout", "0.2",
-                                 "--priority", "20"},
-        tmp(name + "_bridge.log"));
+    bridge = startBridge(name, port, bridge_flags);
   }
-  std::string record;
+  std::string name, record;
+  int port;
   std::unique_ptr<Process> emulator, bridge;
 };
 
@@ -187,19 +252,22 @@ class BridgeLink : public ::testing::Test {
     if (!g_netns_error.empty()) GTEST_SKIP() << "no private network namespace: " << g_netns_error;
     ASSERT_TRUE(client.good());
   }
-  // Waits for the bridge's first status, commanding meanwhile.
-  void waitUp(Link& l, double left = 0.0) {
+  // Waits until the bridge reports running, commanding meanwhile.
+  void waitRunning(Link& l, double left = 0.0, double right = 0.0, double platform = 0.0) {
     ASSERT_TRUE(l.emulator->started() && l.bridge->started());
     ASSERT_TRUE(client.until(
-        5.0, [&] { return client.statuses > 0; }, [&] { client.command(left, left, 0.0); }))
-        << "no status from plc_bridge";
+        5.0, [&] { return client.status.state == kRunning; },
+        [&] { client.command(left, right, platform); }))
+        << "plc_bridge never ran (state " << int(client.status.state) << ": "
+        << client.status.reason << ")\n"
+        << l.bridge->output();
   }
   Client client;
 };
 
 TEST_F(BridgeLink, CommandsReachThePlcWithinAPeriodAndFeedbackComesBack) {
   Link l("reach");
-  waitUp(l);
+  waitRunning(l);
   std::vector<std::pair<double, std::int64_t>> published;
   for (int i = 1; i <= 25; ++i) {
     const double v = 0.1 * i;
@@ -238,122 +306,413 @@ TEST_F(BridgeLink, CommandsReachThePlcWithinAPeriodAndFeedbackComesBack) {
   EXPECT_GE(fb.latency_ms, 0.0);
   EXPECT_LT(fb.latency_ms, kPeriodMs);
   EXPECT_GT(fb.position[0], 0.0);  // the emulator integrated the motion
+  // Finding 5: the emulator has no caster encoder (NaN, CASTER_VALID clear): accepted.
+  EXPECT_FALSE(fb.caster_valid);
+  EXPECT_TRUE(std::isnan(fb.caster_angle));
+  // Finding 8: the clocks. utime is the wall clock, monotonic_ns the bridge's CLOCK_MONOTONIC.
+  EXPECT_NEAR(fb.utime * 1e-6, wallUs() * 1e-6, 2.0);
+  EXPECT_NEAR(fb.monotonic_ns * 1e-9, nowNs() * 1e-9, 2.0);
+  EXPECT_EQ(fb.echo_session, client.status.session);
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(2.5, -2.5, 1.25); }));
+  EXPECT_EQ(client.status.feedback_bad_value, 0);
+  EXPECT_EQ(client.status.state, kRunning);
+  EXPECT_EQ(client.status.plc_sessions, 1);
   l.bridge->signal(SIGTERM);
   EXPECT_EQ(l.bridge->wait(3.0), 0);
 }
 
-TEST_F(BridgeLink, StaleCommandsRampToZeroAndResume) {
+TEST_F(BridgeLink, AMeasuredCasterAngleIsForwarded) {
+  Link l("caster", {"--caster-angle", "0.3"});
+  waitRunning(l);
+  client.spin(0.2, [&] { client.command(0, 0, 0); });
+  ASSERT_FALSE(client.feedback.empty());
+  EXPECT_TRUE(client.feedback.back().caster_valid);
+  EXPECT_DOUBLE_EQ(client.feedback.back().caster_angle, 0.3);
+}
+
+// Finding 3: the stale ramp keeps the ratio of the axes; the drives stay enabled at zero.
+TEST_F(BridgeLink, StaleCommandsRampToZeroKeepingTheDirectionAndResume) {
   Link l("stale");
-  waitUp(l, 2.0);
-  client.spin(0.5, [&] { client.command(2.0, 2.0, 0.0); });
+  const std::array<double, 3> v0{10.0, -8.0, 2.0};
+  waitRunning(l, v0[0], v0[1], v0[2]);
+  client.spin(0.3, [&] { client.command(v0[0], v0[1], v0[2]); });
   const std::int64_t last_command = nowNs();
-  ASSERT_TRUE(client.until(1.5, [&] { return client.status.state == 2; }))
+  ASSERT_TRUE(client.until(1.5, [&] { return client.status.state == kStale; }))
       << "status never said stale (state " << int(client.status.state) << ")";
-  EXPECT_NE(client.status.reason.find("ramping"), std::string::npos) << client.status.reason;
-  client.spin(0.5);
+  EXPECT_NE(client.status.reason.find("ramp"), std::string::npos) << client.status.reason;
+  client.spin(0.8);
   std::vector<Recorded> rec = readRecord(l.record);
-  // After the 0.2 s timeout the rates fall at 20 rad/s^2 and reach zero: 2 rad/s take 0.1 s.
-  // (Each step is the deceleration times the measured period, so single steps vary with jitter.)
-  double prev = 2.0;
+  // After the 0.2 s timeout the rates fall together: 10 rad/s at 20 rad/s^2 take 0.5 s.
   std::int64_t last_full = -1, zero_at = -1;
+  int ramp_frames = 0;
   for (const Recorded& r : rec) {
     if (r.t < last_command) continue;
-    ASSERT_LE(r.v[0], prev + 1e-9);  // never up again
-    prev = r.v[0];
-    if (r.v[0] == 2.0) last_full = r.t;
-    if (zero_at < 0 && r.v[0] == 0.0) zero_at = r.t;
+    if (r.v == v0) last_full = r.t;
+    if (!r.zero() && r.v != v0) {
+      ++ramp_frames;
+      ASSERT_LT(ratioError(r.v, v0), kRatioTolerance) << "the robot turned while stopping";
+      EXPECT_TRUE(r.flags & kFlagStopping);
+    }
+    if (zero_at < 0 && r.zero()) zero_at = r.t;
+    if (zero_at > 0) {
+      EXPECT_TRUE(r.zero());
+      EXPECT_TRUE(r.flags & kFlagEnable);  // category 2: held enabled
+    }
   }
   ASSERT_GT(last_full, 0);
   ASSERT_GT(zero_at, 0) << "the axes never reached zero";
-  EXPECT_NEAR((last_full - last_command) * 1e-9, 0.2, 0.05);     // the command timeout [s]
-  EXPECT_NEAR((zero_at - last_full) * 1e-9, 2.0 / 20.0, 0.025);  // the ramp [s]
+  EXPECT_GT(ramp_frames, 100);
+  EXPECT_NEAR((last_full - last_command) * 1e-9, 0.2, 0.05);  // the command timeout [s]
+  EXPECT_NEAR((zero_at - last_full) * 1e-9, 0.5, 0.03);       // the ramp [s]
+  EXPECT_FALSE(rec.back().flags & kFlagStopping);             // cleared at zero (finding 7)
   // Commands again: motion again.
   client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
   rec = readRecord(l.record);
   EXPECT_NEAR(rec.back().v[0], 1.0, 1e-9);
   ASSERT_TRUE(client.until(
-      1.5, [&] { return client.status.state == 1; }, [&] { client.command(1.0, 1.0, 0.0); }));
+      1.5, [&] { return client.status.state == kRunning; }, [&] { client.command(1.0, 1.0, 0.0); }));
 }
 
-TEST_F(BridgeLink, FaultyFramesAreCountedNoneMovesTheRobotAndThePeriodHolds) {
+// Finding 6: each reason has its own counter; missed periods and sequence gaps are separate.
+TEST_F(BridgeLink, FaultyFramesAreCountedByReasonNoneMovesTheRobotAndThePeriodHolds) {
   Link l("faults", {"--duplicate-every", "5", "--reorder-every", "7", "--corrupt-every", "11",
-                    "--truncate-every", "13", "--foreign-every", "17"});
-  waitUp(l);
-  const std::int64_t t0 = nowNs();
-  const std::int64_t sent0 = client.status.frames_sent;
+                    "--truncate-every", "13", "--foreign-every", "17", "--empty-every", "19"});
+  waitRunning(l);
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.5, 0.5, 0.0); }));
+  const odd_lcm::bridge_status_t s0 = client.status;
   client.spin(3.0, [&] { client.command(0.5, 0.5, 0.0); });
-  ASSERT_TRUE(client.until(1.5, [&] { return client.status.utime * 1000 > t0 + 2'500'000'000; }));
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.5, 0.5, 0.0); }));
   const odd_lcm::bridge_status_t s = client.status;
-  std::printf("counted: duplicate %ld, out of order %ld, invalid %ld, foreign %ld, lost %ld\n",
-              long(s.feedback_duplicate), long(s.feedback_out_of_order), long(s.feedback_invalid),
-              long(s.foreign_frames), long(s.feedback_lost));
+  std::printf(
+      "counted: duplicate %ld, out of order %ld, bad CRC %ld, short %ld, foreign %ld, sequence "
+      "gaps %ld, missed periods %ld\n",
+      long(s.feedback_duplicate), long(s.feedback_out_of_order), long(s.feedback_bad_crc),
+      long(s.feedback_short), long(s.feedback_foreign), long(s.feedback_sequence_gaps),
+      long(s.feedback_missed_periods));
   EXPECT_GT(s.feedback_duplicate, 0);
   EXPECT_GT(s.feedback_out_of_order, 0);
-  EXPECT_GT(s.feedback_invalid, 0);  // corrupted and truncated
-  EXPECT_GT(s.foreign_frames, 0);
-  EXPECT_EQ(s.state, 1);  // still running
+  EXPECT_GT(s.feedback_bad_crc, 0);  // corrupted
+  EXPECT_GT(s.feedback_short, 0);    // truncated, and the empty datagrams
+  EXPECT_GT(s.feedback_foreign, 0);
+  EXPECT_EQ(s.feedback_long + s.feedback_bad_magic + s.feedback_bad_version +
+                s.feedback_bad_length + s.feedback_bad_value + s.feedback_old_session,
+            0);
+  const double frames = double(s.frames_sent - s0.frames_sent);
+  EXPECT_EQ(s.state, kRunning);  // still running
+  EXPECT_EQ(client.states_seen.count(kFault), 0u);
   // Every feedback on LCM is a valid frame from the PLC: its velocities are the commanded ones.
-  for (const auto& fb : client.feedback)
+  for (const auto& fb : client.feedback) {
     EXPECT_TRUE(fb.velocity[0] == 0.0 || fb.velocity[0] == 0.5);
+  }
   // The bridge kept its 250 Hz through it all.
-  const double seconds = (s.utime * 1000 - t0) * 1e-9;
-  EXPECT_NEAR((s.frames_sent - sent0) / seconds, 1000.0 / kPeriodMs, 0.05 * 1000.0 / kPeriodMs);
+  const double seconds = (s.monotonic_ns - s0.monotonic_ns) * 1e-9;
+  EXPECT_NEAR(frames / seconds, 1000.0 / kPeriodMs, 0.05 * 1000.0 / kPeriodMs);
 }
 
-TEST_F(BridgeLink, LostFeedbackIsAFaultThatCommandsZero) {
-  Link l("silent", {"--silent-after", "1.0"});
-  waitUp(l, 1.0);
+// Finding 6: a dropped reply is one sequence gap and one missed period, counted separately.
+TEST_F(BridgeLink, DroppedRepliesAreSequenceGapsAndMissedPeriods) {
+  Link l("drops", {"--drop-every", "25"});
+  waitRunning(l);
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0, 0, 0); }));
+  const odd_lcm::bridge_status_t s0 = client.status;
+  client.spin(2.0, [&] { client.command(0, 0, 0); });
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0, 0, 0); }));
+  const odd_lcm::bridge_status_t& s = client.status;
+  const double frames = double(s.frames_sent - s0.frames_sent);
+  const double gaps = double(s.feedback_sequence_gaps - s0.feedback_sequence_gaps);
+  const double missed = double(s.feedback_missed_periods - s0.feedback_missed_periods);
+  std::printf("%.0f frames: %.0f sequence gaps, %.0f missed periods (1 in 25 dropped)\n", frames,
+              gaps, missed);
+  EXPECT_NEAR(gaps, frames / 25, 2);
+  EXPECT_GE(missed, gaps - 2);           // each lost reply leaves its period without feedback
+  EXPECT_LE(missed, 1.5 * gaps + 10);    // and a late reply (VM jitter) adds one now and then
+  EXPECT_EQ(s.state, kRunning);
+}
+
+// Lost feedback: category 1 (the ramp, then disabled), FAULT set, latched until a reset.
+TEST_F(BridgeLink, LostFeedbackIsAFaultThatRampsDisablesAndLatches) {
+  Link l("silent", {"--silent-after", "1.0", "--silent-for", "0.6"});
+  waitRunning(l, 1.0, 1.0, 0.0);
   ASSERT_TRUE(client.until(
-      3.0, [&] { return client.status.state == 3; }, [&] { client.command(1.0, 1.0, 0.0); }))
+      3.0, [&] { return client.status.state == kFault; }, [&] { client.command(1.0, 1.0, 0.0); }))
       << "status never said fault";
-  client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
-  const std::vector<Recorded> rec = readRecord(l.record);
+  client.spin(0.8, [&] { client.command(1.0, 1.0, 0.0); });  // the PLC answers again
+  std::vector<Recorded> rec = readRecord(l.record);
   ASSERT_FALSE(rec.empty());
-  EXPECT_EQ(rec.back().v[0], 0.0);
-  EXPECT_TRUE(rec.back().flags & 4u);  // FAULT
-  EXPECT_GT(client.status.feedback_lost, 0);
+  EXPECT_TRUE(rec.back().zero());
+  EXPECT_EQ(rec.back().flags, kFlagFault);  // disabled, FAULT
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(1.0, 1.0, 0.0); }));
+  EXPECT_EQ(client.status.state, kFault);  // feedback is back, the fault stays
+  EXPECT_GT(client.status.feedback_missed_periods, 40);
+  client.command(1.0, 1.0, 0.0, 1 | 2);  // enable and reset
+  ASSERT_TRUE(client.until(
+      1.5, [&] { return client.status.state == kRunning; }, [&] { client.command(1.0, 1.0, 0.0); }));
+  rec = readRecord(l.record);
+  EXPECT_EQ(rec.back().v[0], 1.0);
 }
 
-TEST_F(BridgeLink, SigtermSendsZeroFramesThenADisable) {
+// Findings 3 and 7: SIGTERM ramps keeping the ratios, every stop frame says STOPPING, the zero
+// frames keep ENABLE, the last frame disables; exit 0.
+TEST_F(BridgeLink, SigtermRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   Link l("sigterm");
-  waitUp(l, 1.5);
-  client.spin(0.3, [&] { client.command(1.5, 1.5, 0.3); });
+  const std::array<double, 3> v0{4.0, 3.0, 0.5};
+  waitRunning(l, v0[0], v0[1], v0[2]);
+  client.spin(0.3, [&] { client.command(v0[0], v0[1], v0[2]); });
   l.bridge->signal(SIGTERM);
   EXPECT_EQ(l.bridge->wait(3.0), 0);
   client.spin(0.1);
   const std::vector<Recorded> rec = readRecord(l.record);
   ASSERT_GT(rec.size(), 12u);
   const Recorded& last = rec.back();
-  EXPECT_EQ(last.flags & 1u, 0u) << "the last frame must disable the drives";
-  EXPECT_EQ(last.v[0], 0.0);
-  for (size_t i = rec.size() - 11; i + 1 < rec.size(); ++i) {
-    EXPECT_EQ(rec[i].v[0], 0.0) << i;
-    EXPECT_EQ(rec[i].v[2], 0.0) << i;
-    EXPECT_TRUE(rec[i].flags & 1u) << i;  // zero, still enabled
+  EXPECT_EQ(last.flags, kFlagStopping) << "the last frame must disable the drives";
+  EXPECT_TRUE(last.zero());
+  size_t first_stop = rec.size();
+  while (first_stop > 0 && (rec[first_stop - 1].flags & kFlagStopping)) --first_stop;
+  ASSERT_GT(first_stop, 0u);
+  EXPECT_EQ(rec[first_stop - 1].v, v0);  // moving until the signal
+  int ramp = 0, zeros = 0;
+  for (size_t i = first_stop; i + 1 < rec.size(); ++i) {
+    EXPECT_TRUE(rec[i].flags & kFlagEnable) << i;
+    if (rec[i].zero()) {
+      ++zeros;
+    } else {
+      ++ramp;
+      EXPECT_EQ(zeros, 0) << "moving again after zero";
+      EXPECT_LT(ratioError(rec[i].v, v0), kRatioTolerance) << i;
+    }
   }
-  EXPECT_EQ(rec[rec.size() - 12].v[0], 1.5);  // moving until the signal
+  EXPECT_EQ(zeros, 1 + 10);          // the ramp's last frame reaches zero, then stop_periods
+  EXPECT_NEAR(ramp, 50, 2);          // 4 rad/s at 20 rad/s^2 = 0.2 s
+  EXPECT_NE(l.bridge->output().find("stopped"), std::string::npos);
+}
+
+// Finding 2: without an enabling command nothing carries ENABLE: not the start, not the stop.
+TEST_F(BridgeLink, NothingIsEnabledWithoutAnEnablingCommand) {
+  Link l("noenable");
+  ASSERT_TRUE(client.until(3.0, [&] { return client.statuses > 0; }));
+  client.spin(0.5);
+  client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0, /*flags=*/0); });  // disabled commands
+  l.bridge->signal(SIGTERM);
+  EXPECT_EQ(l.bridge->wait(3.0), 0);
+  const std::vector<Recorded> rec = readRecord(l.record);
+  ASSERT_GT(rec.size(), 150u);
+  for (const Recorded& r : rec) {
+    EXPECT_FALSE(r.flags & kFlagEnable) << r.seq;
+    EXPECT_TRUE(r.zero()) << r.seq;
+  }
+  EXPECT_TRUE(rec.back().flags & kFlagStopping);
+}
+
+// Finding 1: a PLC restart (new session, sequence back at 1) is followed within a few periods,
+// with no fault and nothing counted as reordering.
+TEST_F(BridgeLink, APlcRestartResynchronisesWithoutAFault) {
+  Link l("plc_restart", {"--restart-after", "1.5"});
+  waitRunning(l, 1.0, 1.0, 0.0);
+  client.spin(2.0, [&] { client.command(1.0, 1.0, 0.0); });
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(1.0, 1.0, 0.0); }));
+  const odd_lcm::bridge_status_t& s = client.status;
+  EXPECT_EQ(s.plc_sessions, 2);
+  EXPECT_EQ(s.state, kRunning);
+  EXPECT_EQ(s.feedback_out_of_order + s.feedback_old_session + s.feedback_duplicate, 0);
+  EXPECT_LE(s.feedback_missed_periods, 5);
+  for (int st : client.states_seen) EXPECT_TRUE(st == kRunning || st == kStarting) << st;
+  // The feedback after the restart comes from the new session and moves again.
+  ASSERT_FALSE(client.feedback.empty());
+  EXPECT_EQ(client.feedback.back().plc_session, s.plc_session);
+  EXPECT_NE(client.feedback.front().plc_session, s.plc_session);
+  EXPECT_EQ(client.feedback.back().velocity[0], 1.0);
+}
+
+// Finding 1, the other way round: a bridge killed and started again is followed by the PLC;
+// its first frames carry no ENABLE (they clear the TIMEOUT its absence caused).
+TEST_F(BridgeLink, ABridgeRestartResynchronisesWithoutAFault) {
+  Link l("bridge_restart");
+  waitRunning(l, 1.0, 1.0, 0.0);
+  client.spin(0.5, [&] { client.command(1.0, 1.0, 0.0); });
+  l.bridge->signal(SIGKILL);
+  l.bridge->wait(2.0);
+  client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
+  l.bridge = startBridge("bridge_restart2", l.port);
+  client.states_seen.clear();
+  client.statuses = 0;
+  const std::int64_t restarted = nowNs();
+  ASSERT_TRUE(client.until(
+      3.0, [&] { return client.status.state == kRunning && client.statuses > 0; },
+      [&] { client.command(1.0, 1.0, 0.0); }))
+      << l.bridge->output();
+  client.spin(0.5, [&] { client.command(1.0, 1.0, 0.0); });
+  const std::vector<Recorded> rec = readRecord(l.record);
+  // The new session's frames: the first ones disabled, enabled a few periods later.
+  std::vector<Recorded> after;
+  for (const Recorded& r : rec) {
+    if (r.t >= restarted && r.session != rec.front().session) after.push_back(r);
+  }
+  ASSERT_GT(after.size(), 100u) << "the PLC did not follow the new bridge";
+  EXPECT_EQ(after.front().seq, 1u);
+  EXPECT_FALSE(after.front().flags & kFlagEnable);
+  const auto first_enabled = std::find_if(after.begin(), after.end(), [](const Recorded& r) {
+    return (r.flags & kFlagEnable) != 0;
+  });
+  ASSERT_NE(first_enabled, after.end());
+  EXPECT_LE((first_enabled->t - after.front().t) * 1e-6, 5 * kPeriodMs);  // a few periods
+  EXPECT_EQ(after.back().v[0], 1.0);
+  for (int st : client.states_seen) EXPECT_NE(st, kPlcFault);
+  for (int st : client.states_seen) EXPECT_NE(st, kFault);
+  EXPECT_EQ(client.status.plc_sessions, 1);
+  ASSERT_FALSE(client.feedback.empty());
+  EXPECT_EQ(client.feedback.back().velocity[0], 1.0);  // the PLC moves again
+}
+
+// Finding 4 and 8: the PLC's FAULT is its own state, latched until a reset the PLC accepts; the
+// fault bits arrive as sent (u32 carried as int64).
+TEST_F(BridgeLink, APlcFaultIsReportedAndLatchesUntilReset) {
+  Link l("plc_fault", {"--fault-after", "2.5", "--fault-for", "0.5", "--fault-bits",
+                       "3735928559"});  // 0xDEADBEEF
+  waitRunning(l, 2.0, -2.0, 0.5);
+  ASSERT_TRUE(client.until(
+      3.0, [&] { return client.status.state == kPlcFault; },
+      [&] { client.command(2.0, -2.0, 0.5); }));
+  EXPECT_EQ(client.status.plc_faults, 0xDEADBEEFLL);
+  EXPECT_NE(client.status.reason.find("FAULT"), std::string::npos) << client.status.reason;
+  client.spin(0.8, [&] { client.command(2.0, -2.0, 0.5); });  // the cause goes away
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(2.0, -2.0, 0.5); }));
+  EXPECT_EQ(client.status.state, kPlcFault);  // still latched
+  std::vector<Recorded> rec = readRecord(l.record);
+  EXPECT_EQ(rec.back().flags, kFlagFault);
+  EXPECT_TRUE(rec.back().zero());
+  client.command(2.0, -2.0, 0.5, 1 | 2);  // enable and reset
+  ASSERT_TRUE(client.until(
+      1.5, [&] { return client.status.state == kRunning; },
+      [&] { client.command(2.0, -2.0, 0.5); }));
+  rec = readRecord(l.record);
+  EXPECT_TRUE(std::any_of(rec.begin(), rec.end(), [](const Recorded& r) {
+    return r.flags == (kFlagFault | kFlagReset);
+  }));
+  EXPECT_EQ(rec.back().v[0], 2.0);
+  EXPECT_EQ(client.feedback.back().faults, 0);
+  EXPECT_EQ(client.feedback.back().status, +odd_lcm::axis_feedback_t::STATUS_ENABLED);
+}
+
+// Finding 4: a bridge that went quiet longer than the PLC's timeout (here: stopped by SIGSTOP
+// for 60 ms, against the 20 ms plc_timeout) finds the PLC in TIMEOUT, reports it and latches.
+TEST_F(BridgeLink, APlcTimeoutIsReportedAndLatchesUntilReset) {
+  Link l("plc_timeout");
+  waitRunning(l, 1.0, 1.0, 0.0);
+  client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
+  l.bridge->signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  l.bridge->signal(SIGCONT);
+  ASSERT_TRUE(client.until(
+      2.0, [&] { return client.status.state == kPlcFault; },
+      [&] { client.command(1.0, 1.0, 0.0); }));
+  EXPECT_NE(client.status.reason.find("TIMEOUT"), std::string::npos) << client.status.reason;
+  client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
+  EXPECT_EQ(client.status.state, kPlcFault);
+  client.command(1.0, 1.0, 0.0, 1 | 2);
+  ASSERT_TRUE(client.until(
+      1.5, [&] { return client.status.state == kRunning; },
+      [&] { client.command(1.0, 1.0, 0.0); }));
+  EXPECT_EQ(readRecord(l.record).back().v[0], 1.0);
+}
+
+// Finding 8: duplicate and old LCM commands are dropped, a restarted publisher is followed, a
+// command without a time is refused; each is counted.
+TEST_F(BridgeLink, LcmCommandsAreCheckedAndCountedByReason) {
+  Link l("commands");
+  waitRunning(l);
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0, 0, 0); }));
+  const odd_lcm::bridge_status_t s0 = client.status;
+  odd_lcm::axis_command_t c = client.make(0.7, 0.7, 0.0);
+  for (int i = 0; i < 8; ++i) client.publish(c);  // 8 repeats of one sequence
+  client.spin(0.05);
+  odd_lcm::axis_command_t old = c;
+  old.sequence -= 1;
+  client.publish(old);
+  odd_lcm::axis_command_t untimed = client.make(0.9, 0.9, 0.0);
+  untimed.monotonic_ns = 0;
+  client.publish(untimed);
+  client.restart();  // a new drive node: its sequence starts at 1 again
+  client.spin(0.3, [&] { client.command(0.4, 0.4, 0.0); });
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.4, 0.4, 0.0); }));
+  const odd_lcm::bridge_status_t& s = client.status;
+  EXPECT_EQ(s.commands_duplicate - s0.commands_duplicate, 7);
+  EXPECT_EQ(s.commands_old - s0.commands_old, 1);
+  EXPECT_EQ(s.commands_bad_time - s0.commands_bad_time, 1);
+  EXPECT_EQ(s.command_sessions, 2);
+  EXPECT_EQ(s.state, kRunning);
+  EXPECT_NEAR(readRecord(l.record).back().v[0], 0.4, 1e-12);  // the restarted publisher drives
+}
+
+// roslaunch appends __name:= and __log:= to every command line; the bridge accepts them.
+TEST_F(BridgeLink, TheBridgeAcceptsRoslaunchArguments) {
+  Link l("roslaunch", {}, {"__name:=plc_bridge", "__log:=/tmp/odd_link_roslaunch.ros.log"});
+  waitRunning(l);
+  l.bridge->signal(SIGINT);
+  EXPECT_EQ(l.bridge->wait(3.0), 0);
+}
+
+int run(const std::vector<std::string>& args, std::string* output, const std::string& name) {
+  const std::string log = tmp(name + ".log");
+  Process p(args, log);
+  const int code = p.wait(5.0);
+  *output = p.output();
+  return code;
 }
 
 TEST(BridgeConfig, BadConfigurationIsRefusedWithTheKeyNamed) {
-  auto run = [](const std::string& yaml, std::string* output) {
-    const std::string file = tmp("bad_config.yaml"), log = tmp("bad_config.log");
+  auto runYaml = [](const std::string& yaml, std::string* output) {
+    const std::string file = tmp("bad_config.yaml");
     std::ofstream(file) << yaml;
-    Process p({PLC_BRIDGE_BIN, "--config", file}, log);
-    const int code = p.wait(5.0);
-    std::ifstream in(log);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *output = ss.str();
-    return code;
+    return run({PLC_BRIDGE_BIN, "--config", file}, output, "bad_config");
   };
   std::string out;
-  EXPECT_EQ(run("plc_port: 30001\nperiod_msec: 4\n", &out), 2);
+  EXPECT_EQ(runYaml("plc_port: 30001\nperiod_msec: 4\n", &out), 2);
   EXPECT_NE(out.find("unknown key 'period_msec'"), std::string::npos) << out;
-  EXPECT_EQ(run("deceleration: -3\n", &out), 2);
+  EXPECT_EQ(runYaml("deceleration: -3\n", &out), 2);
   EXPECT_NE(out.find("deceleration"), std::string::npos) << out;
-  EXPECT_EQ(run("plc_address: not.an.address\n", &out), 2);
+  EXPECT_EQ(runYaml("plc_address: not.an.address\n", &out), 2);
   EXPECT_NE(out.find("not.an.address"), std::string::npos) << out;
-  EXPECT_EQ(run("plc_port: [1, 2]\n", &out), 2);
+  EXPECT_EQ(runYaml("plc_port: [1, 2]\n", &out), 2);
+  EXPECT_NE(out.find("'plc_port' has the wrong type"), std::string::npos) << out;
+  EXPECT_EQ(runYaml("axis_limits: [1, 2]\n", &out), 2);
+  EXPECT_NE(out.find("axis_limits"), std::string::npos) << out;
+  EXPECT_EQ(run({PLC_BRIDGE_BIN, "--no-such-flag"}, &out, "bad_flag"), 2);
+  EXPECT_EQ(run({PLC_BRIDGE_BIN, "--stop-periods", "0"}, &out, "bad_flag"), 2);
+  EXPECT_NE(out.find("stop_periods"), std::string::npos) << out;
+}
+
+// Finding 9: every key of config/bridge.yaml has a flag, and the flags override the file.
+TEST(BridgeConfig, EveryConfigurationKeyHasAFlag) {
+  std::set<std::string> keys;
+  std::ifstream in(BRIDGE_CONFIG);
+  const std::regex key_line(R"(^([a-z_]+):)");
+  std::smatch m;
+  for (std::string line; std::getline(in, line);) {
+    if (std::regex_search(line, m, key_line)) keys.insert(m[1]);
+  }
+  std::string help;
+  ASSERT_EQ(run({PLC_BRIDGE_BIN, "--help"}, &help, "help"), 0);
+  std::set<std::string> flags;
+  const std::regex flag(R"(--([a-z][a-z-]+))");
+  for (auto it = std::sregex_iterator(help.begin(), help.end(), flag); it != std::sregex_iterator();
+       ++it) {
+    std::string f = (*it)[1];
+    std::replace(f.begin(), f.end(), '-', '_');
+    if (f != "help" && f != "config" && f != "print_config") flags.insert(f);
+  }
+  EXPECT_EQ(keys.size(), 19u);
+  EXPECT_EQ(keys, flags);
+  // The file and the flags, merged: each flag wins over the file.
+  std::string printed;
+  ASSERT_EQ(run({PLC_BRIDGE_BIN, "--config", BRIDGE_CONFIG, "--print-config", "--plc-timeout",
+                 "0.03", "--axis-limits", "1", "2", "3", "--channel-status", "X"},
+                &printed, "print_config"),
+            0);
+  EXPECT_NE(printed.find("plc_timeout: 0.03\n"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("axis_limits: [1, 2, 3]\n"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("channel_status: X\n"), std::string::npos) << printed;
+  EXPECT_NE(printed.find("stop_periods: 10\n"), std::string::npos) << printed;  // the file's
+  for (const std::string& k : keys) EXPECT_NE(printed.find(k + ": "), std::string::npos) << k;
 }
 
 }  // namespace

@@ -1,8 +1,9 @@
-// The PLC protocol codec: golden bytes (made independently with Python's struct and zlib),
-// round trips, and every rejection of docs/plc_protocol.md.
+// The PLC protocol codec, version 2: golden bytes (made independently with Python's struct and
+// zlib), round trips, every rejection of docs/plc_protocol.md in its order, and the sessions.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -20,18 +21,24 @@ std::vector<std::uint8_t> fromHex(const std::string& hex) {
   return out;
 }
 
-// scripts: struct.pack("<4sHHIIQIIddd", b"ODDC", 1, 60, 0x01020304, 1, 123456789012345, 20000,
-// 0, 1.5, -2.25, 0.125) + crc32.
+// Made by scripts/plc_golden_frames.py (Python's struct and zlib.crc32, independently of this
+// codec) and printed in docs/plc_protocol.md, "Golden frames".
 const char* kGoldenCommand =
-    "4f44444301003c00040302010100000079df0d8648700000204e000000000000000000000000f83f0000000000"
-    "0002c0000000000000c03f9cda60ec";
+    "4f44444302003c004d3c2b1a0403020179df0d864870000001000000204e0000000000000000f83f0000000000"
+    "0002c0000000000000c03f7b409ffb";
 const char* kGoldenFeedback =
-    "4f44444601007c004d00000004030201b168de3a0000000092100000010000000000000001000000000000000000"
-    "f03f000000000000004000000000000008c0000000000000e03f000000000000e0bf000000000000d03f000000"
-    "000000f43f000000000000f8bf0000000000000000182d4454fb21f9bf97a5d76f";
+    "4f44444602008400fecaad0b4d0000004d3c2b1a04030201b168de3a0000000092100000010000000000000001"
+    "000000000000000000f03f000000000000004000000000000008c0000000000000e03f000000000000e0bf0000"
+    "00000000d03f000000000000f43f000000000000f8bf0000000000000000182d4454fb21f9bf6ceae841";
+// The next frame from a PLC without a caster encoder: CASTER_VALID clear, caster NaN.
+const char* kGoldenFeedbackNoCaster =
+    "4f44444602008400fecaad0b4e0000004d3c2b1a05030201b1711b3b0000000096100000010000000000000000"
+    "000000000000000000f03f000000000000004000000000000008c0000000000000e03f000000000000e0bf0000"
+    "00000000d03f000000000000f43f000000000000f8bf0000000000000000000000000000f87fbc00a8f8";
 
 CommandFrame goldenCommand() {
   CommandFrame f;
+  f.session = 0x1A2B3C4D;
   f.sequence = 0x01020304;
   f.flags = kFlagEnable;
   f.timestamp_ns = 123456789012345ull;
@@ -42,7 +49,9 @@ CommandFrame goldenCommand() {
 
 FeedbackFrame goldenFeedback() {
   FeedbackFrame f;
+  f.session = 0x0BADCAFE;
   f.sequence = 77;
+  f.echo_session = 0x1A2B3C4D;
   f.echo_sequence = 0x01020304;
   f.timestamp_ns = 987654321;
   f.cycle = 4242;
@@ -56,6 +65,17 @@ FeedbackFrame goldenFeedback() {
   return f;
 }
 
+std::vector<std::uint8_t> bytes(const CommandFrame& f) {
+  std::vector<std::uint8_t> b(kCommandSize);
+  encode(f, b.data());
+  return b;
+}
+std::vector<std::uint8_t> bytes(const FeedbackFrame& f) {
+  std::vector<std::uint8_t> b(kFeedbackSize);
+  encode(f, b.data());
+  return b;
+}
+
 TEST(PlcProtocol, Crc32IsZlibs) {
   const std::string s = "123456789";
   EXPECT_EQ(crc32(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), 0xCBF43926u);
@@ -66,7 +86,7 @@ TEST(PlcProtocol, CommandMatchesGoldenBytes) {
   encode(goldenCommand(), buf.data());
   EXPECT_EQ(buf, fromHex(kGoldenCommand));
   CommandFrame d;
-  ASSERT_EQ(decode(buf.data(), buf.size(), &d), DecodeError::kOk);
+  ASSERT_EQ(decode(buf.data(), buf.size(), &d), Receipt::kAccepted);
   EXPECT_EQ(d.sequence, 0x01020304u);
   EXPECT_EQ(d.timeout_us, 20000u);
   EXPECT_EQ(d.velocity[1], -2.25);
@@ -77,10 +97,32 @@ TEST(PlcProtocol, FeedbackMatchesGoldenBytes) {
   encode(goldenFeedback(), buf.data());
   EXPECT_EQ(buf, fromHex(kGoldenFeedback));
   FeedbackFrame d;
-  ASSERT_EQ(decode(buf.data(), buf.size(), &d), DecodeError::kOk);
+  ASSERT_EQ(decode(buf.data(), buf.size(), &d), Receipt::kAccepted);
+  EXPECT_EQ(d.session, 0x0BADCAFEu);
+  EXPECT_EQ(d.echo_session, 0x1A2B3C4Du);
   EXPECT_EQ(d.echo_sequence, 0x01020304u);
   EXPECT_EQ(d.caster_angle, -1.5707963267948966);
   EXPECT_EQ(d.torque[1], -1.5);
+}
+
+// Finding 5: a PLC without a caster encoder sends NaN there with CASTER_VALID clear.
+TEST(PlcProtocol, ANanCasterAngleIsAcceptedWithoutCasterValidOnly) {
+  const std::vector<std::uint8_t> golden = fromHex(kGoldenFeedbackNoCaster);
+  FeedbackFrame d;
+  ASSERT_EQ(decode(golden.data(), golden.size(), &d), Receipt::kAccepted);
+  EXPECT_TRUE(std::isnan(d.caster_angle));
+  EXPECT_EQ(d.flags & kFeedbackCasterValid, 0u);
+  FeedbackFrame f = goldenFeedback();
+  f.sequence = 78;
+  f.echo_sequence = 0x01020305;
+  f.timestamp_ns = 991654321;
+  f.cycle = 4246;
+  f.flags = 0;
+  f.caster_angle = std::nan("");
+  EXPECT_EQ(bytes(f), golden);  // our encoder makes the same bytes
+  f.flags = kFeedbackCasterValid;  // now the NaN claims to be a measurement
+  const std::vector<std::uint8_t> b = bytes(f);
+  EXPECT_EQ(decode(b.data(), b.size(), &d), Receipt::kBadValue);
 }
 
 TEST(PlcProtocol, RandomFramesRoundTrip) {
@@ -89,14 +131,16 @@ TEST(PlcProtocol, RandomFramesRoundTrip) {
   for (int i = 0; i < 1000; ++i) {
     CommandFrame c;
     c.sequence = static_cast<std::uint32_t>(gen());
-    c.flags = static_cast<std::uint32_t>(gen()) & 7u;
+    c.session = static_cast<std::uint32_t>(gen()) | 1u;
+    c.flags = static_cast<std::uint32_t>(gen()) & 15u;
     c.timestamp_ns = gen();
     c.timeout_us = static_cast<std::uint32_t>(gen());
     c.velocity = {u(gen), u(gen), u(gen)};
     std::uint8_t buf[kCommandSize];
     encode(c, buf);
     CommandFrame d;
-    ASSERT_EQ(decode(buf, sizeof buf, &d), DecodeError::kOk);
+    ASSERT_EQ(decode(buf, sizeof buf, &d), Receipt::kAccepted);
+    EXPECT_EQ(d.session, c.session);
     EXPECT_EQ(d.sequence, c.sequence);
     EXPECT_EQ(d.flags, c.flags);
     EXPECT_EQ(d.timestamp_ns, c.timestamp_ns);
@@ -105,60 +149,166 @@ TEST(PlcProtocol, RandomFramesRoundTrip) {
 }
 
 TEST(PlcProtocol, EveryMalformedFrameIsRejectedWithItsReason) {
-  std::vector<std::uint8_t> good(kCommandSize);
-  encode(goldenCommand(), good.data());
+  const std::vector<std::uint8_t> good = bytes(goldenCommand());
   CommandFrame out;
   out.sequence = 99;
-  auto check = [&](std::vector<std::uint8_t> b, DecodeError want) {
+  auto check = [&](std::vector<std::uint8_t> b, Receipt want) {
     EXPECT_EQ(decode(b.data(), b.size(), &out), want) << toString(want);
     EXPECT_EQ(out.sequence, 99u);  // never decoded
   };
-  check({good.begin(), good.end() - 1}, DecodeError::kShort);
+  check({}, Receipt::kShort);  // an empty datagram
+  check({good.begin(), good.end() - 1}, Receipt::kShort);
   std::vector<std::uint8_t> longer = good;
   longer.push_back(0);
-  check(longer, DecodeError::kLong);
+  check(longer, Receipt::kLong);
   std::vector<std::uint8_t> b = good;
   b[0] = 'X';
-  check(b, DecodeError::kBadMagic);
+  check(b, Receipt::kBadMagic);
   b = good;
-  b[4] = 2;
-  check(b, DecodeError::kBadVersion);
+  b[4] = 1;  // version 1
+  check(b, Receipt::kBadVersion);
   b = good;
   b[6] = 61;
-  check(b, DecodeError::kBadLength);
+  check(b, Receipt::kBadLength);
   for (size_t i : {8u, 20u, 33u, 55u, 57u}) {  // one flipped bit anywhere fails the CRC
     b = good;
     b[i] ^= 0x10;
-    check(b, DecodeError::kBadCrc);
+    check(b, Receipt::kBadCrc);
   }
-  // A NaN velocity with a valid CRC.
-  CommandFrame nan = goldenCommand();
+  CommandFrame nan = goldenCommand();  // a NaN velocity with a valid CRC
   nan.velocity[2] = std::nan("");
-  b.assign(kCommandSize, 0);
-  encode(nan, b.data());
-  check(b, DecodeError::kBadValue);
+  check(bytes(nan), Receipt::kBadValue);
+  CommandFrame no_session = goldenCommand();
+  no_session.session = 0;
+  check(bytes(no_session), Receipt::kBadValue);
   // A feedback frame where a command is expected, and the other way round.
-  std::vector<std::uint8_t> fb(kFeedbackSize);
-  encode(goldenFeedback(), fb.data());
-  check(fb, DecodeError::kLong);
+  check(bytes(goldenFeedback()), Receipt::kLong);
   FeedbackFrame f;
-  EXPECT_EQ(decode(good.data(), good.size(), &f), DecodeError::kShort);
+  EXPECT_EQ(decode(good.data(), good.size(), &f), Receipt::kShort);
 }
 
-TEST(PlcProtocol, SequenceTrackerSeesDuplicatesReorderingLossAndWrap) {
-  SequenceTracker t;
-  std::uint32_t lost;
-  EXPECT_EQ(t.check(10, &lost), SequenceTracker::Verdict::kAccept);
-  EXPECT_EQ(t.check(11, &lost), SequenceTracker::Verdict::kAccept);
-  EXPECT_EQ(lost, 0u);
-  EXPECT_EQ(t.check(11, &lost), SequenceTracker::Verdict::kDuplicate);
-  EXPECT_EQ(t.check(9, &lost), SequenceTracker::Verdict::kOutOfOrder);
-  EXPECT_EQ(t.check(15, &lost), SequenceTracker::Verdict::kAccept);
-  EXPECT_EQ(lost, 3u);
-  SequenceTracker w;
-  w.check(0xFFFFFFFEu, &lost);
-  EXPECT_EQ(w.check(1, &lost), SequenceTracker::Verdict::kAccept);  // wrapped
-  EXPECT_EQ(lost, 2u);
+// Each check comes in the documented order: a frame failing several is counted under the first.
+TEST(PlcProtocol, TheChecksComeInTheDocumentedOrder) {
+  std::vector<std::uint8_t> b = bytes(goldenCommand());
+  CommandFrame out;
+  b[4] = 9;     // bad version ...
+  b[6] = 1;     // ... and bad length ...
+  b[20] ^= 1;   // ... and bad CRC: the version decides
+  EXPECT_EQ(decode(b.data(), b.size(), &out), Receipt::kBadVersion);
+  b[0] = 'X';  // and the magic comes before
+  EXPECT_EQ(decode(b.data(), b.size(), &out), Receipt::kBadMagic);
+  b.push_back(0);  // and the size before that
+  EXPECT_EQ(decode(b.data(), b.size(), &out), Receipt::kLong);
+  // A NaN with a broken CRC is a CRC error (the value is never looked at).
+  CommandFrame nan = goldenCommand();
+  nan.velocity[0] = std::nan("");
+  b = bytes(nan);
+  b[40] ^= 1;
+  EXPECT_EQ(decode(b.data(), b.size(), &out), Receipt::kBadCrc);
+  // Foreign comes first of all: not even decoded.
+  Receiver<CommandFrame> r;
+  EXPECT_EQ(r.receive(b.data(), 0, false, &out), Receipt::kForeign);
+  EXPECT_EQ(r.counters().count(Receipt::kForeign), 1);
+  EXPECT_EQ(r.counters().count(Receipt::kShort), 0);
+}
+
+TEST(PlcProtocol, SessionTrackerSeesDuplicatesReorderingGapsAndWrap) {
+  SessionTracker<std::uint32_t> t;
+  using V = SessionTracker<std::uint32_t>::Verdict;
+  std::uint64_t gaps;
+  EXPECT_EQ(t.check(7, 10, &gaps), V::kNewSession);
+  EXPECT_EQ(t.check(7, 11, &gaps), V::kAccept);
+  EXPECT_EQ(gaps, 0u);
+  EXPECT_EQ(t.check(7, 11, &gaps), V::kDuplicate);
+  EXPECT_EQ(t.check(7, 9, &gaps), V::kOutOfOrder);
+  EXPECT_EQ(t.check(7, 15, &gaps), V::kAccept);
+  EXPECT_EQ(gaps, 3u);
+  SessionTracker<std::uint32_t> w;
+  w.check(3, 0xFFFFFFFEu, &gaps);
+  EXPECT_EQ(w.check(3, 1, &gaps), V::kAccept);  // wrapped
+  EXPECT_EQ(gaps, 2u);
+}
+
+// Finding 1: a restarted peer (a new session, its sequence back at 1) is followed at once, and a
+// late frame of the old session cannot switch back.
+TEST(PlcProtocol, ARestartedPeerIsFollowedAtOnceAndTheOldSessionStaysOut) {
+  Receiver<FeedbackFrame> r;
+  FeedbackFrame f = goldenFeedback(), out;
+  f.sequence = 0x21e4;
+  auto receive = [&](std::uint32_t session, std::uint32_t seq) {
+    f.session = session;
+    f.sequence = seq;
+    const std::vector<std::uint8_t> b = bytes(f);
+    return r.receive(b.data(), b.size(), true, &out);
+  };
+  EXPECT_EQ(receive(0xAAAA, 0x21e4), Receipt::kAccepted);
+  EXPECT_TRUE(r.newSession());
+  EXPECT_EQ(receive(0xAAAA, 0x21e5), Receipt::kAccepted);
+  EXPECT_FALSE(r.newSession());
+  EXPECT_EQ(receive(0xBBBB, 1), Receipt::kAccepted);  // the PLC restarted
+  EXPECT_TRUE(r.newSession());
+  EXPECT_EQ(out.sequence, 1u);
+  EXPECT_EQ(receive(0xAAAA, 0x21e6), Receipt::kOldSession);  // still on the wire
+  EXPECT_EQ(receive(0xBBBB, 2), Receipt::kAccepted);
+  EXPECT_EQ(receive(0xBBBB, 2), Receipt::kDuplicate);
+  EXPECT_EQ(receive(0xBBBB, 5), Receipt::kAccepted);
+  const ReceiverCounters& k = r.counters();
+  EXPECT_EQ(k.sessions, 2);
+  EXPECT_EQ(k.sequence_gaps, 2);
+  EXPECT_EQ(k.count(Receipt::kAccepted), 5);
+  EXPECT_EQ(k.count(Receipt::kOldSession), 1);
+  EXPECT_EQ(k.count(Receipt::kDuplicate), 1);
+  EXPECT_EQ(k.count(Receipt::kOutOfOrder), 0);  // a restart is never mistaken for reordering
+  EXPECT_EQ(k.rejected(), 2);
+}
+
+// Finding 6: every rejection reason has its own count.
+TEST(PlcProtocol, EachRejectionReasonHasItsOwnCounter) {
+  Receiver<CommandFrame> r;
+  CommandFrame out;
+  std::vector<std::uint8_t> good = bytes(goldenCommand());
+  auto feed = [&](std::vector<std::uint8_t> b, bool from_peer = true) {
+    return r.receive(b.data(), b.size(), from_peer, &out);
+  };
+  feed(good);
+  feed(good, /*from_peer=*/false);
+  feed({});
+  feed({good.begin(), good.begin() + 10});
+  std::vector<std::uint8_t> b = good;
+  b.push_back(1);
+  feed(b);
+  b = good;
+  b[1] = 'X';
+  feed(b);
+  b = good;
+  b[4] = 1;
+  feed(b);
+  b = good;
+  b[6] = 0;
+  feed(b);
+  b = good;
+  b[30] ^= 4;
+  feed(b);
+  CommandFrame nan = goldenCommand();
+  nan.velocity[1] = std::numeric_limits<double>::infinity();
+  feed(bytes(nan));
+  feed(good);  // duplicate
+  CommandFrame older = goldenCommand();
+  older.sequence -= 1;
+  feed(bytes(older));
+  CommandFrame other = goldenCommand();
+  other.session = 0x77;
+  feed(bytes(other));  // a new session
+  feed(good);          // the superseded one
+  const ReceiverCounters& k = r.counters();
+  const std::vector<std::pair<Receipt, int>> want = {
+      {Receipt::kAccepted, 2},   {Receipt::kForeign, 1},    {Receipt::kShort, 2},
+      {Receipt::kLong, 1},       {Receipt::kBadMagic, 1},   {Receipt::kBadVersion, 1},
+      {Receipt::kBadLength, 1},  {Receipt::kBadCrc, 1},     {Receipt::kBadValue, 1},
+      {Receipt::kOldSession, 1}, {Receipt::kDuplicate, 1},  {Receipt::kOutOfOrder, 1}};
+  ASSERT_EQ(static_cast<int>(want.size()), kReceiptCount);
+  for (const auto& [receipt, n] : want) EXPECT_EQ(k.count(receipt), n) << toString(receipt);
+  EXPECT_EQ(k.sessions, 2);
 }
 
 }  // namespace

@@ -8,12 +8,17 @@
 #include <yaml-cpp/yaml.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <thread>
+#include <type_traits>
+#include <vector>
 
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -38,6 +43,7 @@ struct Options {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   double period_ms = 4.0;
   odd::bridge::Config core;
+  std::vector<double> axis_limits{30.0, 30.0, 6.0};
   int priority = 80, cpu = -1;
   int cpu_dma_latency_us = 0;  // written to /dev/cpu_dma_latency (-1: leave the idle states alone)
   std::string realtime = "best_effort";
@@ -45,50 +51,125 @@ struct Options {
               channel_status = "ODD_BRIDGE_STATUS";
 };
 
-void loadYaml(const std::string& file, Options& o) {
-  const YAML::Node y = YAML::LoadFile(file);
-  static const char* known[] = {"plc_address",       "plc_port",
-                                "local_address",     "local_port",
-                                "lcm_url",           "period_ms",
-                                "command_timeout",   "feedback_timeout",
-                                "plc_timeout",       "deceleration",
-                                "axis_limits",       "stop_periods",
-                                "priority",          "cpu",
-                                "realtime",          "channel_command",
-                                "channel_feedback",  "channel_status",
-                                "cpu_dma_latency_us"};
-  for (const auto& kv : y) {
-    const std::string k = kv.first.as<std::string>();
-    bool ok = false;
-    for (const char* n : known) ok = ok || k == n;
-    if (!ok) throw std::invalid_argument(file + ": unknown key '" + k + "'");
+// Every configuration key, once: its YAML name, its flag (the name with dashes) and its field.
+// The file is read first; flags given on the command line then override it.
+class Settings {
+ public:
+  explicit Settings(CLI::App& app) : app_(app) {}
+
+  template <typename T>
+  void add(const char* key, T* field, const std::string& help) {
+    std::string flag = std::string("--") + key;
+    for (char& c : flag) c = c == '_' ? '-' : c;
+    CLI::Option* o = app_.add_option(flag, *field, help);
+    if constexpr (std::is_same_v<T, std::vector<double>>) o->expected(3);
+    keys_.push_back({key, [field](const YAML::Node& n) { *field = n.as<T>(); },
+                     [field](YAML::Emitter& e) { e << *field; }});
   }
-  auto get = [&](const char* k, auto& v) {
-    if (y[k]) v = y[k].as<std::decay_t<decltype(v)>>();
+
+  void loadYaml(const std::string& file) {
+    YAML::Node y;
+    try {
+      y = YAML::LoadFile(file);
+    } catch (const YAML::Exception& e) {
+      throw std::invalid_argument(file + ": " + e.what());
+    }
+    if (!y.IsMap()) throw std::invalid_argument(file + ": not a map of keys");
+    for (const auto& kv : y) {
+      const std::string k = kv.first.as<std::string>();
+      const auto it = std::find_if(keys_.begin(), keys_.end(), [&](const Key& x) { return k == x.name; });
+      if (it == keys_.end()) throw std::invalid_argument(file + ": unknown key '" + k + "'");
+      try {
+        it->load(kv.second);
+      } catch (const YAML::Exception&) {
+        throw std::invalid_argument(file + ": '" + k + "' has the wrong type: " +
+                                    YAML::Dump(kv.second));
+      }
+    }
+  }
+
+  std::string dump() const {
+    YAML::Emitter e;
+    e.SetDoublePrecision(12);
+    e << YAML::BeginMap;
+    for (const Key& k : keys_) {
+      e << YAML::Key << k.name << YAML::Value << YAML::Flow;
+      k.dump(e);
+    }
+    e << YAML::EndMap;
+    return e.c_str();
+  }
+
+ private:
+  struct Key {
+    const char* name;
+    std::function<void(const YAML::Node&)> load;
+    std::function<void(YAML::Emitter&)> dump;
   };
-  get("plc_address", o.plc_address);
-  get("plc_port", o.plc_port);
-  get("local_address", o.local_address);
-  get("local_port", o.local_port);
-  get("lcm_url", o.lcm_url);
-  get("period_ms", o.period_ms);
-  get("command_timeout", o.core.command_timeout);
-  get("feedback_timeout", o.core.feedback_timeout);
-  get("plc_timeout", o.core.plc_timeout);
-  get("deceleration", o.core.deceleration);
-  get("stop_periods", o.core.stop_periods);
-  get("priority", o.priority);
-  get("cpu", o.cpu);
-  get("cpu_dma_latency_us", o.cpu_dma_latency_us);
-  get("realtime", o.realtime);
-  get("channel_command", o.channel_command);
-  get("channel_feedback", o.channel_feedback);
-  get("channel_status", o.channel_status);
-  if (y["axis_limits"]) {
-    const auto v = y["axis_limits"].as<std::vector<double>>();
-    if (v.size() != 3) throw std::invalid_argument(file + ": 'axis_limits' needs 3 values");
-    for (int i = 0; i < 3; ++i) o.core.axis_limit[i] = v[i];
+  CLI::App& app_;
+  std::vector<Key> keys_;
+};
+
+void addSettings(Settings& s, Options& o) {
+  s.add("plc_address", &o.plc_address, "PLC IPv4 address (or plc_emulator / physics_node)");
+  s.add("plc_port", &o.plc_port, "PLC UDP port; the PLC answers from it");
+  s.add("local_address", &o.local_address, "own IPv4 address to bind");
+  s.add("local_port", &o.local_port, "own UDP port; the PLC answers to it");
+  s.add("lcm_url", &o.lcm_url, "LCM provider URL");
+  s.add("period_ms", &o.period_ms, "command period [ms]");
+  s.add("command_timeout", &o.core.command_timeout,
+        "[s] a command older than this is stale: ramp to zero, drives kept enabled");
+  s.add("feedback_timeout", &o.core.feedback_timeout,
+        "[s] no valid feedback for this long: fault (ramp, then disabled; latched)");
+  s.add("plc_timeout", &o.core.plc_timeout,
+        "[s] sent in every frame: the PLC stops the axes without frames for this long");
+  s.add("deceleration", &o.core.deceleration, "[rad/s^2] of the fastest axis in every ramp");
+  s.add("axis_limits", &o.axis_limits, "[rad/s] left, right, platform: commands beyond are rejected");
+  s.add("stop_periods", &o.core.stop_periods,
+        "zero frames before the disable frame on SIGINT/SIGTERM");
+  s.add("priority", &o.priority, "SCHED_FIFO priority of the loop (1..99)");
+  s.add("cpu", &o.cpu, "CPU to pin the loop to (-1: none)");
+  s.add("cpu_dma_latency_us", &o.cpu_dma_latency_us,
+        "PM QoS request on /dev/cpu_dma_latency [us], as cyclictest makes (-1: none)");
+  s.add("realtime", &o.realtime, "required (refuse to run without SCHED_FIFO and mlockall) or "
+                                 "best_effort (warn and run)");
+  s.add("channel_command", &o.channel_command, "LCM channel of axis_command_t (in)");
+  s.add("channel_feedback", &o.channel_feedback, "LCM channel of axis_feedback_t (out)");
+  s.add("channel_status", &o.channel_status, "LCM channel of bridge_status_t (out)");
+}
+
+// roslaunch appends `__name:=...`, `__log:=...` (and private `_param:=...` remappings) to every
+// node's command line; the bridge is not a ROS node, so it drops them.
+std::vector<std::string> withoutRosArguments(int argc, char** argv) {
+  std::vector<std::string> out;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.size() > 2 && a[0] == '_' && a.find(":=") != std::string::npos) continue;
+    out.push_back(a);
   }
+  std::reverse(out.begin(), out.end());  // CLI11 takes the arguments in reverse order
+  return out;
+}
+
+// The --config value, read before the flags are parsed (so that flags override the file).
+std::string configFile(const std::vector<std::string>& reversed) {
+  for (size_t i = reversed.size(); i-- > 0;) {
+    const std::string& a = reversed[i];
+    if ((a == "--config" || a == "-c") && i > 0) return reversed[i - 1];
+    if (a.rfind("--config=", 0) == 0) return a.substr(9);
+  }
+  return "";
+}
+
+std::int64_t wallUs() {
+  timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
+}
+
+/// The wall clock [us] at the CLOCK_MONOTONIC instant mono_ns (by the clocks' offset now).
+std::int64_t wallUsAt(std::int64_t mono_ns) {
+  return wallUs() - (odd::udp::monotonicNs() - mono_ns) / 1000;
 }
 
 class RealClock : public odd::bridge::Clock {
@@ -104,47 +185,25 @@ class RealClock : public odd::bridge::Clock {
 class UdpLink : public odd::bridge::Link {
  public:
   UdpLink(int fd, const sockaddr_in& plc) : fd_(fd), plc_(plc) {
-    const int on = 1;  // kernel receive timestamps, for the feedback latency
-    timestamps_ = ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0;
+    odd::udp::enableReceiveTimestamps(fd_);  // for the feedback latency
   }
   void send(const std::uint8_t* d, std::size_t n) override {
     ::sendto(fd_, d, n, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&plc_), sizeof plc_);
   }
-  std::size_t receive(std::uint8_t* buf, std::size_t cap, bool* from_peer,
-                      std::int64_t* arrival_ns) override {
+  bool receive(std::uint8_t* buf, std::size_t cap, std::size_t* size, bool* from_peer,
+               std::int64_t* arrival_ns) override {
     sockaddr_in from{};
-    iovec iov{buf, cap};
-    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
-    msghdr msg{};
-    msg.msg_name = &from;
-    msg.msg_namelen = sizeof from;
-    msg.msg_iov = &iov;
-    msg.msg_iovlen = 1;
-    msg.msg_control = timestamps_ ? control : nullptr;
-    msg.msg_controllen = timestamps_ ? sizeof control : 0;
-    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
-    if (n <= 0) return 0;
+    const ssize_t n = odd::udp::receive(fd_, buf, cap, &from, arrival_ns);
+    if (n < 0) return false;
+    // A datagram longer than the buffer is cut to it; it is then still longer than any frame.
+    *size = static_cast<std::size_t>(n);
     *from_peer = odd::udp::same(from, plc_);
-    const std::int64_t mono = odd::udp::monotonicNs();
-    *arrival_ns = mono;
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
-      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-        // The stamp is CLOCK_REALTIME: move it to CLOCK_MONOTONIC by the clocks' offset now.
-        timespec stamp, real;
-        std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
-        clock_gettime(CLOCK_REALTIME, &real);
-        const std::int64_t age =
-            (real.tv_sec - stamp.tv_sec) * 1'000'000'000LL + (real.tv_nsec - stamp.tv_nsec);
-        if (age >= 0) *arrival_ns = mono - age;
-      }
-    }
-    return static_cast<std::size_t>(n);
+    return true;
   }
 
  private:
   int fd_;
   sockaddr_in plc_;
-  bool timestamps_ = false;
 };
 
 // What the real-time set-up achieved, read back from the kernel.
@@ -182,59 +241,94 @@ RealtimeReport setUpThread(const Options& o) {
   return r;
 }
 
-// LCM side: commands in, feedback and status out.
+// LCM side: commands in (checked by the CommandFilter), feedback and status out.
 class LcmSide {
  public:
-  LcmSide(lcm::LCM& lcm, const Options& o, Mailboxes& mail) : lcm_(lcm), o_(o), mail_(mail) {
+  LcmSide(lcm::LCM& lcm, const Options& o, Mailboxes& mail)
+      : lcm_(lcm), o_(o), mail_(mail), filter_(o.core) {
     lcm_.subscribe(o.channel_command, &LcmSide::onCommand, this);
   }
   void onCommand(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_command_t* m) {
     AxisCommand c;
     c.received_ns = odd::udp::monotonicNs();
+    c.stamp_ns = m->monotonic_ns;
+    c.session = m->session;
     c.sequence = m->sequence;
     c.rate = {m->wheel_left, m->wheel_right, m->platform};
     c.enable = m->flags & odd_lcm::axis_command_t::FLAG_ENABLE;
-    c.reset = m->flags & odd_lcm::axis_command_t::FLAG_RESET;
+    if (filter_.check(c, c.received_ns) != odd::bridge::CommandVerdict::kAccepted) return;
+    if (m->flags & odd_lcm::axis_command_t::FLAG_RESET) ++resets_;
+    c.resets = resets_;
     mail_.command.write(c);
   }
   void publishFeedback(const odd::bridge::FeedbackSample& s) {
     odd_lcm::axis_feedback_t m;
-    m.utime = s.received_ns / 1000;
+    m.utime = wallUsAt(s.received_ns);
+    m.monotonic_ns = s.received_ns;
+    m.plc_session = s.frame.session;
+    m.plc_sequence = s.frame.sequence;
+    m.echo_session = s.frame.echo_session;
+    m.echo_sequence = s.frame.echo_sequence;
     m.plc_timestamp_ns = static_cast<std::int64_t>(s.frame.timestamp_ns);
-    m.plc_cycle = static_cast<std::int32_t>(s.frame.cycle);
-    m.plc_sequence = static_cast<std::int32_t>(s.frame.sequence);
-    m.echo_sequence = static_cast<std::int32_t>(s.frame.echo_sequence);
+    m.plc_cycle = s.frame.cycle;
     m.latency_ms = s.latency_ms;
     for (int i = 0; i < 3; ++i) {
       m.position[i] = s.frame.position[i];
       m.velocity[i] = s.frame.velocity[i];
       m.torque[i] = s.frame.torque[i];
     }
-    m.caster_angle = s.frame.caster_angle;
     m.caster_valid = s.frame.flags & odd::plc::kFeedbackCasterValid;
-    m.status = static_cast<std::int32_t>(s.frame.status);
-    m.faults = static_cast<std::int32_t>(s.frame.faults);
+    m.caster_angle = m.caster_valid ? s.frame.caster_angle : std::nan("");
+    m.status = s.frame.status;
+    m.faults = s.frame.faults;
     lcm_.publish(o_.channel_feedback, &m);
   }
   odd_lcm::bridge_status_t publishStatus(const odd::bridge::Status& s, const RealtimeReport& rt) {
+    using odd::plc::Receipt;
+    using V = odd::bridge::CommandVerdict;
     odd_lcm::bridge_status_t m;
-    m.utime = s.time_ns / 1000;
+    m.utime = wallUsAt(s.time_ns);
+    m.monotonic_ns = s.time_ns;
     m.state = static_cast<std::int8_t>(s.state);
     m.reason = s.reason;
     m.realtime = rt.fifo && rt.locked;
     m.priority = rt.priority;
     m.period_ms = o_.period_ms;
+    m.session = session_;
+    m.plc_session = s.plc_session;
+    m.plc_status = s.plc_status;
+    m.plc_faults = s.plc_faults;
     const auto& k = s.counters;
+    const auto& fb = k.feedback;
     m.frames_sent = k.frames_sent;
-    m.feedback_received = k.feedback_received;
-    m.feedback_lost = k.feedback_lost;
+    m.feedback_received = fb.count(Receipt::kAccepted);
+    m.plc_sessions = fb.sessions;
+    m.feedback_sequence_gaps = fb.sequence_gaps;
+    m.feedback_missed_periods = k.feedback_missed_periods;
     m.feedback_late = k.feedback_late;
-    m.feedback_invalid = k.feedback_invalid;
-    m.feedback_duplicate = k.feedback_duplicate;
-    m.feedback_out_of_order = k.feedback_out_of_order;
-    m.foreign_frames = k.foreign_frames;
+    m.feedback_foreign = fb.count(Receipt::kForeign);
+    m.feedback_short = fb.count(Receipt::kShort);
+    m.feedback_long = fb.count(Receipt::kLong);
+    m.feedback_bad_magic = fb.count(Receipt::kBadMagic);
+    m.feedback_bad_version = fb.count(Receipt::kBadVersion);
+    m.feedback_bad_length = fb.count(Receipt::kBadLength);
+    m.feedback_bad_crc = fb.count(Receipt::kBadCrc);
+    m.feedback_bad_value = fb.count(Receipt::kBadValue);
+    m.feedback_old_session = fb.count(Receipt::kOldSession);
+    m.feedback_duplicate = fb.count(Receipt::kDuplicate);
+    m.feedback_out_of_order = fb.count(Receipt::kOutOfOrder);
+    const odd::bridge::CommandCounters& c = filter_.counters();
+    m.commands_received = 0;
+    for (std::int64_t n : c.by_verdict) m.commands_received += n;
+    m.command_sessions = c.sessions;
+    m.commands_nonfinite = c.count(V::kNonFinite);
+    m.commands_range = c.count(V::kRange);
+    m.commands_bad_time = c.count(V::kBadTime);
+    m.commands_expired = c.count(V::kExpired);
+    m.commands_duplicate = c.count(V::kDuplicate);
+    m.commands_old = c.count(V::kOld);
+    m.commands_overwritten = static_cast<std::int64_t>(mail_.command.overwritten());
     m.stale_periods = k.stale_periods;
-    m.rejected_commands = k.rejected_commands;
     m.deadline_misses = k.deadline_misses;
     for (int i = 0; i < 5; ++i) {
       m.lateness_total_us[i] = s.lateness_total[i];
@@ -243,26 +337,40 @@ class LcmSide {
     lcm_.publish(o_.channel_status, &m);
     return m;
   }
+  void setSession(std::uint32_t s) { session_ = s; }
 
  private:
   lcm::LCM& lcm_;
   const Options& o_;
   Mailboxes& mail_;
+  odd::bridge::CommandFilter filter_;
+  std::int64_t resets_ = 0;
+  std::uint32_t session_ = 0;
 };
 
 void printStatus(const odd_lcm::bridge_status_t& m, const char* prefix) {
+  const long rejected = m.feedback_foreign + m.feedback_short + m.feedback_long +
+                        m.feedback_bad_magic + m.feedback_bad_version + m.feedback_bad_length +
+                        m.feedback_bad_crc + m.feedback_bad_value + m.feedback_old_session +
+                        m.feedback_duplicate + m.feedback_out_of_order;
+  const long bad_commands = m.commands_nonfinite + m.commands_range + m.commands_bad_time +
+                            m.commands_expired + m.commands_duplicate + m.commands_old;
   std::printf(
-      "%sstate %s (%s); sent %ld, feedback %ld (lost %ld, late %ld, invalid %ld, duplicate %ld, "
-      "out of order %ld), foreign %ld, stale periods %ld, rejected %ld, misses %ld; lateness us "
-      "p50 %.0f p99 %.0f p99.9 %.0f max %.0f\n",
+      "%sstate %s (%s); sent %ld; feedback %ld, rejected %ld (foreign %ld, short %ld, long %ld, "
+      "bad magic %ld, version %ld, length %ld, CRC %ld, value %ld, old session %ld, duplicate "
+      "%ld, out of order %ld), missed periods %ld, sequence gaps %ld, late %ld, PLC sessions "
+      "%ld; commands %ld, rejected %ld; stale periods %ld, misses %ld; lateness us p50 %.0f p99 "
+      "%.0f p99.9 %.0f max %.0f\n",
       prefix, odd::bridge::toString(static_cast<odd::bridge::State>(m.state)), m.reason.c_str(),
-      static_cast<long>(m.frames_sent), static_cast<long>(m.feedback_received),
-      static_cast<long>(m.feedback_lost), static_cast<long>(m.feedback_late),
-      static_cast<long>(m.feedback_invalid), static_cast<long>(m.feedback_duplicate),
-      static_cast<long>(m.feedback_out_of_order), static_cast<long>(m.foreign_frames),
-      static_cast<long>(m.stale_periods), static_cast<long>(m.rejected_commands),
-      static_cast<long>(m.deadline_misses), m.lateness_total_us[1], m.lateness_total_us[2],
-      m.lateness_total_us[3], m.lateness_total_us[4]);
+      long(m.frames_sent), long(m.feedback_received), rejected, long(m.feedback_foreign),
+      long(m.feedback_short), long(m.feedback_long), long(m.feedback_bad_magic),
+      long(m.feedback_bad_version), long(m.feedback_bad_length), long(m.feedback_bad_crc),
+      long(m.feedback_bad_value), long(m.feedback_old_session), long(m.feedback_duplicate),
+      long(m.feedback_out_of_order), long(m.feedback_missed_periods),
+      long(m.feedback_sequence_gaps), long(m.feedback_late), long(m.plc_sessions),
+      long(m.commands_received), bad_commands, long(m.stale_periods), long(m.deadline_misses),
+      m.lateness_total_us[1], m.lateness_total_us[2], m.lateness_total_us[3],
+      m.lateness_total_us[4]);
   std::fflush(stdout);
 }
 
@@ -270,57 +378,45 @@ void printStatus(const odd_lcm::bridge_status_t& m, const char* prefix) {
 
 int main(int argc, char** argv) {
   Options o;
-  CLI::App app{"plc_bridge: LCM axis commands to the PLC over UDP every period, feedback back"};
+  bool print_config = false;
+  CLI::App app{
+      "plc_bridge: LCM axis commands to the PLC over UDP every period, feedback back "
+      "(docs/plc_protocol.md). Every configuration key is also a flag; flags override the file."};
+  app.name("plc_bridge");
   app.add_option("--config,-c", o.config, "YAML configuration (config/bridge.yaml)");
-  // Flags override the file: parse once for --config, load it, then parse again.
-  std::string plc_address, local_address, lcm_url, realtime;
-  int plc_port = -1, local_port = -1, priority = -1, cpu = -2;
-  double period_ms = -1, command_timeout = -1, feedback_timeout = -1, deceleration = -1;
-  app.add_option("--plc-address", plc_address, "PLC IPv4 address");
-  app.add_option("--plc-port", plc_port, "PLC UDP port");
-  app.add_option("--local-address", local_address, "own IPv4 address to bind");
-  app.add_option("--local-port", local_port, "own UDP port");
-  app.add_option("--lcm-url", lcm_url, "LCM provider URL");
-  app.add_option("--period-ms", period_ms, "command period [ms]");
-  app.add_option("--command-timeout", command_timeout, "stale command timeout [s]");
-  app.add_option("--feedback-timeout", feedback_timeout, "feedback timeout [s]");
-  app.add_option("--deceleration", deceleration, "ramp to zero on a stale command [rad/s^2]");
-  app.add_option("--priority", priority, "SCHED_FIFO priority");
-  app.add_option("--cpu", cpu, "CPU to pin the loop to (-1: none)");
-  app.add_option("--realtime", realtime, "required or best_effort")
-      ->check(CLI::IsMember({"required", "best_effort"}));
-  CLI11_PARSE(app, argc, argv);
+  app.add_flag("--print-config", print_config,
+               "print the configuration in effect (file and flags) as YAML and exit");
+  Settings settings(app);
+  addSettings(settings, o);
+  std::vector<std::string> args = withoutRosArguments(argc, argv);
   try {
-    if (!o.config.empty()) loadYaml(o.config, o);
-  } catch (const YAML::Exception& e) {
-    std::fprintf(stderr, "plc_bridge: configuration error: %s: %s\n", o.config.c_str(), e.what());
-    return 2;
+    const std::string file = configFile(args);
+    if (!file.empty()) settings.loadYaml(file);
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_bridge: configuration error: %s\n", e.what());
     return 2;
   }
-  if (!plc_address.empty()) o.plc_address = plc_address;
-  if (!local_address.empty()) o.local_address = local_address;
-  if (!lcm_url.empty()) o.lcm_url = lcm_url;
-  if (!realtime.empty()) o.realtime = realtime;
-  if (plc_port >= 0) o.plc_port = plc_port;
-  if (local_port >= 0) o.local_port = local_port;
-  if (priority >= 0) o.priority = priority;
-  if (cpu >= -1) o.cpu = cpu;
-  if (period_ms > 0) o.period_ms = period_ms;
-  if (command_timeout > 0) o.core.command_timeout = command_timeout;
-  if (feedback_timeout > 0) o.core.feedback_timeout = feedback_timeout;
-  if (deceleration > 0) o.core.deceleration = deceleration;
+  if (print_config) {
+    std::printf("%s\n", settings.dump().c_str());
+    return 0;
+  }
   o.core.period_ns = static_cast<std::int64_t>(o.period_ms * 1e6);
 
   int fd = -1;
   sockaddr_in plc{};
   try {
     if (o.realtime != "required" && o.realtime != "best_effort") {
-      throw std::invalid_argument("'realtime' must be required or best_effort");
+      throw std::invalid_argument("'realtime' must be required or best_effort, got '" +
+                                  o.realtime + "'");
     }
     if (!(o.priority >= 1 && o.priority <= 99))
       throw std::invalid_argument("'priority' must be 1..99");
+    if (o.axis_limits.size() != 3) throw std::invalid_argument("'axis_limits' needs 3 values");
+    for (int i = 0; i < 3; ++i) o.core.axis_limit[i] = o.axis_limits[i];
     o.core.validate();
     plc = odd::udp::address(o.plc_address, o.plc_port);
     fd = odd::udp::bind(o.local_address, o.local_port);
@@ -333,7 +429,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "plc_bridge: cannot open LCM at '%s'\n", o.lcm_url.c_str());
     return 1;
   }
-
   RealtimeReport rt;
   rt.locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
   if (!rt.locked) {
@@ -362,7 +457,8 @@ int main(int argc, char** argv) {
 
   Mailboxes mail;
   LcmSide side(lcm, o, mail);
-  odd::bridge::Core core(o.core);
+  odd::bridge::Core core(o.core, odd::plc::randomSession());
+  side.setSession(core.session());
   RealClock clock;
   UdpLink link(fd, plc);
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
@@ -387,8 +483,11 @@ int main(int argc, char** argv) {
     }
     if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
   }
-  std::printf("plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s\n", o.plc_address.c_str(),
-              o.plc_port, o.local_address.c_str(), o.local_port, o.period_ms, o.lcm_url.c_str());
+  std::printf(
+      "plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s, session 0x%08x (protocol "
+      "version %d)\n",
+      o.plc_address.c_str(), o.plc_port, o.local_address.c_str(), o.local_port, o.period_ms,
+      o.lcm_url.c_str(), core.session(), odd::plc::kVersion);
   std::printf(
       "plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s, "
       "cpu_dma_latency %s%s%s\n",

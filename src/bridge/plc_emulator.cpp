@@ -1,18 +1,21 @@
-// plc_emulator: a PLC stand-in speaking docs/plc_protocol.md, for tests and by hand. It answers
-// every valid command frame with a feedback frame, integrates the commanded axis velocities into
-// positions, stops the axes when the command timeout passes, and can be told to drop, delay,
-// duplicate, reorder, corrupt or truncate its replies, to send from a foreign port, or to go
-// silent. --record writes every accepted command (CLOCK_MONOTONIC ns, sequence, flags, rates).
+// plc_emulator: a PLC stand-in speaking docs/plc_protocol.md (version 2), for tests and by hand.
+// The PLC's rules are odd::plc::PlcSide (sessions, TIMEOUT and FAULT latches); this program
+// integrates the axes it commands and can be told to misbehave: drop, delay, duplicate,
+// reorder, corrupt or truncate its replies, send from a foreign port, go silent, restart (a new
+// session) or raise a drive fault. --record writes every accepted command frame.
 #include <poll.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <deque>
+#include <memory>
 #include <vector>
 
-#include "offset_diff_drive/link/plc_protocol.h"
+#include "offset_diff_drive/link/plc_side.h"
 #include "udp.h"
 
 namespace {
@@ -24,12 +27,20 @@ void onSignal(int) {
 
 struct Faults {
   int drop_every = 0, duplicate_every = 0, reorder_every = 0, corrupt_every = 0, truncate_every = 0;
-  double delay_ms = 0, silent_after = -1;
+  int empty_every = 0;    // also send an empty datagram after every n-th reply
   int foreign_every = 0;  // also send every n-th reply from another port
+  double delay_ms = 0, silent_after = -1, silent_for = -1;
+  double restart_after = -1;  // a PLC restart: new session, sequences and cycle from the start
+  double fault_after = -1, fault_for = -1;
+  std::uint32_t fault_bits = 0x1;
 };
 
 bool every(int n, std::uint64_t k) {
   return n > 0 && k % static_cast<std::uint64_t>(n) == 0;
+}
+
+bool inWindow(double t, double start, double length) {
+  return start >= 0 && t >= start && (length < 0 || t < start + length);
 }
 
 }  // namespace
@@ -37,28 +48,43 @@ bool every(int n, std::uint64_t k) {
 int main(int argc, char** argv) {
   std::string address = "127.0.0.1", record;
   int port = 30001, foreign_port = 30009;
-  double duration = -1;
+  double duration = -1, deceleration = 20.0, caster_angle = std::nan("");
   Faults f;
-  CLI::App app{"plc_emulator: a PLC stand-in on UDP (docs/plc_protocol.md)"};
+  CLI::App app{"plc_emulator: a PLC stand-in on UDP (docs/plc_protocol.md, version 2)"};
   app.add_option("--address", address, "IPv4 address to listen on");
-  app.add_option("--port", port, "UDP port to listen on");
-  app.add_option("--record", record, "write each accepted command to this file");
+  app.add_option("--port", port, "UDP port to listen on (and to answer from)");
+  app.add_option("--record", record,
+                 "write each accepted command to this file: CLOCK_MONOTONIC [ns], session, "
+                 "sequence, flags, three rates [rad/s]");
   app.add_option("--duration", duration, "exit after this many seconds");
+  app.add_option("--deceleration", deceleration, "its own TIMEOUT stop [rad/s^2]");
+  app.add_option("--caster-angle", caster_angle,
+                 "report this caster angle [rad] with CASTER_VALID (default: no caster encoder: "
+                 "NaN, CASTER_VALID clear)");
   app.add_option("--drop-every", f.drop_every, "drop every n-th reply");
   app.add_option("--duplicate-every", f.duplicate_every, "send every n-th reply twice");
   app.add_option("--reorder-every", f.reorder_every, "hold every n-th reply back behind the next");
   app.add_option("--corrupt-every", f.corrupt_every, "flip a bit in every n-th reply");
   app.add_option("--truncate-every", f.truncate_every, "cut every n-th reply short");
+  app.add_option("--empty-every", f.empty_every, "also send an empty datagram every n-th reply");
   app.add_option("--delay-ms", f.delay_ms, "delay every reply [ms]");
   app.add_option("--silent-after", f.silent_after, "stop replying after this many seconds");
+  app.add_option("--silent-for", f.silent_for, "reply again after this many silent seconds");
   app.add_option("--foreign-every", f.foreign_every,
                  "also send every n-th reply from another port");
   app.add_option("--foreign-port", foreign_port, "port of those foreign replies");
+  app.add_option("--restart-after", f.restart_after,
+                 "restart after this many seconds: a new session, sequences from 1, drives off");
+  app.add_option("--fault-after", f.fault_after, "raise a drive fault after this many seconds");
+  app.add_option("--fault-for", f.fault_for,
+                 "the fault's cause goes away after this many seconds (default: never)");
+  app.add_option("--fault-bits", f.fault_bits, "the drive fault's bits");
   CLI11_PARSE(app, argc, argv);
 
   int fd = -1, foreign = -1;
   try {
     fd = odd::udp::bind(address, port);
+    odd::udp::enableReceiveTimestamps(fd);
     if (f.foreign_every > 0) foreign = odd::udp::bind(address, foreign_port);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_emulator: %s\n", e.what());
@@ -75,12 +101,12 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
 
   const std::int64_t start = odd::udp::monotonicNs();
-  std::int64_t last_update = start, last_valid = -1;
-  std::uint32_t timeout_us = 0;
-  odd::plc::SequenceTracker seq;
-  odd::plc::FeedbackFrame fb;
-  std::array<double, 3> commanded{};
-  std::uint64_t replies = 0, accepted = 0, rejected = 0;
+  std::int64_t program_start = start, last_update = start;
+  auto plc = std::make_unique<odd::plc::PlcSide>(odd::plc::randomSession(), deceleration);
+  bool restarted = false;
+  std::array<double, 3> position{};  // absolute encoders: kept through a restart
+  std::array<double, 3> velocity{};
+  std::uint64_t replies = 0;
   struct Pending {
     std::int64_t due;
     std::vector<std::uint8_t> bytes;
@@ -90,68 +116,86 @@ int main(int argc, char** argv) {
   std::deque<Pending> out;
   std::vector<std::uint8_t> held;  // a reply held back to reorder
   sockaddr_in held_to{};
+  odd::plc::ReceiverCounters before_restart;
 
   while (!g_stop && (duration < 0 || odd::udp::monotonicNs() - start < duration * 1e9)) {
     pollfd p{fd, POLLIN, 0};
     ::poll(&p, 1, 1);
     const std::int64_t now = odd::udp::monotonicNs();
-    // Integrate the axes; stop them when the command timeout has passed.
-    const double dt = (now - last_update) * 1e-9;
-    last_update = now;
-    const bool timed_out = last_valid < 0 || now - last_valid > std::int64_t(timeout_us) * 1000;
-    for (int i = 0; i < 3; ++i) {
-      fb.velocity[i] = timed_out ? 0.0 : commanded[i];
-      fb.position[i] += fb.velocity[i] * dt;
+    const double t = (now - start) * 1e-9;
+    if (!restarted && f.restart_after >= 0 && t >= f.restart_after) {
+      restarted = true;
+      before_restart = plc->counters();
+      plc = std::make_unique<odd::plc::PlcSide>(odd::plc::randomSession(), deceleration);
+      program_start = now;
+      out.clear();
+      held.clear();
+      std::printf("plc_emulator: restarted at %.3f s, new session 0x%08x\n", t, plc->session());
+      std::fflush(stdout);
     }
-    std::uint8_t buf[512];
-    sockaddr_in from{};
-    socklen_t len = sizeof from;
-    const ssize_t n =
-        ::recvfrom(fd, buf, sizeof buf, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);
-    if (n > 0) {
-      odd::plc::CommandFrame c;
-      std::uint32_t lost;
-      if (odd::plc::decode(buf, static_cast<std::size_t>(n), &c) != odd::plc::DecodeError::kOk ||
-          seq.check(c.sequence, &lost) != odd::plc::SequenceTracker::Verdict::kAccept) {
-        ++rejected;
-      } else {
-        ++accepted;
-        last_valid = now;
-        timeout_us = c.timeout_us;
-        commanded = (c.flags & odd::plc::kFlagEnable) ? c.velocity : std::array<double, 3>{};
-        if (rec) {
-          std::fprintf(rec, "%lld %u %u %.9g %.9g %.9g\n", static_cast<long long>(now), c.sequence,
-                       c.flags, c.velocity[0], c.velocity[1], c.velocity[2]);
-          std::fflush(rec);
-        }
-        fb.sequence++;
-        fb.echo_sequence = c.sequence;
-        fb.timestamp_ns = static_cast<std::uint64_t>(now);
-        fb.cycle = static_cast<std::uint32_t>((now - start) / 1'000'000);
-        fb.status = (c.flags & odd::plc::kFlagEnable ? odd::plc::kStatusEnabled : 0u);
-        const bool silent = f.silent_after >= 0 && now - start > f.silent_after * 1e9;
-        ++replies;
-        if (!silent && !every(f.drop_every, replies)) {
-          std::vector<std::uint8_t> b(odd::plc::kFeedbackSize);
-          odd::plc::encode(fb, b.data());
-          if (every(f.corrupt_every, replies)) b[40] ^= 0x01;
-          if (every(f.truncate_every, replies)) b.resize(b.size() - 7);
-          const std::int64_t due = now + static_cast<std::int64_t>(f.delay_ms * 1e6);
-          if (every(f.reorder_every, replies) && held.empty()) {
-            held = b;
-            held_to = from;
-          } else {
-            out.push_back({due, b, from, false});
-            if (!held.empty()) {  // the held one goes after this newer one
-              out.push_back({due, held, held_to, false});
-              held.clear();
-            }
-            if (every(f.duplicate_every, replies)) out.push_back({due, b, from, false});
-            if (every(f.foreign_every, replies)) out.push_back({due, b, from, true});
-          }
-        }
+    if (inWindow(t, f.fault_after, -1)) {
+      plc->setFaultCause(inWindow(t, f.fault_after, f.fault_for) ? f.fault_bits : 0u);
+    }
+    // The axes follow what the PLC commands them, integrated into the encoders up to time u.
+    auto advance = [&](std::int64_t u) {
+      if (u <= last_update) return;
+      for (int i = 0; i < 3; ++i) position[i] += velocity[i] * (u - last_update) * 1e-9;
+      last_update = u;
+      velocity = plc->update(u);
+    };
+    // Every waiting frame first, each judged at its arrival (the kernel's stamp): this process
+    // is not real-time, and its own scheduling delays must not look like missing frames (a
+    // false TIMEOUT) when the frames are in fact queued.
+    for (;;) {
+      std::uint8_t buf[512];
+      sockaddr_in from{};
+      std::int64_t arrival = now;
+      const ssize_t n = odd::udp::receive(fd, buf, sizeof buf, &from, &arrival);
+      if (n < 0) break;
+      arrival = std::min(arrival, now);
+      advance(arrival);
+      if (!plc->onDatagram(arrival, buf, static_cast<std::size_t>(n))) continue;  // counted
+      velocity = plc->target();
+      const odd::plc::CommandFrame& c = plc->lastCommand();
+      if (rec) {
+        std::fprintf(rec, "%lld %u %u %u %.17g %.17g %.17g\n", static_cast<long long>(arrival),
+                     c.session, c.sequence, c.flags, c.velocity[0], c.velocity[1], c.velocity[2]);
+        std::fflush(rec);
       }
+      odd::plc::FeedbackFrame fb =
+          plc->reply(now, static_cast<std::uint32_t>((now - program_start) / 1'000'000));
+      fb.position = position;
+      fb.velocity = velocity;
+      fb.torque = {};
+      if (std::isfinite(caster_angle)) {
+        fb.flags |= odd::plc::kFeedbackCasterValid;
+        fb.caster_angle = caster_angle;
+      } else {
+        fb.caster_angle = std::nan("");  // no caster encoder
+      }
+      const bool silent = inWindow(t, f.silent_after, f.silent_for);
+      ++replies;
+      if (silent || every(f.drop_every, replies)) continue;
+      std::vector<std::uint8_t> b(odd::plc::kFeedbackSize);
+      odd::plc::encode(fb, b.data());
+      if (every(f.corrupt_every, replies)) b[50] ^= 0x01;
+      if (every(f.truncate_every, replies)) b.resize(b.size() - 7);
+      const std::int64_t due = now + static_cast<std::int64_t>(f.delay_ms * 1e6);
+      if (every(f.reorder_every, replies) && held.empty()) {
+        held = b;
+        held_to = from;
+        continue;
+      }
+      out.push_back({due, b, from, false});
+      if (!held.empty()) {  // the held one goes after this newer one
+        out.push_back({due, held, held_to, false});
+        held.clear();
+      }
+      if (every(f.duplicate_every, replies)) out.push_back({due, b, from, false});
+      if (every(f.foreign_every, replies)) out.push_back({due, b, from, true});
+      if (every(f.empty_every, replies)) out.push_back({due, {}, from, false});
     }
+    advance(now);
     while (!out.empty() && out.front().due <= now) {
       const Pending& q = out.front();
       ::sendto(q.foreign ? foreign : fd, q.bytes.data(), q.bytes.size(), 0,
@@ -159,9 +203,17 @@ int main(int argc, char** argv) {
       out.pop_front();
     }
   }
-  std::printf("plc_emulator: %llu commands accepted, %llu rejected, %llu replies\n",
-              static_cast<unsigned long long>(accepted), static_cast<unsigned long long>(rejected),
-              static_cast<unsigned long long>(replies));
+  const odd::plc::ReceiverCounters& k = plc->counters();
+  std::printf(
+      "plc_emulator: %lld commands accepted, %lld rejected, %llu replies, %lld bridge sessions, "
+      "%lld sequence gaps, %lld timeouts; status 0x%x\n",
+      static_cast<long long>(k.count(odd::plc::Receipt::kAccepted) +
+                             before_restart.count(odd::plc::Receipt::kAccepted)),
+      static_cast<long long>(k.rejected() + before_restart.rejected()),
+      static_cast<unsigned long long>(replies),
+      static_cast<long long>(k.sessions + before_restart.sessions),
+      static_cast<long long>(k.sequence_gaps + before_restart.sequence_gaps),
+      static_cast<long long>(plc->timeouts()), plc->status());
   if (rec) std::fclose(rec);
   ::close(fd);
   return 0;

@@ -5,9 +5,11 @@
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -45,6 +47,45 @@ inline std::int64_t monotonicNs() {
   timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+/// Asks the kernel to stamp each received datagram (SO_TIMESTAMPNS); false if refused.
+inline bool enableReceiveTimestamps(int fd) {
+  const int on = 1;
+  return ::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) == 0;
+}
+
+/// One waiting datagram (non-blocking): its size (0 for an empty datagram), or -1 when none
+/// is waiting. *from gets the sender; *arrival_ns when the datagram arrived, on CLOCK_MONOTONIC:
+/// the kernel's stamp where enabled, so that a late reader does not mistake its own delay for
+/// the sender's; else the time of this call.
+inline ssize_t receive(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* from,
+                       std::int64_t* arrival_ns) {
+  iovec iov{buf, cap};
+  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+  msghdr msg{};
+  msg.msg_name = from;
+  msg.msg_namelen = sizeof *from;
+  msg.msg_iov = &iov;
+  msg.msg_iovlen = 1;
+  msg.msg_control = control;
+  msg.msg_controllen = sizeof control;
+  const ssize_t n = ::recvmsg(fd, &msg, MSG_DONTWAIT);
+  if (n < 0) return -1;
+  const std::int64_t mono = monotonicNs();
+  *arrival_ns = mono;
+  for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c; c = CMSG_NXTHDR(&msg, c)) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+      // The stamp is CLOCK_REALTIME: move it to CLOCK_MONOTONIC by the clocks' offset now.
+      timespec stamp, real;
+      std::memcpy(&stamp, CMSG_DATA(c), sizeof stamp);
+      clock_gettime(CLOCK_REALTIME, &real);
+      const std::int64_t age =
+          (real.tv_sec - stamp.tv_sec) * 1'000'000'000LL + (real.tv_nsec - stamp.tv_nsec);
+      if (age >= 0) *arrival_ns = mono - age;
+    }
+  }
+  return n;
 }
 
 }  // namespace odd::udp

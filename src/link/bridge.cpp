@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "offset_diff_drive/link/ramp.h"
+
 namespace odd::bridge {
 
 void Config::validate() const {
@@ -14,16 +16,36 @@ void Config::validate() const {
                                   "' must be finite and > 0, got " + std::to_string(v));
     }
   };
-  if (!(period_ns > 0)) throw std::invalid_argument("bridge: 'period' must be > 0");
+  if (!(period_ns > 0)) throw std::invalid_argument("bridge: 'period_ms' must be > 0");
   positive(command_timeout, "command_timeout");
   positive(feedback_timeout, "feedback_timeout");
   positive(plc_timeout, "plc_timeout");
   positive(deceleration, "deceleration");
-  for (double l : axis_limit) positive(l, "axis_limit");
+  for (double l : axis_limit) positive(l, "axis_limits");
   if (!(stop_periods >= 1)) throw std::invalid_argument("bridge: 'stop_periods' must be >= 1");
   if (!(plc_timeout * 1e9 >= period_ns)) {
     throw std::invalid_argument("bridge: 'plc_timeout' must be at least one period");
   }
+}
+
+const char* toString(CommandVerdict v) {
+  switch (v) {
+    case CommandVerdict::kAccepted:
+      return "accepted";
+    case CommandVerdict::kNonFinite:
+      return "nonfinite";
+    case CommandVerdict::kRange:
+      return "range";
+    case CommandVerdict::kBadTime:
+      return "bad_time";
+    case CommandVerdict::kExpired:
+      return "expired";
+    case CommandVerdict::kDuplicate:
+      return "duplicate";
+    case CommandVerdict::kOld:
+      return "old";
+  }
+  return "unknown";
 }
 
 const char* toString(State s) {
@@ -38,12 +60,53 @@ const char* toString(State s) {
       return "fault";
     case State::kStopping:
       return "stopping";
+    case State::kPlcFault:
+      return "plc_fault";
+    case State::kDisabled:
+      return "disabled";
   }
   return "unknown";
 }
 
-Core::Core(const Config& c) : cfg_(c) {
+// ------------------------------------------------------------------------------------------
+CommandFilter::CommandFilter(const Config& c) : cfg_(c) {
   cfg_.validate();
+}
+
+CommandVerdict CommandFilter::check(const AxisCommand& c, std::int64_t now_ns) {
+  const CommandVerdict v = [&] {
+    for (double r : c.rate) {
+      if (!std::isfinite(r)) return CommandVerdict::kNonFinite;
+    }
+    for (int i = 0; i < 3; ++i) {
+      if (!(std::abs(c.rate[i]) <= cfg_.axis_limit[i])) return CommandVerdict::kRange;
+    }
+    if (c.stamp_ns <= 0 || c.stamp_ns > now_ns) return CommandVerdict::kBadTime;
+    if ((now_ns - c.stamp_ns) * 1e-9 > cfg_.command_timeout) return CommandVerdict::kExpired;
+    if (c.session == 0) return CommandVerdict::kOld;  // no session: cannot be ordered
+    std::uint64_t gaps;
+    switch (sessions_.check(c.session, c.sequence, &gaps)) {
+      case plc::SessionTracker<std::int64_t>::Verdict::kDuplicate:
+        return CommandVerdict::kDuplicate;
+      case plc::SessionTracker<std::int64_t>::Verdict::kOldSession:
+      case plc::SessionTracker<std::int64_t>::Verdict::kOutOfOrder:
+        return CommandVerdict::kOld;
+      case plc::SessionTracker<std::int64_t>::Verdict::kNewSession:
+        ++counters_.sessions;
+        break;
+      case plc::SessionTracker<std::int64_t>::Verdict::kAccept:
+        break;
+    }
+    return CommandVerdict::kAccepted;
+  }();
+  ++counters_.by_verdict[static_cast<int>(v)];
+  return v;
+}
+
+// ------------------------------------------------------------------------------------------
+Core::Core(const Config& c, std::uint32_t session) : cfg_(c), session_(session) {
+  cfg_.validate();
+  if (session_ == 0) throw std::invalid_argument("bridge: the session must not be 0");
   sent_ns_.fill(-1);
 }
 
@@ -52,111 +115,153 @@ void Core::setState(State s, const char* why) {
   reason_ = why;
 }
 
+Status Core::status(std::int64_t now_ns) const {
+  Status s;
+  s.time_ns = now_ns;
+  s.state = state_;
+  s.reason = reason_;
+  s.counters = counters_;
+  s.plc_session = receiver_.peerSession();
+  s.plc_status = plc_status_;
+  s.plc_faults = plc_faults_;
+  return s;
+}
+
+void Core::onPlcStatus(const plc::FeedbackFrame& f) {
+  plc_status_ = f.status;
+  plc_faults_ = f.faults;
+  const bool bad = f.status & (plc::kStatusFault | plc::kStatusTimeout);
+  // The answer to our RESET: the first feedback that echoes that frame or a later one.
+  if (plc_fault_ && reset_sent_ && f.echo_session == session_ &&
+      static_cast<std::int32_t>(f.echo_sequence - reset_sequence_) >= 0) {
+    reset_sent_ = false;
+    if (!bad) {
+      plc_fault_ = false;
+      return;
+    }
+    plc_fault_reason_ = "the PLC still reports a fault after the reset";
+    return;
+  }
+  if (bad && !plc_fault_) {
+    plc_fault_ = true;
+    plc_fault_reason_ = (f.status & plc::kStatusFault)
+                            ? "the PLC reports FAULT (see plc_faults): waiting for a reset"
+                            : "the PLC reports TIMEOUT (it missed our frames): waiting for a reset";
+  }
+}
+
 bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
                       FeedbackSample* out) {
-  if (!from_peer) {
-    ++counters_.foreign_frames;
-    return false;
-  }
   plc::FeedbackFrame f;
-  const plc::DecodeError e = plc::decode(data, n, &f);
-  if (e != plc::DecodeError::kOk) {
-    ++counters_.feedback_invalid;
-    ++counters_.invalid_by_reason[static_cast<int>(e)];
-    return false;
-  }
-  std::uint32_t lost = 0;
-  switch (feedback_seq_.check(f.sequence, &lost)) {
-    case plc::SequenceTracker::Verdict::kDuplicate:
-      ++counters_.feedback_duplicate;
-      return false;
-    case plc::SequenceTracker::Verdict::kOutOfOrder:
-      ++counters_.feedback_out_of_order;
-      return false;
-    case plc::SequenceTracker::Verdict::kAccept:
-      break;
-  }
-  counters_.feedback_lost += lost;
-  ++counters_.feedback_received;
+  const plc::Receipt r = receiver_.receive(data, n, from_peer, &f);
+  counters_.feedback = receiver_.counters();
+  if (r != plc::Receipt::kAccepted) return false;
+  have_feedback_ = true;
+  feedback_since_tick_ = true;
   last_feedback_ns_ = now_ns;
+  onPlcStatus(f);
   out->received_ns = now_ns;
   out->frame = f;
   out->latency_ms = -1.0;
   // The echo tells which of our frames the PLC had last; its send time gives the latency.
   const std::int64_t sent = sent_ns_[f.echo_sequence % kSentRing];
-  if (sent >= 0 && static_cast<std::uint32_t>(sequence_ - f.echo_sequence) < kSentRing) {
+  if (f.echo_session == session_ && sent >= 0 &&
+      static_cast<std::uint32_t>(sequence_ - f.echo_sequence) < kSentRing) {
     out->latency_ms = (now_ns - sent) * 1e-6;
     if (now_ns - sent > cfg_.period_ns) ++counters_.feedback_late;
   }
   return true;
 }
 
+std::uint32_t Core::ramp(double dt, bool disable_at_zero) {
+  std::uint32_t flags = 0;
+  if (link::rampTowardsZero(output_, cfg_.deceleration * dt)) {
+    flags |= plc::kFlagStopping;
+  } else if (disable_at_zero) {
+    enabled_ = false;
+  }
+  if (enabled_) flags |= plc::kFlagEnable;
+  return flags;
+}
+
 plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
-  if (first_tick_ns_ < 0) first_tick_ns_ = now_ns;
   const double dt = last_tick_ns_ < 0 ? 0.0 : (now_ns - last_tick_ns_) * 1e-9;
   last_tick_ns_ = now_ns;
 
-  // Commands are checked here, where they take effect: never send what is rejected.
-  if (cmd) {
-    bool ok = true;
-    for (int i = 0; i < 3; ++i)
-      ok = ok && std::abs(cmd->rate[i]) <= cfg_.axis_limit[i];  // NaN fails
-    if (ok) {
-      last_cmd_ = *cmd;
-      have_cmd_ = true;
-    } else {
-      ++counters_.rejected_commands;
-    }
+  // Feedback: a period without any is missed; too long without any is the latched fault.
+  if (have_feedback_) {
+    if (!feedback_since_tick_) ++counters_.feedback_missed_periods;
+    if ((now_ns - last_feedback_ns_) * 1e-9 > cfg_.feedback_timeout) feedback_fault_ = true;
   }
-  const bool fresh = have_cmd_ && (now_ns - last_cmd_.received_ns) * 1e-9 <= cfg_.command_timeout;
-  const std::int64_t since_feedback =
-      last_feedback_ns_ >= 0 ? now_ns - last_feedback_ns_ : now_ns - first_tick_ns_;
-  const bool feedback_ok = since_feedback * 1e-9 <= cfg_.feedback_timeout;
-  if (!feedback_ok) {
-    fault_latched_ = true;
-    if (last_feedback_ns_ >= 0) ++counters_.feedback_lost;
-  } else if (fault_latched_ && cmd && cmd->reset) {
-    fault_latched_ = false;
-  }
+  feedback_since_tick_ = false;
+  const bool feedback_ok =
+      have_feedback_ && (now_ns - last_feedback_ns_) * 1e-9 <= cfg_.feedback_timeout;
 
-  std::uint32_t flags = plc::kFlagEnable;
-  std::array<double, 3> target{};
+  if (cmd) {
+    last_cmd_ = *cmd;
+    have_cmd_ = true;
+    if (cmd->resets > resets_seen_) {
+      resets_seen_ = cmd->resets;
+      if (feedback_fault_ && feedback_ok) feedback_fault_ = false;
+      if (plc_fault_) reset_request_ = true;
+    }
+  }
+  const bool fresh =
+      have_cmd_ && (now_ns - last_cmd_.stamp_ns) * 1e-9 <= cfg_.command_timeout;
+
+  std::uint32_t flags = 0;
   if (stop_requested_) {
-    if (stop_left_ < 0) stop_left_ = cfg_.stop_periods;
-    setState(State::kStopping, "stop requested: zero frames, then disable");
-    if (stop_left_ == 0) {
-      flags = 0;  // the disable frame
-      finished_ = true;
-    } else {
-      --stop_left_;
+    setState(State::kStopping, "stop requested: ramp, zero frames, then disable");
+    flags = plc::kFlagStopping;
+    if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
+    if (!link::rampTowardsZero(output_, cfg_.deceleration * dt)) {
+      if (stop_left_ < 0) stop_left_ = cfg_.stop_periods;
+      if (stop_left_ == 0) {
+        enabled_ = false;  // the disable frame
+        finished_ = true;
+      } else {
+        --stop_left_;
+      }
     }
-    output_ = target;
-  } else if (fault_latched_) {
+    if (enabled_) flags |= plc::kFlagEnable;
+  } else if (plc_fault_) {
+    setState(State::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
+                                                             : plc_fault_reason_);
+    output_ = {};
+    enabled_ = false;
+    flags = plc::kFlagFault;
+    if (reset_request_) {
+      flags |= plc::kFlagReset;
+      reset_request_ = false;
+      reset_sent_ = true;
+      reset_sequence_ = sequence_ + 1;  // this frame's
+    }
+  } else if (feedback_fault_) {
     setState(State::kFault, feedback_ok ? "feedback back: waiting for a reset command"
-                                        : "feedback lost: commanding zero");
-    flags |= plc::kFlagFault;
-    output_ = target;
+                                        : "feedback lost: ramp to zero, then disable");
+    flags = ramp(dt, /*disable_at_zero=*/true) | plc::kFlagFault;
+  } else if (!have_feedback_) {
+    setState(State::kStarting, "waiting for the PLC's first feedback");
+    output_ = {};
   } else if (!have_cmd_) {
-    setState(State::kStarting, "no command yet");
-    flags = 0;
-    output_ = target;
+    setState(State::kStarting, "waiting for the first command");
+    output_ = {};
   } else if (!fresh) {
-    setState(State::kStale, "command older than the timeout: ramping to zero");
+    setState(State::kStale, "command older than command_timeout: ramp to zero, hold enabled");
     ++counters_.stale_periods;
-    flags |= plc::kFlagStopping;
-    const double step = cfg_.deceleration * dt;
-    for (int i = 0; i < 3; ++i) {
-      output_[i] =
-          std::abs(output_[i]) <= step ? 0.0 : output_[i] - std::copysign(step, output_[i]);
-    }
+    flags = ramp(dt, /*disable_at_zero=*/false);
+  } else if (!last_cmd_.enable) {
+    setState(State::kDisabled, "the command disables the drives: ramp to zero, then disable");
+    flags = ramp(dt, /*disable_at_zero=*/true);
   } else {
-    setState(State::kRunning,
-             last_cmd_.enable ? "following commands" : "command disables the axes");
-    output_ = last_cmd_.enable ? last_cmd_.rate : target;
-    if (!last_cmd_.enable) flags = 0;
+    setState(State::kRunning, "following commands");
+    output_ = last_cmd_.rate;
+    enabled_ = true;
+    flags = plc::kFlagEnable;
   }
 
   plc::CommandFrame f;
+  f.session = session_;
   f.sequence = ++sequence_;
   f.flags = flags;
   f.timestamp_ns = static_cast<std::uint64_t>(now_ns);
@@ -182,9 +287,10 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     second.record(late_us);
     if (stop.load(std::memory_order_relaxed)) core.requestStop();
 
+    std::size_t n = 0;
     bool from_peer = false;
     std::int64_t arrival = now;
-    for (std::size_t n; (n = link.receive(rx, sizeof rx, &from_peer, &arrival)) > 0;) {
+    while (link.receive(rx, sizeof rx, &n, &from_peer, &arrival)) {
       FeedbackSample fb;
       if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb)) mail.feedback.write(fb);
     }
@@ -200,11 +306,7 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
       ++core.counters().deadline_misses;
     }
     if (now - second_start >= 1'000'000'000 || core.finished()) {
-      Status s;
-      s.time_ns = now;
-      s.state = core.state();
-      s.reason = core.reason();
-      s.counters = core.counters();
+      Status s = core.status(now);
       s.lateness_total = total.percentiles();
       s.lateness_second = second.percentiles();
       mail.status.write(s);

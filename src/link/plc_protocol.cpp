@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <random>
 
 namespace odd::plc {
 namespace {
@@ -72,17 +73,17 @@ std::uint32_t readU32(const std::uint8_t* p) {
   return Reader(p).u32();
 }
 
-// The checks every frame type shares, in the documented order.
-DecodeError checkFrame(const std::uint8_t* data, std::size_t n, std::size_t size,
-                       const std::uint8_t* magic) {
-  if (n < size) return DecodeError::kShort;
-  if (n > size) return DecodeError::kLong;
-  if (std::memcmp(data, magic, 4) != 0) return DecodeError::kBadMagic;
+// The checks every frame type shares, in the documented order (rules 2-7).
+Receipt checkFrame(const std::uint8_t* data, std::size_t n, std::size_t size,
+                   const std::uint8_t* magic) {
+  if (n < size) return Receipt::kShort;
+  if (n > size) return Receipt::kLong;
+  if (std::memcmp(data, magic, 4) != 0) return Receipt::kBadMagic;
   Reader r(data + 4);
-  if (r.u16() != kVersion) return DecodeError::kBadVersion;
-  if (r.u16() != size) return DecodeError::kBadLength;
-  if (crc32(data, size - 4) != readU32(data + size - 4)) return DecodeError::kBadCrc;
-  return DecodeError::kOk;
+  if (r.u16() != kVersion) return Receipt::kBadVersion;
+  if (r.u16() != size) return Receipt::kBadLength;
+  if (crc32(data, size - 4) != readU32(data + size - 4)) return Receipt::kBadCrc;
+  return Receipt::kAccepted;
 }
 
 template <std::size_t N>
@@ -95,24 +96,32 @@ bool finite(const std::array<double, N>& a) {
 
 }  // namespace
 
-const char* toString(DecodeError e) {
-  switch (e) {
-    case DecodeError::kOk:
-      return "ok";
-    case DecodeError::kShort:
+const char* toString(Receipt r) {
+  switch (r) {
+    case Receipt::kAccepted:
+      return "accepted";
+    case Receipt::kForeign:
+      return "foreign";
+    case Receipt::kShort:
       return "short";
-    case DecodeError::kLong:
+    case Receipt::kLong:
       return "long";
-    case DecodeError::kBadMagic:
+    case Receipt::kBadMagic:
       return "bad_magic";
-    case DecodeError::kBadVersion:
+    case Receipt::kBadVersion:
       return "bad_version";
-    case DecodeError::kBadLength:
+    case Receipt::kBadLength:
       return "bad_length";
-    case DecodeError::kBadCrc:
+    case Receipt::kBadCrc:
       return "bad_crc";
-    case DecodeError::kBadValue:
+    case Receipt::kBadValue:
       return "bad_value";
+    case Receipt::kOldSession:
+      return "old_session";
+    case Receipt::kDuplicate:
+      return "duplicate";
+    case Receipt::kOutOfOrder:
+      return "out_of_order";
   }
   return "unknown";
 }
@@ -128,11 +137,11 @@ void encode(const CommandFrame& f, std::uint8_t* out) {
   w.bytes(kCommandMagic, 4);
   w.u16(kVersion);
   w.u16(static_cast<std::uint16_t>(kCommandSize));
+  w.u32(f.session);
   w.u32(f.sequence);
-  w.u32(f.flags);
   w.u64(f.timestamp_ns);
+  w.u32(f.flags);
   w.u32(f.timeout_us);
-  w.u32(0);  // reserved
   for (double v : f.velocity) w.f64(v);
   Writer(out + kCommandSize - 4).u32(crc32(out, kCommandSize - 4));
 }
@@ -142,7 +151,9 @@ void encode(const FeedbackFrame& f, std::uint8_t* out) {
   w.bytes(kFeedbackMagic, 4);
   w.u16(kVersion);
   w.u16(static_cast<std::uint16_t>(kFeedbackSize));
+  w.u32(f.session);
   w.u32(f.sequence);
+  w.u32(f.echo_session);
   w.u32(f.echo_sequence);
   w.u64(f.timestamp_ns);
   w.u32(f.cycle);
@@ -156,28 +167,30 @@ void encode(const FeedbackFrame& f, std::uint8_t* out) {
   Writer(out + kFeedbackSize - 4).u32(crc32(out, kFeedbackSize - 4));
 }
 
-DecodeError decode(const std::uint8_t* data, std::size_t n, CommandFrame* out) {
-  const DecodeError e = checkFrame(data, n, kCommandSize, kCommandMagic);
-  if (e != DecodeError::kOk) return e;
+Receipt decode(const std::uint8_t* data, std::size_t n, CommandFrame* out) {
+  const Receipt e = checkFrame(data, n, kCommandSize, kCommandMagic);
+  if (e != Receipt::kAccepted) return e;
   Reader r(data + 8);
   CommandFrame f;
+  f.session = r.u32();
   f.sequence = r.u32();
-  f.flags = r.u32();
   f.timestamp_ns = r.u64();
+  f.flags = r.u32();
   f.timeout_us = r.u32();
-  r.skip(4);
   for (double& v : f.velocity) v = r.f64();
-  if (!finite(f.velocity)) return DecodeError::kBadValue;
+  if (f.session == 0 || !finite(f.velocity)) return Receipt::kBadValue;
   *out = f;
-  return DecodeError::kOk;
+  return Receipt::kAccepted;
 }
 
-DecodeError decode(const std::uint8_t* data, std::size_t n, FeedbackFrame* out) {
-  const DecodeError e = checkFrame(data, n, kFeedbackSize, kFeedbackMagic);
-  if (e != DecodeError::kOk) return e;
+Receipt decode(const std::uint8_t* data, std::size_t n, FeedbackFrame* out) {
+  const Receipt e = checkFrame(data, n, kFeedbackSize, kFeedbackMagic);
+  if (e != Receipt::kAccepted) return e;
   Reader r(data + 8);
   FeedbackFrame f;
+  f.session = r.u32();
   f.sequence = r.u32();
+  f.echo_session = r.u32();
   f.echo_sequence = r.u32();
   f.timestamp_ns = r.u64();
   f.cycle = r.u32();
@@ -188,25 +201,62 @@ DecodeError decode(const std::uint8_t* data, std::size_t n, FeedbackFrame* out) 
   for (double& v : f.velocity) v = r.f64();
   for (double& v : f.torque) v = r.f64();
   f.caster_angle = r.f64();
-  if (!finite(f.position) || !finite(f.velocity) || !finite(f.torque) ||
-      !std::isfinite(f.caster_angle)) {
-    return DecodeError::kBadValue;
+  // The caster angle is meaningful, and so checked, only with CASTER_VALID (rule 8).
+  const bool caster_ok = !(f.flags & kFeedbackCasterValid) || std::isfinite(f.caster_angle);
+  if (f.session == 0 || !finite(f.position) || !finite(f.velocity) || !finite(f.torque) ||
+      !caster_ok) {
+    return Receipt::kBadValue;
   }
   *out = f;
-  return DecodeError::kOk;
+  return Receipt::kAccepted;
 }
 
-SequenceTracker::Verdict SequenceTracker::check(std::uint32_t s, std::uint32_t* lost) {
-  *lost = 0;
-  if (started_) {
-    const std::int32_t d = static_cast<std::int32_t>(s - last_);
-    if (d == 0) return Verdict::kDuplicate;
-    if (d < 0) return Verdict::kOutOfOrder;
-    *lost = static_cast<std::uint32_t>(d - 1);
+std::int64_t ReceiverCounters::rejected() const {
+  std::int64_t n = 0;
+  for (int i = 1; i < kReceiptCount; ++i) n += by_receipt[i];
+  return n;
+}
+
+template <typename Frame>
+Receipt Receiver<Frame>::receive(const std::uint8_t* data, std::size_t n, bool from_peer,
+                                 Frame* out) {
+  new_session_ = false;
+  Receipt r = Receipt::kForeign;
+  Frame f;
+  std::uint64_t gaps = 0;
+  if (from_peer && (r = decode(data, n, &f)) == Receipt::kAccepted) {
+    switch (sessions_.check(f.session, f.sequence, &gaps)) {
+      case SessionTracker<std::uint32_t>::Verdict::kOldSession:
+        r = Receipt::kOldSession;
+        break;
+      case SessionTracker<std::uint32_t>::Verdict::kDuplicate:
+        r = Receipt::kDuplicate;
+        break;
+      case SessionTracker<std::uint32_t>::Verdict::kOutOfOrder:
+        r = Receipt::kOutOfOrder;
+        break;
+      case SessionTracker<std::uint32_t>::Verdict::kNewSession:
+        new_session_ = true;
+        ++counters_.sessions;
+        break;
+      case SessionTracker<std::uint32_t>::Verdict::kAccept:
+        counters_.sequence_gaps += static_cast<std::int64_t>(gaps);
+        break;
+    }
   }
-  started_ = true;
-  last_ = s;
-  return Verdict::kAccept;
+  ++counters_.by_receipt[static_cast<int>(r)];
+  if (r == Receipt::kAccepted) *out = f;
+  return r;
+}
+
+template class Receiver<CommandFrame>;
+template class Receiver<FeedbackFrame>;
+
+std::uint32_t randomSession() {
+  std::random_device rd;
+  std::uint32_t s = 0;
+  while (s == 0) s = static_cast<std::uint32_t>(rd());
+  return s;
 }
 
 }  // namespace odd::plc

@@ -1,0 +1,87 @@
+#include "offset_diff_drive/link/plc_side.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "offset_diff_drive/link/ramp.h"
+
+namespace odd::plc {
+
+PlcSide::PlcSide(std::uint32_t session, double deceleration)
+    : session_(session), deceleration_(deceleration) {
+  if (session == 0) throw std::invalid_argument("plc: the session must not be 0");
+  if (!(deceleration > 0.0 && std::isfinite(deceleration))) {
+    throw std::invalid_argument("plc: 'deceleration' must be finite and > 0");
+  }
+}
+
+bool PlcSide::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n,
+                         bool from_peer) {
+  CommandFrame f;
+  if (receiver_.receive(data, n, from_peer, &f) != Receipt::kAccepted) return false;
+  update(now_ns);  // a timeout that passed before this frame still counts
+  last_ = f;
+  have_command_ = true;
+  last_valid_ns_ = now_ns;
+  enable_ = f.flags & kFlagEnable;
+  if (timeout_ && !enable_) timeout_ = false;  // cleared by a disabled frame only
+  if (fault_ && fault_cause_ == 0 && (f.flags & kFlagReset)) {
+    fault_ = false;
+    fault_bits_ = 0;
+  }
+  if (following()) {
+    target_ = f.velocity;
+  } else if (!timeout_) {
+    target_ = {};  // disabled or faulted: held at zero
+  }
+  return true;
+}
+
+const std::array<double, 3>& PlcSide::update(std::int64_t now_ns) {
+  // Time never runs back: a frame judged at its (earlier) arrival does not undo a ramp step.
+  const double dt = last_update_ns_ < 0 ? 0.0 : std::max<std::int64_t>(now_ns - last_update_ns_, 0) * 1e-9;
+  last_update_ns_ = std::max(last_update_ns_, now_ns);
+  if (have_command_ && !timeout_ && now_ns - last_valid_ns_ > std::int64_t(last_.timeout_us) * 1000) {
+    timeout_ = true;
+    ++timeouts_;
+  }
+  if (fault_) {
+    target_ = {};
+  } else if (timeout_) {
+    link::rampTowardsZero(target_, deceleration_ * dt);  // its own category 1 stop
+  }
+  return target_;
+}
+
+void PlcSide::setFaultCause(std::uint32_t bits) {
+  fault_cause_ = bits;
+  if (bits != 0) {
+    fault_ = true;
+    fault_bits_ |= bits;
+    target_ = {};
+  }
+}
+
+std::uint32_t PlcSide::status() const {
+  std::uint32_t s = 0;
+  if (following()) s |= kStatusEnabled;
+  if (timeout_) s |= kStatusTimeout;
+  if (fault_) s |= kStatusFault;
+  return s;
+}
+
+FeedbackFrame PlcSide::reply(std::int64_t now_ns, std::uint32_t cycle) {
+  FeedbackFrame f;
+  f.session = session_;
+  f.sequence = ++sequence_;
+  f.echo_session = have_command_ ? last_.session : 0;
+  f.echo_sequence = have_command_ ? last_.sequence : 0;
+  f.timestamp_ns = static_cast<std::uint64_t>(now_ns);
+  f.cycle = cycle;
+  f.status = status();
+  f.faults = fault_bits_;
+  return f;
+}
+
+}  // namespace odd::plc
