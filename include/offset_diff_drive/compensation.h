@@ -20,6 +20,15 @@ struct GammaGoal {
 /// omega < 0) and `saturated` says so. Throws std::invalid_argument for c <= 0 or non-finite input.
 GammaGoal gammaGoal(double d1, double omega, double c);
 
+/// The way the robot drives: wheels behind the platform axis (push, stable) or ahead of it
+/// (pull, the paper's case).
+enum class Drive { kPull, kPush };
+
+/// Eq. 22 by the path's curvature kappa [1/m] (omega = c kappa): the angle of the velocity from
+/// the chassis axis at which the chassis turns with the path, pi - asin(d1 kappa) pulling and its
+/// mirror asin(d1 kappa) pushing; saturated at neutral steering for |d1 kappa| > 1.
+double gammaForCurvature(double d1, double kappa, Drive drive = Drive::kPull);
+
 /// One band of the compensation region: velocity directions whose offset from pure pull,
 /// wrap(gamma - pi), lies in [offset_min, offset_max] [rad], for speeds in [speed_min, speed_max)
 /// [m/s]. The pull region is offsets in (-pi/2, pi/2); a band may reach into the push region.

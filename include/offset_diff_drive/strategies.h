@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/path.h"
 #include "offset_diff_drive/speed_profile.h"
@@ -90,10 +91,12 @@ struct StrategyLimits {
 /// kappa the path curvature ramped linearly over `ramp_length` [m] around each junction of the
 /// reference. The velocity jumps where the curvature changes; the position error grows with
 /// tighter turns because the direction of motion follows the chassis, not the reference.
+/// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa).
 class AxleIcrStrategy : public CommandSource {
  public:
   /// Throws ConfigError when the reference breaks the radius rule or a value is invalid.
-  AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits);
+  AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits,
+                  Drive drive = Drive::kPull);
 
   double duration() const override { return profile_.duration(); }
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
@@ -110,11 +113,12 @@ class AxleIcrStrategy : public CommandSource {
   Path reference_;
   double ramp_length_;
   StrategyLimits limits_;
+  Drive drive_;
   TrapezoidalProfile profile_;
 };
 
 /// Strategy A (rules 1 and 2 of section 5): the robot follows a G1 chain of arcs and lines. The
-/// first plan starts tangent to the chassis' pure pull direction; every `replan_period` [s] a
+/// first plan starts tangent to the chassis' pure pull direction (pure push when pushing); every `replan_period` [s] a
 /// biarc from the robot's actual position, tangent to its actual direction of motion, merges
 /// back into the reference `lookahead` [m] ahead of the closest point (doubled, up to 5 times,
 /// until both arcs keep radius >= radius_margin * d1). The chain is time-parameterised with a
@@ -122,7 +126,7 @@ class AxleIcrStrategy : public CommandSource {
 class TangentArcStrategy : public CommandSource {
  public:
   TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits, double replan_period,
-                     double lookahead);
+                     double lookahead, Drive drive = Drive::kPull);
 
   double duration() const override;
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
@@ -144,6 +148,7 @@ class TangentArcStrategy : public CommandSource {
   Path reference_;
   StrategyLimits limits_;
   double replan_period_, lookahead_;
+  Drive drive_;
   Path plan_;
   TrapezoidalProfile profile_;
   double t_plan_ = 0.0;       // start time of the current plan [s]

@@ -19,6 +19,11 @@ GammaGoal gammaGoal(double d1, double omega, double c) {
   return {wrapAngle(kPi - std::asin(ratio)), false};
 }
 
+double gammaForCurvature(double d1, double kappa, Drive drive) {
+  const double pull = gammaGoal(d1, kappa, 1.0).value;
+  return drive == Drive::kPull ? pull : wrapAngle(kPi - pull);
+}
+
 CompensationRegion::CompensationRegion(std::vector<CompensationBand> bands)
     : bands_(std::move(bands)) {
   if (bands_.empty()) throw ConfigError("compensation region: needs at least one band");

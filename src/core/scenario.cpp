@@ -327,7 +327,7 @@ Configuration Scenario::initialConfiguration(const RobotParams& p) const {
     // The velocity makes the angle gamma with e1: theta_c = heading - gamma.
     double gamma = kPi;
     if (alignment == ChassisAlignment::kGammaGoal) {
-      gamma = kPi - std::asin(std::clamp(p.d1 * start.curvature, -1.0, 1.0));
+      gamma = gammaForCurvature(p.d1, start.curvature);
     }
     theta_c = start.heading - gamma;
   }

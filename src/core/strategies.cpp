@@ -135,8 +135,12 @@ void StrategyLimits::validate() const {
 
 // ------------------------------------------------------------------------------------------
 AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
-                                 const StrategyLimits& limits)
-    : d1_(d1), reference_(std::move(reference)), ramp_length_(ramp_length), limits_(limits) {
+                                 const StrategyLimits& limits, Drive drive)
+    : d1_(d1),
+      reference_(std::move(reference)),
+      ramp_length_(ramp_length),
+      limits_(limits),
+      drive_(drive) {
   limits_.validate();
   if (reference_.empty()) throw ConfigError("strategy B: the reference path is empty");
   if (!(ramp_length >= 0.0 && std::isfinite(ramp_length))) {
@@ -169,9 +173,9 @@ Setpoint AxleIcrStrategy::next(double t, const Configuration& c, const Vec2&) {
   const double speed = periodSpeed(profile_, t, limits_.dt);
   if (speed <= 0.0) return sp;
   const double kappa = curvature(0.5 * (profile_.s(t) + profile_.s(t + limits_.dt)));
-  // Centre of the arc on the axle line: gamma = gamma_goal = pi - asin(d1 kappa) (eq. 22 with
-  // omega = c kappa); |d1 kappa| < 1 by the radius rule checked at construction.
-  const double gamma = kPi - std::asin(d1_ * kappa);
+  // Centre of the arc on the axle line: gamma = gamma_goal (eq. 22 with omega = c kappa);
+  // |d1 kappa| < 1 by the radius rule checked at construction.
+  const double gamma = gammaForCurvature(d1_, kappa, drive_);
   sp.v = speed * unit(c.thetaC() + gamma);
   sp.omega = speed * kappa;
   return sp;
@@ -191,12 +195,13 @@ SourceStats AxleIcrStrategy::stats() const {
 
 // ------------------------------------------------------------------------------------------
 TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits,
-                                       double replan_period, double lookahead)
+                                       double replan_period, double lookahead, Drive drive)
     : d1_(d1),
       reference_(std::move(reference)),
       limits_(limits),
       replan_period_(replan_period),
-      lookahead_(lookahead) {
+      lookahead_(lookahead),
+      drive_(drive) {
   limits_.validate();
   if (reference_.empty()) throw ConfigError("strategy A: the reference path is empty");
   if (!(replan_period > 0.0 && std::isfinite(replan_period))) {
@@ -266,9 +271,10 @@ Setpoint TangentArcStrategy::sample(double tau) const {
 }
 
 Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& v_last) {
+  // Rule 1: the first plan is tangent to the chassis' pure pull (or push) direction.
+  const double start_heading = c.thetaC() + (drive_ == Drive::kPull ? kPi : 0.0);
   if (!planned_) {
-    // Rule 1: the first plan is tangent to the chassis' pure pull direction.
-    if (!plan(t, c.p(), c.thetaC() + kPi, 0.0)) {
+    if (!plan(t, c.p(), start_heading, 0.0)) {
       throw ConfigError(
           "strategy A: no G1 merge from the start pose into the reference meets the radius rule");
     }
@@ -279,7 +285,7 @@ Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& 
     // Near the end there is nothing left to merge into: finish the current plan.
     if (reference_.length() - s_c > lookahead_) {
       const double heading =
-          v_last.norm() > 1e-9 ? std::atan2(v_last.y(), v_last.x()) : c.thetaC() + kPi;
+          v_last.norm() > 1e-9 ? std::atan2(v_last.y(), v_last.x()) : start_heading;
       plan(t, c.p(), heading, last_speed_);  // on failure the current plan is kept (counted)
     }
   }
