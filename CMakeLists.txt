@@ -18,7 +18,15 @@ if(ODD_SANITIZE)
   add_link_options(-fsanitize=address,undefined -fno-sanitize=vptr)
 endif()
 
-find_package(catkin REQUIRED)
+# Under colcon the package is the top-level project: make the devel python folder before catkin
+# snapshots the environment, or its cached setup would clear PYTHONPATH for the tests.
+if(NOT DEFINED CATKIN_DEVEL_PREFIX)
+  file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
+endif()
+set(ODD_ROS_COMPONENTS roscpp std_msgs std_srvs geometry_msgs nav_msgs sensor_msgs
+  visualization_msgs diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2_ros rosbag)
+find_package(catkin REQUIRED COMPONENTS ${ODD_ROS_COMPONENTS} message_generation)
+find_package(urdfdom REQUIRED)  # urdf::parseURDF in the tests (not catkin's urdf: ament-based here)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -30,13 +38,20 @@ find_program(LCM_GEN lcm-gen REQUIRED)
 find_program(JAVAC javac REQUIRED)
 find_program(JAR jar REQUIRED)
 
+add_message_files(FILES ChassisState.msg Setpoint.msg PlannerStatus.msg)
+add_service_files(FILES SetOdometry.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+generate_dynamic_reconfigure_options(cfg/Drive.cfg)
+
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+  CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
 
 # ---------------------------------------------------------------------------------------------
-# Core library: all of the mathematics, no ROS and no LCM.
+# Core library: all of the mathematics (src/core) and the ROS-free logic of the drive node
+# (src/drive), no ROS and no LCM.
 add_library(${PROJECT_NAME}_core
   src/core/yaml_util.cpp
   src/core/params.cpp
@@ -51,6 +66,13 @@ add_library(${PROJECT_NAME}_core
   src/core/scenario.cpp
   src/core/simulation.cpp
   src/core/output.cpp
+  src/core/robot_description.cpp
+  src/core/markers.cpp
+  src/core/planner.cpp
+  src/drive/command_mux.cpp
+  src/drive/axis_limiter.cpp
+  src/drive/odometry.cpp
+  src/drive/drive_core.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -126,6 +148,19 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------
+# The ROS nodes (src/nodes): glue around the core; the only code that includes ros/.
+foreach(n drive_node planner_node markers_node)
+  add_executable(${n} src/nodes/${n}.cpp)
+  target_include_directories(${n} PRIVATE ${catkin_INCLUDE_DIRS})
+  target_link_libraries(${n} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+  add_dependencies(${n} ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+  set_target_properties(${n} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+target_link_libraries(drive_node ${PROJECT_NAME}_link odd_lcm Threads::Threads)
+install(TARGETS drive_node planner_node markers_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY launch_files DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------
 # Benchmarks (make bench), Google Benchmark from Debian.
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
@@ -140,7 +175,7 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios plc_protocol plc_side bridge_core cli)
+            dynamic_scenarios drive plc_protocol plc_side bridge_core cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})

@@ -1,12 +1,15 @@
 # offset_diff_drive: the two commands a new user types are `make test` and `make demo`.
-# Everything is built under build/ (git-ignored); the source tree is never written to.
+# Everything is built under build/ (git-ignored); the source tree is never written to. The
+# workspaces are hidden folders (build/.catkin_ws, ...): each links back to the package, and
+# roslaunch's search of the package for a launch file skips hidden folders only. build/bin and
+# build/setup.bash point into the catkin workspace.
 
 BUILD      ?= build
-WS         := $(BUILD)/catkin_ws
-COLCON     := $(BUILD)/colcon
+WS         := $(BUILD)/.catkin_ws
+COLCON     := $(BUILD)/.colcon
 JOBS       ?= $(shell nproc)
 PY         := /usr/bin/python3
-CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
+CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DPython3_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
@@ -18,14 +21,16 @@ deps:
 	@scripts/install_deps.sh
 
 $(WS)/src/offset_diff_drive:
-	@mkdir -p $(WS)/src
+	@mkdir -p $(WS)/src $(WS)/devel/lib/python3/dist-packages
 	@ln -sfn ../../.. $@
 
 build: deps $(WS)/src/offset_diff_drive
 	@cd $(WS) && catkin_make $(CMAKE_ARGS) -j$(JOBS) > build.log 2>&1 \
 	  || { tail -n 60 build.log; echo "build failed: full log in $(WS)/build.log"; exit 1; }
 	@grep -E "warning:" $(WS)/build.log | sort -u | head -n 20 || true
-	@echo "built in $(WS)"
+	@ln -sfn .catkin_ws/devel/lib/offset_diff_drive $(BUILD)/bin
+	@echo 'source "$$(dirname "$${BASH_SOURCE[0]}")/.catkin_ws/devel/setup.bash"' > $(BUILD)/setup.bash
+	@echo "built in $(WS): programs in $(BUILD)/bin, 'source $(BUILD)/setup.bash' for rosrun and roslaunch"
 
 # Runs every test through catkin and reports one closing line; non-zero on any failure.
 test: build
@@ -35,9 +40,9 @@ test: build
 	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
 
 # The unit tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree.
-SAN := $(BUILD)/sanitize_ws
+SAN := $(BUILD)/.sanitize_ws
 sanitize: deps
-	@mkdir -p $(SAN)/src && ln -sfn ../../.. $(SAN)/src/offset_diff_drive
+	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages && ln -sfn ../../.. $(SAN)/src/offset_diff_drive
 	@rm -rf $(SAN)/build/test_results
 	@cd $(SAN) && catkin_make run_tests $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON \
 	  -j$(JOBS) > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }

@@ -6,8 +6,8 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jar=${ODD_LCM_JAR:-}
-for candidate in "$here/build/catkin_ws/devel/share/offset_diff_drive/java/odd_lcm_types.jar" \
-                 "$here/build/colcon/install/share/offset_diff_drive/java/odd_lcm_types.jar"; do
+for candidate in "$here/build/.catkin_ws/devel/share/offset_diff_drive/java/odd_lcm_types.jar" \
+                 "$here/build/.colcon/install/share/offset_diff_drive/java/odd_lcm_types.jar"; do
   [[ -z $jar && -f $candidate ]] && jar=$candidate
 done
 [[ -n $jar && -f $jar ]] || { echo "lcm_spy: no odd_lcm_types.jar: run 'make build' first" >&2; exit 1; }

@@ -24,6 +24,7 @@
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
 #include "offset_diff_drive/link/bridge.h"
+#include "ros_args.h"
 #include "udp.h"
 
 namespace {
@@ -136,19 +137,6 @@ void addSettings(Settings& s, Options& o) {
   s.add("channel_command", &o.channel_command, "LCM channel of axis_command_t (in)");
   s.add("channel_feedback", &o.channel_feedback, "LCM channel of axis_feedback_t (out)");
   s.add("channel_status", &o.channel_status, "LCM channel of bridge_status_t (out)");
-}
-
-// roslaunch appends `__name:=...`, `__log:=...` (and private `_param:=...` remappings) to every
-// node's command line; the bridge is not a ROS node, so it drops them.
-std::vector<std::string> withoutRosArguments(int argc, char** argv) {
-  std::vector<std::string> out;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a.size() > 2 && a[0] == '_' && a.find(":=") != std::string::npos) continue;
-    out.push_back(a);
-  }
-  std::reverse(out.begin(), out.end());  // CLI11 takes the arguments in reverse order
-  return out;
 }
 
 // The --config value, read before the flags are parsed (so that flags override the file).
@@ -388,7 +376,8 @@ int main(int argc, char** argv) {
                "print the configuration in effect (file and flags) as YAML and exit");
   Settings settings(app);
   addSettings(settings, o);
-  std::vector<std::string> args = withoutRosArguments(argc, argv);
+  std::vector<std::string> args = odd::withoutRosArguments(argc, argv);
+  std::reverse(args.begin(), args.end());  // CLI11 takes a vector in reverse order
   try {
     const std::string file = configFile(args);
     if (!file.empty()) settings.loadYaml(file);

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "offset_diff_drive/link/plc_side.h"
+#include "ros_args.h"
 #include "udp.h"
 
 namespace {
@@ -79,7 +80,13 @@ int main(int argc, char** argv) {
   app.add_option("--fault-for", f.fault_for,
                  "the fault's cause goes away after this many seconds (default: never)");
   app.add_option("--fault-bits", f.fault_bits, "the drive fault's bits");
-  CLI11_PARSE(app, argc, argv);
+  std::vector<std::string> args = odd::withoutRosArguments(argc, argv);
+  std::reverse(args.begin(), args.end());  // CLI11 takes a vector in reverse order
+  try {
+    app.parse(args);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
 
   int fd = -1, foreign = -1;
   try {

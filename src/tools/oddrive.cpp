@@ -1,6 +1,7 @@
 // oddrive: command-line front end of the core library.
 //   oddrive simulate <scenario.yaml> --out DIR [--model kinematic]
 //   oddrive params <params.yaml>
+//   oddrive urdf <params.yaml>       the robot description, for robot_state_publisher
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -8,6 +9,7 @@
 
 #include "offset_diff_drive/output.h"
 #include "offset_diff_drive/params.h"
+#include "offset_diff_drive/robot_description.h"
 #include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/simulation.h"
 #include "offset_diff_drive/stability.h"
@@ -102,6 +104,11 @@ int main(int argc, char** argv) {
   CLI::App* par = app.add_subcommand("params", "validate a parameter set and print key figures");
   par->add_option("file", params_file, "parameter YAML (config/params/*.yaml)")->required();
 
+  std::string urdf_file;
+  CLI::App* urdf =
+      app.add_subcommand("urdf", "print the robot description (URDF) of a parameter set");
+  urdf->add_option("file", urdf_file, "parameter YAML (config/params/*.yaml)")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -112,6 +119,10 @@ int main(int argc, char** argv) {
   try {
     if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
     if (par->parsed()) return paramsCommand(params_file);
+    if (urdf->parsed()) {
+      std::fputs(odd::robotDescription(odd::loadParams(urdf_file)).c_str(), stdout);
+      return 0;
+    }
   } catch (const odd::ConfigError& e) {
     std::fprintf(stderr, "oddrive: configuration error: %s\n", e.what());
     return 2;

@@ -1,0 +1,14 @@
+# planner_node's parameters. Units: [m], [m/s], [m/s^2], [s], [rad], [rad/s].
+strategy: A            # A: tangent arcs with replanning; B: axle ICR (paper section 5)
+drive: pull            # pull (the paper's case) or push
+v_max: 0.3
+a_max: 0.3
+period: 0.004          # one setpoint per bridge period
+radius_margin: 1.5     # arcs not tighter than radius_margin x d1 (rule 2)
+replan_period: 0.5     # strategy A
+lookahead: 1.0         # strategy A's merge distance
+ramp_length: 0.3       # strategy B's curvature ramps
+xy_tolerance: 0.1
+yaw_tolerance: 0.1
+platform_rate_max: 0.5
+odom_timeout: 0.25     # older odometry stops the robot

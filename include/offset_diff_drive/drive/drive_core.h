@@ -1,0 +1,82 @@
+// drive_node's logic, one call per 4 ms period (DESIGN.md section 2): the command that drives
+// (CommandMux), compensation (eq. 25) on the measured chassis heading, the speed limits by one
+// factor (limitTwist), the acceleration limit that keeps the direction, the inverse kinematics,
+// and the odometry it all relies on. ROS-free: drive_node feeds it and publishes what it says.
+#pragma once
+
+#include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/drive/axis_limiter.h"
+#include "offset_diff_drive/drive/command_mux.h"
+#include "offset_diff_drive/drive/odometry.h"
+
+namespace odd::drive {
+
+struct DriveSettings {
+  MuxSettings mux;
+  CompensationSettings compensation;
+  /// Speed limits [rad/s] of the wheels and the platform joint (those of the parameter set
+  /// unless lowered; raising them above it is refused).
+  double wheel_speed_max = 0.0, platform_speed_max = 0.0;
+  Vector3 accel_max{20.0, 20.0, 10.0};  ///< [rad/s^2] left, right, platform
+  double period = 0.004;                ///< [s] nominal command period
+  OdometrySettings odometry;
+  /// Checks every value against the parameter set; ConfigError naming the field and value.
+  void validate(const RobotParams& p) const;
+  /// The defaults for a parameter set: its speed limits, compensation on in a band of
+  /// +-25 deg around pure pull (README: why not the whole pull region).
+  static DriveSettings defaults(const RobotParams& p);
+};
+
+/// What one period decided, for the LCM command and the ChassisState message.
+struct DriveStep {
+  double t = 0.0;                   ///< [s]
+  Source source = Source::kNone;    ///< which input drove
+  TaskCommand input;                ///< the selected command (odom frame), before compensation
+  Compensated comp{};               ///< eq. 25's result (gamma of input and output, goal, error)
+  Vector3 twist_out = Vector3::Zero();  ///< after compensation and limits: (vx, vy) odom, wp
+  double speed_scale = 1.0;         ///< of the speed limits (1: none)
+  AccelLimited accel;               ///< of the acceleration limit
+  Vector3 axis_rates = Vector3::Zero();  ///< commanded: left, right, platform [rad/s]
+  bool enable = false;              ///< FLAG_ENABLE
+  bool reset = false;               ///< FLAG_RESET (once per request)
+  bool cmd_vel_timed_out = false, setpoint_timed_out = false;
+  double limitScale() const { return speed_scale * accel.scale; }
+};
+
+class DriveCore {
+ public:
+  /// Throws ConfigError for bad parameters or settings.
+  DriveCore(const RobotParams& p, const DriveSettings& s);
+
+  CommandMux& mux() { return mux_; }
+  Odometry& odometry() { return odometry_; }
+  const Odometry& odometry() const { return odometry_; }
+
+  /// New settings (dynamic_reconfigure) without losing the inputs, the odometry or the last
+  /// command; a bad value throws ConfigError and changes nothing.
+  void reconfigure(const DriveSettings& s);
+  const DriveSettings& settings() const { return s_; }
+
+  void setEnabled(bool on) { enabled_ = on; }
+  bool enabled() const { return enabled_; }
+  /// The next step's command carries FLAG_RESET once.
+  void requestReset() { reset_pending_ = true; }
+
+  /// One period at time t [s]. Non-finite intermediate values throw std::runtime_error (never
+  /// sent).
+  DriveStep step(double t);
+  const DriveStep& last() const { return last_; }
+
+ private:
+  RobotParams p_;
+  RobotParams limited_;  // p_ with the settings' speed limits
+  DriveSettings s_;
+  CommandMux mux_;
+  Odometry odometry_;
+  bool enabled_ = false;
+  bool reset_pending_ = false;
+  bool stepped_ = false;
+  DriveStep last_;
+};
+
+}  // namespace odd::drive

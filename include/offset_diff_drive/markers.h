@@ -1,0 +1,72 @@
+// What RViz shows of one ChassisState (markers_node draws these, live or from a bag): the push
+// and pull regions around the platform axis, the input and output velocities and the gamma_goal
+// direction, the caster fork and wheel at beta coloured by whether it trails, the support
+// triangle with the centre of mass coloured by the tip-over margin, and the compensation
+// region. ROS-free geometry; the node only turns each Shape into a visualization_msgs/Marker.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/params.h"
+#include "offset_diff_drive/regions.h"
+
+namespace odd::viz {
+
+struct Colour {
+  float r = 0, g = 0, b = 0, a = 1;
+};
+// The colours of the README's "ROS interface" section.
+constexpr Colour kPushColour{0.1f, 0.75f, 0.2f, 0.35f};   ///< push region: green
+constexpr Colour kPullColour{0.85f, 0.1f, 0.1f, 0.35f};   ///< pull region: red
+constexpr Colour kTrailing{0.1f, 0.75f, 0.2f, 1.0f};      ///< caster trailing: green
+constexpr Colour kLeading{0.95f, 0.2f, 0.1f, 1.0f};       ///< caster leading (unstable): red
+
+/// A point in a shape's frame [m].
+struct Point {
+  double x = 0, y = 0, z = 0;
+};
+
+/// One marker: a namespace with a stable id, its frame (kChassisFrame or "base_link"), the kind,
+/// points (triangle corners, line ends, arrow tail and head, sphere centres) and a colour.
+struct Shape {
+  enum class Kind { kTriangles, kLines, kArrow, kSpheres };
+  std::string ns;
+  int id = 0;
+  std::string frame;
+  Kind kind = Kind::kTriangles;
+  std::vector<Point> points;
+  Colour colour;
+  double width = 0.01;  ///< [m] line width, arrow shaft diameter, sphere diameter
+};
+
+/// The fields of a ChassisState that the markers need (angles [rad], speeds [m/s]).
+struct ChassisView {
+  double chassis_yaw = 0;  ///< theta_c - theta_p
+  double beta = -kPi / 2;
+  double gamma_in = kPi, gamma_out = kPi, gamma_goal = kPi, gamma_measured = kPi;
+  double speed_in = 0, speed_out = 0, speed_measured = 0;
+  bool compensation_enabled = false;
+};
+
+struct MarkerSettings {
+  double region_radius = 0.6;  ///< [m] of the push/pull half-discs
+  double arrow_scale = 1.0;    ///< [m per m/s] of the velocity arrows
+  double height = 0.02;        ///< [m] above the floor
+  double margin_ok = 0.05;     ///< [m] tip-over margin drawn green above, yellow below, red < 0
+};
+
+/// Every shape for one state; the same namespaces and ids every time (so RViz replaces them).
+std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion& region,
+                                 const ChassisView& s, const MarkerSettings& m = {});
+
+/// The colour of a tip-over margin [m]: green above margin_ok, yellow down to 0, red below.
+Colour marginColour(double margin, double margin_ok);
+
+/// Whether the caster trails: its contact lies behind its joint for the measured motion (the
+/// stable configuration); leading is the pull case's unstable equilibrium.
+bool casterTrails(double beta, double gamma_measured);
+
+}  // namespace odd::viz

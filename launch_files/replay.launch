@@ -1,0 +1,24 @@
+<launch>
+  <!-- Replays a bag of record.launch with sim time: robot_state_publisher, markers_node (which
+       also makes odom -> base_link from odom) and RViz show it as they showed it live. The
+       bag's own /markers are played on /markers_recorded, for comparison. -->
+  <arg name="bag"/>
+  <arg name="params" default="$(find offset_diff_drive)/config/params/moby.yaml"/>
+  <arg name="drive_config" default="$(find offset_diff_drive)/config/drive.yaml"/>
+  <arg name="rate" default="1.0"/>
+  <arg name="start" default="0.0"/>
+  <arg name="rviz" default="true"/>
+
+  <param name="use_sim_time" value="true"/>
+  <param name="robot_description" command="rosrun offset_diff_drive oddrive urdf $(arg params)"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
+  <node pkg="offset_diff_drive" type="markers_node" name="markers_node">
+    <rosparam command="load" file="$(arg drive_config)"/>
+    <param name="params_file" value="$(arg params)"/>
+    <param name="odom_tf" value="true"/>
+  </node>
+  <node pkg="rosbag" type="play" name="play" output="screen"
+        args="--clock -d 1 -r $(arg rate) -s $(arg start) $(arg bag) /markers:=/markers_recorded"/>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find offset_diff_drive)/config/rviz/offset_diff_drive.rviz"/>
+</launch>

@@ -1,0 +1,20 @@
+<launch>
+  <!-- On the robot: plc_bridge to the real PLC and the ROS side. The drive comes up disabled:
+       call ~enable (rosservice call /drive_node/enable true) before it moves (DESIGN.md 5). -->
+  <arg name="params" default="$(find offset_diff_drive)/config/params/moby.yaml"/>
+  <arg name="bridge_config" default="$(find offset_diff_drive)/config/bridge.yaml"/>
+  <arg name="drive_config" default="$(find offset_diff_drive)/config/drive.yaml"/>
+  <arg name="planner_config" default="$(find offset_diff_drive)/config/planner.yaml"/>
+  <arg name="start_enabled" default="false"/>
+  <arg name="rviz" default="false"/>
+
+  <node pkg="offset_diff_drive" type="plc_bridge" name="plc_bridge" output="screen" required="true"
+        args="--config $(arg bridge_config)"/>
+  <include file="$(find offset_diff_drive)/launch_files/stack.launch">
+    <arg name="params" value="$(arg params)"/>
+    <arg name="drive_config" value="$(arg drive_config)"/>
+    <arg name="planner_config" value="$(arg planner_config)"/>
+    <arg name="start_enabled" value="$(arg start_enabled)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+</launch>

@@ -1,0 +1,29 @@
+<launch>
+  <!-- The ROS side shared by robot.launch and sim.launch (include it from those): the robot
+       description from the parameter set, robot_state_publisher, drive_node, planner_node,
+       markers_node and, with rviz:=true, RViz. -->
+  <arg name="params"/>
+  <arg name="drive_config"/>
+  <arg name="planner_config"/>
+  <arg name="start_enabled"/>
+  <arg name="rviz" default="false"/>
+
+  <param name="robot_description" command="rosrun offset_diff_drive oddrive urdf $(arg params)"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
+
+  <node pkg="offset_diff_drive" type="drive_node" name="drive_node" output="screen">
+    <rosparam command="load" file="$(arg drive_config)"/>
+    <param name="params_file" value="$(arg params)"/>
+    <param name="start_enabled" value="$(arg start_enabled)"/>
+  </node>
+  <node pkg="offset_diff_drive" type="planner_node" name="planner_node" output="screen">
+    <rosparam command="load" file="$(arg planner_config)"/>
+    <param name="params_file" value="$(arg params)"/>
+  </node>
+  <node pkg="offset_diff_drive" type="markers_node" name="markers_node">
+    <rosparam command="load" file="$(arg drive_config)"/>
+    <param name="params_file" value="$(arg params)"/>
+  </node>
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
+        args="-d $(find offset_diff_drive)/config/rviz/offset_diff_drive.rviz"/>
+</launch>

@@ -1,0 +1,46 @@
+# Why the robot does what it does, at one instant (drive_node, at ~publish_rate). Angles [rad]
+# (gamma from the chassis axis e1 to a velocity, DESIGN.md section 4), speeds [m/s], rates
+# [rad/s]; velocities in odom unless said otherwise. markers_node draws it (live or from a bag).
+
+int8 REGION_PULL = -1     # cos(gamma) < 0: wheels ahead of the platform axis (unstable)
+int8 REGION_NEUTRAL = 0   # cos(gamma) = 0, or not moving
+int8 REGION_PUSH = 1      # cos(gamma) > 0: wheels behind (stable)
+
+uint8 COMPENSATION_APPLIED = 0           # eq. 25 applied
+uint8 COMPENSATION_TURN_TOO_TIGHT = 1    # applied, gamma_goal saturated at neutral steering
+uint8 COMPENSATION_DISABLED = 2
+uint8 COMPENSATION_STOPPED = 3           # input below the minimum speed: passed unchanged
+uint8 COMPENSATION_OUTSIDE_REGION = 4    # input direction outside the compensation region
+
+uint8 SOURCE_NONE = 0      # no fresh input: commanding zero
+uint8 SOURCE_CMD_VEL = 1
+uint8 SOURCE_SETPOINT = 2
+
+int8 BRIDGE_NO_STATUS = -1  # no bridge_status_t received for 3 s; else bridge_status_t.STATE_*
+
+std_msgs/Header header       # frame_id base_link
+float64 phi                  # platform joint, measured [rad]
+float64 chassis_yaw          # chassis heading relative to the platform, theta_c - theta_p [rad]
+float64 theta_c              # chassis heading in odom [rad]
+float64 beta                 # caster fork angle from the chassis [rad]
+bool beta_measured           # true: the PLC's encoder; false: estimated from the caster constraint
+float64 gamma_in             # of the input velocity (the command before compensation)
+float64 gamma_out            # of the output velocity (after compensation)
+float64 gamma_goal           # eq. 22 for the input's path turn rate
+float64 gamma_err            # wrap(gamma_in - gamma_goal)
+float64 gamma_measured       # of the measured velocity of the platform axis
+int8 region                  # of the output velocity: REGION_*
+int8 region_measured         # of the measured velocity
+uint8 compensation           # COMPENSATION_*
+uint8 source                 # SOURCE_*
+float64 speed                # |output velocity| [m/s]
+float64 speed_measured       # |measured velocity| [m/s]
+geometry_msgs/Twist input    # selected command: linear.x/y in odom [m/s], angular.z = theta_p_dot
+geometry_msgs/Twist output   # after compensation and limits, as commanded
+float64 limit_scale          # speed x acceleration limit scaling applied (1: none)
+bool direction_kept          # false while the acceleration limit turns towards a new direction
+float64[3] axis_rates_commanded   # left wheel, right wheel, platform joint [rad/s]
+float64[3] axis_rates_measured    # from the PLC's encoders [rad/s]
+float64 tipover_margin       # static tip-over margin of the centre of mass [m] (< 0: tips)
+bool enabled                 # the drive is enabled (~enable)
+int8 bridge_state            # BRIDGE_NO_STATUS or bridge_status_t.STATE_*

@@ -1,0 +1,110 @@
+#include "offset_diff_drive/markers.h"
+
+#include <cmath>
+
+#include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/robot_description.h"
+#include "offset_diff_drive/stability.h"
+
+namespace odd::viz {
+namespace {
+
+constexpr int kSegments = 24;  // per half-disc
+
+Point at(const Vec2& v, double z) {
+  return {v.x(), v.y(), z};
+}
+
+// A fan of triangles from the origin between two directions [rad] in the chassis frame.
+std::vector<Point> sector(double from, double to, double radius, double z) {
+  std::vector<Point> pts;
+  const int n = std::max(2, static_cast<int>(std::ceil(kSegments * (to - from) / kPi)));
+  for (int i = 0; i < n; ++i) {
+    const double a = from + (to - from) * i / n, b = from + (to - from) * (i + 1) / n;
+    pts.push_back({0, 0, z});
+    pts.push_back(at(radius * unit(a), z));
+    pts.push_back(at(radius * unit(b), z));
+  }
+  return pts;
+}
+
+Shape arrow(const std::string& ns, double gamma, double length, const Colour& c, double z,
+            double width) {
+  Shape s{ns, 0, kChassisFrame, Shape::Kind::kArrow, {}, c, width};
+  s.points = {{0, 0, z}, at(length * unit(gamma), z)};
+  return s;
+}
+
+}  // namespace
+
+Colour marginColour(double margin, double margin_ok) {
+  if (margin < 0) return {0.9f, 0.1f, 0.1f, 0.9f};
+  if (margin < margin_ok) return {0.95f, 0.8f, 0.1f, 0.9f};
+  return {0.1f, 0.75f, 0.2f, 0.9f};
+}
+
+bool casterTrails(double beta, double gamma_measured) {
+  // Fork direction f from the joint to the contact, in the chassis frame: (sin b, -cos b).
+  return casterFork(0.0, beta).dot(unit(gamma_measured)) < 0.0;
+}
+
+std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion& region,
+                                 const ChassisView& s, const MarkerSettings& m) {
+  std::vector<Shape> out;
+  const double z = m.height, r = m.region_radius;
+  // Regions around the platform axis in the chassis frame: push where cos(gamma) > 0 (towards
+  // +e1), pull behind; the neutral-steering line between them (DESIGN.md section 4).
+  out.push_back({"push_region", 0, kChassisFrame, Shape::Kind::kTriangles,
+                 sector(-kPi / 2, kPi / 2, r, z), kPushColour});
+  out.push_back({"pull_region", 0, kChassisFrame, Shape::Kind::kTriangles,
+                 sector(kPi / 2, 3 * kPi / 2, r, z), kPullColour});
+  out.push_back({"neutral_line", 0, kChassisFrame, Shape::Kind::kLines,
+                 {{0, -r, z}, {0, r, z}}, {0.9f, 0.9f, 0.9f, 0.9f}, 0.01});
+  // The compensation region at the input's speed: its bands as wedges about pure pull.
+  Shape comp{"compensation_region", 0, kChassisFrame, Shape::Kind::kTriangles, {},
+             {0.95f, 0.6f, 0.1f, s.compensation_enabled ? 0.45f : 0.0f}};
+  for (const CompensationBand& b : region.bands()) {
+    if (s.speed_in >= b.speed_min && s.speed_in < b.speed_max) {
+      const auto w = sector(kPi + b.offset_min, kPi + b.offset_max, 0.8 * r, z + 0.002);
+      comp.points.insert(comp.points.end(), w.begin(), w.end());
+    }
+  }
+  if (comp.points.empty() || !s.compensation_enabled) {
+    comp.points = sector(kPi, kPi + 1e-3, 1e-3, z);  // keep the id alive, invisible
+    comp.colour.a = 0.0f;
+  }
+  out.push_back(comp);
+  // Velocities: input (blue), output (white), measured (green), and gamma_goal (dashed: a line).
+  out.push_back(arrow("velocity_input", s.gamma_in, m.arrow_scale * s.speed_in,
+                      {0.2f, 0.45f, 1.0f, 1.0f}, z + 0.01, 0.03));
+  out.push_back(arrow("velocity_output", s.gamma_out, m.arrow_scale * s.speed_out,
+                      {1.0f, 1.0f, 1.0f, 1.0f}, z + 0.015, 0.03));
+  out.push_back(arrow("velocity_measured", s.gamma_measured, m.arrow_scale * s.speed_measured,
+                      {0.1f, 0.9f, 0.4f, 1.0f}, z + 0.02, 0.02));
+  out.push_back({"gamma_goal", 0, kChassisFrame, Shape::Kind::kLines,
+                 {{0, 0, z + 0.01}, at(r * unit(s.gamma_goal), z + 0.01)},
+                 {1.0f, 0.85f, 0.1f, 1.0f}, 0.015});
+  // The caster: fork from C to K, and the wheel at K, green trailing, red leading.
+  const Vec2 c(p.d4, 0.0);
+  const Vec2 k = c + p.d3 * casterFork(0.0, s.beta);
+  const Colour caster = casterTrails(s.beta, s.gamma_measured) ? kTrailing : kLeading;
+  out.push_back({"caster_fork", 0, kChassisFrame, Shape::Kind::kLines,
+                 {at(c, z + 0.03), at(k, z + 0.03)}, caster, 0.02});
+  out.push_back({"caster_wheel", 0, kChassisFrame, Shape::Kind::kSpheres, {at(k, z + 0.03)},
+                 caster, 2 * p.Rc});
+  // The support triangle and the centre of mass, in base_link (the payload turns with it).
+  const Configuration q = Configuration::fromPose(0, 0, 0, s.chassis_yaw, s.beta);
+  const Support sup = support(p, q);
+  const Colour mc = marginColour(sup.tipoverMargin(), m.margin_ok);
+  Shape tri{"support_triangle", 0, "base_link", Shape::Kind::kLines, {}, mc, 0.015};
+  for (int i = 0; i < 3; ++i) {
+    tri.points.push_back(at(sup.triangle[i], 0.005));
+    tri.points.push_back(at(sup.triangle[(i + 1) % 3], 0.005));
+  }
+  out.push_back(tri);
+  out.push_back({"centre_of_mass", 0, "base_link", Shape::Kind::kSpheres, {at(sup.com, 0.01)}, mc,
+                 0.06});
+  return out;
+}
+
+}  // namespace odd::viz

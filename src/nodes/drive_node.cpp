@@ -1,0 +1,625 @@
+// drive_node: cmd_vel and the planner's setpoints in; every 4 ms period (one per feedback frame
+// from plc_bridge, or a 4 ms timer while feedback is absent) an axis command out on LCM; from
+// the PLC's feedback, odometry (odom, tf odom -> base_link), joint_states, chassis_state and
+// /diagnostics. The logic is odd::drive::DriveCore (ROS-free, tested with gtest); this is glue.
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/update_functions.h>
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <geometry_msgs/Twist.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <sensor_msgs/JointState.h>
+#include <std_srvs/Empty.h>
+#include <std_srvs/SetBool.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <lcm/lcm-cpp.hpp>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <thread>
+
+#include "node_params.h"
+#include "odd_lcm/axis_command_t.hpp"
+#include "odd_lcm/axis_feedback_t.hpp"
+#include "odd_lcm/bridge_status_t.hpp"
+#include "offset_diff_drive/ChassisState.h"
+#include "offset_diff_drive/DriveConfig.h"
+#include "offset_diff_drive/SetOdometry.h"
+#include "offset_diff_drive/Setpoint.h"
+#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/link/bridge.h"
+#include "offset_diff_drive/regions.h"
+#include "offset_diff_drive/robot_description.h"
+#include "offset_diff_drive/stability.h"
+
+namespace {
+
+using odd::Vec2;
+using odd::Vector3;
+using odd::drive::DriveCore;
+using odd::drive::DriveSettings;
+using odd::drive::DriveStep;
+using odd::drive::Source;
+
+std::int64_t monotonicNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+double monotonic() {
+  return monotonicNs() * 1e-9;
+}
+std::int64_t wallUs() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+// The LCM publisher session: random and non-zero, new at every start (docs/plc_protocol.md).
+std::int64_t randomSession() {
+  std::random_device rd;
+  return (static_cast<std::int64_t>(rd()) << 30 ^ rd()) | 1;
+}
+
+geometry_msgs::Quaternion yawQuaternion(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(yaw / 2);
+  q.w = std::cos(yaw / 2);
+  return q;
+}
+
+// Everything read from the parameter server, checked once.
+struct NodeParams {
+  odd::RobotParams robot;
+  DriveSettings drive;
+  bool start_enabled = false;
+  std::string lcm_url, channel_command, channel_feedback, channel_status;
+  double publish_rate = 50.0;
+  bool enable_odom_tf = true;
+  std::string odom_frame, base_frame;
+  std::array<double, 6> pose_covariance{}, twist_covariance{};
+  double feedback_rate = 250.0;  // expected [Hz], for the diagnostics
+};
+
+NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
+  const odd::nodes::Params p(pnh);
+  NodeParams n;
+  n.robot = odd::nodes::robotParams(p);
+  DriveSettings& d = n.drive = DriveSettings::defaults(n.robot);
+  d.period = p.number("period", 0.004, 1e-4, 0.1);
+  d.mux.cmd_vel_timeout = p.number("cmd_vel_timeout", 0.5, 0.0, 3600.0);
+  d.mux.setpoint_timeout = p.number("setpoint_timeout", 0.1, 0.0, 3600.0);
+  d.mux.omega_filter = p.number("omega_filter", 0.1, 0.0, 10.0);
+  d.compensation.enabled = p.flag("compensation_enabled", true);
+  d.compensation.gain = p.number("compensation_gain", 2.0, 0.0, 4.0);
+  d.compensation.min_speed = p.number("compensation_min_speed", 1e-3, 0.0, 1.0);
+  d.compensation.region =
+      odd::nodes::compensationRegion(p, "compensation_bands", d.compensation.region);
+  d.wheel_speed_max = p.number("wheel_speed_max", n.robot.wheel_speed_max, 1e-3,
+                               n.robot.wheel_speed_max);
+  d.platform_speed_max = p.number("platform_speed_max", n.robot.platform_speed_max, 1e-3,
+                                  n.robot.platform_speed_max);
+  d.accel_max[0] = d.accel_max[1] = p.number("wheel_accel_max", 20.0, 1e-3, 1e4);
+  d.accel_max[2] = p.number("platform_accel_max", 10.0, 1e-3, 1e4);
+  const auto spike = p.numbers<3>("encoder_spike_rate",
+                                  {d.odometry.spike_rate[0], d.odometry.spike_rate[1],
+                                   d.odometry.spike_rate[2]});
+  d.odometry.spike_rate = Vector3(spike[0], spike[1], spike[2]);
+  d.odometry.initial_beta = odd::deg2rad(p.number("initial_caster_deg", -90.0, -360.0, 360.0));
+  d.validate(n.robot);
+  n.start_enabled = p.flag("start_enabled", false);
+  n.lcm_url = p.text("lcm_url", "udpm://239.255.76.67:7667?ttl=0");
+  n.channel_command = p.text("channel_command", "ODD_AXIS_COMMAND");
+  n.channel_feedback = p.text("channel_feedback", "ODD_AXIS_FEEDBACK");
+  n.channel_status = p.text("channel_status", "ODD_BRIDGE_STATUS");
+  n.publish_rate = p.number("publish_rate", 50.0, 1.0, 250.0);
+  n.enable_odom_tf = p.flag("enable_odom_tf", true);
+  n.odom_frame = p.text("odom_frame", "odom");
+  n.base_frame = p.text("base_frame", "base_link");
+  n.pose_covariance = p.numbers<6>("pose_covariance_diagonal", {1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3});
+  n.twist_covariance =
+      p.numbers<6>("twist_covariance_diagonal", {1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3});
+  for (double c : n.pose_covariance) {
+    if (!(c >= 0.0)) throw odd::ConfigError(p.where("pose_covariance_diagonal") + " must be >= 0");
+  }
+  for (double c : n.twist_covariance) {
+    if (!(c >= 0.0)) throw odd::ConfigError(p.where("twist_covariance_diagonal") + " must be >= 0");
+  }
+  n.feedback_rate = 1.0 / d.period;
+  return n;
+}
+
+// Counts events and reports their rate over the diagnostics period.
+struct RateCounter {
+  std::int64_t total = 0, at_last = 0;
+  double last_t = 0;
+  void tick() { ++total; }
+  double rate(double t) {
+    const double r = last_t > 0 && t > last_t ? (total - at_last) / (t - last_t) : 0.0;
+    at_last = total;
+    last_t = t;
+    return r;
+  }
+};
+
+class DriveNode {
+ public:
+  DriveNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const NodeParams& np)
+      : np_(np),
+        core_(np.robot, np.drive),
+        lcm_(np.lcm_url),
+        session_(randomSession()),
+        updater_(nh, pnh, ros::this_node::getName()),
+        reconfigure_(reconfigure_mutex_, pnh) {
+    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np.lcm_url + "'");
+    core_.setEnabled(np.start_enabled);
+    lcm_.subscribe(np.channel_feedback, &DriveNode::onFeedback, this);
+    lcm_.subscribe(np.channel_status, &DriveNode::onBridgeStatus, this);
+
+    odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
+    joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
+    state_pub_ = nh.advertise<offset_diff_drive::ChassisState>("chassis_state", 10);
+    cmd_vel_sub_ = nh.subscribe("cmd_vel", 10, &DriveNode::onCmdVel, this,
+                                ros::TransportHints().tcpNoDelay());
+    setpoint_sub_ = nh.subscribe("setpoint", 10, &DriveNode::onSetpoint, this,
+                                 ros::TransportHints().tcpNoDelay());
+    services_.push_back(pnh.advertiseService("reset_odometry", &DriveNode::onResetOdometry, this));
+    services_.push_back(pnh.advertiseService("set_odometry", &DriveNode::onSetOdometry, this));
+    services_.push_back(pnh.advertiseService("enable", &DriveNode::onEnable, this));
+    services_.push_back(pnh.advertiseService("reset_fault", &DriveNode::onResetFault, this));
+
+    updater_.setHardwareID("offset_diff_drive:" + np.robot.name);
+    updater_.add("rates", this, &DriveNode::diagRates);
+    updater_.add("bridge", this, &DriveNode::diagBridge);
+    updater_.add("command", this, &DriveNode::diagCommand);
+    updater_.add("limits", this, &DriveNode::diagLimits);
+    updater_.add("compensation", this, &DriveNode::diagCompensation);
+    updater_.add("odometry", this, &DriveNode::diagOdometry);
+
+    offset_diff_drive::DriveConfig cfg;
+    toConfig(np.drive, &cfg);
+    cfg.publish_rate = np.publish_rate;
+    cfg.enable_odom_tf = np.enable_odom_tf;
+    reconfigure_.updateConfig(cfg);
+    reconfigure_.setCallback(
+        [this](offset_diff_drive::DriveConfig& c, std::uint32_t) { onReconfigure(c); });
+
+    watchdog_ = nh.createTimer(ros::Duration(np.drive.period), &DriveNode::onWatchdog, this);
+    publish_timer_ =
+        nh.createTimer(ros::Duration(1.0 / publish_rate_), &DriveNode::onPublish, this);
+    diag_timer_ = nh.createTimer(ros::Duration(0.1), [this](const ros::TimerEvent&) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      updater_.update();
+    });
+    lcm_thread_ = std::thread([this] {
+      while (running_) lcm_.handleTimeout(50);
+    });
+    ROS_INFO("drive_node: %s, d1 %.3f m; compensation %s (k %.1f); %s; LCM %s, session %lld",
+             np.robot.name.c_str(), np.robot.d1, np.drive.compensation.enabled ? "on" : "off",
+             np.drive.compensation.gain, np.start_enabled ? "enabled" : "disabled until ~enable",
+             np.lcm_url.c_str(), static_cast<long long>(session_));
+  }
+
+  ~DriveNode() {
+    running_ = false;
+    if (lcm_thread_.joinable()) lcm_thread_.join();
+  }
+
+ private:
+  // ---- inputs -------------------------------------------------------------------------------
+  void onCmdVel(const geometry_msgs::Twist::ConstPtr& m) {
+    const Vector3 tw(m->linear.x, m->linear.y, m->angular.z);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!tw.allFinite()) {
+      ++cmd_vel_rejected_;
+      ROS_WARN_THROTTLE(1.0, "drive_node: dropped a non-finite cmd_vel (%lld so far)",
+                        static_cast<long long>(cmd_vel_rejected_));
+      return;
+    }
+    cmd_vel_rate_.tick();
+    core_.mux().setCmdVel(monotonic(), tw);
+  }
+
+  void onSetpoint(const offset_diff_drive::Setpoint::ConstPtr& m) {
+    const bool in_odom = m->header.frame_id.empty() || m->header.frame_id == np_.odom_frame;
+    odd::drive::TaskCommand sp;
+    sp.v = Vec2(m->x_dot, m->y_dot);
+    sp.wp = m->theta_p_dot;
+    sp.omega = m->omega;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const bool frame_ok = in_odom || m->header.frame_id == np_.base_frame;
+    if (!frame_ok || !sp.v.allFinite() || !std::isfinite(sp.wp) || !std::isfinite(sp.omega)) {
+      ++setpoint_rejected_;
+      ROS_WARN_THROTTLE(1.0, "drive_node: dropped a setpoint (%s; %lld so far)",
+                        frame_ok ? "non-finite" : "frame_id neither odom nor base_link",
+                        static_cast<long long>(setpoint_rejected_));
+      return;
+    }
+    setpoint_rate_.tick();
+    core_.mux().setSetpoint(monotonic(), sp, in_odom);
+  }
+
+  void onFeedback(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_feedback_t* m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    feedback_rate_.tick();
+    last_feedback_ = monotonic();
+    const std::optional<double> caster =
+        m->caster_valid ? std::optional<double>(m->caster_angle) : std::nullopt;
+    const auto r = core_.odometry().update(
+        m->plc_timestamp_ns * 1e-9, static_cast<std::uint32_t>(m->plc_session),
+        Vector3(m->position[0], m->position[1], m->position[2]), caster);
+    if (r == odd::drive::SampleResult::kSpike || r == odd::drive::SampleResult::kNonFinite) {
+      ROS_WARN_THROTTLE(1.0, "drive_node: rejected an encoder sample (%s)",
+                        r == odd::drive::SampleResult::kSpike ? "spike" : "non-finite");
+    }
+    period(last_feedback_);
+  }
+
+  void onBridgeStatus(const lcm::ReceiveBuffer*, const std::string&,
+                      const odd_lcm::bridge_status_t* m) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    bridge_ = *m;
+    bridge_seen_ = monotonic();
+    if (m->state != last_bridge_state_) {  // log once per edge
+      const char* state = odd::bridge::toString(static_cast<odd::bridge::State>(m->state));
+      if (m->state == odd_lcm::bridge_status_t::STATE_FAULT ||
+          m->state == odd_lcm::bridge_status_t::STATE_PLC_FAULT) {
+        ROS_ERROR("drive_node: plc_bridge is %s: %s", state, m->reason.c_str());
+      } else {
+        ROS_INFO("drive_node: plc_bridge is %s: %s", state, m->reason.c_str());
+      }
+      last_bridge_state_ = m->state;
+    }
+  }
+
+  // ---- the period ---------------------------------------------------------------------------
+  // One step of the core and its axis command on LCM (mutex held).
+  void period(double t) {
+    const DriveStep d = core_.step(t);
+    if (d.cmd_vel_timed_out != cmd_vel_timed_out_) {  // once per edge
+      if (d.cmd_vel_timed_out) {
+        ROS_WARN("drive_node: cmd_vel older than %.2f s: braking to zero",
+                 core_.settings().mux.cmd_vel_timeout);
+      } else {
+        ROS_INFO("drive_node: cmd_vel back");
+      }
+      cmd_vel_timed_out_ = d.cmd_vel_timed_out;
+    }
+    odd_lcm::axis_command_t c;
+    c.utime = wallUs();
+    c.monotonic_ns = monotonicNs();
+    c.session = session_;
+    c.sequence = ++sequence_;
+    c.wheel_left = d.axis_rates[0];
+    c.wheel_right = d.axis_rates[1];
+    c.platform = d.axis_rates[2];
+    c.flags = (d.enable ? odd_lcm::axis_command_t::FLAG_ENABLE : 0) |
+              (d.reset ? odd_lcm::axis_command_t::FLAG_RESET : 0);
+    lcm_.publish(np_.channel_command, &c);
+    ++periods_;
+    if (d.limitScale() < 1.0 - 1e-9) ++limited_periods_;
+    if (d.comp.applied()) ++compensated_periods_;
+    min_scale_ = std::min(min_scale_, d.limitScale());
+    max_gamma_err_ = std::max(max_gamma_err_, d.comp.applied() ? std::abs(d.comp.gamma_err) : 0.0);
+  }
+
+  // Steps on the timer while no feedback paces the periods (the bridge or PLC is absent).
+  void onWatchdog(const ros::TimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double t = monotonic();
+    if (t - last_feedback_ > 1.5 * np_.drive.period) period(t);
+  }
+
+  // ---- outputs ------------------------------------------------------------------------------
+  void onPublish(const ros::TimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const ros::Time now = ros::Time::now();
+    const odd::drive::Odometry& od = core_.odometry();
+    const odd::Configuration& q = od.configuration();
+    const Vector3 tw = od.twistBase();
+
+    nav_msgs::Odometry o;
+    o.header.stamp = now;
+    o.header.frame_id = np_.odom_frame;
+    o.child_frame_id = np_.base_frame;
+    o.pose.pose.position.x = q.q[odd::kX];
+    o.pose.pose.position.y = q.q[odd::kY];
+    o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
+    o.twist.twist.linear.x = tw.x();
+    o.twist.twist.linear.y = tw.y();
+    o.twist.twist.angular.z = tw.z();
+    for (int i = 0; i < 6; ++i) {
+      o.pose.covariance[7 * i] = np_.pose_covariance[i];
+      o.twist.covariance[7 * i] = np_.twist_covariance[i];
+    }
+    odom_pub_.publish(o);
+    odom_rate_.tick();
+
+    if (enable_odom_tf_) {
+      geometry_msgs::TransformStamped tf;
+      tf.header = o.header;
+      tf.child_frame_id = np_.base_frame;
+      tf.transform.translation.x = q.q[odd::kX];
+      tf.transform.translation.y = q.q[odd::kY];
+      tf.transform.rotation = o.pose.pose.orientation;
+      tf_.sendTransform(tf);
+    }
+
+    sensor_msgs::JointState js;
+    js.header.stamp = now;
+    js.name = {odd::kLeftWheelJoint, odd::kRightWheelJoint, odd::kPlatformJoint,
+               odd::kCasterSwivelJoint, odd::kCasterWheelJoint};
+    js.position = {q.q[odd::kAlphaL], q.q[odd::kAlphaR], q.q[odd::kPhi], q.q[odd::kBeta],
+                   q.q[odd::kAlphaC]};
+    const Vector3& r = od.axisRates();
+    js.velocity = {r[0], r[1], r[2], 0.0, 0.0};
+    joint_pub_.publish(js);
+
+    state_pub_.publish(chassisState(now));
+  }
+
+  offset_diff_drive::ChassisState chassisState(const ros::Time& now) const {
+    using offset_diff_drive::ChassisState;
+    const DriveStep& d = core_.last();
+    const odd::drive::Odometry& od = core_.odometry();
+    const odd::Configuration& q = od.configuration();
+    ChassisState s;
+    s.header.stamp = now;
+    s.header.frame_id = np_.base_frame;
+    s.phi = q.q[odd::kPhi];
+    s.chassis_yaw = odd::wrapAngle(-q.q[odd::kPhi]);
+    s.theta_c = odd::wrapAngle(q.thetaC());
+    s.beta = q.beta();
+    s.beta_measured = od.casterMeasured();
+    s.gamma_in = d.comp.gamma_in;
+    s.gamma_out = d.comp.gamma_out;
+    s.gamma_goal = d.comp.gamma_goal;
+    s.gamma_err = d.comp.gamma_err;
+    const Vec2 out(d.twist_out.x(), d.twist_out.y());
+    const auto g_out = odd::velocityAngle(q.thetaC(), out, 1e-4);
+    const auto g_meas = odd::velocityAngle(q.thetaC(), od.velocity(), 1e-4);
+    s.gamma_measured = g_meas.value_or(odd::kPi);
+    s.region = static_cast<std::int8_t>(g_out ? odd::classify(*g_out) : odd::Region::kNeutral);
+    s.region_measured =
+        static_cast<std::int8_t>(g_meas ? odd::classify(*g_meas) : odd::Region::kNeutral);
+    s.compensation = static_cast<std::uint8_t>(d.comp.status);
+    s.source = static_cast<std::uint8_t>(d.source);
+    s.speed = out.norm();
+    s.speed_measured = od.velocity().norm();
+    s.input.linear.x = d.input.v.x();
+    s.input.linear.y = d.input.v.y();
+    s.input.angular.z = d.input.wp;
+    s.output.linear.x = out.x();
+    s.output.linear.y = out.y();
+    s.output.angular.z = d.twist_out.z();
+    s.limit_scale = d.limitScale();
+    s.direction_kept = d.accel.direction_kept;
+    for (int i = 0; i < 3; ++i) {
+      s.axis_rates_commanded[i] = d.axis_rates[i];
+      s.axis_rates_measured[i] = od.axisRates()[i];
+    }
+    s.tipover_margin = odd::tipoverMargin(np_.robot, q);
+    s.enabled = core_.enabled();
+    s.bridge_state =
+        monotonic() - bridge_seen_ < 3.0 ? bridge_.state : std::int8_t{ChassisState::BRIDGE_NO_STATUS};
+    return s;
+  }
+
+  // ---- services -----------------------------------------------------------------------------
+  bool onResetOdometry(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    core_.odometry().reset();
+    ROS_INFO("drive_node: odometry reset to the origin");
+    return true;
+  }
+  bool onSetOdometry(offset_diff_drive::SetOdometry::Request& req,
+                     offset_diff_drive::SetOdometry::Response& res) {
+    if (!(std::isfinite(req.x) && std::isfinite(req.y) && std::isfinite(req.theta))) {
+      res.success = false;
+      res.message = "x, y and theta must be finite";
+      return true;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    core_.odometry().set(req.x, req.y, req.theta);
+    res.success = true;
+    res.message = "odometry set";
+    return true;
+  }
+  bool onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    core_.setEnabled(req.data);
+    res.success = true;
+    res.message = req.data ? "enabled" : "disabled: ramping to zero";
+    ROS_INFO("drive_node: %s", res.message.c_str());
+    return true;
+  }
+  bool onResetFault(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    core_.requestReset();
+    res.success = true;
+    res.message = "reset sent to plc_bridge (it clears a latched fault once feedback is back)";
+    return true;
+  }
+
+  // ---- dynamic_reconfigure ------------------------------------------------------------------
+  static void toConfig(const DriveSettings& s, offset_diff_drive::DriveConfig* c) {
+    c->compensation_enabled = s.compensation.enabled;
+    c->compensation_gain = s.compensation.gain;
+    c->wheel_speed_max = s.wheel_speed_max;
+    c->platform_speed_max = s.platform_speed_max;
+    c->wheel_accel_max = s.accel_max[0];
+    c->platform_accel_max = s.accel_max[2];
+    c->cmd_vel_timeout = s.mux.cmd_vel_timeout;
+  }
+
+  void onReconfigure(offset_diff_drive::DriveConfig& c) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    DriveSettings s = core_.settings();
+    s.compensation.enabled = c.compensation_enabled;
+    s.compensation.gain = c.compensation_gain;
+    s.wheel_speed_max = c.wheel_speed_max;
+    s.platform_speed_max = c.platform_speed_max;
+    s.accel_max = Vector3(c.wheel_accel_max, c.wheel_accel_max, c.platform_accel_max);
+    s.mux.cmd_vel_timeout = c.cmd_vel_timeout;
+    try {
+      core_.reconfigure(s);
+    } catch (const odd::ConfigError& e) {
+      ROS_ERROR("drive_node: reconfigure refused: %s", e.what());
+      toConfig(core_.settings(), &c);  // report what stays in effect
+    }
+    enable_odom_tf_ = c.enable_odom_tf;
+    if (c.publish_rate != publish_rate_) {
+      publish_rate_ = c.publish_rate;
+      publish_timer_.setPeriod(ros::Duration(1.0 / publish_rate_));
+    }
+  }
+
+  // ---- diagnostics (called with the mutex held) ---------------------------------------------
+  using Status = diagnostic_updater::DiagnosticStatusWrapper;
+  void diagRates(Status& st) {
+    const double t = monotonic();
+    const double fb = feedback_rate_.rate(t), odom = odom_rate_.rate(t);
+    st.add("cmd_vel in [Hz]", cmd_vel_rate_.rate(t));
+    st.add("setpoint in [Hz]", setpoint_rate_.rate(t));
+    st.add("feedback in [Hz]", fb);
+    st.add("odom out [Hz]", odom);
+    if (fb < 0.5 * np_.feedback_rate) {
+      st.summary(Status::ERROR, "no feedback from plc_bridge at the period's rate");
+    } else if (std::abs(odom - publish_rate_) > 0.2 * publish_rate_) {
+      st.summary(Status::WARN, "odom is not at publish_rate");
+    } else {
+      st.summary(Status::OK, "feedback and odometry at their rates");
+    }
+  }
+  void diagBridge(Status& st) {
+    if (monotonic() - bridge_seen_ > 3.0) {
+      st.summary(Status::ERROR, "no bridge_status_t from plc_bridge for 3 s");
+      return;
+    }
+    const auto& b = bridge_;
+    using B = odd_lcm::bridge_status_t;
+    const int level = b.state == B::STATE_RUNNING ? Status::OK
+                      : (b.state == B::STATE_FAULT || b.state == B::STATE_PLC_FAULT)
+                          ? Status::ERROR
+                          : Status::WARN;
+    st.summaryf(level, "%s: %s", odd::bridge::toString(static_cast<odd::bridge::State>(b.state)),
+                b.reason.c_str());
+    st.add("realtime", b.realtime ? "yes" : "no");
+    st.add("frames sent", b.frames_sent);
+    st.add("feedback received", b.feedback_received);
+    st.add("feedback missed periods", b.feedback_missed_periods);
+    st.add("feedback sequence gaps", b.feedback_sequence_gaps);
+    st.add("feedback rejected (CRC)", b.feedback_bad_crc);
+    st.add("feedback rejected (other)", b.feedback_foreign + b.feedback_short + b.feedback_long +
+                                            b.feedback_bad_magic + b.feedback_bad_version +
+                                            b.feedback_bad_length + b.feedback_bad_value +
+                                            b.feedback_old_session + b.feedback_duplicate +
+                                            b.feedback_out_of_order);
+    st.add("PLC sessions", b.plc_sessions);
+    st.add("PLC status", b.plc_status);
+    st.add("PLC faults", b.plc_faults);
+    st.add("commands rejected", b.commands_nonfinite + b.commands_range + b.commands_bad_time +
+                                    b.commands_expired + b.commands_duplicate + b.commands_old);
+    st.add("deadline misses", b.deadline_misses);
+    st.add("lateness p50 [us]", b.lateness_second_us[1]);
+    st.add("lateness p99 [us]", b.lateness_second_us[2]);
+    st.add("lateness max [us]", b.lateness_second_us[4]);
+  }
+  void diagCommand(Status& st) {
+    const DriveStep& d = core_.last();
+    st.add("source", odd::drive::toString(d.source));
+    st.add("enabled", core_.enabled() ? "yes" : "no");
+    st.add("cmd_vel timeout [s]", core_.settings().mux.cmd_vel_timeout);
+    st.add("cmd_vel rejected (non-finite)", cmd_vel_rejected_);
+    st.add("setpoints rejected", setpoint_rejected_);
+    if (d.cmd_vel_timed_out && d.source == Source::kNone) {
+      st.summary(Status::WARN, "cmd_vel timed out: braking to zero");
+    } else if (!core_.enabled()) {
+      st.summary(Status::WARN, "disabled (call ~enable)");
+    } else {
+      st.summary(Status::OK, std::string("driving from ") + odd::drive::toString(d.source));
+    }
+  }
+  void diagLimits(Status& st) {
+    const double share = periods_ > 0 ? double(limited_periods_) / periods_ : 0.0;
+    st.add("periods limited [%]", 100.0 * share);
+    st.add("smallest scale", min_scale_);
+    st.summary(share > 0.5 ? Status::WARN : Status::OK,
+               share > 0.5 ? "saturating: the commands exceed the speed or acceleration limits"
+                           : "within limits");
+    periods_ = limited_periods_ = 0;
+    min_scale_ = 1.0;
+  }
+  void diagCompensation(Status& st) {
+    st.add("enabled", core_.settings().compensation.enabled ? "yes" : "no");
+    st.add("gain", core_.settings().compensation.gain);
+    st.add("periods compensated", compensated_periods_);
+    st.add("max |gamma_err| [deg]", odd::rad2deg(max_gamma_err_));
+    st.summary(Status::OK, compensated_periods_ > 0 ? "active" : "idle");
+    compensated_periods_ = 0;
+    max_gamma_err_ = 0;
+  }
+  void diagOdometry(Status& st) {
+    const auto& k = core_.odometry().counters();
+    st.add("samples", k.accepted);
+    st.add("spikes rejected", k.spikes);
+    st.add("non-finite rejected", k.non_finite);
+    st.add("re-baselines", k.rebaselines);
+    st.add("caster", core_.odometry().casterMeasured() ? "measured" : "estimated");
+    const bool spiking = k.spikes + k.non_finite > spikes_seen_;
+    spikes_seen_ = k.spikes + k.non_finite;
+    st.summary(spiking ? Status::WARN : Status::OK,
+               spiking ? "encoder samples rejected" : "encoders consistent");
+  }
+
+  NodeParams np_;
+  std::mutex mutex_;  // the core, the counters and the LCM side; not a real-time loop
+  DriveCore core_;
+  lcm::LCM lcm_;
+  std::int64_t session_, sequence_ = 0;
+  std::atomic<bool> running_{true};
+  std::thread lcm_thread_;
+  ros::Publisher odom_pub_, joint_pub_, state_pub_;
+  ros::Subscriber cmd_vel_sub_, setpoint_sub_;
+  std::vector<ros::ServiceServer> services_;
+  tf2_ros::TransformBroadcaster tf_;
+  ros::Timer watchdog_, publish_timer_, diag_timer_;
+  diagnostic_updater::Updater updater_;
+  boost::recursive_mutex reconfigure_mutex_;
+  dynamic_reconfigure::Server<offset_diff_drive::DriveConfig> reconfigure_;
+  double publish_rate_ = np_.publish_rate;
+  bool enable_odom_tf_ = np_.enable_odom_tf;
+  double last_feedback_ = 0;
+  odd_lcm::bridge_status_t bridge_{};
+  double bridge_seen_ = -1e9;
+  int last_bridge_state_ = -100;
+  bool cmd_vel_timed_out_ = false;
+  RateCounter cmd_vel_rate_, setpoint_rate_, feedback_rate_, odom_rate_;
+  std::int64_t cmd_vel_rejected_ = 0, setpoint_rejected_ = 0, spikes_seen_ = 0;
+  std::int64_t periods_ = 0, limited_periods_ = 0, compensated_periods_ = 0;
+  double min_scale_ = 1.0, max_gamma_err_ = 0.0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "drive_node");
+  ros::NodeHandle nh, pnh("~");
+  std::unique_ptr<DriveNode> node;
+  try {
+    node = std::make_unique<DriveNode>(nh, pnh, loadNodeParams(pnh));
+  } catch (const odd::ConfigError& e) {
+    ROS_FATAL("drive_node: configuration error: %s", e.what());
+    return 2;
+  }
+  ros::AsyncSpinner spinner(2);  // callbacks and timers; the LCM thread is the node's own
+  spinner.start();
+  ros::waitForShutdown();
+  return 0;
+}

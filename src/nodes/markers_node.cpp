@@ -1,0 +1,145 @@
+// markers_node: chassis_state in, a visualization_msgs/MarkerArray on `markers` out (one
+// namespace per element, stable ids, frame_locked), drawn by odd::viz::chassisShapes. It needs
+// only recorded topics, so the same markers come live and from a bag. With ~odom_tf it also
+// turns `odom` into the odom -> base_link transform (replay.launch: a bag needs no /tf).
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "node_params.h"
+#include "offset_diff_drive/ChassisState.h"
+#include "offset_diff_drive/markers.h"
+
+namespace {
+
+visualization_msgs::Marker toMarker(const odd::viz::Shape& s, const ros::Time& stamp) {
+  using visualization_msgs::Marker;
+  Marker m;
+  m.header.stamp = stamp;
+  m.header.frame_id = s.frame;
+  m.ns = s.ns;
+  m.id = s.id;
+  m.action = Marker::ADD;
+  m.frame_locked = true;
+  m.pose.orientation.w = 1.0;
+  m.color.r = s.colour.r;
+  m.color.g = s.colour.g;
+  m.color.b = s.colour.b;
+  m.color.a = s.colour.a;
+  m.scale.x = m.scale.y = m.scale.z = 1.0;
+  switch (s.kind) {
+    case odd::viz::Shape::Kind::kTriangles:
+      m.type = Marker::TRIANGLE_LIST;
+      break;
+    case odd::viz::Shape::Kind::kLines:
+      m.type = Marker::LINE_LIST;
+      m.scale.x = s.width;
+      break;
+    case odd::viz::Shape::Kind::kArrow:
+      m.type = Marker::ARROW;
+      m.scale.x = s.width;          // shaft diameter
+      m.scale.y = 2.0 * s.width;    // head diameter
+      m.scale.z = 2.5 * s.width;    // head length
+      break;
+    case odd::viz::Shape::Kind::kSpheres:
+      m.type = Marker::SPHERE_LIST;
+      m.scale.x = m.scale.y = m.scale.z = s.width;
+      break;
+  }
+  for (const odd::viz::Point& p : s.points) {
+    geometry_msgs::Point g;
+    g.x = p.x;
+    g.y = p.y;
+    g.z = p.z;
+    m.points.push_back(g);
+  }
+  // A zero-length arrow is invalid for RViz: draw it as a dot.
+  if (m.type == Marker::ARROW && m.points.size() == 2 && m.points[0].x == m.points[1].x &&
+      m.points[0].y == m.points[1].y) {
+    m.points[1].x += 1e-4;
+  }
+  return m;
+}
+
+class MarkersNode {
+ public:
+  MarkersNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : params_(pnh) {
+    robot_ = odd::nodes::robotParams(params_);
+    odd::CompensationBand band;  // drive_node's default: +-25 deg about pure pull
+    band.offset_min = -odd::deg2rad(25.0);
+    band.offset_max = odd::deg2rad(25.0);
+    region_ = odd::nodes::compensationRegion(params_, "compensation_bands",
+                                             odd::CompensationRegion({band}));
+    settings_.region_radius = params_.number("region_radius", 0.6, 0.01, 100.0);
+    settings_.arrow_scale = params_.number("arrow_scale", 1.0, 0.0, 100.0);
+    settings_.margin_ok = params_.number("margin_ok", 0.05, 0.0, 10.0);
+    base_frame_ = params_.text("base_frame", "base_link");
+    odom_frame_ = params_.text("odom_frame", "odom");
+    pub_ = nh.advertise<visualization_msgs::MarkerArray>("markers", 10);
+    sub_ = nh.subscribe("chassis_state", 10, &MarkersNode::onState, this);
+    if (params_.flag("odom_tf", false)) {
+      odom_sub_ = nh.subscribe("odom", 10, &MarkersNode::onOdom, this);
+    }
+  }
+
+ private:
+  void onState(const offset_diff_drive::ChassisState::ConstPtr& m) {
+    odd::viz::ChassisView v;
+    v.chassis_yaw = m->chassis_yaw;
+    v.beta = m->beta;
+    v.gamma_in = m->gamma_in;
+    v.gamma_out = m->gamma_out;
+    v.gamma_goal = m->gamma_goal;
+    v.gamma_measured = m->gamma_measured;
+    v.speed_in = std::hypot(m->input.linear.x, m->input.linear.y);
+    v.speed_out = m->speed;
+    v.speed_measured = m->speed_measured;
+    v.compensation_enabled =
+        m->compensation != offset_diff_drive::ChassisState::COMPENSATION_DISABLED;
+    visualization_msgs::MarkerArray out;
+    for (const odd::viz::Shape& shape : odd::viz::chassisShapes(robot_, region_, v, settings_)) {
+      out.markers.push_back(toMarker(shape, m->header.stamp));
+      if (shape.frame == "base_link") out.markers.back().header.frame_id = base_frame_;
+    }
+    pub_.publish(out);
+  }
+
+  void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = m->header.stamp;
+    tf.header.frame_id = odom_frame_;
+    tf.child_frame_id = base_frame_;
+    tf.transform.translation.x = m->pose.pose.position.x;
+    tf.transform.translation.y = m->pose.pose.position.y;
+    tf.transform.translation.z = m->pose.pose.position.z;
+    tf.transform.rotation = m->pose.pose.orientation;
+    tf_.sendTransform(tf);
+  }
+
+  odd::nodes::Params params_;
+  odd::RobotParams robot_;
+  odd::CompensationRegion region_;
+  odd::viz::MarkerSettings settings_;
+  std::string base_frame_, odom_frame_;
+  ros::Publisher pub_;
+  ros::Subscriber sub_, odom_sub_;
+  tf2_ros::TransformBroadcaster tf_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "markers_node");
+  ros::NodeHandle nh, pnh("~");
+  std::unique_ptr<MarkersNode> node;
+  try {
+    node = std::make_unique<MarkersNode>(nh, pnh);
+  } catch (const odd::ConfigError& e) {
+    ROS_FATAL("markers_node: configuration error: %s", e.what());
+    return 2;
+  }
+  ros::spin();
+  return 0;
+}
