@@ -175,12 +175,14 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios drive plc_protocol plc_side bridge_core cli)
+            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
+  target_include_directories(test_nodes_logic PRIVATE ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(test_nodes_logic ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
@@ -194,4 +196,36 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_bridge_link plc_bridge plc_emulator)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
+
+  # rostests (tests/ros/): each in its own private network namespace (tests/ros/netns_run.sh),
+  # registered like rostest's add_rostest() so that catkin_make run_tests and colcon test run
+  # them (catkin runs every test command through a shell, so the wrapper is a plain prefix).
+  find_package(rostest REQUIRED)
+  function(odd_add_rostest file)
+    cmake_parse_arguments(_rt "" "" "DEPENDENCIES" ${ARGN})
+    get_filename_component(_name ${file} NAME_WE)
+    set(_out "test_${_name}.xml")  # rostest writes rostest-${_out}
+    set(cmd "${PROJECT_SOURCE_DIR}/tests/ros/netns_run.sh ${PYTHON_EXECUTABLE} /usr/bin/rostest --pkgdir=${PROJECT_SOURCE_DIR} --package=${PROJECT_NAME} --results-filename ${_out} --results-base-dir \"${CATKIN_TEST_RESULTS_DIR}\" ${PROJECT_SOURCE_DIR}/${file}")
+    catkin_run_tests_target("rostest" "${_name}.test" "rostest-${_out}"
+      COMMAND ${cmd} DEPENDENCIES ${_rt_DEPENDENCIES})
+  endfunction()
+  # A gtest node for a .test file, built into the devel space where rostest finds it.
+  function(odd_add_rostest_gtest target)
+    add_executable(${target} EXCLUDE_FROM_ALL ${ARGN})
+    target_include_directories(${target} PRIVATE ${GTEST_INCLUDE_DIRS} ${catkin_INCLUDE_DIRS}
+      ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    target_link_libraries(${target} ${GTEST_LIBRARIES} ${catkin_LIBRARIES} ${PROJECT_NAME}_core
+      odd_lcm Threads::Threads)
+    target_compile_definitions(${target} PRIVATE ${ODD_TEST_DEFS})
+    add_dependencies(${target} ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+    set_target_properties(${target} PROPERTIES
+      RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
+    add_dependencies(tests ${target})
+  endfunction()
+  set(ODD_STACK drive_node planner_node markers_node plc_bridge plc_emulator oddrive)
+  odd_add_rostest_gtest(test_drive_node tests/ros/test_drive_node.cpp)
+  odd_add_rostest(tests/ros/drive.test DEPENDENCIES test_drive_node ${ODD_STACK})
+  odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
+  odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})
+  odd_add_rostest(tests/ros/planner_b.test DEPENDENCIES test_planner_node ${ODD_STACK})
 endif()

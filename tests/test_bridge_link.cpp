@@ -32,10 +32,12 @@
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
-
-extern char** environ;
+#include "process.h"
 
 namespace {
+
+using odd::test::Process;
+using odd::test::readFile;
 
 std::string g_netns_error;  // empty when the private namespace is up
 constexpr double kPeriodMs = 4.0;
@@ -59,55 +61,6 @@ std::int64_t wallUs() {
 std::string tmp(const std::string& name) {
   return "/tmp/odd_link_" + name;
 }
-
-std::string readFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// A child process with its output in a log file; killed if still running at the end.
-class Process {
- public:
-  Process(std::vector<std::string> args, const std::string& log) : log_(log) {
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t fa;
-    posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_adddup2(&fa, 1, 2);
-    if (posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid_ = -1;
-    posix_spawn_file_actions_destroy(&fa);
-  }
-  ~Process() {
-    if (pid_ > 0) {
-      ::kill(pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
-    }
-  }
-  bool started() const { return pid_ > 0; }
-  void signal(int s) { ::kill(pid_, s); }
-  /// Exit code, or -1 if it did not exit within `seconds` (then it is killed).
-  int wait(double seconds) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-      int st = 0;
-      if (::waitpid(pid_, &st, WNOHANG) == pid_) {
-        pid_ = -1;
-        return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return -1;
-  }
-  std::string output() const { return readFile(log_); }
-
- private:
-  pid_t pid_ = -1;
-  std::string log_;
-};
 
 // The command frames the emulator accepted, from its --record file.
 struct Recorded {

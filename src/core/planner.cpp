@@ -119,9 +119,24 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
     plan_changed_ = true;
     return true;
   }
-  Path line(q.p(), std::atan2(d.y(), d.x()));
-  line.append(0.0, d.norm());
-  return start(t, q, line, true, goal[2]);
+  const double direction = std::atan2(d.y(), d.x());
+  Path reference(q.p(), direction);
+  if (s_.strategy == PlannerSettings::Strategy::kA) {
+    reference.append(0.0, d.norm());  // A merges into the straight line from its pull direction
+  } else {
+    // B follows its reference open loop from the robot: a biarc from the chassis' pull (push)
+    // direction to the goal, arriving along the straight direction to it.
+    const double heading = q.thetaC() + (s_.drive == Drive::kPull ? kPi : 0.0);
+    const auto arcs = biarc(q.p(), heading, goal_, direction);
+    if (!arcs) {
+      fail("no path: no biarc from the chassis' direction of motion to the goal");
+      return false;
+    }
+    reference = Path(q.p(), heading);
+    reference.appendSegment(arcs->first);
+    reference.appendSegment(arcs->second);
+  }
+  return start(t, q, reference, true, goal[2]);
 }
 
 bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses) {

@@ -62,13 +62,15 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
     os << "  <material name=\"" << name << "\"><color rgba=\"" << r << " " << g << " " << b << " "
        << a << "\"/></material>\n";
   }
-  // The platform: base_link, on the floor under the axis; its disc above the chassis.
+  // The platform: base_link, on the floor under the axis, with its body (the disc above the
+  // chassis) on a fixed joint, since KDL (robot_state_publisher) refuses a root with inertia.
   const double top = 2 * p.R + d.chassis_height;
   const double disc = std::max(p.d1, p.d4);
-  os << "  <link name=\"base_link\">\n";
-  x.inertial(p.m_p, 0, 0, top, p.I_p / 2, p.I_p / 2, p.I_p);
-  x.visual(cylinder(disc, d.platform_thickness), 0, 0, top, 0, 0, "platform");
+  os << "  <link name=\"base_link\"/>\n  <link name=\"platform\">\n";
+  x.inertial(p.m_p, 0, 0, 0, p.I_p / 2, p.I_p / 2, p.I_p);
+  x.visual(cylinder(disc, d.platform_thickness), 0, 0, 0, 0, 0, "platform");
   os << "  </link>\n";
+  x.joint("platform_body_joint", "fixed", "base_link", "platform", 0, 0, top, nullptr);
   if (p.payload_mass > 0) {
     os << "  <link name=\"payload\">\n";
     x.inertial(p.payload_mass, 0, 0, 0, 1e-4, 1e-4, 1e-4);

@@ -1,0 +1,387 @@
+// drive_node in the stack of sim.launch (plc_emulator + plc_bridge), driven as a user would:
+// cmd_vel motions that end where odometry says and where the emulator's axes put the robot,
+// eq. 25 on the LCM command, the timeout's brake, NaN input dropped and counted, the odometry
+// services, a dynamic_reconfigure change, and a bad parameter refused by name. Runs under
+// rostest (tests/ros/drive.test) inside a private network namespace.
+#include <dynamic_reconfigure/client.h>
+#include <geometry_msgs/Twist.h>
+#include <gtest/gtest.h>
+#include <nav_msgs/Odometry.h>
+#include <ros/ros.h>
+#include <std_srvs/Empty.h>
+
+#include <atomic>
+#include <cmath>
+#include <diagnostic_msgs/DiagnosticArray.h>
+#include <lcm/lcm-cpp.hpp>
+#include <mutex>
+#include <thread>
+
+#include "odd_lcm/axis_command_t.hpp"
+#include "odd_lcm/axis_feedback_t.hpp"
+#include "offset_diff_drive/ChassisState.h"
+#include "offset_diff_drive/DriveConfig.h"
+#include "offset_diff_drive/SetOdometry.h"
+#include "offset_diff_drive/kinematics.h"
+#include "process.h"
+
+namespace {
+
+using odd::Vec2;
+using odd::Vector3;
+
+constexpr double kOdomVsAxes = 0.002;      // [m] odometry against the emulator's integrated axes
+constexpr double kHeadingVsAxes = 0.001;   // [rad]
+constexpr double kOdomVsCommand = 0.03;    // [m] against the commanded motion (acceleration ramps)
+constexpr double kHeadingVsCommand = 0.02; // [rad]
+constexpr double kDirection = 0.5 * odd::kPi / 180;  // [rad] of the compensated command
+
+std::int64_t monotonicNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+struct Pose {
+  double x = 0, y = 0, theta = 0;
+};
+
+// What the test sees of the stack: ROS topics and the LCM link.
+class Stack {
+ public:
+  Stack() : lcm_("udpm://239.255.76.67:7667?ttl=0") {
+    robot = odd::loadParams(std::string(ODD_SOURCE_DIR) + "/config/params/moby.yaml");
+    cmd_vel = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
+    odom_sub = nh.subscribe("odom", 10, &Stack::onOdom, this);
+    state_sub = nh.subscribe("chassis_state", 10, &Stack::onState, this);
+    diag_sub = nh.subscribe("/diagnostics", 10, &Stack::onDiagnostics, this);
+    lcm_.subscribe("ODD_AXIS_COMMAND", &Stack::onCommand, this);
+    lcm_.subscribe("ODD_AXIS_FEEDBACK", &Stack::onFeedback, this);
+    lcm_thread = std::thread([this] {
+      while (running) lcm_.handleTimeout(20);
+    });
+  }
+  ~Stack() {
+    running = false;
+    lcm_thread.join();
+  }
+
+  void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
+    std::lock_guard<std::mutex> l(mutex);
+    odom = *m;
+    ++odom_count;
+  }
+  void onState(const offset_diff_drive::ChassisState::ConstPtr& m) {
+    std::lock_guard<std::mutex> l(mutex);
+    state = *m;
+  }
+  void onDiagnostics(const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+    std::lock_guard<std::mutex> l(mutex);
+    for (const auto& s : m->status) {
+      for (const auto& kv : s.values) diagnostics[s.name + "/" + kv.key] = kv.value;
+      diagnostics[s.name] = s.message;
+    }
+  }
+  void onCommand(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_command_t* m) {
+    std::lock_guard<std::mutex> l(mutex);
+    commands.push_back(*m);
+  }
+  void onFeedback(const lcm::ReceiveBuffer*, const std::string&,
+                  const odd_lcm::axis_feedback_t* m) {
+    std::lock_guard<std::mutex> l(mutex);
+    if (integrating) integrate(*m);
+    last_feedback = *m;
+  }
+
+  // The pose the emulator's axes put the robot at, integrated here independently of drive_node
+  // (midpoint rule on eq. 9 over each feedback interval) from the pose at start().
+  void integrate(const odd_lcm::axis_feedback_t& m) {
+    const double dl = m.position[0] - axes[0], dr = m.position[1] - axes[1];
+    const double ds = robot.R * (dl + dr) / 2, dtc = robot.R * (dr - dl) / robot.d2;
+    w += ds * odd::unit(theta_c + dtc / 2);
+    theta_c += dtc;
+    axes = {m.position[0], m.position[1], m.position[2]};
+  }
+  Pose fromAxes() {
+    std::lock_guard<std::mutex> l(mutex);
+    const Vec2 p = w + robot.d1 * odd::unit(theta_c);
+    return {p.x(), p.y(), theta_c + axes[2]};
+  }
+  Pose odomPose() {
+    std::lock_guard<std::mutex> l(mutex);
+    const auto& q = odom.pose.pose.orientation;
+    return {odom.pose.pose.position.x, odom.pose.pose.position.y,
+            2 * std::atan2(q.z, q.w)};
+  }
+  void startIntegrating() {
+    const Pose p = odomPose();
+    std::lock_guard<std::mutex> l(mutex);
+    axes = {last_feedback.position[0], last_feedback.position[1], last_feedback.position[2]};
+    theta_c = p.theta - axes[2];
+    w = Vec2(p.x, p.y) - robot.d1 * odd::unit(theta_c);
+    integrating = true;
+  }
+
+  /// Publishes (vx, vy, wz) in base_link at 50 Hz for `seconds`, then zero for `rest` seconds
+  /// (rest = 0: nothing more, as an operator whose joystick node died).
+  void drive(double vx, double vy, double wz, double seconds, double rest = 1.0) {
+    geometry_msgs::Twist t;
+    t.linear.x = vx;
+    t.linear.y = vy;
+    t.angular.z = wz;
+    ros::Rate r(50);
+    for (ros::Time end = ros::Time::now() + ros::Duration(seconds); ros::Time::now() < end;) {
+      cmd_vel.publish(t);
+      r.sleep();
+    }
+    for (ros::Time end = ros::Time::now() + ros::Duration(rest); ros::Time::now() < end;) {
+      cmd_vel.publish(geometry_msgs::Twist());
+      r.sleep();
+    }
+  }
+
+  bool waitFor(double seconds, const std::function<bool()>& pred) {
+    for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
+         ros::WallTime::now() < end; ros::WallDuration(0.01).sleep()) {
+      if (pred()) return true;
+    }
+    return pred();
+  }
+
+  ros::NodeHandle nh;
+  odd::RobotParams robot;
+  ros::Publisher cmd_vel;
+  ros::Subscriber odom_sub, state_sub, diag_sub;
+  std::mutex mutex;
+  nav_msgs::Odometry odom;
+  int odom_count = 0;
+  offset_diff_drive::ChassisState state;
+  std::map<std::string, std::string> diagnostics;
+  std::vector<odd_lcm::axis_command_t> commands;
+  odd_lcm::axis_feedback_t last_feedback{};
+  bool integrating = false;
+  std::array<double, 3> axes{};
+  Vec2 w = Vec2::Zero();
+  double theta_c = 0;
+
+ private:
+  lcm::LCM lcm_;
+  std::atomic<bool> running{true};
+  std::thread lcm_thread;
+};
+
+Stack* g_stack = nullptr;
+
+class DriveNodeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(s.waitFor(30.0, [&] {
+      std::lock_guard<std::mutex> l(s.mutex);
+      return s.odom_count > 10 && s.last_feedback.utime > 0 &&
+             s.diagnostics.count("drive_node: bridge") &&
+             s.diagnostics["drive_node: bridge"].rfind("running", 0) == 0;
+    })) << "the stack did not come up (bridge: " << s.diagnostics["drive_node: bridge"] << ")";
+  }
+  // A motion from the current pose, checked against the emulator's axes and the command.
+  void checkMotion(const char* what, double vx, double vy, double wz, double seconds) {
+    const Pose start = s.odomPose();
+    s.startIntegrating();
+    s.drive(vx, vy, wz, seconds);
+    ros::WallDuration(0.3).sleep();  // stopped: odometry and axes at the same instant
+    const Pose odom = s.odomPose(), axes = s.fromAxes();
+    // The commanded motion: the base_link velocity turning with theta_p, integrated finely.
+    Pose cmd = start;
+    const int n = 10000;
+    for (int i = 0; i < n; ++i) {
+      const double dt = seconds / n;
+      const Vec2 v = odd::rotate(Vec2(vx, vy), cmd.theta + 0.5 * wz * dt);
+      cmd.x += v.x() * dt;
+      cmd.y += v.y() * dt;
+      cmd.theta += wz * dt;
+    }
+    std::printf("%s: odom (%.4f, %.4f, %.4f), axes (%.4f, %.4f, %.4f), command (%.4f, %.4f, %.4f)\n",
+                what, odom.x, odom.y, odom.theta, axes.x, axes.y, axes.theta, cmd.x, cmd.y,
+                cmd.theta);
+    EXPECT_NEAR(odom.x, axes.x, kOdomVsAxes) << what;
+    EXPECT_NEAR(odom.y, axes.y, kOdomVsAxes) << what;
+    EXPECT_NEAR(odd::wrapAngle(odom.theta - axes.theta), 0.0, kHeadingVsAxes) << what;
+    EXPECT_NEAR(odom.x, cmd.x, kOdomVsCommand) << what;
+    EXPECT_NEAR(odom.y, cmd.y, kOdomVsCommand) << what;
+    EXPECT_NEAR(odd::wrapAngle(odom.theta - cmd.theta), 0.0, kHeadingVsCommand) << what;
+    std::lock_guard<std::mutex> l(s.mutex);
+    s.integrating = false;
+  }
+  Stack& s = *g_stack;
+};
+
+TEST_F(DriveNodeTest, MotionsEndWhereOdometryAndTheEmulatorsAxesSay) {
+  checkMotion("forward 1 m", 0.2, 0.0, 0.0, 5.0);
+  checkMotion("strafe 1 m", 0.0, 0.2, 0.0, 5.0);
+  checkMotion("platform turn 90 deg", 0.0, 0.0, 0.5, odd::kPi);
+  checkMotion("combined", 0.15, 0.1, 0.3, 4.0);
+}
+
+// Eq. 25 on the LCM command: a pull command 10 deg off pure pull comes out turned by
+// -k gamma_err = -20 deg (the default band is +-25 deg about pure pull, k = 2).
+TEST_F(DriveNodeTest, APullCommandWithAHeadingErrorIsCorrectedAsEq25Says) {
+  ros::WallDuration(0.5).sleep();
+  double theta_c, theta_p;
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    theta_c = s.state.theta_c;
+    s.commands.clear();
+  }
+  theta_p = s.odomPose().theta;
+  const double err = odd::deg2rad(10.0);
+  const double world = theta_c + odd::kPi + err;  // the commanded direction in odom
+  const Vec2 v = 0.1 * odd::unit(world - theta_p);    // in base_link
+  geometry_msgs::Twist t;
+  t.linear.x = v.x();
+  t.linear.y = v.y();
+  s.cmd_vel.publish(t);
+  odd_lcm::axis_command_t first{};
+  ASSERT_TRUE(s.waitFor(2.0, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    for (const auto& c : s.commands) {
+      if (std::abs(c.wheel_left) + std::abs(c.wheel_right) > 1e-6) {
+        first = c;
+        return true;
+      }
+    }
+    return false;
+  }));
+  const Vector3 out =
+      odd::jacobian(s.robot, theta_c) * Vector3(first.wheel_left, first.wheel_right, first.platform);
+  const double direction = std::atan2(out.y(), out.x());
+  EXPECT_NEAR(odd::wrapAngle(direction - (world - 2 * err)), 0.0, kDirection)
+      << "commanded " << odd::rad2deg(direction) << " deg, eq. 25 says "
+      << odd::rad2deg(world - 2 * err);
+  ros::WallDuration(0.1).sleep();
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    EXPECT_EQ(s.state.compensation, offset_diff_drive::ChassisState::COMPENSATION_APPLIED);
+    EXPECT_NEAR(s.state.gamma_err, err, 0.02);
+  }
+  s.drive(0, 0, 0, 0.0, 0.5);
+}
+
+TEST_F(DriveNodeTest, TheTimeoutBrakesToZero) {
+  s.drive(0.2, 0.0, 0.0, 1.0, 0.0);  // then silence
+  const std::int64_t last = monotonicNs();
+  ros::WallDuration(1.2).sleep();
+  EXPECT_TRUE(s.waitFor(2.5, [&] {  // the diagnostics come once a second
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.diagnostics["drive_node: command"] == "cmd_vel timed out: braking to zero";
+  })) << s.diagnostics["drive_node: command"];
+  std::lock_guard<std::mutex> l(s.mutex);
+  std::int64_t zero_at = -1;
+  for (const auto& c : s.commands) {
+    if (c.monotonic_ns > last && zero_at < 0 && c.wheel_left == 0 && c.wheel_right == 0) {
+      zero_at = c.monotonic_ns;
+    }
+  }
+  ASSERT_GT(zero_at, 0) << "the commands never reached zero";
+  const double brake = (zero_at - last) * 1e-9;
+  std::printf("last cmd_vel -> zero command: %.3f s (timeout 0.5 s, then 0.1 s of ramp)\n", brake);
+  EXPECT_GT(brake, 0.45);
+  EXPECT_LT(brake, 0.75);
+}
+
+TEST_F(DriveNodeTest, NonFiniteCmdVelIsDroppedAndCounted) {
+  geometry_msgs::Twist t;
+  t.linear.x = std::nan("");
+  for (int i = 0; i < 3; ++i) s.cmd_vel.publish(t);
+  ASSERT_TRUE(s.waitFor(3.0, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.diagnostics["drive_node: command/cmd_vel rejected (non-finite)"] == "3";
+  })) << s.diagnostics["drive_node: command/cmd_vel rejected (non-finite)"];
+  std::lock_guard<std::mutex> l(s.mutex);
+  for (const auto& c : s.commands) {
+    EXPECT_TRUE(std::isfinite(c.wheel_left) && std::isfinite(c.wheel_right) &&
+                std::isfinite(c.platform));
+  }
+}
+
+TEST_F(DriveNodeTest, TheOdometryServicesMoveThePoseWithoutAJump) {
+  offset_diff_drive::SetOdometry set;
+  set.request.x = 1.5;
+  set.request.y = -2.0;
+  set.request.theta = 0.25;
+  ASSERT_TRUE(ros::service::call("drive_node/set_odometry", set));
+  EXPECT_TRUE(set.response.success);
+  ros::WallDuration(0.2).sleep();
+  Pose p = s.odomPose();
+  EXPECT_NEAR(p.x, 1.5, 1e-9);
+  EXPECT_NEAR(p.y, -2.0, 1e-9);
+  EXPECT_NEAR(p.theta, 0.25, 1e-9);
+  s.drive(0.2, 0.0, 0.0, 1.0, 0.5);
+  p = s.odomPose();
+  EXPECT_NEAR(std::hypot(p.x - 1.5, p.y + 2.0), 0.2, kOdomVsCommand);  // 1 s at 0.2 m/s
+  std_srvs::Empty reset;
+  ASSERT_TRUE(ros::service::call("drive_node/reset_odometry", reset));
+  ros::WallDuration(0.2).sleep();
+  p = s.odomPose();
+  EXPECT_EQ(p.x, 0.0);
+  EXPECT_EQ(p.theta, 0.0);
+}
+
+TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
+  dynamic_reconfigure::Client<offset_diff_drive::DriveConfig> client("drive_node");
+  offset_diff_drive::DriveConfig cfg;
+  ASSERT_TRUE(client.getCurrentConfiguration(cfg, ros::Duration(5)));
+  EXPECT_DOUBLE_EQ(cfg.publish_rate, 50.0);
+  cfg.publish_rate = 20.0;
+  ASSERT_TRUE(client.setConfiguration(cfg));
+  ros::WallDuration(0.5).sleep();
+  int before;
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    before = s.odom_count;
+  }
+  ros::WallDuration(2.0).sleep();
+  int after;
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    after = s.odom_count;
+  }
+  const double rate = (after - before) / 2.0;
+  std::printf("odom at publish_rate 20: %.1f Hz\n", rate);
+  EXPECT_NEAR(rate, 20.0, 2.0);
+  // A speed above the parameter set's is refused and the old value reported back.
+  cfg.publish_rate = 50.0;
+  cfg.wheel_speed_max = s.robot.wheel_speed_max + 10;
+  ASSERT_TRUE(client.setConfiguration(cfg));
+  ASSERT_TRUE(client.getCurrentConfiguration(cfg, ros::Duration(5)));
+  EXPECT_DOUBLE_EQ(cfg.wheel_speed_max, s.robot.wheel_speed_max);
+}
+
+TEST_F(DriveNodeTest, ABadParameterMakesTheNodeExitNamingIt) {
+  auto run = [](std::vector<std::string> args) {
+    odd::test::Process p(args, "/tmp/odd_bad_drive_node.log");
+    const int code = p.wait(20.0);
+    return std::make_pair(code, p.output());
+  };
+  const std::string params = "_params_file:=" + std::string(ODD_SOURCE_DIR) +
+                             "/config/params/moby.yaml";
+  auto [code, out] = run({"rosrun", "offset_diff_drive", "drive_node", "__name:=bad_drive",
+                          params, "_compensation_gain:=-1.0"});
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("compensation_gain"), std::string::npos) << out;
+  std::tie(code, out) = run({"rosrun", "offset_diff_drive", "drive_node", "__name:=bad_drive2"});
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("params_file"), std::string::npos) << out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_drive_node");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  Stack stack;
+  g_stack = &stack;
+  const int r = RUN_ALL_TESTS();
+  spinner.stop();
+  return r;
+}

@@ -1,0 +1,93 @@
+// planner_node in the stack of sim.launch: a 2D Nav Goal (as RViz sends it) is driven to with
+// the strategy of the .test file (planner_a.test, planner_b.test), arrival is reported, the
+// robot is where the goal says by odometry, and the planned path is published.
+#include <geometry_msgs/PoseStamped.h>
+#include <gtest/gtest.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <ros/ros.h>
+
+#include <cmath>
+#include <mutex>
+
+#include "offset_diff_drive/PlannerStatus.h"
+
+namespace {
+
+constexpr double kGoalTolerance = 0.1;  // [m] planner.yaml's xy_tolerance
+constexpr double kYawTolerance = 0.1;   // [rad]
+
+TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
+  ros::NodeHandle nh, pnh("~");
+  std::string strategy;
+  pnh.param<std::string>("strategy", strategy, "A");
+  std::mutex m;
+  offset_diff_drive::PlannerStatus status;
+  nav_msgs::Odometry odom;
+  size_t path_poses = 0;
+  int odoms = 0;
+  auto s1 = nh.subscribe<offset_diff_drive::PlannerStatus>(
+      "planner_node/status", 10, [&](const offset_diff_drive::PlannerStatus::ConstPtr& s) {
+        std::lock_guard<std::mutex> l(m);
+        status = *s;
+      });
+  auto s2 = nh.subscribe<nav_msgs::Odometry>("odom", 10, [&](const nav_msgs::Odometry::ConstPtr& o) {
+    std::lock_guard<std::mutex> l(m);
+    odom = *o;
+    ++odoms;
+  });
+  auto s3 = nh.subscribe<nav_msgs::Path>("planned_path", 1, [&](const nav_msgs::Path::ConstPtr& p) {
+    std::lock_guard<std::mutex> l(m);
+    path_poses = p->poses.size();
+  });
+  auto goal_pub = nh.advertise<geometry_msgs::PoseStamped>("move_base_simple/goal", 1, true);
+  auto wait = [&](double seconds, const std::function<bool()>& pred) {
+    for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
+         ros::WallTime::now() < end; ros::WallDuration(0.02).sleep()) {
+      std::lock_guard<std::mutex> l(m);
+      if (pred()) return true;
+    }
+    std::lock_guard<std::mutex> l(m);
+    return pred();
+  };
+  ASSERT_TRUE(wait(30, [&] { return odoms > 50 && !status.strategy.empty(); }))
+      << "no odometry or planner status";
+  EXPECT_EQ(status.strategy, strategy);
+  // The chassis starts at theta_c = 0: pulling is along -x. A goal ahead and to the side, with
+  // the platform to be turned by 0.5 rad on the way.
+  geometry_msgs::PoseStamped goal;
+  goal.header.frame_id = "odom";
+  goal.header.stamp = ros::Time::now();
+  goal.pose.position.x = -2.5;
+  goal.pose.position.y = 0.6;
+  const double yaw = 0.5;
+  goal.pose.orientation.z = std::sin(yaw / 2);
+  goal.pose.orientation.w = std::cos(yaw / 2);
+  goal_pub.publish(goal);
+  ASSERT_TRUE(wait(5, [&] { return status.state == offset_diff_drive::PlannerStatus::DRIVING; }))
+      << status.reason;
+  EXPECT_TRUE(wait(60, [&] { return status.state != offset_diff_drive::PlannerStatus::DRIVING; }));
+  ros::WallDuration(0.3).sleep();
+  std::lock_guard<std::mutex> l(m);
+  EXPECT_EQ(status.state, offset_diff_drive::PlannerStatus::ARRIVED) << status.reason;
+  const double dx = odom.pose.pose.position.x - goal.pose.position.x;
+  const double dy = odom.pose.pose.position.y - goal.pose.position.y;
+  const auto& q = odom.pose.pose.orientation;
+  const double theta = 2 * std::atan2(q.z, q.w);
+  std::printf("strategy %s: arrived %.3f m from the goal, yaw %.3f rad off, %d replans: %s\n",
+              strategy.c_str(), std::hypot(dx, dy), theta - yaw, status.replans,
+              status.reason.c_str());
+  EXPECT_LT(std::hypot(dx, dy), kGoalTolerance);
+  EXPECT_LT(std::abs(std::remainder(theta - yaw, 2 * M_PI)), kYawTolerance);
+  EXPECT_GT(path_poses, 10u);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_planner_node");
+  ros::AsyncSpinner spinner(2);
+  spinner.start();
+  return RUN_ALL_TESTS();
+}
