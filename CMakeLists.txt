@@ -228,4 +228,9 @@ if(CATKIN_ENABLE_TESTING)
   odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
   odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})
   odd_add_rostest(tests/ros/planner_b.test DEPENDENCIES test_planner_node ${ODD_STACK})
+  # The launch files end to end (its own roscore, in its own namespace).
+  odd_add_rostest_gtest(test_replay tests/ros/test_replay.cpp)
+  catkin_run_tests_target("gtest" "test_replay" "gtest-test_replay.xml"
+    COMMAND "${PROJECT_SOURCE_DIR}/tests/ros/netns_run.sh $<TARGET_FILE:test_replay> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-test_replay.xml"
+    DEPENDENCIES test_replay ${ODD_STACK})
 endif()
