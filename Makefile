@@ -13,7 +13,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DPython3_EXECUTABLE=$(PY) -DCMAKE_BUILD
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench bench-bridge colcon-test sanitize fuzz format clean
+.PHONY: all deps build test demo bench bench-bridge bench-ros colcon-test sanitize fuzz format clean
 
 all: build
 
@@ -65,6 +65,11 @@ demo: build
 
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
+
+# cmd_vel -> UDP frame latency and drive_node's CPU use, sim.launch in a private namespace (root).
+BENCH_ROS_SECONDS ?= 60
+bench-ros: build
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_ros.py --seconds $(BENCH_ROS_SECONDS)'
 
 # Timing of the bridge's loop against cyclictest, idle and under stress-ng (needs root).
 BENCH_SECONDS ?= 15

@@ -1,5 +1,6 @@
 // drive_node: cmd_vel and the planner's setpoints in; every 4 ms period (one per feedback frame
-// from plc_bridge, or a 4 ms timer while feedback is absent) an axis command out on LCM; from
+// from plc_bridge, or every period by itself while feedback is absent; and at once on a new
+// cmd_vel) an axis command out on LCM; from
 // the PLC's feedback, odometry (odom, tf odom -> base_link), joint_states, chassis_state and
 // /diagnostics. The logic is odd::drive::DriveCore (ROS-free, tested with gtest); this is glue.
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -190,16 +191,13 @@ class DriveNode {
     reconfigure_.setCallback(
         [this](offset_diff_drive::DriveConfig& c, std::uint32_t) { onReconfigure(c); });
 
-    watchdog_ = nh.createTimer(ros::Duration(np.drive.period), &DriveNode::onWatchdog, this);
     publish_timer_ =
         nh.createTimer(ros::Duration(1.0 / publish_rate_), &DriveNode::onPublish, this);
-    diag_timer_ = nh.createTimer(ros::Duration(0.1), [this](const ros::TimerEvent&) {
+    diag_timer_ = nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) {
       std::lock_guard<std::mutex> lock(mutex_);
       updater_.update();
     });
-    lcm_thread_ = std::thread([this] {
-      while (running_) lcm_.handleTimeout(50);
-    });
+    lcm_thread_ = std::thread([this] { lcmLoop(); });
     ROS_INFO("drive_node: %s, d1 %.3f m; compensation %s (k %.1f); %s; LCM %s, session %lld",
              np.robot.name.c_str(), np.robot.d1, np.drive.compensation.enabled ? "on" : "off",
              np.drive.compensation.gain, np.start_enabled ? "enabled" : "disabled until ~enable",
@@ -223,7 +221,9 @@ class DriveNode {
       return;
     }
     cmd_vel_rate_.tick();
-    core_.mux().setCmdVel(monotonic(), tw);
+    const double t = monotonic();
+    core_.mux().setCmdVel(t, tw);
+    period(t);  // at once: the bridge then sends it with its next frame, not one period later
   }
 
   void onSetpoint(const offset_diff_drive::Setpoint::ConstPtr& m) {
@@ -309,11 +309,18 @@ class DriveNode {
     max_gamma_err_ = std::max(max_gamma_err_, d.comp.applied() ? std::abs(d.comp.gamma_err) : 0.0);
   }
 
-  // Steps on the timer while no feedback paces the periods (the bridge or PLC is absent).
-  void onWatchdog(const ros::TimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const double t = monotonic();
-    if (t - last_feedback_ > 1.5 * np_.drive.period) period(t);
+  // The LCM thread: feedback paces the periods; while none comes (the bridge or the PLC is
+  // absent) it steps every period by itself.
+  void lcmLoop() {
+    const int wait_ms = std::max(1, static_cast<int>(std::lround(np_.drive.period * 1e3)));
+    while (running_) {
+      lcm_.handleTimeout(wait_ms);
+      std::lock_guard<std::mutex> lock(mutex_);
+      const double t = monotonic();
+      if (t - last_feedback_ > 1.5 * np_.drive.period && t - core_.last().t >= np_.drive.period) {
+        period(t);
+      }
+    }
   }
 
   // ---- outputs ------------------------------------------------------------------------------
@@ -589,7 +596,7 @@ class DriveNode {
   ros::Subscriber cmd_vel_sub_, setpoint_sub_;
   std::vector<ros::ServiceServer> services_;
   tf2_ros::TransformBroadcaster tf_;
-  ros::Timer watchdog_, publish_timer_, diag_timer_;
+  ros::Timer publish_timer_, diag_timer_;
   diagnostic_updater::Updater updater_;
   boost::recursive_mutex reconfigure_mutex_;
   dynamic_reconfigure::Server<offset_diff_drive::DriveConfig> reconfigure_;

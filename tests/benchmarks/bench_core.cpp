@@ -2,6 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "offset_diff_drive/compensation.h"
+#include "offset_diff_drive/drive/drive_core.h"
 #include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/scenario.h"
@@ -140,6 +141,25 @@ void BM_PlanArcsStrategyA(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlanArcsStrategyA)->Unit(benchmark::kMicrosecond);
+
+// drive_node's work per 4 ms period: one feedback sample into the odometry (exact arc and
+// the caster's RK4), then a step: the mux, compensation, the speed and acceleration limits, IK.
+void BM_DrivePeriod(benchmark::State& state) {
+  const odd::RobotParams p = odd::loadParams(source("config/params/moby.yaml"));
+  odd::drive::DriveCore core(p, odd::drive::DriveSettings::defaults(p));
+  core.setEnabled(true);
+  double t = 0;
+  odd::Vector3 axes = odd::Vector3::Zero();
+  core.odometry().update(t, 1, axes, {});
+  for (auto _ : state) {
+    t += 0.004;
+    axes += odd::Vector3(-2.0, -2.1, 0.01) * 0.004;  // pulling, turning slightly
+    core.odometry().update(t, 1, axes, {});
+    core.mux().setCmdVel(t, odd::Vector3(-0.2, 0.01, 0.0));
+    benchmark::DoNotOptimize(core.step(t));
+  }
+}
+BENCHMARK(BM_DrivePeriod);
 
 }  // namespace
 

@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""make bench-ros: the latency from a cmd_vel message to the first UDP frame that carries it, and
+drive_node's CPU use at 250 Hz, with sim.launch (plc_emulator + plc_bridge) in a private network
+namespace (root, for unshare).
+
+Each cmd_vel turns the platform only, at a rate no other message has (steps of 1e-4 rad/s, far
+within the acceleration limit), so the frame that carries it is the first one the emulator
+records with that platform rate; its arrival is the kernel's receive stamp, on the same
+CLOCK_MONOTONIC as the publish time. The bridge holds the newest command and sends one frame per
+4 ms period, so the median cannot be below the time to the next period boundary (2 ms on average).
+"""
+import argparse
+import os
+import random
+import signal
+import statistics
+import subprocess
+import sys
+import time
+
+RECORD = "/tmp/odd_bench_ros.rec"
+
+
+def cpu_seconds(pid):
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=60.0)
+    ap.add_argument("--rate", type=float, default=20.0, help="cmd_vel messages per second")
+    ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if not args.inner:
+        os.execvp("unshare", ["unshare", "-n", sys.executable] + sys.argv + ["--inner"])
+    subprocess.run("ip link set lo up && ip link set lo multicast on && "
+                   "ip route add 224.0.0.0/4 dev lo", shell=True, check=True)
+    env = dict(os.environ, ROS_MASTER_URI="http://localhost:11311", ROS_HOSTNAME="localhost",
+               PYENV_VERSION="system")
+    os.environ.update(env)
+    procs = []
+    try:
+        procs.append(subprocess.Popen(["roscore"], env=env, stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL, start_new_session=True))
+        time.sleep(3)
+        procs.append(subprocess.Popen(
+            ["roslaunch", "offset_diff_drive", "sim.launch",
+             f"emulator_args:=--record {RECORD}"], env=env, stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL, start_new_session=True))
+        import rospy
+        from geometry_msgs.msg import Twist
+        rospy.init_node("bench_ros", anonymous=True, disable_signals=True)
+        pub = rospy.Publisher("cmd_vel", Twist, queue_size=10, tcp_nodelay=True)
+        time.sleep(6)
+        pid = int(subprocess.check_output(["pgrep", "-n", "-x", "drive_node"]).split()[0])
+        print(f"bench-ros: {args.seconds:.0f} s of cmd_vel at {args.rate:.0f} Hz, "
+              f"drive_node pid {pid}", flush=True)
+        sent = []
+        cpu0, wall0 = cpu_seconds(pid), time.monotonic()
+        k = 0
+        next_t = time.monotonic()
+        while time.monotonic() - wall0 < args.seconds:
+            k += 1
+            wz = 0.1 + 1e-4 * (k % 200)  # distinct from its neighbours
+            msg = Twist()
+            msg.angular.z = wz
+            t_pub = time.monotonic_ns()
+            pub.publish(msg)
+            sent.append((t_pub, wz))
+            # A random phase against the bridge's 4 ms grid: 50 ms would always land alike.
+            next_t += 1.0 / args.rate + random.uniform(0.0, 0.004)
+            time.sleep(max(0.0, next_t - time.monotonic()))
+        cpu = (cpu_seconds(pid) - cpu0) / (time.monotonic() - wall0)
+        time.sleep(0.5)
+    finally:
+        for p in reversed(procs):
+            try:
+                os.killpg(p.pid, signal.SIGINT)
+                p.wait(timeout=20)
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                os.killpg(p.pid, signal.SIGKILL)
+    frames = []
+    with open(RECORD) as f:
+        for line in f:
+            t, _, _, _, _, _, platform = line.split()
+            frames.append((int(t), float(platform)))
+    latencies = []
+    j = 0
+    for t_pub, wz in sent:
+        while j < len(frames) and frames[j][0] < t_pub:
+            j += 1
+        for t_frame, platform in frames[j:j + 100]:
+            if abs(platform - wz) < 1e-12:
+                latencies.append((t_frame - t_pub) * 1e-6)
+                break
+    if len(latencies) < 0.9 * len(sent):
+        sys.exit(f"bench-ros: only {len(latencies)} of {len(sent)} commands found in the frames")
+    latencies.sort()
+    p99 = latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))]
+    print(f"cmd_vel -> UDP frame: {len(latencies)} commands, median "
+          f"{statistics.median(latencies):.2f} ms, p99 {p99:.2f} ms, max {latencies[-1]:.2f} ms "
+          f"(period 4 ms)")
+    print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s")
+
+
+if __name__ == "__main__":
+    main()
