@@ -53,7 +53,7 @@ struct ChassisView {
 
 struct MarkerSettings {
   double region_radius = 0.6;  ///< [m] of the push/pull half-discs
-  double arrow_scale = 1.0;    ///< [m per m/s] of the velocity arrows
+  double arrow_scale = 2.0;    ///< [m per m/s] of the velocity arrows
   double height = 0.02;        ///< [m] above the floor
   double margin_ok = 0.05;     ///< [m] tip-over margin drawn green above, yellow below, red < 0
 };

@@ -41,6 +41,22 @@
 
 namespace {
 
+// ChassisState's constants are the core's enums, value for value.
+using CS = offset_diff_drive::ChassisState;
+static_assert(CS::REGION_PULL == static_cast<int>(odd::Region::kPull) &&
+              CS::REGION_NEUTRAL == static_cast<int>(odd::Region::kNeutral) &&
+              CS::REGION_PUSH == static_cast<int>(odd::Region::kPush));
+static_assert(CS::COMPENSATION_APPLIED == static_cast<int>(odd::CompensationStatus::kApplied) &&
+              CS::COMPENSATION_TURN_TOO_TIGHT ==
+                  static_cast<int>(odd::CompensationStatus::kTurnTooTight) &&
+              CS::COMPENSATION_DISABLED == static_cast<int>(odd::CompensationStatus::kDisabled) &&
+              CS::COMPENSATION_STOPPED == static_cast<int>(odd::CompensationStatus::kStopped) &&
+              CS::COMPENSATION_OUTSIDE_REGION ==
+                  static_cast<int>(odd::CompensationStatus::kOutsideRegion));
+static_assert(CS::SOURCE_NONE == static_cast<int>(odd::drive::Source::kNone) &&
+              CS::SOURCE_CMD_VEL == static_cast<int>(odd::drive::Source::kCmdVel) &&
+              CS::SOURCE_SETPOINT == static_cast<int>(odd::drive::Source::kSetpoint));
+
 using odd::Vec2;
 using odd::Vector3;
 using odd::drive::DriveCore;
@@ -193,9 +209,11 @@ class DriveNode {
 
     publish_timer_ =
         nh.createTimer(ros::Duration(1.0 / publish_rate_), &DriveNode::onPublish, this);
-    diag_timer_ = nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) {
+    // One diagnostics message per updater period (~diagnostic_period, 1 s): update() alone
+    // would publish at the first call after the period, i.e. late by up to the timer's period.
+    diag_timer_ = nh.createTimer(ros::Duration(updater_.getPeriod()), [this](const ros::TimerEvent&) {
       std::lock_guard<std::mutex> lock(mutex_);
-      updater_.update();
+      updater_.force_update();
     });
     lcm_thread_ = std::thread([this] { lcmLoop(); });
     ROS_INFO("drive_node: %s, d1 %.3f m; compensation %s (k %.1f); %s; LCM %s, session %lld",
