@@ -147,7 +147,8 @@ TEST(Markers, TheArrowsPointAtTheirGammasAndTheCompensationWedgeHugsPurePull) {
   const viz::Shape& out = shape(shapes, "velocity_output");
   ASSERT_EQ(out.points.size(), 2u);
   EXPECT_NEAR(std::atan2(out.points[1].y, out.points[1].x), 2.5, 1e-12);
-  EXPECT_NEAR(std::hypot(out.points[1].x, out.points[1].y), 0.4, 1e-12);
+  EXPECT_NEAR(std::hypot(out.points[1].x, out.points[1].y), viz::MarkerSettings{}.arrow_scale * 0.4,
+              1e-12);
   const viz::Shape& comp = shape(shapes, "compensation_region");
   EXPECT_GT(comp.colour.a, 0.0f);
   for (const viz::Point& q : comp.points) {

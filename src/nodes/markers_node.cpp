@@ -72,9 +72,9 @@ class MarkersNode {
     band.offset_max = odd::deg2rad(25.0);
     region_ = odd::nodes::compensationRegion(params_, "compensation_bands",
                                              odd::CompensationRegion({band}));
-    settings_.region_radius = params_.number("region_radius", 0.6, 0.01, 100.0);
-    settings_.arrow_scale = params_.number("arrow_scale", 2.0, 0.0, 100.0);
-    settings_.margin_ok = params_.number("margin_ok", 0.05, 0.0, 10.0);
+    settings_.region_radius = params_.number("region_radius", settings_.region_radius, 0.01, 100.0);
+    settings_.arrow_scale = params_.number("arrow_scale", settings_.arrow_scale, 0.0, 100.0);
+    settings_.margin_ok = params_.number("margin_ok", settings_.margin_ok, 0.0, 10.0);
     base_frame_ = params_.text("base_frame", "base_link");
     odom_frame_ = params_.text("odom_frame", "odom");
     pub_ = nh.advertise<visualization_msgs::MarkerArray>("markers", 10);
