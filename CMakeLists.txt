@@ -159,6 +159,7 @@ endforeach()
 target_link_libraries(drive_node ${PROJECT_NAME}_link odd_lcm Threads::Threads)
 install(TARGETS drive_node planner_node markers_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch_files DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(PROGRAMS scripts/robot_description DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 
 # ---------------------------------------------------------------------------------------------
 # Benchmarks (make bench), Google Benchmark from Debian.
@@ -224,6 +225,7 @@ if(CATKIN_ENABLE_TESTING)
   endfunction()
   set(ODD_STACK drive_node planner_node markers_node plc_bridge plc_emulator oddrive)
   odd_add_rostest_gtest(test_drive_node tests/ros/test_drive_node.cpp)
+  target_compile_definitions(test_drive_node PRIVATE DRIVE_NODE_BIN="$<TARGET_FILE:drive_node>")
   odd_add_rostest(tests/ros/drive.test DEPENDENCIES test_drive_node ${ODD_STACK})
   odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
   odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})

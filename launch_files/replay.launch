@@ -10,7 +10,7 @@
   <arg name="rviz" default="true"/>
 
   <param name="use_sim_time" value="true"/>
-  <param name="robot_description" command="rosrun offset_diff_drive oddrive urdf $(arg params)"/>
+  <param name="robot_description" command="$(find offset_diff_drive)/scripts/robot_description $(arg params)"/>
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
   <node pkg="offset_diff_drive" type="markers_node" name="markers_node">
     <rosparam command="load" file="$(arg drive_config)"/>

@@ -8,7 +8,7 @@
   <arg name="start_enabled"/>
   <arg name="rviz" default="false"/>
 
-  <param name="robot_description" command="rosrun offset_diff_drive oddrive urdf $(arg params)"/>
+  <param name="robot_description" command="$(find offset_diff_drive)/scripts/robot_description $(arg params)"/>
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher"/>
 
   <node pkg="offset_diff_drive" type="drive_node" name="drive_node" output="screen">

@@ -363,11 +363,10 @@ TEST_F(DriveNodeTest, ABadParameterMakesTheNodeExitNamingIt) {
   };
   const std::string params = "_params_file:=" + std::string(ODD_SOURCE_DIR) +
                              "/config/params/moby.yaml";
-  auto [code, out] = run({"rosrun", "offset_diff_drive", "drive_node", "__name:=bad_drive",
-                          params, "_compensation_gain:=-1.0"});
+  auto [code, out] = run({DRIVE_NODE_BIN, "__name:=bad_drive", params, "_compensation_gain:=-1.0"});
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("compensation_gain"), std::string::npos) << out;
-  std::tie(code, out) = run({"rosrun", "offset_diff_drive", "drive_node", "__name:=bad_drive2"});
+  std::tie(code, out) = run({DRIVE_NODE_BIN, "__name:=bad_drive2"});
   EXPECT_EQ(code, 2) << out;
   EXPECT_NE(out.find("params_file"), std::string::npos) << out;
 }
