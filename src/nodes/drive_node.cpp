@@ -199,7 +199,7 @@ class DriveNode {
     updater_.add("compensation", this, &DriveNode::diagCompensation);
     updater_.add("odometry", this, &DriveNode::diagOdometry);
 
-    offset_diff_drive::DriveConfig cfg;
+    offset_diff_drive::DriveConfig cfg = offset_diff_drive::DriveConfig::__getDefault__();
     toConfig(np.drive, &cfg);
     cfg.publish_rate = np.publish_rate;
     cfg.enable_odom_tf = np.enable_odom_tf;

@@ -3,7 +3,7 @@
 // eq. 25 on the LCM command, the timeout's brake, NaN input dropped and counted, the odometry
 // services, a dynamic_reconfigure change, and a bad parameter refused by name. Runs under
 // rostest (tests/ros/drive.test) inside a private network namespace.
-#include <dynamic_reconfigure/client.h>
+#include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/Twist.h>
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
@@ -325,13 +325,29 @@ TEST_F(DriveNodeTest, TheOdometryServicesMoveThePoseWithoutAJump) {
   EXPECT_EQ(p.theta, 0.0);
 }
 
+// dynamic_reconfigure through its service, as dynparam and rqt use it (dynamic_reconfigure's
+// C++ Client reads an uninitialised bool of its own, which UBSan stops).
+double reconfigured(const dynamic_reconfigure::Config& c, const std::string& name) {
+  for (const auto& d : c.doubles) {
+    if (d.name == name) return d.value;
+  }
+  ADD_FAILURE() << "no parameter " << name << " in the reconfigure answer";
+  return std::nan("");
+}
+
+dynamic_reconfigure::Config setDouble(const std::string& name, double value) {
+  dynamic_reconfigure::Reconfigure srv;
+  dynamic_reconfigure::DoubleParameter d;
+  d.name = name;
+  d.value = value;
+  srv.request.config.doubles.push_back(d);
+  EXPECT_TRUE(ros::service::call("drive_node/set_parameters", srv)) << name;
+  return srv.response.config;
+}
+
 TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
-  dynamic_reconfigure::Client<offset_diff_drive::DriveConfig> client("drive_node");
-  offset_diff_drive::DriveConfig cfg;
-  ASSERT_TRUE(client.getCurrentConfiguration(cfg, ros::Duration(5)));
-  EXPECT_DOUBLE_EQ(cfg.publish_rate, 50.0);
-  cfg.publish_rate = 20.0;
-  ASSERT_TRUE(client.setConfiguration(cfg));
+  ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
+  EXPECT_DOUBLE_EQ(reconfigured(setDouble("publish_rate", 20.0), "publish_rate"), 20.0);
   ros::WallDuration(0.5).sleep();
   int before;
   {
@@ -347,12 +363,10 @@ TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
   const double rate = (after - before) / 2.0;
   std::printf("odom at publish_rate 20: %.1f Hz\n", rate);
   EXPECT_NEAR(rate, 20.0, 2.0);
+  setDouble("publish_rate", 50.0);
   // A speed above the parameter set's is refused and the old value reported back.
-  cfg.publish_rate = 50.0;
-  cfg.wheel_speed_max = s.robot.wheel_speed_max + 10;
-  ASSERT_TRUE(client.setConfiguration(cfg));
-  ASSERT_TRUE(client.getCurrentConfiguration(cfg, ros::Duration(5)));
-  EXPECT_DOUBLE_EQ(cfg.wheel_speed_max, s.robot.wheel_speed_max);
+  const auto answer = setDouble("wheel_speed_max", s.robot.wheel_speed_max + 10);
+  EXPECT_DOUBLE_EQ(reconfigured(answer, "wheel_speed_max"), s.robot.wheel_speed_max);
 }
 
 TEST_F(DriveNodeTest, ABadParameterMakesTheNodeExitNamingIt) {
