@@ -8,7 +8,10 @@
   <arg name="plc_port" default="30001"/>
   <arg name="bridge_port" default="30002"/>
   <arg name="emulator_args" default=""/>
-  <arg name="bridge_args" default=""/>
+  <!-- Offline the PLC stand-in and the bridge share a desktop that is not real-time: a PLC
+       timeout of 0.1 s rather than the robot's 20 ms, so that a late frame does not latch
+       TIMEOUT. -->
+  <arg name="bridge_args" default="--plc-timeout 0.1"/>
   <arg name="rviz" default="false"/>
 
   <node pkg="offset_diff_drive" type="plc_emulator" name="plc_emulator" output="screen"

@@ -105,7 +105,35 @@ struct Harness {
   void drive(int n, double left, double right, double platform) {
     for (int i = 0; i < n; ++i) step(command(left, right, platform));
   }
+  /// Commands (left, right, platform) until the frames carry it (past the resume ramp).
+  void cruise(double left, double right, double platform) {
+    const std::array<double, 3> v{left, right, platform};
+    for (int i = 0; i < 1000 && last.velocity != v; ++i) step(command(left, right, platform));
+    ASSERT_EQ(last.velocity, v);
+  }
 };
+
+// Coming out of any other state the output rises to the command by the resume ramp: one factor
+// for all axes (the command's direction), the fastest at the deceleration. Returns the periods.
+int expectResumeRamp(Harness& h, const std::array<double, 3>& v, double deceleration) {
+  int periods = 0;
+  double last = std::max({std::abs(h.last.velocity[0]), std::abs(h.last.velocity[1]),
+                          std::abs(h.last.velocity[2])});
+  while (h.last.velocity != v) {
+    h.step(h.command(v[0], v[1], v[2]));
+    const double fastest = std::max({std::abs(h.last.velocity[0]), std::abs(h.last.velocity[1]),
+                                     std::abs(h.last.velocity[2])});
+    EXPECT_EQ(h.core.state(), State::kRunning);
+    EXPECT_LE(fastest - last, deceleration * 0.004 + kRateTolerance) << "a jump";
+    EXPECT_LT(ratioError(h.last.velocity, v), kRatioTolerance);
+    last = fastest;
+    if (++periods > 1000) {
+      ADD_FAILURE() << "never reached the command";
+      break;
+    }
+  }
+  return periods;
+}
 
 TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
   Harness h;
@@ -115,10 +143,14 @@ TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
   EXPECT_EQ(h.core.state(), State::kStarting);
   const plc::CommandFrame f = h.step(h.command(1.0, -2.0, 0.5));
   EXPECT_EQ(h.core.state(), State::kRunning);
-  EXPECT_EQ(f.velocity, (std::array<double, 3>{1.0, -2.0, 0.5}));
   EXPECT_EQ(f.flags, plc::kFlagEnable);
   EXPECT_EQ(f.timeout_us, 20000u);
   EXPECT_EQ(f.sequence, 2u);
+  // From standstill the command is reached by the resume ramp: 2 rad/s at 10 rad/s^2.
+  EXPECT_NEAR(f.velocity[1], -0.04, kRateTolerance);
+  EXPECT_EQ(expectResumeRamp(h, {1.0, -2.0, 0.5}, 10.0) + 1, 50);
+  // Running, a new command is followed as it is (drive_node limits the acceleration).
+  EXPECT_EQ(h.step(h.command(3.0, 1.0, 0.0)).velocity, (std::array<double, 3>{3.0, 1.0, 0.0}));
 }
 
 // Finding 2: ENABLE only after a command that asked for it, never from a fault or a stop.
@@ -149,7 +181,7 @@ TEST(BridgeCore, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
   Config c = config();
   c.deceleration = 20.0;
   Harness h(c);
-  h.drive(3, 10.0, -8.0, 2.0);
+  h.cruise(10.0, -8.0, 2.0);
   const std::array<double, 3> v0 = h.last.velocity;
   int periods = 0;
   while (h.core.state() != State::kStale) {
@@ -174,15 +206,16 @@ TEST(BridgeCore, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
   EXPECT_TRUE(enabled(h.last));  // held at zero with the drives on
   EXPECT_EQ(h.core.state(), State::kStale);
   EXPECT_GE(h.core.counters().stale_periods, 125);
-  EXPECT_EQ(h.step(h.command(1.0, 1.0, 0.0)).velocity[0], 1.0);
+  h.step(h.command(1.0, 1.0, 0.0));
   EXPECT_EQ(h.core.state(), State::kRunning);
+  expectResumeRamp(h, {1.0, 1.0, 0.0}, 20.0);  // from zero again, not a step
 }
 
 // Findings 3 and 7: SIGTERM ramps with the ratios kept, every stop frame carries STOPPING, the
 // zero frames keep ENABLE and the last one drops it.
 TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   Harness h;
-  h.drive(3, 3.0, 1.5, -1.0);
+  h.cruise(3.0, 1.5, -1.0);
   const std::array<double, 3> v0 = h.last.velocity;
   h.core.requestStop();
   int ramp = 0;
@@ -210,12 +243,13 @@ TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
 
 TEST(BridgeCore, ACommandWithoutEnableRampsThenDisables) {
   Harness h;
-  h.drive(3, 2.0, 2.0, 0.0);
+  h.cruise(2.0, 2.0, 0.0);
+  const auto before = std::count_if(h.sent.begin(), h.sent.end(), stopping);
   for (int i = 0; i < 60; ++i) h.step(h.command(2.0, 2.0, 0.0, /*enable=*/false));
   EXPECT_EQ(h.core.state(), State::kDisabled);
   EXPECT_TRUE(zero(h.last));
   EXPECT_EQ(h.last.flags, 0u);
-  const auto ramp_frames = std::count_if(h.sent.begin(), h.sent.end(), stopping);
+  const auto ramp_frames = std::count_if(h.sent.begin(), h.sent.end(), stopping) - before;
   EXPECT_EQ(ramp_frames, 50);  // 2 rad/s at 10 rad/s^2, enabled throughout
   h.step(h.command(1.0, 1.0, 0.0));
   EXPECT_EQ(h.core.state(), State::kRunning);
@@ -238,7 +272,7 @@ TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   EXPECT_STREQ(h.core.reason(), "feedback back: waiting for a reset command");
   h.step(h.reset(1.0, 1.0, 0.0));
   EXPECT_EQ(h.core.state(), State::kRunning);
-  EXPECT_EQ(h.last.velocity[0], 1.0);
+  expectResumeRamp(h, {1.0, 1.0, 0.0}, 10.0);
 }
 
 // Finding 4: the PLC's FAULT is a state of the bridge's own, reported and latched; only a reset
@@ -274,7 +308,8 @@ TEST(BridgeCore, APlcFaultLatchesAndClearsOnlyThroughReset) {
   EXPECT_EQ(h.core.state(), State::kPlcFault);
   h.step(h.command(5.0, -5.0, 1.0));
   EXPECT_EQ(h.core.state(), State::kRunning);
-  EXPECT_EQ(h.last.velocity[0], 5.0);
+  EXPECT_LT(std::abs(h.last.velocity[0]), 0.1);  // no jump to the command after the reset
+  expectResumeRamp(h, {5.0, -5.0, 1.0}, 10.0);
 }
 
 TEST(BridgeCore, APlcTimeoutLatchesLikeAFault) {
@@ -297,15 +332,17 @@ TEST(BridgeCore, APlcTimeoutLatchesLikeAFault) {
 TEST(BridgeCore, APlcRestartResynchronisesAtOnce) {
   Harness h;
   h.plc_seq = 0x21e3;
-  h.drive(20, 1.0, 1.0, 0.0);
+  h.cruise(1.0, 1.0, 0.0);
   h.plc_session = 0xB2;  // restarted
   h.plc_seq = 0;
-  h.plc_status = 0;  // fresh from power-up: not enabled yet
-  h.drive(20, 1.0, 1.0, 0.0);
+  h.plc_status = 0;  // fresh from power-up, its axes at rest
+  h.step(h.command(1.0, 1.0, 0.0));
+  EXPECT_LT(h.last.velocity[0], 0.1);  // the command rises again from zero ...
+  EXPECT_EQ(expectResumeRamp(h, {1.0, 1.0, 0.0}, 10.0), 24);  // ... by the resume ramp
   EXPECT_EQ(h.core.state(), State::kRunning);
   const Counters& k = h.core.counters();
   EXPECT_EQ(k.feedback.sessions, 2);
-  EXPECT_EQ(k.feedback.count(plc::Receipt::kAccepted), 40);
+  EXPECT_EQ(k.feedback.count(plc::Receipt::kAccepted), static_cast<std::int64_t>(h.sent.size()));
   EXPECT_EQ(k.feedback.count(plc::Receipt::kOutOfOrder), 0);
   EXPECT_EQ(k.feedback_missed_periods, 0);
   EXPECT_EQ(h.core.status(h.t).plc_session, 0xB2u);
@@ -379,32 +416,32 @@ TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) 
   cmd.session = 42;
   cmd.sequence = 100;
   cmd.rate = {1.0, 1.0, 0.0};
-  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kAccepted);
-  for (int i = 0; i < 7; ++i) EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kDuplicate);
+  EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kAccepted);
+  for (int i = 0; i < 7; ++i) EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kDuplicate);
   cmd.sequence = 99;
-  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kOld);
+  EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kOld);
   cmd.sequence = 101;
-  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kAccepted);
+  EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kAccepted);
   AxisCommand restarted = cmd;  // the publisher restarted: a new session, sequence from 1
   restarted.session = 43;
   restarted.sequence = 1;
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kAccepted);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kAccepted);
   cmd.sequence = 102;  // the old publisher's late message
-  EXPECT_EQ(filter.check(cmd, now), CommandVerdict::kOld);
+  EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kOld);
   restarted.sequence = 2;
   restarted.stamp_ns = 0;  // utime 0 was accepted by version 1
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kBadTime);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kBadTime);
   restarted.stamp_ns = now + 1;  // another computer's clock
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kBadTime);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kBadTime);
   restarted.stamp_ns = now - 200'000'000;  // 0.2 s old, timeout 0.1 s
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kExpired);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kExpired);
   restarted.stamp_ns = now;
   restarted.rate[1] = std::nan("");
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kNonFinite);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kNonFinite);
   restarted.rate[1] = 31.0;  // beyond 30 rad/s
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kRange);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kRange);
   restarted.rate[1] = -30.0;
-  EXPECT_EQ(filter.check(restarted, now), CommandVerdict::kAccepted);
+  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kAccepted);
   const CommandCounters& k = filter.counters();
   EXPECT_EQ(k.count(CommandVerdict::kAccepted), 4);
   EXPECT_EQ(k.count(CommandVerdict::kDuplicate), 7);
@@ -416,15 +453,27 @@ TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) 
   EXPECT_EQ(k.sessions, 2);
 }
 
-// A reset survives being overwritten by a newer command before the loop reads it.
-TEST(BridgeCore, AResetIsActedOnWhenItsCountRises) {
+// A reset survives being overwritten by a newer command before the loop reads it: the LCM side
+// (CommandFilter) counts the resets it accepts and every command carries the count.
+TEST(BridgeCore, AResetSurvivesBeingOverwrittenInTheHandOver) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
   for (int i = 0; i < 40; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
   ASSERT_EQ(h.core.state(), State::kFault);
   h.drive(2, 1.0, 1.0, 0.0);
-  ++h.resets;  // a reset was accepted by the LCM side, then overwritten by this command
-  h.step(h.command(1.0, 1.0, 0.0));
+  ASSERT_EQ(h.core.state(), State::kFault);
+  CommandFilter filter(config());
+  LatestValue<AxisCommand> mailbox;
+  AxisCommand reset = h.command(1.0, 1.0, 0.0), after = h.command(1.0, 1.0, 0.0);
+  ASSERT_EQ(filter.check(&reset, /*reset=*/true, h.t + kPeriod), CommandVerdict::kAccepted);
+  mailbox.write(reset);
+  ASSERT_EQ(filter.check(&after, /*reset=*/false, h.t + kPeriod), CommandVerdict::kAccepted);
+  mailbox.write(after);  // overwrites the reset before the loop reads
+  EXPECT_EQ(mailbox.overwritten(), 1u);
+  AxisCommand taken;
+  ASSERT_TRUE(mailbox.read(&taken));
+  EXPECT_EQ(taken.resets, 1);
+  h.step(&taken);
   EXPECT_EQ(h.core.state(), State::kRunning);
 }
 
@@ -441,6 +490,7 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
     bool ever_enabled = false, feedback = true;
     std::array<double, 3> v{rate(gen), rate(gen), rate(gen)};
     plc::CommandFrame prev;
+    State prev_state = State::kStarting;
     int last_reset = -10;
     for (int k = 0; k < 1500; ++k) {
       const int e = event(gen);
@@ -490,6 +540,14 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
       if (s == State::kRunning) {
         ASSERT_EQ(f.flags, plc::kFlagEnable) << at;
       }
+      // Out of any stop the output rises by the resume ramp, never in one step.
+      if (s == State::kRunning && prev_state != State::kRunning) {
+        auto fastest = [](const std::array<double, 3>& v) {
+          return std::max({std::abs(v[0]), std::abs(v[1]), std::abs(v[2])});
+        };
+        ASSERT_LE(fastest(f.velocity), fastest(prev.velocity) + 10.0 * 0.004 + 1e-9) << at;
+      }
+      prev_state = s;
       prev = f;
       if (h.core.finished()) break;
     }

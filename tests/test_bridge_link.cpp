@@ -173,11 +173,24 @@ int g_port = 31000;  // each link gets fresh ports
 
 std::unique_ptr<Process> startBridge(const std::string& name, int plc_port,
                                      std::vector<std::string> extra = {}) {
-  std::vector<std::string> args = {
-      PLC_BRIDGE_BIN,   "--config",          BRIDGE_CONFIG,           "--plc-port",
-      std::to_string(plc_port), "--local-port", std::to_string(plc_port + 1), "--command-timeout",
-      "0.2",            "--feedback-timeout", "0.2",                   "--priority",
-      "20"};
+  // The PLC's timeout is 0.1 s here, not the robot's 20 ms: the tests share two cores with
+  // others (and sanitizers), and a late frame would latch TIMEOUT (the timeout test sets 20 ms).
+  std::vector<std::string> args = {PLC_BRIDGE_BIN,
+                                   "--config",
+                                   BRIDGE_CONFIG,
+                                   "--plc-port",
+                                   std::to_string(plc_port),
+                                   "--local-port",
+                                   std::to_string(plc_port + 1),
+                                   "--command-timeout",
+                                   "0.2",
+                                   "--feedback-timeout",
+                                   "0.2",
+                                   "--priority",
+                                   "20"};
+  if (std::find(extra.begin(), extra.end(), "--plc-timeout") == extra.end()) {
+    args.insert(args.end(), {"--plc-timeout", "0.1"});
+  }
   args.insert(args.end(), extra.begin(), extra.end());
   return std::make_unique<Process>(args, tmp(name + "_bridge.log"));
 }
@@ -400,6 +413,7 @@ TEST_F(BridgeLink, LostFeedbackIsAFaultThatRampsDisablesAndLatches) {
   client.command(1.0, 1.0, 0.0, 1 | 2);  // enable and reset
   ASSERT_TRUE(client.until(
       1.5, [&] { return client.status.state == kRunning; }, [&] { client.command(1.0, 1.0, 0.0); }));
+  client.spin(0.2, [&] { client.command(1.0, 1.0, 0.0); });  // past the resume ramp
   rec = readRecord(l.record);
   EXPECT_EQ(rec.back().v[0], 1.0);
 }
@@ -537,6 +551,7 @@ TEST_F(BridgeLink, APlcFaultIsReportedAndLatchesUntilReset) {
   ASSERT_TRUE(client.until(
       1.5, [&] { return client.status.state == kRunning; },
       [&] { client.command(2.0, -2.0, 0.5); }));
+  client.spin(0.3, [&] { client.command(2.0, -2.0, 0.5); });  // past the resume ramp
   rec = readRecord(l.record);
   EXPECT_TRUE(std::any_of(rec.begin(), rec.end(), [](const Recorded& r) {
     return r.flags == (kFlagFault | kFlagReset);
@@ -549,7 +564,7 @@ TEST_F(BridgeLink, APlcFaultIsReportedAndLatchesUntilReset) {
 // Finding 4: a bridge that went quiet longer than the PLC's timeout (here: stopped by SIGSTOP
 // for 60 ms, against the 20 ms plc_timeout) finds the PLC in TIMEOUT, reports it and latches.
 TEST_F(BridgeLink, APlcTimeoutIsReportedAndLatchesUntilReset) {
-  Link l("plc_timeout");
+  Link l("plc_timeout", {}, {"--plc-timeout", "0.02"});
   waitRunning(l, 1.0, 1.0, 0.0);
   client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
   l.bridge->signal(SIGSTOP);
@@ -565,6 +580,7 @@ TEST_F(BridgeLink, APlcTimeoutIsReportedAndLatchesUntilReset) {
   ASSERT_TRUE(client.until(
       1.5, [&] { return client.status.state == kRunning; },
       [&] { client.command(1.0, 1.0, 0.0); }));
+  client.spin(0.2, [&] { client.command(1.0, 1.0, 0.0); });  // past the resume ramp
   EXPECT_EQ(readRecord(l.record).back().v[0], 1.0);
 }
 

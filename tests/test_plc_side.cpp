@@ -73,6 +73,12 @@ TEST(PlcSide, TimeoutStopsKeepingTheRatioAndClearsOnlyOnADisabledFrame) {
   x.plc.update(t);
   EXPECT_EQ(x.plc.status(), kStatusTimeout);
   EXPECT_EQ(x.plc.timeouts(), 1);
+  // The bridge, seeing TIMEOUT, sends disabled frames at once: the ramp goes on regardless.
+  x.t = t;
+  ASSERT_TRUE(x.send(0));
+  EXPECT_EQ(x.plc.status(), kStatusTimeout);
+  EXPECT_GT(std::abs(x.plc.target()[0]), 9.0);
+  t = x.t;
   int periods = 0;
   while (x.plc.target()[0] != 0.0) {
     t += kPeriod;
@@ -88,7 +94,7 @@ TEST(PlcSide, TimeoutStopsKeepingTheRatioAndClearsOnlyOnADisabledFrame) {
   ASSERT_TRUE(x.send(kFlagEnable, {1.0, 1.0, 0.0}));  // the bridge is back, still enabling
   EXPECT_EQ(x.plc.status(), kStatusTimeout);
   EXPECT_EQ(x.plc.target()[0], 0.0);
-  ASSERT_TRUE(x.send(0));  // a disabled frame clears TIMEOUT
+  ASSERT_TRUE(x.send(0));  // at rest, a disabled frame clears TIMEOUT
   EXPECT_EQ(x.plc.status(), 0u);
   ASSERT_TRUE(x.send(kFlagEnable, {1.0, 1.0, 0.0}));
   EXPECT_EQ(x.plc.status(), kStatusEnabled);

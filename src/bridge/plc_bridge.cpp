@@ -1,5 +1,5 @@
 // plc_bridge: LCM axis commands -> one UDP frame to the PLC every period; PLC feedback -> LCM.
-// The loop (src/core/bridge.cpp) runs in its own thread with absolute deadlines, SCHED_FIFO and
+// The loop (src/link/bridge.cpp) runs in its own thread with absolute deadlines, SCHED_FIFO and
 // locked memory where permitted; LCM is handled on the main thread and handed over lock-free.
 #include <fcntl.h>
 #include <pthread.h>
@@ -149,16 +149,7 @@ std::string configFile(const std::vector<std::string>& reversed) {
   return "";
 }
 
-std::int64_t wallUs() {
-  timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000 + ts.tv_nsec / 1000;
-}
-
-/// The wall clock [us] at the CLOCK_MONOTONIC instant mono_ns (by the clocks' offset now).
-std::int64_t wallUsAt(std::int64_t mono_ns) {
-  return wallUs() - (odd::udp::monotonicNs() - mono_ns) / 1000;
-}
+using odd::clocks::wallUsAt;
 
 class RealClock : public odd::bridge::Clock {
  public:
@@ -244,10 +235,10 @@ class LcmSide {
     c.sequence = m->sequence;
     c.rate = {m->wheel_left, m->wheel_right, m->platform};
     c.enable = m->flags & odd_lcm::axis_command_t::FLAG_ENABLE;
-    if (filter_.check(c, c.received_ns) != odd::bridge::CommandVerdict::kAccepted) return;
-    if (m->flags & odd_lcm::axis_command_t::FLAG_RESET) ++resets_;
-    c.resets = resets_;
-    mail_.command.write(c);
+    const bool reset = m->flags & odd_lcm::axis_command_t::FLAG_RESET;
+    if (filter_.check(&c, reset, c.received_ns) == odd::bridge::CommandVerdict::kAccepted) {
+      mail_.command.write(c);
+    }
   }
   void publishFeedback(const odd::bridge::FeedbackSample& s) {
     odd_lcm::axis_feedback_t m;
@@ -318,6 +309,7 @@ class LcmSide {
     m.commands_overwritten = static_cast<std::int64_t>(mail_.command.overwritten());
     m.stale_periods = k.stale_periods;
     m.deadline_misses = k.deadline_misses;
+    m.receive_capped_periods = k.receive_capped_periods;
     for (int i = 0; i < 5; ++i) {
       m.lateness_total_us[i] = s.lateness_total[i];
       m.lateness_second_us[i] = s.lateness_second[i];
@@ -332,7 +324,6 @@ class LcmSide {
   const Options& o_;
   Mailboxes& mail_;
   odd::bridge::CommandFilter filter_;
-  std::int64_t resets_ = 0;
   std::uint32_t session_ = 0;
 };
 

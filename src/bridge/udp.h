@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "../common/clock.h"
+
 namespace odd::udp {
 
 inline sockaddr_in address(const std::string& ip, int port) {
@@ -43,11 +45,7 @@ inline bool same(const sockaddr_in& a, const sockaddr_in& b) {
   return a.sin_addr.s_addr == b.sin_addr.s_addr && a.sin_port == b.sin_port;
 }
 
-inline std::int64_t monotonicNs() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
+using clocks::monotonicNs;
 
 /// Asks the kernel to stamp each received datagram (SO_TIMESTAMPNS); false if refused.
 inline bool enableReceiveTimestamps(int fd) {
@@ -82,7 +80,8 @@ inline ssize_t receive(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* 
       clock_gettime(CLOCK_REALTIME, &real);
       const std::int64_t age =
           (real.tv_sec - stamp.tv_sec) * 1'000'000'000LL + (real.tv_nsec - stamp.tv_nsec);
-      if (age >= 0) *arrival_ns = mono - age;
+      // A stamp from before a wall-clock step is nonsense: only a plausible age is taken.
+      if (age >= 0 && age < 1'000'000'000) *arrival_ns = mono - age;
     }
   }
   return n;

@@ -73,7 +73,8 @@ CommandFilter::CommandFilter(const Config& c) : cfg_(c) {
   cfg_.validate();
 }
 
-CommandVerdict CommandFilter::check(const AxisCommand& c, std::int64_t now_ns) {
+CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t now_ns) {
+  const AxisCommand& c = *cmd;
   const CommandVerdict v = [&] {
     for (double r : c.rate) {
       if (!std::isfinite(r)) return CommandVerdict::kNonFinite;
@@ -100,6 +101,10 @@ CommandVerdict CommandFilter::check(const AxisCommand& c, std::int64_t now_ns) {
     return CommandVerdict::kAccepted;
   }();
   ++counters_.by_verdict[static_cast<int>(v)];
+  if (v == CommandVerdict::kAccepted) {
+    if (reset) ++resets_;
+    cmd->resets = resets_;
+  }
   return v;
 }
 
@@ -158,7 +163,8 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
   if (r != plc::Receipt::kAccepted) return false;
   have_feedback_ = true;
   feedback_since_tick_ = true;
-  last_feedback_ns_ = now_ns;
+  last_feedback_ns_ = std::max(last_feedback_ns_, now_ns);  // a stale stamp never ages it
+  if (receiver_.newSession() && receiver_.counters().sessions > 1) plc_restarted_ = true;
   onPlcStatus(f);
   out->received_ns = now_ns;
   out->frame = f;
@@ -175,13 +181,31 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
 
 std::uint32_t Core::ramp(double dt, bool disable_at_zero) {
   std::uint32_t flags = 0;
-  if (link::rampTowardsZero(output_, cfg_.deceleration * dt)) {
+  ramped_ = link::rampTowardsZero(output_, cfg_.deceleration * dt);
+  if (ramped_) {
     flags |= plc::kFlagStopping;
   } else if (disable_at_zero) {
     enabled_ = false;
   }
   if (enabled_) flags |= plc::kFlagEnable;
   return flags;
+}
+
+void Core::resume(double dt) {
+  const std::array<double, 3>& cmd = last_cmd_.rate;
+  const double fastest = std::max({std::abs(cmd[0]), std::abs(cmd[1]), std::abs(cmd[2])});
+  if (!was_running_) {
+    // Coming out of a stop (or a start): the command is followed from the speed the axes were
+    // left at, rising by one factor so that its direction is the command's (docs: the ramp).
+    const double now = std::max({std::abs(output_[0]), std::abs(output_[1]), std::abs(output_[2])});
+    resume_scale_ = fastest > 0.0 ? std::min(now / fastest, 1.0) : 1.0;
+  }
+  if (resume_scale_ < 1.0 && fastest > 0.0) {
+    resume_scale_ = std::min(1.0, resume_scale_ + cfg_.deceleration * dt / fastest);
+  } else {
+    resume_scale_ = 1.0;
+  }
+  for (int i = 0; i < 3; ++i) output_[i] = resume_scale_ * cmd[i];
 }
 
 plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
@@ -209,21 +233,29 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   const bool fresh =
       have_cmd_ && (now_ns - last_cmd_.stamp_ns) * 1e-9 <= cfg_.command_timeout;
 
+  if (plc_restarted_) {
+    // A restarted PLC's axes are at rest: the command rises again from zero (the resume ramp),
+    // not in one step to where the old session had them.
+    output_ = {};
+    was_running_ = false;
+    plc_restarted_ = false;
+  }
+
   std::uint32_t flags = 0;
   if (stop_requested_) {
     setState(State::kStopping, "stop requested: ramp, zero frames, then disable");
-    flags = plc::kFlagStopping;
+    flags = ramp(dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
     if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
-    if (!link::rampTowardsZero(output_, cfg_.deceleration * dt)) {
+    if (!ramped_) {
       if (stop_left_ < 0) stop_left_ = cfg_.stop_periods;
       if (stop_left_ == 0) {
         enabled_ = false;  // the disable frame
+        flags &= ~plc::kFlagEnable;
         finished_ = true;
       } else {
         --stop_left_;
       }
     }
-    if (enabled_) flags |= plc::kFlagEnable;
   } else if (plc_fault_) {
     setState(State::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
                                                              : plc_fault_reason_);
@@ -255,10 +287,11 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
     flags = ramp(dt, /*disable_at_zero=*/true);
   } else {
     setState(State::kRunning, "following commands");
-    output_ = last_cmd_.rate;
+    resume(dt);
     enabled_ = true;
     flags = plc::kFlagEnable;
   }
+  was_running_ = state_ == State::kRunning;
 
   plc::CommandFrame f;
   f.session = session_;
@@ -290,10 +323,15 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     std::size_t n = 0;
     bool from_peer = false;
     std::int64_t arrival = now;
-    while (link.receive(rx, sizeof rx, &n, &from_peer, &arrival)) {
+    // At most kMaxDatagramsPerPeriod a period, so that a flood cannot hold the loop; the rest
+    // wait in the socket for the next period.
+    int read = 0;
+    for (; read < kMaxDatagramsPerPeriod && link.receive(rx, sizeof rx, &n, &from_peer, &arrival);
+         ++read) {
       FeedbackSample fb;
       if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb)) mail.feedback.write(fb);
     }
+    if (read == kMaxDatagramsPerPeriod) ++core.counters().receive_capped_periods;
     AxisCommand cmd;
     const bool fresh = mail.command.read(&cmd);
     plc::encode(core.tick(now, fresh ? &cmd : nullptr), tx);

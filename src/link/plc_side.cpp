@@ -25,7 +25,9 @@ bool PlcSide::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::siz
   have_command_ = true;
   last_valid_ns_ = now_ns;
   enable_ = f.flags & kFlagEnable;
-  if (timeout_ && !enable_) timeout_ = false;  // cleared by a disabled frame only
+  // Cleared by a disabled frame, and only once its own stop has brought the axes to rest: a
+  // disabled frame during the ramp must not switch the drives off at speed.
+  if (timeout_ && !enable_ && target_ == std::array<double, 3>{}) timeout_ = false;
   if (fault_ && fault_cause_ == 0 && (f.flags & kFlagReset)) {
     fault_ = false;
     fault_bits_ = 0;

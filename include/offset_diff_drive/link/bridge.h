@@ -65,14 +65,16 @@ struct CommandCounters {
 class CommandFilter {
  public:
   explicit CommandFilter(const Config& c);
-  /// The verdict for command c arriving at now_ns (CLOCK_MONOTONIC [ns]).
-  CommandVerdict check(const AxisCommand& c, std::int64_t now_ns);
+  /// The verdict for command c arriving at now_ns (CLOCK_MONOTONIC [ns]). An accepted command
+  /// with the reset flag is counted, and every accepted one carries the count in c->resets.
+  CommandVerdict check(AxisCommand* c, bool reset, std::int64_t now_ns);
   const CommandCounters& counters() const { return counters_; }
 
  private:
   Config cfg_;
   plc::SessionTracker<std::int64_t> sessions_;
   CommandCounters counters_;
+  std::int64_t resets_ = 0;
 };
 
 /// The bridge's states (docs/plc_protocol.md, state table). The values are bridge_status_t's.
@@ -94,7 +96,11 @@ struct Counters {
   std::int64_t feedback_late = 0;  ///< accepted with the echoed frame sent over a period before
   std::int64_t stale_periods = 0;  ///< periods in the stale state
   std::int64_t deadline_misses = 0;
+  std::int64_t receive_capped_periods = 0;  ///< periods that read kMaxDatagramsPerPeriod
 };
+
+/// Datagrams the loop reads at most per period (the PLC sends one; duplicates and strays a few).
+constexpr int kMaxDatagramsPerPeriod = 8;
 
 /// A snapshot for the status publisher.
 struct Status {
@@ -148,6 +154,9 @@ class Core {
   /// One period of a ramp: sets STOPPING while the rates fall, keeps ENABLE as it was, and with
   /// disable_at_zero clears it once they are zero. Returns the flags.
   std::uint32_t ramp(double dt, bool disable_at_zero);
+  /// One period of running: the command, or, coming out of any other state, the resume ramp
+  /// (the command scaled by one factor rising at the deceleration from where the axes were).
+  void resume(double dt);
   void onPlcStatus(const plc::FeedbackFrame& f);
 
   Config cfg_;
@@ -161,6 +170,10 @@ class Core {
   std::int64_t resets_seen_ = 0;
   std::array<double, 3> output_{};  // rates sent last [rad/s]
   bool enabled_ = false;            // the last frame carried ENABLE
+  bool ramped_ = false;             // the last ramp() reduced the rates
+  bool was_running_ = false;        // the last period was running
+  double resume_scale_ = 1.0;       // of the resume ramp (1: following the command)
+  bool plc_restarted_ = false;      // a new PLC session since the last period
   bool have_feedback_ = false;
   bool feedback_since_tick_ = false;
   std::int64_t last_feedback_ns_ = 0;

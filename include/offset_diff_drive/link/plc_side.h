@@ -1,6 +1,6 @@
 // The PLC's end of the protocol (docs/plc_protocol.md, "The PLC's side"): the receiver rules,
 // the TIMEOUT and FAULT latches, what the drives are to follow, and the header of each reply.
-// plc_emulator and physics_node put their axes behind it; no sockets here.
+// plc_emulator puts its axes behind it (and the physics stand-in is to); no sockets here.
 #pragma once
 
 #include <array>
