@@ -37,7 +37,8 @@ float64 speed                # |output velocity| [m/s]
 float64 speed_measured       # |measured velocity| [m/s]
 geometry_msgs/Twist input    # selected command: linear.x/y in odom [m/s], angular.z = theta_p_dot
 geometry_msgs/Twist output   # after compensation and limits, as commanded
-float64 limit_scale          # speed x acceleration limit scaling applied (1: none)
+float64 limit_scale          # output = limit_scale x input: < 1 held back by the speed or
+                             # acceleration limits, > 1 while braking down to it (1: neither)
 bool direction_kept          # false while the acceleration limit turns towards a new direction
 float64[3] axis_rates_commanded   # left wheel, right wheel, platform joint [rad/s]
 float64[3] axis_rates_measured    # from the PLC's encoders [rad/s]

@@ -18,6 +18,8 @@ import subprocess
 import sys
 import time
 
+import netns
+
 RECORD = "/tmp/odd_bench_ros.rec"
 
 
@@ -31,12 +33,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=20.0, help="cmd_vel messages per second")
-    ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
+    netns.enter()
     args = ap.parse_args()
-    if not args.inner:
-        os.execvp("unshare", ["unshare", "-n", sys.executable] + sys.argv + ["--inner"])
-    subprocess.run("ip link set lo up && ip link set lo multicast on && "
-                   "ip route add 224.0.0.0/4 dev lo", shell=True, check=True)
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:11311", ROS_HOSTNAME="localhost",
                PYENV_VERSION="system")
     os.environ.update(env)

@@ -16,6 +16,8 @@ import subprocess
 import sys
 import time
 
+import netns
+
 
 def percentiles_from_histogram(hist: dict, overflow_max: float):
     total = sum(hist.values())
@@ -84,12 +86,8 @@ def main() -> int:
     ap.add_argument("--priority", type=int, default=80)
     ap.add_argument("--cpu", type=int, default=os.cpu_count() - 1,
                     help="CPU for the loop and for cyclictest (-1: no pinning)")
-    ap.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
+    netns.enter()
     args = ap.parse_args()
-    if not args.inner:
-        os.execvp("unshare", ["unshare", "-n", sys.executable] + sys.argv + ["--inner"])
-    subprocess.run("ip link set lo up && ip link set lo multicast on && "
-                   "ip route add 224.0.0.0/4 dev lo", shell=True, check=True)
     period_us = 4000
     slice_s = max(1, round(args.seconds / args.slices))
     rows = []

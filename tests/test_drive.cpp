@@ -139,6 +139,7 @@ TEST(AxisLimiter, AZeroCommandIsTheRampThatKeepsTheDirection) {
   int steps = 0;
   while (prev.norm() > 0.0) {
     const AccelLimited r = limitAxisAcceleration(Vector3::Zero(), prev, accel, kPeriod);
+    ASSERT_TRUE(r.direction_kept);
     if (r.rates.norm() > 0) {
       ASSERT_LT(ratioError(r.rates, start), kRatioTolerance) << steps;
     }
@@ -149,6 +150,22 @@ TEST(AxisLimiter, AZeroCommandIsTheRampThatKeepsTheDirection) {
   // The platform's 1.5 rad/s at 10 rad/s^2 would take 0.15 s; the wheels' 6 at 20 take 0.3 s:
   // the slowest to stop sets the common pace.
   EXPECT_EQ(steps, 75);
+}
+
+TEST(AxisLimiter, BrakingToASlowerCommandKeepsTheDirection) {
+  const Vector3 accel(20, 20, 10), desired(1.0, 0.8, 0.1);
+  Vector3 prev = 10.0 * desired;
+  int steps = 0;
+  while (prev != desired) {
+    const AccelLimited r = limitAxisAcceleration(desired, prev, accel, kPeriod);
+    ASSERT_TRUE(r.direction_kept) << steps;
+    ASSERT_GE(r.scale, 1.0);  // still above the command while braking to it
+    ASSERT_LT(ratioError(r.rates, desired), kRatioTolerance);
+    ASSERT_TRUE(((r.rates - prev).array().abs() <= accel.array() * kPeriod + 1e-12).all());
+    prev = r.rates;
+    ASSERT_LT(++steps, 1000);
+  }
+  EXPECT_EQ(steps, 113);  // from 10 to 1 rad/s at 20 rad/s^2
 }
 
 TEST(AxisLimiter, ATurnFasterThanTheAxesConvergesWithinTheLimits) {

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <urdf_parser/urdf_parser.h>
 
+#include <Eigen/Geometry>
+
 #include "offset_diff_drive/markers.h"
 #include "offset_diff_drive/planner.h"
 #include "offset_diff_drive/robot_description.h"
@@ -74,17 +76,22 @@ TEST_F(Urdf, TheJointSignsFollowTheConventions) {
   // platform_joint: the chassis' yaw in base_link is theta_c - theta_p = -phi.
   const auto a = joint(kPlatformJoint)->axis;
   EXPECT_EQ(a.z, -1.0);
-  // The wheels turn about +y: a positive angle moves the contact point backwards (-x), so the
-  // wheel rolls the robot along +e1, as alpha_L and alpha_R do.
+  // A positive wheel angle moves the contact point (0, 0, -R) from the centre backwards (-x)
+  // about the parsed axis, so the wheel rolls the robot along +e1, as alpha_L and alpha_R do:
+  // its velocity for a unit rate is axis x (0, 0, -R).
   for (const char* n : {kLeftWheelJoint, kRightWheelJoint}) {
     const auto w = joint(n)->axis;
-    EXPECT_EQ(w.y, 1.0) << n;
-    const double da = 1e-3;
-    const double x_bottom = -p.R * std::sin(da);  // (0, 0, -R) turned by da about +y
-    EXPECT_LT(x_bottom, 0.0);
+    const Eigen::Vector3d contact_velocity =
+        Eigen::Vector3d(w.x, w.y, w.z).cross(Eigen::Vector3d(0, 0, -p.R));
+    EXPECT_NEAR(contact_velocity.x(), -p.R, kUrdfTolerance) << n;
+    EXPECT_NEAR(contact_velocity.y(), 0.0, kUrdfTolerance) << n;
   }
-  // The caster wheel turns about g (the fork frame's +x): it rolls along f (the fork's -y).
-  EXPECT_EQ(joint(kCasterWheelJoint)->axis.x, 1.0);
+  // Likewise the caster wheel's contact (0, 0, -Rc) moves along -f = +y of the fork frame, so
+  // a positive alpha_c rolls it along f, as Rc alpha_c_dot = K_dot . f says.
+  const auto cw = joint(kCasterWheelJoint)->axis;
+  const Eigen::Vector3d caster_contact =
+      Eigen::Vector3d(cw.x, cw.y, cw.z).cross(Eigen::Vector3d(0, 0, -p.Rc));
+  EXPECT_NEAR(caster_contact.y(), p.Rc, kUrdfTolerance);
 }
 
 TEST_F(Urdf, MassesAndInertiasAreTheParameterSets) {

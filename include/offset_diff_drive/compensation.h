@@ -24,6 +24,12 @@ GammaGoal gammaGoal(double d1, double omega, double c);
 /// (pull, the paper's case).
 enum class Drive { kPull, kPush };
 
+/// The direction of pure pull (theta_c + pi) or pure push (theta_c) motion [rad] for the chassis
+/// heading theta_c [rad] (not wrapped).
+inline double driveHeading(double theta_c, Drive drive) {
+  return theta_c + (drive == Drive::kPull ? kPi : 0.0);
+}
+
 /// Eq. 22 by the path's curvature kappa [1/m] (omega = c kappa): the angle of the velocity from
 /// the chassis axis at which the chassis turns with the path, pi - asin(d1 kappa) pulling and its
 /// mirror asin(d1 kappa) pushing; saturated at neutral steering for |d1 kappa| > 1.

@@ -12,6 +12,11 @@ class ConfigError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Throws ConfigError "<where>: '<name>' must be finite and > 0 (>= 0), got <value>" unless the
+/// value is; NaN fails both.
+void requirePositive(double value, const char* where, const char* name);
+void requireNonNegative(double value, const char* where, const char* name);
+
 /// Every quantity in SI units. Frames and symbols follow DESIGN.md section 4.
 struct RobotParams {
   std::string name;  ///< set name (file stem), for reports

@@ -10,6 +10,20 @@
 #include "yaml_util.h"
 
 namespace odd {
+
+void requirePositive(double value, const char* where, const char* name) {
+  if (!(value > 0.0 && std::isfinite(value))) {
+    throw ConfigError(std::string(where) + ": '" + name + "' must be finite and > 0, got " +
+                      std::to_string(value));
+  }
+}
+
+void requireNonNegative(double value, const char* where, const char* name) {
+  if (!(value >= 0.0 && std::isfinite(value))) {
+    throw ConfigError(std::string(where) + ": '" + name + "' must be finite and >= 0, got " +
+                      std::to_string(value));
+  }
+}
 namespace {
 
 enum class Rule { kPositive, kNonNegative, kFinite };

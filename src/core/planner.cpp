@@ -18,21 +18,15 @@ std::string metres(double d) {
 
 void PlannerSettings::validate() const {
   limits.validate();
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0.0 && std::isfinite(v))) {
-      throw ConfigError(std::string("planner: '") + name + "' must be finite and > 0, got " +
-                        std::to_string(v));
-    }
-  };
-  positive(replan_period, "replan_period");
-  positive(lookahead, "lookahead");
-  positive(xy_tolerance, "xy_tolerance");
-  positive(yaw_tolerance, "yaw_tolerance");
-  positive(platform_rate_max, "platform_rate_max");
-  positive(odom_timeout, "odom_timeout");
-  if (!(ramp_length >= 0.0 && std::isfinite(ramp_length))) {
-    throw ConfigError("planner: 'ramp_length' must be finite and >= 0");
+  for (const auto& [v, name] : {std::pair{replan_period, "replan_period"},
+                                {lookahead, "lookahead"},
+                                {xy_tolerance, "xy_tolerance"},
+                                {yaw_tolerance, "yaw_tolerance"},
+                                {platform_rate_max, "platform_rate_max"},
+                                {odom_timeout, "odom_timeout"}}) {
+    requirePositive(v, "planner", name);
   }
+  requireNonNegative(ramp_length, "planner", "ramp_length");
 }
 
 const char* toString(PlannerSettings::Strategy s) {
@@ -56,7 +50,7 @@ void Planner::abort(const std::string& why) {
 }
 
 bool Planner::start(double t, const Configuration& q, Path reference, bool has_yaw, double yaw) {
-  const double start_heading = q.thetaC() + (s_.drive == Drive::kPull ? kPi : 0.0);
+  const double start_heading = driveHeading(q.thetaC(), s_.drive);
   try {
     if (s_.strategy == PlannerSettings::Strategy::kA) {
       auto a = std::make_unique<TangentArcStrategy>(p_.d1, reference, s_.limits, s_.replan_period,
@@ -126,7 +120,7 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
   } else {
     // B follows its reference open loop from the robot: a biarc from the chassis' pull (push)
     // direction to the goal, arriving along the straight direction to it.
-    const double heading = q.thetaC() + (s_.drive == Drive::kPull ? kPi : 0.0);
+    const double heading = driveHeading(q.thetaC(), s_.drive);
     const auto arcs = biarc(q.p(), heading, goal_, direction);
     if (!arcs) {
       fail("no path: no biarc from the chassis' direction of motion to the goal");

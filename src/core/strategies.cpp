@@ -118,15 +118,9 @@ std::vector<Vec2> VelocityProfile::referencePolyline() const {
 
 // ------------------------------------------------------------------------------------------
 void StrategyLimits::validate() const {
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0.0 && std::isfinite(v))) {
-      throw ConfigError(std::string("strategy: '") + name + "' must be finite and > 0, got " +
-                        std::to_string(v));
-    }
-  };
-  positive(v_max, "v_max");
-  positive(a_max, "a_max");
-  positive(dt, "dt");
+  requirePositive(v_max, "strategy", "v_max");
+  requirePositive(a_max, "strategy", "a_max");
+  requirePositive(dt, "strategy", "dt");
   if (!(radius_margin >= 1.0 && std::isfinite(radius_margin))) {
     throw ConfigError("strategy: 'radius_margin' must be >= 1 (radii not below d1), got " +
                       std::to_string(radius_margin));
@@ -143,9 +137,7 @@ AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
       drive_(drive) {
   limits_.validate();
   if (reference_.empty()) throw ConfigError("strategy B: the reference path is empty");
-  if (!(ramp_length >= 0.0 && std::isfinite(ramp_length))) {
-    throw ConfigError("strategy B: 'ramp_length' must be finite and >= 0");
-  }
+  requireNonNegative(ramp_length, "strategy B", "ramp_length");
   for (const Segment& s : reference_.segments()) {
     if (ramp_length > s.length) {
       throw ConfigError("strategy B: 'ramp_length' is longer than a segment of the path");
@@ -204,12 +196,8 @@ TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const Strategy
       drive_(drive) {
   limits_.validate();
   if (reference_.empty()) throw ConfigError("strategy A: the reference path is empty");
-  if (!(replan_period > 0.0 && std::isfinite(replan_period))) {
-    throw ConfigError("strategy A: 'replan_period' must be finite and > 0");
-  }
-  if (!(lookahead > 0.0 && std::isfinite(lookahead))) {
-    throw ConfigError("strategy A: 'lookahead' must be finite and > 0");
-  }
+  requirePositive(replan_period, "strategy A", "replan_period");
+  requirePositive(lookahead, "strategy A", "lookahead");
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy A reference");
   stats_.min_planned_radius = std::numeric_limits<double>::infinity();
 }
@@ -272,7 +260,7 @@ Setpoint TangentArcStrategy::sample(double tau) const {
 
 Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& v_last) {
   // Rule 1: the first plan is tangent to the chassis' pure pull (or push) direction.
-  const double start_heading = c.thetaC() + (drive_ == Drive::kPull ? kPi : 0.0);
+  const double start_heading = driveHeading(c.thetaC(), drive_);
   if (!planned_) {
     if (!plan(t, c.p(), start_heading, 0.0)) {
       throw ConfigError(

@@ -21,8 +21,9 @@ AccelLimited limitAxisAcceleration(const Vector3& desired, const Vector3& previo
     return out;
   }
   out.limited = true;
-  // The s in [0, 1] with |s desired_i - previous_i| <= step_i for every axis: an interval.
-  double lo = 0.0, hi = 1.0;
+  // The s >= 0 with |s desired_i - previous_i| <= step_i for every axis: an interval. s < 1
+  // while accelerating towards the command, s > 1 while braking down to it.
+  double lo = 0.0, hi = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
     if (desired[i] == 0.0) {
       if (std::abs(previous[i]) > step[i]) lo = 1.0, hi = 0.0;  // no s helps this axis
@@ -34,8 +35,8 @@ AccelLimited limitAxisAcceleration(const Vector3& desired, const Vector3& previo
     hi = std::min(hi, b);
   }
   if (lo <= hi) {
-    out.scale = hi;
-    out.rates = hi * desired;
+    out.scale = std::clamp(1.0, lo, hi);  // as near the command as the limits allow
+    out.rates = out.scale * desired;
     return out;
   }
   // None: the point s desired closest to previous in the limits' metric (a convex function of
@@ -56,8 +57,11 @@ AccelLimited limitAxisAcceleration(const Vector3& desired, const Vector3& previo
   const double s = 0.5 * (a + b);
   const Vector3 target = s * desired;
   out.rates = previous + (target - previous) / std::max(excess(s), 1.0);
-  out.direction_kept = false;
   out.scale = s;
+  // Kept when the step lies along the command (or, for a zero command, along the motion).
+  const Vector3 along = desired.norm() > 0.0 ? desired : previous;
+  out.direction_kept = out.rates.norm() == 0.0 ||
+                       (out.rates.normalized() - along.normalized()).cwiseAbs().maxCoeff() < 1e-9;
   return out;
 }
 

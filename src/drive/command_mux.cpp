@@ -21,18 +21,10 @@ const char* toString(Source s) {
 }
 
 void MuxSettings::validate() const {
-  auto nonNegative = [](double v, const char* name) {
-    if (!(v >= 0.0 && std::isfinite(v))) {
-      throw ConfigError(std::string("drive: '") + name + "' must be finite and >= 0, got " +
-                        std::to_string(v));
-    }
-  };
-  nonNegative(cmd_vel_timeout, "cmd_vel_timeout");
-  nonNegative(setpoint_timeout, "setpoint_timeout");
-  nonNegative(omega_filter, "omega_filter");
-  if (!(min_speed > 0.0 && std::isfinite(min_speed))) {
-    throw ConfigError("drive: 'min_speed' must be finite and > 0, got " + std::to_string(min_speed));
-  }
+  requireNonNegative(cmd_vel_timeout, "drive", "cmd_vel_timeout");
+  requireNonNegative(setpoint_timeout, "drive", "setpoint_timeout");
+  requireNonNegative(omega_filter, "drive", "omega_filter");
+  requirePositive(min_speed, "drive", "min_speed");
 }
 
 CommandMux::CommandMux(const MuxSettings& s) : s_(s) {

@@ -21,10 +21,7 @@ void DriveSettings::validate(const RobotParams& p) const {
   within(wheel_speed_max, p.wheel_speed_max, "wheel_speed_max");
   within(platform_speed_max, p.platform_speed_max, "platform_speed_max");
   for (int i = 0; i < 3; ++i) {
-    if (!(accel_max[i] > 0.0) || !std::isfinite(accel_max[i])) {
-      throw ConfigError(std::string("drive: '") + (i < 2 ? "wheel_accel_max" : "platform_accel_max") +
-                        "' must be finite and > 0, got " + std::to_string(accel_max[i]));
-    }
+    requirePositive(accel_max[i], "drive", i < 2 ? "wheel_accel_max" : "platform_accel_max");
   }
   if (!(period > 0.0 && period <= 0.1)) {
     throw ConfigError("drive: 'period' must be in (0, 0.1] s, got " + std::to_string(period));

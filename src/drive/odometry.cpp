@@ -6,12 +6,7 @@
 namespace odd::drive {
 
 void OdometrySettings::validate() const {
-  for (int i = 0; i < 3; ++i) {
-    if (!(spike_rate[i] > 0.0) || !std::isfinite(spike_rate[i])) {
-      throw ConfigError("odometry: 'spike_rate' must be finite and > 0, got " +
-                        std::to_string(spike_rate[i]));
-    }
-  }
+  for (int i = 0; i < 3; ++i) requirePositive(spike_rate[i], "odometry", "spike_rate");
   if (!(rebaseline_after >= 1)) throw ConfigError("odometry: 'rebaseline_after' must be >= 1");
   if (!std::isfinite(initial_beta)) throw ConfigError("odometry: 'initial_beta' must be finite");
 }

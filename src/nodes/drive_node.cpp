@@ -25,6 +25,7 @@
 #include <random>
 #include <thread>
 
+#include "../common/clock.h"
 #include "node_params.h"
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -64,24 +65,10 @@ using odd::drive::DriveSettings;
 using odd::drive::DriveStep;
 using odd::drive::Source;
 
-std::int64_t monotonicNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+using odd::clocks::monotonicNs;
+using odd::clocks::wallUs;
 double monotonic() {
   return monotonicNs() * 1e-9;
-}
-std::int64_t wallUs() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-// The LCM publisher session: random and non-zero, new at every start (docs/plc_protocol.md).
-std::int64_t randomSession() {
-  std::random_device rd;
-  return (static_cast<std::int64_t>(rd()) << 30 ^ rd()) | 1;
 }
 
 geometry_msgs::Quaternion yawQuaternion(double yaw) {
@@ -167,17 +154,17 @@ struct RateCounter {
 
 class DriveNode {
  public:
-  DriveNode(ros::NodeHandle& nh, ros::NodeHandle& pnh, const NodeParams& np)
-      : np_(np),
-        core_(np.robot, np.drive),
-        lcm_(np.lcm_url),
-        session_(randomSession()),
+  DriveNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : np_(loadNodeParams(pnh)),
+        core_(np_.robot, np_.drive),
+        lcm_(np_.lcm_url),
+        session_(odd::plc::randomSession()),  // the LCM publisher's, new at every start
         updater_(nh, pnh, ros::this_node::getName()),
         reconfigure_(reconfigure_mutex_, pnh) {
-    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np.lcm_url + "'");
-    core_.setEnabled(np.start_enabled);
-    lcm_.subscribe(np.channel_feedback, &DriveNode::onFeedback, this);
-    lcm_.subscribe(np.channel_status, &DriveNode::onBridgeStatus, this);
+    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np_.lcm_url + "'");
+    core_.setEnabled(np_.start_enabled);
+    lcm_.subscribe(np_.channel_feedback, &DriveNode::onFeedback, this);
+    lcm_.subscribe(np_.channel_status, &DriveNode::onBridgeStatus, this);
 
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
@@ -191,7 +178,7 @@ class DriveNode {
     services_.push_back(pnh.advertiseService("enable", &DriveNode::onEnable, this));
     services_.push_back(pnh.advertiseService("reset_fault", &DriveNode::onResetFault, this));
 
-    updater_.setHardwareID("offset_diff_drive:" + np.robot.name);
+    updater_.setHardwareID("offset_diff_drive:" + np_.robot.name);
     updater_.add("rates", this, &DriveNode::diagRates);
     updater_.add("bridge", this, &DriveNode::diagBridge);
     updater_.add("command", this, &DriveNode::diagCommand);
@@ -200,9 +187,9 @@ class DriveNode {
     updater_.add("odometry", this, &DriveNode::diagOdometry);
 
     offset_diff_drive::DriveConfig cfg = offset_diff_drive::DriveConfig::__getDefault__();
-    toConfig(np.drive, &cfg);
-    cfg.publish_rate = np.publish_rate;
-    cfg.enable_odom_tf = np.enable_odom_tf;
+    toConfig(np_.drive, &cfg);
+    cfg.publish_rate = np_.publish_rate;
+    cfg.enable_odom_tf = np_.enable_odom_tf;
     reconfigure_.updateConfig(cfg);
     reconfigure_.setCallback(
         [this](offset_diff_drive::DriveConfig& c, std::uint32_t) { onReconfigure(c); });
@@ -217,9 +204,9 @@ class DriveNode {
     });
     lcm_thread_ = std::thread([this] { lcmLoop(); });
     ROS_INFO("drive_node: %s, d1 %.3f m; compensation %s (k %.1f); %s; LCM %s, session %lld",
-             np.robot.name.c_str(), np.robot.d1, np.drive.compensation.enabled ? "on" : "off",
-             np.drive.compensation.gain, np.start_enabled ? "enabled" : "disabled until ~enable",
-             np.lcm_url.c_str(), static_cast<long long>(session_));
+             np_.robot.name.c_str(), np_.robot.d1, np_.drive.compensation.enabled ? "on" : "off",
+             np_.drive.compensation.gain, np_.start_enabled ? "enabled" : "disabled until ~enable",
+             np_.lcm_url.c_str(), static_cast<long long>(session_));
   }
 
   ~DriveNode() {
@@ -309,6 +296,15 @@ class DriveNode {
       }
       cmd_vel_timed_out_ = d.cmd_vel_timed_out;
     }
+    if (d.setpoint_timed_out != setpoint_timed_out_) {
+      if (d.setpoint_timed_out) {
+        ROS_WARN("drive_node: setpoints older than %.2f s: braking to zero",
+                 core_.settings().mux.setpoint_timeout);
+      } else {
+        ROS_INFO("drive_node: setpoints back");
+      }
+      setpoint_timed_out_ = d.setpoint_timed_out;
+    }
     odd_lcm::axis_command_t c;
     c.utime = wallUs();
     c.monotonic_ns = monotonicNs();
@@ -321,7 +317,7 @@ class DriveNode {
               (d.reset ? odd_lcm::axis_command_t::FLAG_RESET : 0);
     lcm_.publish(np_.channel_command, &c);
     ++periods_;
-    if (d.limitScale() < 1.0 - 1e-9) ++limited_periods_;
+    if (d.limited()) ++limited_periods_;
     if (d.comp.applied()) ++compensated_periods_;
     min_scale_ = std::min(min_scale_, d.limitScale());
     max_gamma_err_ = std::max(max_gamma_err_, d.comp.applied() ? std::abs(d.comp.gamma_err) : 0.0);
@@ -332,7 +328,10 @@ class DriveNode {
   void lcmLoop() {
     const int wait_ms = std::max(1, static_cast<int>(std::lround(np_.drive.period * 1e3)));
     while (running_) {
-      lcm_.handleTimeout(wait_ms);
+      if (lcm_.handleTimeout(wait_ms) < 0) {  // LCM's socket failed: say so, do not spin
+        ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed");
+        std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+      }
       std::lock_guard<std::mutex> lock(mutex_);
       const double t = monotonic();
       if (t - last_feedback_ > 1.5 * np_.drive.period && t - core_.last().t >= np_.drive.period) {
@@ -403,12 +402,13 @@ class DriveNode {
     s.beta = q.beta();
     s.beta_measured = od.casterMeasured();
     s.gamma_in = d.comp.gamma_in;
-    s.gamma_out = d.comp.gamma_out;
     s.gamma_goal = d.comp.gamma_goal;
     s.gamma_err = d.comp.gamma_err;
     const Vec2 out(d.twist_out.x(), d.twist_out.y());
     const auto g_out = odd::velocityAngle(q.thetaC(), out, 1e-4);
     const auto g_meas = odd::velocityAngle(q.thetaC(), od.velocity(), 1e-4);
+    // gamma of what is commanded, after the limits too (the acceleration limit may turn it).
+    s.gamma_out = g_out.value_or(d.comp.gamma_out);
     s.gamma_measured = g_meas.value_or(odd::kPi);
     s.region = static_cast<std::int8_t>(g_out ? odd::classify(*g_out) : odd::Region::kNeutral);
     s.region_measured =
@@ -624,7 +624,7 @@ class DriveNode {
   odd_lcm::bridge_status_t bridge_{};
   double bridge_seen_ = -1e9;
   int last_bridge_state_ = -100;
-  bool cmd_vel_timed_out_ = false;
+  bool cmd_vel_timed_out_ = false, setpoint_timed_out_ = false;
   RateCounter cmd_vel_rate_, setpoint_rate_, feedback_rate_, odom_rate_;
   std::int64_t cmd_vel_rejected_ = 0, setpoint_rejected_ = 0, spikes_seen_ = 0;
   std::int64_t periods_ = 0, limited_periods_ = 0, compensated_periods_ = 0;
@@ -636,13 +636,8 @@ class DriveNode {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "drive_node");
   ros::NodeHandle nh, pnh("~");
-  std::unique_ptr<DriveNode> node;
-  try {
-    node = std::make_unique<DriveNode>(nh, pnh, loadNodeParams(pnh));
-  } catch (const odd::ConfigError& e) {
-    ROS_FATAL("drive_node: configuration error: %s", e.what());
-    return 2;
-  }
+  const auto node = odd::nodes::makeNode<DriveNode>("drive_node", nh, pnh);
+  if (!node) return 2;
   ros::AsyncSpinner spinner(2);  // callbacks and timers; the LCM thread is the node's own
   spinner.start();
   ros::waitForShutdown();

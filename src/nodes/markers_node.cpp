@@ -10,6 +10,7 @@
 
 #include "node_params.h"
 #include "offset_diff_drive/ChassisState.h"
+#include "offset_diff_drive/drive/drive_core.h"
 #include "offset_diff_drive/markers.h"
 
 namespace {
@@ -67,11 +68,9 @@ class MarkersNode {
  public:
   MarkersNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : params_(pnh) {
     robot_ = odd::nodes::robotParams(params_);
-    odd::CompensationBand band;  // drive_node's default: +-25 deg about pure pull
-    band.offset_min = -odd::deg2rad(25.0);
-    band.offset_max = odd::deg2rad(25.0);
-    region_ = odd::nodes::compensationRegion(params_, "compensation_bands",
-                                             odd::CompensationRegion({band}));
+    region_ = odd::nodes::compensationRegion(  // drive_node's default when absent
+        params_, "compensation_bands",
+        odd::drive::DriveSettings::defaults(robot_).compensation.region);
     settings_.region_radius = params_.number("region_radius", settings_.region_radius, 0.01, 100.0);
     settings_.arrow_scale = params_.number("arrow_scale", settings_.arrow_scale, 0.0, 100.0);
     settings_.margin_ok = params_.number("margin_ok", settings_.margin_ok, 0.0, 10.0);
@@ -133,13 +132,8 @@ class MarkersNode {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "markers_node");
   ros::NodeHandle nh, pnh("~");
-  std::unique_ptr<MarkersNode> node;
-  try {
-    node = std::make_unique<MarkersNode>(nh, pnh);
-  } catch (const odd::ConfigError& e) {
-    ROS_FATAL("markers_node: configuration error: %s", e.what());
-    return 2;
-  }
+  const auto node = odd::nodes::makeNode<MarkersNode>("markers_node", nh, pnh);
+  if (!node) return 2;
   ros::spin();
   return 0;
 }

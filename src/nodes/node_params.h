@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -143,6 +144,18 @@ inline RobotParams robotParams(const Params& params, const std::string& name = "
                       " is required: the robot's parameter YAML (config/params/*.yaml)");
   }
   return loadParams(file);
+}
+
+/// The node's glue object, built from the node handles; a bad parameter (ConfigError) is logged
+/// as fatal, naming it, and gives nullptr: main() then exits with 2.
+template <typename Node>
+std::unique_ptr<Node> makeNode(const char* name, ros::NodeHandle& nh, ros::NodeHandle& pnh) {
+  try {
+    return std::make_unique<Node>(nh, pnh);
+  } catch (const ConfigError& e) {
+    ROS_FATAL("%s: configuration error: %s", name, e.what());
+    return nullptr;
+  }
 }
 
 }  // namespace odd::nodes

@@ -6,10 +6,10 @@
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
 
-#include <chrono>
 #include <cmath>
 #include <mutex>
 
+#include "../common/clock.h"
 #include "node_params.h"
 #include "offset_diff_drive/ChassisState.h"
 #include "offset_diff_drive/PlannerStatus.h"
@@ -19,8 +19,7 @@
 namespace {
 
 double monotonic() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
+  return odd::clocks::monotonicNs() * 1e-9;
 }
 
 double yawOf(const geometry_msgs::Quaternion& q) {
@@ -213,13 +212,8 @@ class PlannerNode {
 int main(int argc, char** argv) {
   ros::init(argc, argv, "planner_node");
   ros::NodeHandle nh, pnh("~");
-  std::unique_ptr<PlannerNode> node;
-  try {
-    node = std::make_unique<PlannerNode>(nh, pnh);
-  } catch (const odd::ConfigError& e) {
-    ROS_FATAL("planner_node: configuration error: %s", e.what());
-    return 2;
-  }
+  const auto node = odd::nodes::makeNode<PlannerNode>("planner_node", nh, pnh);
+  if (!node) return 2;
   ros::AsyncSpinner spinner(1);
   spinner.start();
   ros::waitForShutdown();

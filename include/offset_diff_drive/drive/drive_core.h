@@ -40,7 +40,9 @@ struct DriveStep {
   bool enable = false;              ///< FLAG_ENABLE
   bool reset = false;               ///< FLAG_RESET (once per request)
   bool cmd_vel_timed_out = false, setpoint_timed_out = false;
+  /// Both limits' factor: < 1 when they hold the command back, > 1 while braking down to it.
   double limitScale() const { return speed_scale * accel.scale; }
+  bool limited() const { return speed_scale < 1.0 || accel.limited; }
 };
 
 class DriveCore {
