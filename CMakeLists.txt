@@ -66,6 +66,8 @@ add_library(${PROJECT_NAME}_core
   src/core/scenario.cpp
   src/core/simulation.cpp
   src/core/output.cpp
+  src/core/axis_loops.cpp
+  src/core/physics_settings.cpp
   src/core/robot_description.cpp
   src/core/markers.cpp
   src/core/planner.cpp

@@ -44,6 +44,14 @@ struct RobotParams {
   double I_cw_ax = 0;   ///< caster wheel spin inertia
   double I_cw_rad = 0;  ///< caster wheel yaw inertia
 
+  // Heights above the floor [m] of the 3D model (the physics stand-in and the URDF; the paper is
+  // planar and gives none): the chassis' centre of mass, the platform's, the caster fork's
+  // swivel joint, the payload. The wheels' centres are at R and Rc.
+  double h_chassis = 0.10;
+  double h_platform = 0.30;
+  double h_caster_swivel = 0.10;
+  double h_payload = 0.40;
+
   // Payload on the platform (optional): point mass at (payload_x, payload_y) in the platform frame.
   double payload_mass = 0;  ///< [kg], >= 0
   double payload_x = 0;     ///< [m]

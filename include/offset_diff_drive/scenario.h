@@ -11,6 +11,7 @@
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/params.h"
 #include "offset_diff_drive/path.h"
+#include "offset_diff_drive/physics_settings.h"
 #include "offset_diff_drive/strategies.h"
 
 namespace odd {
@@ -43,9 +44,10 @@ enum class Model {
   kKinematic,  ///< perfect velocity tracking at the command period
   kInverse,    ///< the kinematic motion, with torques and contact forces by inverse dynamics
   kForward,    ///< forward dynamics driven by per-axis motor velocity loops with saturation
+  kOde,        ///< the same motor loops driving the ODE model (src/physics): contacts, slip, lift
 };
 
-/// "kinematic", "inverse" or "forward"; anything else throws ConfigError naming it.
+/// "kinematic", "inverse", "forward" or "ode"; anything else throws ConfigError naming it.
 Model parseModel(const std::string& name);
 const char* toString(Model m);
 
@@ -86,6 +88,7 @@ struct Scenario {
   std::vector<Hit> hits;
   std::vector<Impact> impacts;
   CompensationSettings compensation;
+  PhysicsSettings physics;  ///< the ode model's (section `physics:`)
 
   /// The configuration at t = 0 (resolving the chassis alignment against the path).
   Configuration initialConfiguration(const RobotParams& p) const;

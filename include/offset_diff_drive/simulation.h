@@ -9,6 +9,8 @@
 #pragma once
 
 #include <array>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -50,6 +52,11 @@ struct Sample {
   double friction_demand = 0;             ///< [N]
   double traction_use_max = 0;            ///< [-]
   double kinetic_energy = 0;              ///< [J]
+
+  // The ode model only: per contact (left, right, caster).
+  std::array<double, 3> normal_load{};  ///< [N] (the others: static loads)
+  std::array<double, 3> slip{};         ///< speed of the contact point over the floor [m/s]
+  std::array<bool, 3> lifted{};         ///< the wheel is off the floor
 
   double gammaErr() const { return wrapAngle(gamma - gamma_goal); }
 };
@@ -111,8 +118,38 @@ struct SimulationResult {
   std::vector<Vec2> reference;  ///< intended path of p, for plots
 };
 
-/// Runs a scenario with its model. Throws SimulationError on a non-finite command or state.
-SimulationResult simulate(const Scenario& sc, const RobotParams& p);
+/// What a plant tells of its last step, for a row's dynamic columns.
+struct PlantObservation {
+  ContactForces contact{};        ///< horizontal forces, normal loads, traction use, demand
+  std::array<double, 3> slip{};   ///< [m/s] of each contact point (0 for ideal constraints)
+  std::array<bool, 3> lifted{};   ///< contacts off the floor
+  double kinetic_energy = 0;      ///< [J]
+};
+
+/// A robot that the runner drives by its three motor torques: the forward model's Lagrangian
+/// dynamics, or the ODE model of src/physics.
+class Plant {
+ public:
+  virtual ~Plant() = default;
+  /// Advances from t by h [s] with the motor torques u [N m] (left, right, platform) held; the
+  /// scenario's impacts active at t act on it.
+  virtual void step(double t, double h, const Vector3& u) = 0;
+  virtual const Configuration& configuration() const = 0;
+  virtual const Vector8& rates() const = 0;  ///< q_dot
+  /// Contact forces and energy over the last step (for the row at its start).
+  virtual PlantObservation lastStep() const = 0;
+  /// The same for the current state with no motor torque (the final row).
+  virtual PlantObservation unpowered(double t) = 0;
+};
+
+/// Makes the plant of a run from its initial configuration.
+using PlantFactory = std::function<std::unique_ptr<Plant>(const Scenario&, const RobotParams&,
+                                                          const Configuration&)>;
+
+/// Runs a scenario with its model; Model::kOde takes its plant from `ode` (the physics
+/// library's odePlant; SimulationError without one). Throws SimulationError on a non-finite
+/// command or state.
+SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode = {});
 
 /// The summary of a run's samples (used by simulate; exposed for tests).
 Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sample>& samples);

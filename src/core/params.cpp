@@ -56,6 +56,10 @@ const std::vector<Field>& fields() {
       {"m_cw", &RobotParams::m_cw, Rule::kPositive, true},
       {"I_cw_ax", &RobotParams::I_cw_ax, Rule::kPositive, true},
       {"I_cw_rad", &RobotParams::I_cw_rad, Rule::kPositive, true},
+      {"h_chassis", &RobotParams::h_chassis, Rule::kPositive, false},
+      {"h_platform", &RobotParams::h_platform, Rule::kPositive, false},
+      {"h_caster_swivel", &RobotParams::h_caster_swivel, Rule::kPositive, false},
+      {"h_payload", &RobotParams::h_payload, Rule::kPositive, false},
       {"payload_mass", &RobotParams::payload_mass, Rule::kNonNegative, false},
       {"payload_x", &RobotParams::payload_x, Rule::kFinite, false},
       {"payload_y", &RobotParams::payload_y, Rule::kFinite, false},
@@ -109,6 +113,11 @@ void RobotParams::validate() const {
   for (const Field& f : fields()) check(f, this->*f.member);
   // The caster contact must not reach back to the platform axis, or the support triangle
   // degenerates.
+  if (!(h_caster_swivel > Rc)) {
+    throw ConfigError("parameters 'h_caster_swivel' = " + describe(h_caster_swivel) +
+                      " and 'Rc' = " + describe(Rc) +
+                      ": the caster's swivel must be above its wheel's centre");
+  }
   if (!(d3 < d4)) {
     throw ConfigError("parameters 'd3' = " + describe(d3) + " and 'd4' = " + describe(d4) +
                       ": the caster fork must be shorter than its offset (d3 < d4)");

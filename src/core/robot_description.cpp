@@ -64,7 +64,7 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
   }
   // The platform: base_link, on the floor under the axis, with its body (the disc above the
   // chassis) on a fixed joint, since KDL (robot_state_publisher) refuses a root with inertia.
-  const double top = 2 * p.R + d.chassis_height;
+  const double top = p.h_platform;
   const double disc = std::max(p.d1, p.d4);
   os << "  <link name=\"base_link\"/>\n  <link name=\"platform\">\n";
   x.inertial(p.m_p, 0, 0, 0, p.I_p / 2, p.I_p / 2, p.I_p);
@@ -77,13 +77,13 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
     x.visual("<sphere radius=\"0.05\"/>", 0, 0, 0, 0, 0, "payload");
     os << "  </link>\n";
     x.joint("payload_joint", "fixed", "base_link", "payload", p.payload_x, p.payload_y,
-            top + d.platform_thickness / 2 + 0.05, nullptr);
+            p.h_payload, nullptr);
   }
   // The chassis: from behind the wheel axle (x = -d1) to beyond the caster joint (x = d4).
   os << "  <link name=\"" << kChassisFrame << "\">\n";
-  x.inertial(p.m_b, p.x_g, 0, p.R, p.I_b / 2, p.I_b / 2, p.I_b);
+  x.inertial(p.m_b, p.x_g, 0, p.h_chassis, p.I_b / 2, p.I_b / 2, p.I_b);
   x.visual(box(p.d1 + p.d4 + 0.1, std::max(p.d2 - d.wheel_width - 0.02, 0.05), d.chassis_height),
-           0.5 * (p.d4 - p.d1), 0, p.R + d.chassis_height / 2, 0, 0, "chassis");
+           0.5 * (p.d4 - p.d1), 0, p.h_chassis, 0, 0, "chassis");
   os << "  </link>\n";
   x.joint(kPlatformJoint, "continuous", "base_link", kChassisFrame, 0, 0, 0, "0 0 -1");
   for (int side : {1, -1}) {
@@ -97,7 +97,7 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
   }
   // The caster: the fork swivels about +z at C = p + d4 e1; its frame's -y is f at beta = 0
   // (f = (sin beta, -cos beta) in the chassis frame); the wheel's axle is along g (+x).
-  const double swivel = 2 * p.Rc;
+  const double swivel = p.h_caster_swivel;
   os << "  <link name=\"caster_fork\">\n";
   x.inertial(p.m_cf, 0, -p.d3 / 2, (p.Rc - swivel) / 2, p.I_cf / 2, p.I_cf / 2, p.I_cf);
   x.visual(box(0.02, p.d3, swivel - p.Rc), 0, -p.d3 / 2, (p.Rc - swivel) / 2, 0, 0, "caster");

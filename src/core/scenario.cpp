@@ -194,7 +194,8 @@ Model parseModel(const std::string& name) {
   if (name == "kinematic") return Model::kKinematic;
   if (name == "inverse") return Model::kInverse;
   if (name == "forward") return Model::kForward;
-  throw ConfigError("model '" + name + "' is not one of kinematic, inverse, forward");
+  if (name == "ode") return Model::kOde;
+  throw ConfigError("model '" + name + "' is not one of kinematic, inverse, forward, ode");
 }
 
 const char* toString(Model m) {
@@ -205,6 +206,8 @@ const char* toString(Model m) {
       return "inverse";
     case Model::kForward:
       return "forward";
+    case Model::kOde:
+      return "ode";
   }
   return "unknown";
 }
@@ -221,6 +224,41 @@ Vec2 Impact::forceAt(const Configuration& c) const {
   return force * unit(world_angle);
 }
 
+namespace {
+
+// The `physics:` section (docs/scenarios.md): the ode model's contact and floor.
+PhysicsSettings loadPhysics(const YAML::Node& n) {
+  rejectUnknownKeys(n, {"contact_stiffness", "contact_damping", "mu_rolling", "mu_lateral",
+                        "patches", "max_speed"},
+                    "physics");
+  PhysicsSettings ph;
+  ph.contact_stiffness = optional(n, "contact_stiffness", ph.contact_stiffness);
+  ph.contact_damping = optional(n, "contact_damping", ph.contact_damping);
+  ph.mu_rolling = optional(n, "mu_rolling", ph.mu_rolling);
+  ph.mu_lateral = optional(n, "mu_lateral", ph.mu_lateral);
+  ph.max_speed = optional(n, "max_speed", ph.max_speed);
+  if (const YAML::Node patches = n["patches"]) {
+    if (!patches.IsSequence()) throw ConfigError("'physics.patches' must be a list");
+    for (size_t i = 0; i < patches.size(); ++i) {
+      const std::string where = "physics.patches[" + std::to_string(i) + "]";
+      rejectUnknownKeys(patches[i],
+                        {"x_min", "x_max", "y_min", "y_max", "mu_rolling", "mu_lateral"}, where);
+      FrictionPatch f;
+      f.x_min = finiteDouble(require(patches[i], "x_min", where), "x_min");
+      f.x_max = finiteDouble(require(patches[i], "x_max", where), "x_max");
+      f.y_min = finiteDouble(require(patches[i], "y_min", where), "y_min");
+      f.y_max = finiteDouble(require(patches[i], "y_max", where), "y_max");
+      f.mu_rolling = finiteDouble(require(patches[i], "mu_rolling", where), "mu_rolling");
+      f.mu_lateral = optional(patches[i], "mu_lateral", f.mu_rolling);
+      ph.patches.push_back(f);
+    }
+  }
+  ph.validate();
+  return ph;
+}
+
+}  // namespace
+
 Scenario loadScenario(const std::string& file) {
   const YAML::Node root = yaml::loadFile(file, "scenario file");
   Scenario sc;
@@ -228,7 +266,7 @@ Scenario loadScenario(const std::string& file) {
     rejectUnknownKeys(
         root,
         {"name", "description", "paper", "params", "model", "dt", "dynamics_dt", "integrator",
-         "max_duration", "initial", "command", "hits", "impacts", "compensation"},
+         "max_duration", "initial", "command", "hits", "impacts", "compensation", "physics"},
         "scenario");
     sc.name = root["name"] ? yaml::asString(root["name"], "name") : fs::path(file).stem().string();
     if (root["description"]) sc.description = yaml::asString(root["description"], "description");
@@ -314,6 +352,7 @@ Scenario loadScenario(const std::string& file) {
       }
     }
     sc.compensation = loadCompensation(root["compensation"]);
+    if (const YAML::Node ph = root["physics"]) sc.physics = loadPhysics(ph);
   } catch (const ConfigError& e) {
     throw ConfigError(file + ": " + e.what());
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "offset_diff_drive/axis_loops.h"
 #include "offset_diff_drive/stability.h"
 
 namespace odd {
@@ -57,15 +58,26 @@ Vector8 externalForces(const Scenario& sc, const RobotParams& p, double t, const
   return q;
 }
 
-void recordDynamics(Sample& s, const RobotParams& p, const Vector3& tau, const Vector5& lambda) {
-  const Support sup = support(p, s.q);
-  s.tipover_margin = sup.tipoverMargin();
-  const ContactForces f = contactForces(p, s.q, lambda, sup);
+void recordObservation(Sample& s, const Vector3& tau, const PlantObservation& o) {
+  const ContactForces& f = o.contact;
   s.tau = tau;
   s.contact_force = {f.left.norm(), f.right.norm(), f.caster.norm()};
   s.friction_demand = f.friction_demand;
   s.traction_use_max = f.traction_use_max;
-  s.kinetic_energy = kineticEnergy(p, s.q, s.qd);
+  s.normal_load = f.normal;
+  s.slip = o.slip;
+  s.lifted = o.lifted;
+  s.kinetic_energy = o.kinetic_energy;
+}
+
+// The inverse model's row: torques and multipliers for the kinematic motion.
+void recordDynamics(Sample& s, const RobotParams& p, const Vector3& tau, const Vector5& lambda) {
+  const Support sup = support(p, s.q);
+  s.tipover_margin = sup.tipoverMargin();
+  PlantObservation o;
+  o.contact = contactForces(p, s.q, lambda, sup);
+  o.kinetic_energy = kineticEnergy(p, s.q, s.qd);
+  recordObservation(s, tau, o);
 }
 
 double commandDuration(const Scenario& sc, const CommandSource& source) {
@@ -127,52 +139,73 @@ void addInverseDynamics(const Scenario& sc, const RobotParams& p, std::vector<Sa
   }
 }
 
-// Per-axis PI velocity loop with saturation; the integral stops growing while saturated in the
-// direction of the error (anti-windup).
-struct AxisLoops {
-  Vector3 integral = Vector3::Zero();
+// The forward model's plant: the Lagrangian dynamics (eq. 28) stepped with the scenario's
+// integrator; friction and impacts as generalised forces.
+class LagrangianPlant : public Plant {
+ public:
+  LagrangianPlant(const Scenario& sc, const RobotParams& p, const Configuration& c)
+      : sc_(sc), p_(p), c_(c), qd_(Vector8::Zero()) {}
 
-  Vector3 torque(const RobotParams& p, const Vector3& error, double h) {
-    const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
-    const Vector3 ki(p.wheel_ki, p.wheel_ki, p.platform_ki);
-    const Vector3 limit(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
-    Vector3 tau;
-    for (int i = 0; i < 3; ++i) {
-      const double raw = kp[i] * error[i] + ki[i] * (integral[i] + error[i] * h);
-      tau[i] = std::clamp(raw, -limit[i], limit[i]);
-      if (tau[i] == raw || raw * error[i] < 0.0) integral[i] += error[i] * h;
-    }
-    return tau;
+  void step(double t, double h, const Vector3& u) override {
+    const Configuration c0 = c_;
+    const Vector8 qd0 = qd_;
+    auto external = [this](double tt, const Configuration& cc, const Vector8& v) {
+      return externalForces(sc_, p_, tt, cc, v);
+    };
+    // The forces at the step's start, as the row at its start shows them.
+    last_ = observation(stepDynamics(p_, c_, qd_, u, t, h, sc_.integrator, external).lambda, c0,
+                        qd0);
   }
+  const Configuration& configuration() const override { return c_; }
+  const Vector8& rates() const override { return qd_; }
+  PlantObservation lastStep() const override { return last_; }
+  PlantObservation unpowered(double t) override {
+    const Vector8 ext = externalForces(sc_, p_, t, c_, qd_);
+    return observation(forwardDynamics(p_, c_, qd_, Vector3::Zero(), ext).lambda, c_, qd_);
+  }
+
+ private:
+  PlantObservation observation(const Vector5& lambda, const Configuration& c,
+                               const Vector8& qd) const {
+    PlantObservation o;
+    o.contact = contactForces(p_, c, lambda);
+    o.kinetic_energy = kineticEnergy(p_, c, qd);
+    return o;
+  }
+
+  const Scenario& sc_;
+  const RobotParams& p_;
+  Configuration c_;
+  Vector8 qd_;
+  PlantObservation last_;
 };
 
-// Forward model: dynamics at dynamics_dt, commands held for dt, one row per dynamics step.
-std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, CommandSource& source) {
-  Configuration c = sc.initialConfiguration(p);
-  Vector8 qd = Vector8::Zero();
+// The dynamic models: a plant (the Lagrangian one, or ODE's) stepped at dynamics_dt by the
+// motors' velocity loops, commands held for dt, one row per step.
+std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSource& source,
+                             Plant& plant) {
   const int sub = static_cast<int>(std::lround(sc.dt / sc.dynamics_dt));
   const double h = sc.dt / sub;
   std::vector<Sample> samples;
   samples.reserve(static_cast<size_t>(std::ceil(commandDuration(sc, source) / h)) + 2);
   AxisLoops loops;
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
-  auto external = [&](double t, const Configuration& cc, const Vector8& v) {
-    return externalForces(sc, p, t, cc, v);
-  };
   // The fields of a row that come from the actual state.
   auto observe = [&](double t) {
     Sample s;
     s.t = t;
-    s.q = c;
-    s.qd = qd;
-    if (const std::optional<double> g = velocityAngle(c.thetaC(), Vec2(qd[kX], qd[kY]), 1e-6)) {
+    s.q = plant.configuration();
+    s.qd = plant.rates();
+    const Vec2 v(s.qd[kX], s.qd[kY]);
+    if (const std::optional<double> g = velocityAngle(s.q.thetaC(), v, 1e-6)) {
       s.moving = true;
       gamma = *g;
       s.region = classify(gamma);
     }
     s.gamma = gamma;
     s.gamma_goal = gamma_goal;
-    s.path_error = source.referenceError(t, c.p());
+    s.path_error = source.referenceError(t, s.q.p());
+    s.tipover_margin = tipoverMargin(p, s.q);
     return s;
   };
   for (long k = 0;; ++k) {
@@ -180,23 +213,25 @@ std::vector<Sample> runForward(const Scenario& sc, const RobotParams& p, Command
     // The planned duration may change when strategy A replans.
     if (!(t_cmd < commandDuration(sc, source) - 1e-9)) {  // the final state, with no torque
       Sample s = observe(t_cmd);
-      recordDynamics(s, p, Vector3::Zero(),
-                     forwardDynamics(p, c, qd, Vector3::Zero(), external(t_cmd, c, qd)).lambda);
+      recordObservation(s, Vector3::Zero(), plant.unpowered(t_cmd));
       samples.push_back(s);
       break;
     }
+    const Configuration c = plant.configuration();
+    const Vector8 qd = plant.rates();
     const Command cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]));
     gamma_goal = cmd.comp.gamma_goal;
     for (int j = 0; j < sub; ++j) {
       Sample s = observe(t_cmd + j * h);
       recordCommand(s, cmd);
-      const Vector3 tau = loops.torque(p, cmd.lim.axis_rates - qd.head<3>(), h);
-      const DynamicsSolution d = stepDynamics(p, c, qd, tau, s.t, h, sc.integrator, external);
-      recordDynamics(s, p, tau, d.lambda);
-      if (!c.q.allFinite() || !qd.allFinite() || !std::isfinite(s.kinetic_energy) ||
-          !std::isfinite(s.friction_demand)) {
-        throw SimulationError("the forward dynamics diverged (non-finite state or forces) at " +
-                              at(s.t + h));
+      const Vector3 tau = loops.torque(p, cmd.lim.axis_rates - s.qd.head<3>(), h);
+      plant.step(s.t, h, tau);
+      recordObservation(s, tau, plant.lastStep());
+      const Configuration& after = plant.configuration();
+      if (!after.q.allFinite() || !plant.rates().allFinite() ||
+          !std::isfinite(s.kinetic_energy) || !std::isfinite(s.friction_demand)) {
+        throw SimulationError(std::string("the ") + toString(sc.model) +
+                              " model diverged (non-finite state or forces) at " + at(s.t + h));
       }
       samples.push_back(s);
     }
@@ -210,11 +245,16 @@ void updatePeak(Peak& peak, double value, double t) {
 
 }  // namespace
 
-SimulationResult simulate(const Scenario& sc, const RobotParams& p) {
+SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode) {
   std::unique_ptr<CommandSource> source = sc.makeSource(p);
   SimulationResult res;
   if (sc.model == Model::kForward) {
-    res.samples = runForward(sc, p, *source);
+    LagrangianPlant plant(sc, p, sc.initialConfiguration(p));
+    res.samples = runPlant(sc, p, *source, plant);
+  } else if (sc.model == Model::kOde) {
+    if (!ode) throw SimulationError("the ode model is not available here (no physics library)");
+    const std::unique_ptr<Plant> plant = ode(sc, p, sc.initialConfiguration(p));
+    res.samples = runPlant(sc, p, *source, *plant);
   } else {
     res.samples = runKinematic(sc, p, *source);
     if (sc.model == Model::kInverse) addInverseDynamics(sc, p, res.samples);
