@@ -45,7 +45,7 @@ generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
   CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
 
@@ -93,6 +93,17 @@ target_include_directories(${PROJECT_NAME}_link PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The physics stand-in's model (src/physics): the robot in ODE, the only code that includes ode/.
+pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)  # Debian's libode-dev: 0.16, double precision
+add_library(${PROJECT_NAME}_physics
+  src/physics/ode_robot.cpp
+  src/physics/ode_plant.cpp
+)
+target_include_directories(${PROJECT_NAME}_physics PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_physics PUBLIC ${PROJECT_NAME}_core PRIVATE PkgConfig::ODE)
+set_target_properties(${PROJECT_NAME}_physics PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # ---------------------------------------------------------------------------------------------
 # LCM types (lcm_types/*.lcm): C++ headers into the build tree, and a jar for lcm-spy.
 set(ODD_LCM_TYPES axis_command_t axis_feedback_t bridge_status_t)
@@ -129,7 +140,7 @@ install(FILES ${ODD_LCM_JAR} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/jav
 # ---------------------------------------------------------------------------------------------
 # The oddrive command-line tool.
 add_executable(oddrive src/tools/oddrive.cpp)
-target_link_libraries(oddrive ${PROJECT_NAME}_core CLI11::CLI11)
+target_link_libraries(oddrive ${PROJECT_NAME}_core ${PROJECT_NAME}_physics CLI11::CLI11)
 set_target_properties(oddrive PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -143,7 +154,7 @@ target_link_libraries(plc_emulator ${PROJECT_NAME}_link CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -168,7 +179,7 @@ install(PROGRAMS scripts/robot_description DESTINATION ${CATKIN_PACKAGE_SHARE_DE
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(bench_core tests/benchmarks/bench_core.cpp)
-  target_link_libraries(bench_core ${PROJECT_NAME}_core benchmark::benchmark)
+  target_link_libraries(bench_core ${PROJECT_NAME}_core ${PROJECT_NAME}_physics benchmark::benchmark)
   target_compile_definitions(bench_core PRIVATE ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   set_target_properties(bench_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()

@@ -22,15 +22,20 @@ struct PhysicsSettings {
   double step = 0.001;  ///< [s] of dWorldStep (the scenario runner uses its dynamics_dt)
   /// Ground contact as a spring and damper per wheel, turned into ODE's ERP and CFM for the
   /// step: ERP = h k / (h k + c), CFM = 1 / (h k + c).
-  double contact_stiffness = 1.0e6;  ///< k [N/m]
-  double contact_damping = 2.0e4;    ///< c [N s/m]
+  double contact_stiffness = 1.0e7;  ///< k [N/m]: 0.04 mm under a wheel of otbot1 at rest
+  double contact_damping = 4.0e4;    ///< c [N s/m]: about critical for a third of otbot1
   /// Coulomb friction along the wheel's rolling direction and across it (a friction pyramid);
   /// negative: the parameter set's mu.
   double mu_rolling = -1.0, mu_lateral = -1.0;
+  /// The tyres' slip compliance [m/s per N]: below the friction limit a contact slips at this
+  /// times its force, along and across (ODE's force-dependent slip). Besides being what tyres
+  /// do, it makes the two wheels' lateral rows on one rigid axle determinate: without it the
+  /// solver picks a corner, the wheels squeezing each other up to their friction limits.
+  double tyre_slip = 1.0e-5;
   std::vector<FrictionPatch> patches;
   double max_speed = 20.0;  ///< [m/s] any body faster: the plant faults (exploding state)
 
-  /// ConfigError naming the field: a non-positive step, stiffness or damping, a patch with
+  /// ConfigError naming the field: a non-positive step, stiffness, damping or tyre slip, a patch with
   /// min > max or negative friction.
   void validate() const;
   /// The friction coefficients at (x, y) [m]: the first patch there, else the defaults.

@@ -34,6 +34,10 @@ std::string trajectoryCsvHeader(Model model) {
     h += ",tau_l,tau_r,tau_phi,f_left,f_right,f_caster,friction_demand,traction_use_max,"
          "kinetic_energy";
   }
+  if (model == Model::kOde) {
+    h += ",n_left,n_right,n_caster,slip_left,slip_right,slip_caster,lifted_left,lifted_right,"
+         "lifted_caster";
+  }
   return h;
 }
 
@@ -138,6 +142,11 @@ void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
       if (dynamic) {
         line << s.tau[0] << s.tau[1] << s.tau[2] << s.contact_force[0] << s.contact_force[1]
              << s.contact_force[2] << s.friction_demand << s.traction_use_max << s.kinetic_energy;
+      }
+      if (r.summary.model == Model::kOde) {
+        line << s.normal_load[0] << s.normal_load[1] << s.normal_load[2] << s.slip[0]
+             << s.slip[1] << s.slip[2] << (s.lifted[0] ? 1 : 0) << (s.lifted[1] ? 1 : 0)
+             << (s.lifted[2] ? 1 : 0);
       }
       line.write(f.get());
     }

@@ -10,6 +10,7 @@ void PhysicsSettings::validate() const {
   requirePositive(contact_stiffness, "physics", "contact_stiffness");
   requirePositive(contact_damping, "physics", "contact_damping");
   requirePositive(max_speed, "physics", "max_speed");
+  requirePositive(tyre_slip, "physics", "tyre_slip");
   for (size_t i = 0; i < patches.size(); ++i) {
     const FrictionPatch& f = patches[i];
     const std::string where = "physics patch " + std::to_string(i);

@@ -229,7 +229,7 @@ namespace {
 // The `physics:` section (docs/scenarios.md): the ode model's contact and floor.
 PhysicsSettings loadPhysics(const YAML::Node& n) {
   rejectUnknownKeys(n, {"contact_stiffness", "contact_damping", "mu_rolling", "mu_lateral",
-                        "patches", "max_speed"},
+                        "tyre_slip", "patches", "max_speed"},
                     "physics");
   PhysicsSettings ph;
   ph.contact_stiffness = optional(n, "contact_stiffness", ph.contact_stiffness);
@@ -237,6 +237,7 @@ PhysicsSettings loadPhysics(const YAML::Node& n) {
   ph.mu_rolling = optional(n, "mu_rolling", ph.mu_rolling);
   ph.mu_lateral = optional(n, "mu_lateral", ph.mu_lateral);
   ph.max_speed = optional(n, "max_speed", ph.max_speed);
+  ph.tyre_slip = optional(n, "tyre_slip", ph.tyre_slip);
   if (const YAML::Node patches = n["patches"]) {
     if (!patches.IsSequence()) throw ConfigError("'physics.patches' must be a list");
     for (size_t i = 0; i < patches.size(); ++i) {

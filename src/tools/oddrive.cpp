@@ -9,6 +9,7 @@
 
 #include "offset_diff_drive/output.h"
 #include "offset_diff_drive/params.h"
+#include "offset_diff_drive/physics/ode_plant.h"
 #include "offset_diff_drive/robot_description.h"
 #include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/simulation.h"
@@ -22,7 +23,7 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
   if (!model.empty()) sc.model = odd::parseModel(model);
   const odd::RobotParams p = odd::loadParams(sc.params_path);
   const auto t0 = std::chrono::steady_clock::now();
-  const odd::SimulationResult r = odd::simulate(sc, p);
+  const odd::SimulationResult r = odd::simulate(sc, p, odd::physics::odePlantFactory());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   odd::writeRun(out, sc, p, r);
   if (quiet) return 0;
@@ -96,8 +97,9 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   sim->add_option("--out,-o", out, "output folder (created)")->required();
-  sim->add_option("--model,-m", model, "kinematic, inverse or forward (default: the scenario's)")
-      ->check(CLI::IsMember({"kinematic", "inverse", "forward"}));
+  sim->add_option("--model,-m", model,
+                  "kinematic, inverse, forward or ode (default: the scenario's)")
+      ->check(CLI::IsMember({"kinematic", "inverse", "forward", "ode"}));
   sim->add_flag("--quiet,-q", quiet, "print nothing on success");
 
   std::string params_file;

@@ -5,6 +5,8 @@
 #include "offset_diff_drive/drive/drive_core.h"
 #include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/physics/ode_plant.h"
+#include "offset_diff_drive/physics/ode_robot.h"
 #include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/simulation.h"
 #include "offset_diff_drive/strategies.h"
@@ -141,6 +143,31 @@ void BM_PlanArcsStrategyA(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlanArcsStrategyA)->Unit(benchmark::kMicrosecond);
+
+// One step of the ODE model: contacts rebuilt, dWorldStep (the exact LCP), read back, checked.
+void BM_OdeStep(benchmark::State& state) {
+  odd::physics::OdeRobot robot(otbot1(), odd::PhysicsSettings{},
+                               odd::Configuration::fromPose(0, 0, 0, odd::kPi, odd::kPi / 2));
+  for (auto _ : state) {
+    robot.step(0.001, odd::Vector3(2.0, 2.0, 0.0));  // pulling away, then rolling on
+    benchmark::DoNotOptimize(robot.configuration());
+  }
+}
+BENCHMARK(BM_OdeStep);
+
+// The 6.6 s compensated reversal through the runner with the ODE model at 1 ms steps.
+void BM_ReversalScenarioOde(benchmark::State& state) {
+  odd::Scenario sc = odd::loadScenario(source("config/scenarios/reversal_compensated.yaml"));
+  sc.model = odd::Model::kOde;
+  const odd::PlantFactory ode = odd::physics::odePlantFactory();
+  for (auto _ : state) {
+    const odd::SimulationResult r = odd::simulate(sc, otbot1(), ode);
+    benchmark::DoNotOptimize(r.summary);
+  }
+  state.counters["sim_s_per_s"] =
+      benchmark::Counter(6.6, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_ReversalScenarioOde)->Unit(benchmark::kMillisecond);
 
 // drive_node's work per 4 ms period: one feedback sample into the odometry (exact arc and
 // the caster's RK4), then a step: the mux, compensation, the speed and acceleration limits, IK.
