@@ -189,7 +189,7 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli)
+            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli physics)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -200,6 +200,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
+  target_link_libraries(test_physics ${PROJECT_NAME}_physics)
 
   # Cross-process: its own main() moves into a private network namespace first.
   catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)

@@ -16,10 +16,10 @@ inline double wrapAngle(double a) {
   return a <= -kPi ? a + 2.0 * kPi : a;
 }
 
-inline double deg2rad(double d) {
+constexpr double deg2rad(double d) {
   return d * kPi / 180.0;
 }
-inline double rad2deg(double r) {
+constexpr double rad2deg(double r) {
   return r * 180.0 / kPi;
 }
 

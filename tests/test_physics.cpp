@@ -1,0 +1,263 @@
+// The ODE model against the Lagrangian one and against physics: agreement on the reversals and
+// the caster's exit (torques, path, caster, contact forces), energy without torque or friction,
+// no creep at rest, step-size convergence, slip only beyond the traction budget, lift-off only
+// where the tip-over margin is negative, and bad input refused by name.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "offset_diff_drive/axis_loops.h"
+#include "offset_diff_drive/physics/ode_plant.h"
+#include "offset_diff_drive/physics/ode_robot.h"
+#include "offset_diff_drive/simulation.h"
+#include "offset_diff_drive/stability.h"
+#include "test_fixtures.h"
+
+namespace odd::physics {
+namespace {
+
+// Agreement with the forward model where nothing slips (the bounds).
+constexpr double kTorqueP95 = 0.05;     // [-] p95 of the wheel torques' relative error
+constexpr double kPathTolerance = 0.01;  // [m]
+constexpr double kCasterTolerance = deg2rad(2.0);  // [rad]
+constexpr double kForceP95 = 0.05;      // [-] p95 of the contact forces' error / peak demand
+
+Scenario scenario(const std::string& name) {
+  return loadScenario(test::sourcePath("config/scenarios/" + name + ".yaml"));
+}
+
+SimulationResult run(Scenario sc, Model model) {
+  sc.model = model;
+  return simulate(sc, loadParams(sc.params_path), odePlantFactory());
+}
+
+double p95(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[static_cast<size_t>(0.95 * (v.size() - 1))];
+}
+
+struct Agreement {
+  double torque_p95 = 0, path = 0, caster = 0, force_p95 = 0;
+};
+
+// Row by row over the run (the final, unpowered row left out: the plants differ there by
+// definition).
+Agreement compare(const SimulationResult& fwd, const SimulationResult& ode) {
+  Agreement a;
+  const size_t n = std::min(fwd.samples.size(), ode.samples.size()) - 1;
+  double peak_tau = 0, peak_demand = 0;
+  for (size_t i = 0; i < n; ++i) {
+    peak_tau = std::max({peak_tau, std::abs(fwd.samples[i].tau[0]), std::abs(fwd.samples[i].tau[1])});
+    peak_demand = std::max(peak_demand, fwd.samples[i].friction_demand);
+  }
+  std::vector<double> tau_err, force_err;
+  for (size_t i = 0; i < n; ++i) {
+    const Sample &f = fwd.samples[i], &o = ode.samples[i];
+    for (int w = 0; w < 2; ++w) {
+      // Relative to the torque, or to a tenth of the peak where it is small (sign changes).
+      tau_err.push_back(std::abs(o.tau[w] - f.tau[w]) /
+                        std::max(std::abs(f.tau[w]), 0.1 * peak_tau));
+    }
+    for (int c = 0; c < 3; ++c) {
+      force_err.push_back(std::abs(o.contact_force[c] - f.contact_force[c]) / peak_demand);
+    }
+    a.path = std::max(a.path, (o.q.p() - f.q.p()).norm());
+    a.caster = std::max(a.caster, std::abs(wrapAngle(o.q.beta() - f.q.beta())));
+  }
+  a.torque_p95 = p95(tau_err);
+  a.force_p95 = p95(force_err);
+  return a;
+}
+
+void expectAgreement(const std::string& what, const Scenario& sc) {
+  const Agreement a = compare(run(sc, Model::kForward), run(sc, Model::kOde));
+  std::printf("%s: wheel torques p95 %.2f %%, path %.1f mm, caster %.2f deg, contact forces p95 "
+              "%.2f %% of the peak demand\n",
+              what.c_str(), 100 * a.torque_p95, 1e3 * a.path, rad2deg(a.caster),
+              100 * a.force_p95);
+  EXPECT_LT(a.torque_p95, kTorqueP95) << what;
+  EXPECT_LT(a.path, kPathTolerance) << what;
+  EXPECT_LT(a.caster, kCasterTolerance) << what;
+  EXPECT_LT(a.force_p95, kForceP95) << what;
+}
+
+TEST(OdeAgainstLagrangian, TheUncompensatedReversal) {
+  expectAgreement("reversal_uncompensated", scenario("reversal_uncompensated"));
+}
+
+TEST(OdeAgainstLagrangian, TheCompensatedReversal) {
+  expectAgreement("reversal_compensated", scenario("reversal_compensated"));
+}
+
+// The scenario's caster sits 1e-12 deg off its unstable equilibrium, so when it leaves is set
+// by each model's rounding (1.85 s forward, 1.82 s ODE), growing at v / d3 = 30 /s. A seed of
+// 1e-4 deg, far above the rounding, makes the departure the same in both (1.10 s).
+TEST(OdeAgainstLagrangian, TheCastersExitFromASeed) {
+  Scenario sc = scenario("caster_exit");
+  sc.beta0 = -kPi / 2 + deg2rad(1e-4);
+  expectAgreement("caster_exit (seed 1e-4 deg)", sc);
+}
+
+// ------------------------------------------------------------------------------------------
+
+Configuration rest() {
+  return Configuration::fromPose(0, 0, 0, 0, -kPi / 2);
+}
+
+TEST(OdePhysics, WithoutTorqueOrFrictionEnergyIsKept) {
+  RobotParams p = test::otbot1();
+  PhysicsSettings s;
+  s.mu_rolling = s.mu_lateral = 0.0;  // an ice floor: the robot slides and spins freely
+  OdeRobot r(p, s, rest());
+  for (int i = 0; i < 100; ++i) {  // set it sliding and spinning
+    r.addForce(Body::kChassis, r.position(Body::kChassis) + Vec3(0.2, 0, 0), Vec3(300, 200, 0));
+    r.step(0.001, Vector3::Zero());
+  }
+  const double e0 = r.kineticEnergy() + r.potentialEnergy();
+  const double ke0 = r.kineticEnergy();
+  double worst = 0;
+  for (int i = 0; i < 10000; ++i) {  // 10 s
+    r.step(0.001, Vector3::Zero());
+    worst = std::max(worst, std::abs(r.kineticEnergy() + r.potentialEnergy() - e0));
+  }
+  ASSERT_TRUE(r.healthy()) << r.fault();
+  std::printf("10 s without torque or friction: kinetic energy %.2f J, energy drift %.4f J "
+              "(%.3f %% of it)\n", ke0, worst, 100 * worst / ke0);
+  EXPECT_GT(ke0, 10.0);
+  EXPECT_LT(worst, 0.01 * ke0);  // 1 % of the kinetic energy over 10 s
+}
+
+TEST(OdePhysics, StandingStillItDoesNotCreep) {
+  const RobotParams p = test::otbot1();
+  OdeRobot r(p, PhysicsSettings{}, rest());
+  AxisLoops loops;  // holding zero, as the PLC does for a zero command
+  const Vec3 start = r.platformPosition();
+  for (int i = 0; i < 60000; ++i) {  // a minute
+    r.step(0.001, loops.torque(p, -r.rates().head<3>(), 0.001));
+  }
+  ASSERT_TRUE(r.healthy()) << r.fault();
+  const double drift = (r.platformPosition() - start).head<2>().norm();
+  std::printf("a minute at rest: %.4f mm of drift\n", drift * 1e3);
+  EXPECT_LT(drift, 1e-3);
+}
+
+TEST(OdePhysics, HalfTheStepGivesTheSameRun) {
+  Scenario sc = scenario("reversal_compensated");
+  const SimulationResult a = run(sc, Model::kOde);
+  sc.dynamics_dt = 0.0005;
+  const SimulationResult b = run(sc, Model::kOde);
+  double path = 0, tau = 0;
+  for (size_t i = 0; i + 1 < a.samples.size(); ++i) {
+    const Sample& x = a.samples[i];
+    const Sample& y = b.samples[2 * i];  // the same time at half the step
+    ASSERT_NEAR(x.t, y.t, 1e-9);
+    path = std::max(path, (x.q.p() - y.q.p()).norm());
+    tau = std::max(tau, std::abs(x.tau[0] - y.tau[0]));
+  }
+  std::printf("1 ms against 0.5 ms steps: path %.2f mm, left torque %.3f N m\n", path * 1e3, tau);
+  EXPECT_LT(path, 1e-3);  // [m]
+  EXPECT_LT(tau, 0.5);    // [N m] of a 5.6 N m peak
+}
+
+TEST(OdePhysics, WithinTheTractionBudgetTheTyresBarelySlip) {
+  const SimulationResult r = run(scenario("reversal_compensated"), Model::kOde);
+  double slip = 0, use = 0;
+  for (const Sample& s : r.samples) {
+    slip = std::max({slip, s.slip[0], s.slip[1], s.slip[2]});
+    use = std::max(use, s.traction_use_max);
+  }
+  std::printf("compensated reversal: traction use %.2f, largest slip %.2f mm/s\n", use,
+              slip * 1e3);
+  EXPECT_LT(use, 0.5);
+  EXPECT_LT(slip, 0.005);  // [m/s]: the tyres' compliance, 1e-5 m/s per N
+}
+
+// Where the core's traction budget is exceeded (the impact: traction use 5.2) the wheels slip;
+// a blow within it (400 N) leaves them rolling.
+TEST(OdePhysics, TheWheelsSlipWhereTheBudgetIsExceededAndOnlyThere) {
+  auto worst = [](const SimulationResult& r) {
+    double slip = 0;
+    for (const Sample& s : r.samples) slip = std::max({slip, s.slip[0], s.slip[1]});
+    return slip;
+  };
+  Scenario sc = scenario("impact");
+  const SimulationResult fwd = run(sc, Model::kForward);
+  const SimulationResult hard = run(sc, Model::kOde);
+  ASSERT_GT(fwd.summary.peak_traction_use.value, 1.0);
+  sc.impacts.front().force = 400.0;
+  const SimulationResult soft_fwd = run(sc, Model::kForward);
+  const SimulationResult soft = run(sc, Model::kOde);
+  std::printf("impact: budget %.1f, slip %.3f m/s; 400 N: budget %.2f, slip %.4f m/s\n",
+              fwd.summary.peak_traction_use.value, worst(hard),
+              soft_fwd.summary.peak_traction_use.value, worst(soft));
+  EXPECT_GT(worst(hard), 0.05);
+  ASSERT_LT(soft_fwd.summary.peak_traction_use.value, 1.0);
+  EXPECT_LT(worst(soft), 0.01);
+}
+
+// A payload far out on the platform, which is turned: where the core's static tip-over margin
+// goes negative a wheel lifts; with the margin clearly positive none does.
+TEST(OdePhysics, AWheelLiftsWhereTheTipOverMarginIsNegative) {
+  auto spin = [](double payload_y, double* min_margin) {
+    RobotParams p = test::otbot1();
+    p.payload_mass = 120.0;
+    p.payload_y = payload_y;
+    OdeRobot r(p, PhysicsSettings{}, rest());
+    AxisLoops loops;
+    bool lifted = false;
+    *min_margin = 1e9;
+    for (int i = 0; i < 4000 && r.healthy(); ++i) {  // the platform turned at 1 rad/s
+      r.step(0.001, loops.torque(p, Vector3(0, 0, 1.0) - r.rates().head<3>(), 0.001));
+      *min_margin = std::min(*min_margin, tipoverMargin(p, r.configuration()));
+      for (const Contact& k : r.contacts()) lifted = lifted || k.lifted;
+    }
+    return lifted;
+  };
+  double margin_far = 0, margin_near = 0;
+  const bool far = spin(0.45, &margin_far), near = spin(0.05, &margin_near);
+  std::printf("payload 120 kg at 0.45 m: margin down to %.3f m, lifted %d; at 0.05 m: %.3f m, "
+              "lifted %d\n", margin_far, far, margin_near, near);
+  ASSERT_LT(margin_far, 0.0);
+  EXPECT_TRUE(far);
+  ASSERT_GT(margin_near, 0.03);
+  EXPECT_FALSE(near);
+}
+
+TEST(OdePhysics, BadInputIsRefusedByName) {
+  RobotParams p = test::otbot1();
+  p.m_b = 0.0;
+  try {
+    OdeRobot r(p, PhysicsSettings{}, rest());
+    FAIL() << "accepted a massless chassis";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("m_b"), std::string::npos) << e.what();
+  }
+  PhysicsSettings s;
+  s.contact_stiffness = -1.0;
+  try {
+    OdeRobot r(test::otbot1(), s, rest());
+    FAIL() << "accepted a negative stiffness";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("contact_stiffness"), std::string::npos) << e.what();
+  }
+}
+
+TEST(OdePhysics, AnExplodingSimulationIsAFaultNotNaN) {
+  OdeRobot r(test::otbot1(), PhysicsSettings{}, rest());
+  for (int i = 0; i < 200 && r.healthy(); ++i) r.step(0.001, Vector3(1e7, -1e7, 1e7));
+  EXPECT_FALSE(r.healthy());
+  EXPECT_FALSE(r.fault().empty());
+  EXPECT_TRUE(r.configuration().q.allFinite());
+  const Configuration frozen = r.configuration();
+  r.step(0.001, Vector3::Zero());  // refused: nothing moves any more
+  EXPECT_EQ(r.configuration().q, frozen.q);
+  std::printf("exploding: %s\n", r.fault().c_str());
+  // Through the runner the fault is an error naming it.
+  Scenario sc = scenario("reversal_compensated");
+  sc.physics.max_speed = 0.5;  // the reversal's 1.2 m/s now counts as exploding
+  EXPECT_THROW(run(sc, Model::kOde), SimulationError);
+}
+
+}  // namespace
+}  // namespace odd::physics
