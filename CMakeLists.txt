@@ -38,8 +38,8 @@ find_program(LCM_GEN lcm-gen REQUIRED)
 find_program(JAVAC javac REQUIRED)
 find_program(JAR jar REQUIRED)
 
-add_message_files(FILES ChassisState.msg Setpoint.msg PlannerStatus.msg)
-add_service_files(FILES SetOdometry.srv)
+add_message_files(FILES ChassisState.msg Setpoint.msg PlannerStatus.msg WheelContact.msg Contacts.msg)
+add_service_files(FILES SetOdometry.srv ApplyForce.srv ResetPose.srv AddFrictionPatch.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 
@@ -93,15 +93,18 @@ target_include_directories(${PROJECT_NAME}_link PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
-# The physics stand-in's model (src/physics): the robot in ODE, the only code that includes ode/.
+# The physics stand-in (src/physics): the robot in ODE (the only code that includes ode/) and the
+# PLC in front of it.
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)  # Debian's libode-dev: 0.16, double precision
 add_library(${PROJECT_NAME}_physics
   src/physics/ode_robot.cpp
   src/physics/ode_plant.cpp
+  src/physics/plc_standin.cpp
 )
 target_include_directories(${PROJECT_NAME}_physics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(${PROJECT_NAME}_physics PUBLIC ${PROJECT_NAME}_core PRIVATE PkgConfig::ODE)
+target_link_libraries(${PROJECT_NAME}_physics PUBLIC ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+  PRIVATE PkgConfig::ODE)
 set_target_properties(${PROJECT_NAME}_physics PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---------------------------------------------------------------------------------------------
@@ -162,7 +165,7 @@ install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------
 # The ROS nodes (src/nodes): glue around the core; the only code that includes ros/.
-foreach(n drive_node planner_node markers_node)
+foreach(n drive_node planner_node markers_node physics_node)
   add_executable(${n} src/nodes/${n}.cpp)
   target_include_directories(${n} PRIVATE ${catkin_INCLUDE_DIRS})
   target_link_libraries(${n} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
@@ -170,7 +173,8 @@ foreach(n drive_node planner_node markers_node)
   set_target_properties(${n} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 target_link_libraries(drive_node ${PROJECT_NAME}_link odd_lcm Threads::Threads)
-install(TARGETS drive_node planner_node markers_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+target_link_libraries(physics_node ${PROJECT_NAME}_physics Threads::Threads)
+install(TARGETS drive_node planner_node markers_node physics_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch_files DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS scripts/robot_description DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)
 
@@ -189,7 +193,8 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli physics)
+            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli physics
+            plc_standin)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -201,6 +206,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
   target_link_libraries(test_physics ${PROJECT_NAME}_physics)
+  target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
 
   # Cross-process: its own main() moves into a private network namespace first.
   catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)

@@ -36,6 +36,7 @@
   <depend>nlohmann-json-dev</depend>
   <build_depend>cli11</build_depend>
   <depend>lcm</depend>
+  <depend>libode-dev</depend>
   <build_depend>default-jdk</build_depend>
 
   <exec_depend>robot_state_publisher</exec_depend>

@@ -25,7 +25,7 @@
 #include "odd_lcm/bridge_status_t.hpp"
 #include "offset_diff_drive/link/bridge.h"
 #include "ros_args.h"
-#include "udp.h"
+#include "../common/udp.h"
 
 namespace {
 

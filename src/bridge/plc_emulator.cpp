@@ -17,7 +17,7 @@
 
 #include "offset_diff_drive/link/plc_side.h"
 #include "ros_args.h"
-#include "udp.h"
+#include "../common/udp.h"
 
 namespace {
 

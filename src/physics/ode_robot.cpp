@@ -72,6 +72,16 @@ const char* toString(Body b) {
   return kNames[static_cast<int>(b)];
 }
 
+bool bodyFromString(const std::string& name, Body* b) {
+  for (int i = 0; i < kBodyCount; ++i) {
+    if (name == toString(static_cast<Body>(i))) {
+      *b = static_cast<Body>(i);
+      return true;
+    }
+  }
+  return false;
+}
+
 double Contact::tractionUse() const {
   if (lifted) return 0.0;
   if (!(normal_force > 0.0)) return std::numeric_limits<double>::infinity();
@@ -188,6 +198,13 @@ void OdeRobot::build(const Configuration& c) {
 
 void OdeRobot::reset(const Configuration& c) {
   build(c);
+}
+
+void OdeRobot::addPatch(const FrictionPatch& f) {
+  PhysicsSettings s = s_;
+  s.patches.insert(s.patches.begin(), f);
+  s.validate();
+  s_ = std::move(s);
 }
 
 void OdeRobot::addForce(Body b, const Vec3& x, const Vec3& f) {

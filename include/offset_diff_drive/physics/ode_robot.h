@@ -20,6 +20,8 @@ using Vec3 = Eigen::Vector3d;
 enum class Body : int { kChassis = 0, kLeftWheel, kRightWheel, kPlatform, kCasterFork, kCasterWheel };
 constexpr int kBodyCount = 6;
 const char* toString(Body b);
+/// The body of a name of toString(); false for any other.
+bool bodyFromString(const std::string& name, Body* b);
 
 /// One wheel's contact with the floor over the last step.
 struct Contact {
@@ -57,6 +59,10 @@ class OdeRobot {
   void step(double h, const Vector3& u);
   /// Back to rest in configuration c (the same bodies and joints).
   void reset(const Configuration& c);
+  /// A floor patch of other friction from now on, ahead of the earlier ones (ConfigError when
+  /// it is invalid, as PhysicsSettings::validate() says).
+  void addPatch(const FrictionPatch& f);
+  const PhysicsSettings& settings() const { return s_; }
 
   /// The planar configuration (DESIGN.md section 4): p from the platform joint, theta_c from
   /// the chassis, the joint angles unwrapped. Its rates alike.

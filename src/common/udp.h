@@ -1,4 +1,4 @@
-// Small UDP helpers shared by plc_bridge and plc_emulator (IPv4, non-blocking).
+// Small UDP helpers shared by plc_bridge, plc_emulator and physics_node (IPv4, non-blocking).
 #pragma once
 
 #include <arpa/inet.h>
@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "../common/clock.h"
+#include "clock.h"
 
 namespace odd::udp {
 

@@ -1,0 +1,584 @@
+// physics_node: the robot and its PLC, simulated (docs/physics.md), in place of the real PLC for
+// plc_bridge. It owns the PLC's UDP socket and answers each accepted command frame at once
+// (odd::physics::PlcStandin: the protocol's PLC side in front of the ODE robot); its own thread
+// steps the physics at absolute deadlines on the wall clock (StepPacer), its lateness measured.
+// ROS gets the ground truth (ground_truth/odom, tf world -> ground_truth/base_link,
+// ground_truth/contacts), /diagnostics and the services apply_force, reset_pose,
+// add_friction_patch, pause and resume. This file is glue; the logic is tested with gtest.
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <poll.h>
+#include <pthread.h>
+#include <ros/ros.h>
+#include <sched.h>
+#include <std_srvs/Trigger.h>
+#include <sys/prctl.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <atomic>
+#include <cmath>
+#include <functional>
+#include <future>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "../common/udp.h"
+#include "node_params.h"
+#include "offset_diff_drive/AddFrictionPatch.h"
+#include "offset_diff_drive/ApplyForce.h"
+#include "offset_diff_drive/Contacts.h"
+#include "offset_diff_drive/ResetPose.h"
+#include "offset_diff_drive/link/timing_stats.h"
+#include "offset_diff_drive/physics/plc_standin.h"
+
+namespace {
+
+using odd::Configuration;
+using odd::physics::Body;
+using odd::physics::PlcStandin;
+using odd::physics::StepPacer;
+using odd::physics::Vec3;
+using odd::plc::Receipt;
+
+struct NodeParams {
+  odd::RobotParams robot;
+  odd::PhysicsSettings physics;
+  odd::physics::StandinSettings standin;
+  Configuration start;
+  std::string address;
+  int port = 30001;
+  std::string bridge_address;  // empty: commands from anywhere
+  int bridge_port = 0;         // 0: from any port
+  double max_lag = 0.02;       // [s] behind the wall clock before steps are skipped
+  int priority = 0;            // SCHED_FIFO of the simulation thread, 0: none
+  double publish_rate = 50.0;  // [Hz]
+  bool publish_tf = true;
+  std::string world_frame, base_frame;
+};
+
+odd::FrictionPatch patchFrom(const odd::nodes::Params& p, const std::string& at,
+                             XmlRpc::XmlRpcValue& m) {
+  if (m.getType() != XmlRpc::XmlRpcValue::TypeStruct) {
+    throw odd::ConfigError(p.where(at) + " must be a map, got " + m.toXml());
+  }
+  odd::FrictionPatch f;
+  bool lateral = false;
+  for (auto it = m.begin(); it != m.end(); ++it) {
+    const double x = p.toNumber(at + "/" + it->first, it->second);
+    if (it->first == "x_min") {
+      f.x_min = x;
+    } else if (it->first == "x_max") {
+      f.x_max = x;
+    } else if (it->first == "y_min") {
+      f.y_min = x;
+    } else if (it->first == "y_max") {
+      f.y_max = x;
+    } else if (it->first == "mu_rolling") {
+      f.mu_rolling = x;
+    } else if (it->first == "mu_lateral") {
+      f.mu_lateral = x;
+      lateral = true;
+    } else {
+      throw odd::ConfigError(p.where(at) + ": unknown key '" + it->first + "'");
+    }
+  }
+  if (!lateral) f.mu_lateral = f.mu_rolling;
+  return f;
+}
+
+NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
+  const odd::nodes::Params p(pnh);
+  NodeParams n;
+  n.robot = odd::nodes::robotParams(p);
+  odd::PhysicsSettings& s = n.physics;
+  s.step = p.number("step", s.step, 1e-5, 0.01);
+  s.contact_stiffness = p.number("contact_stiffness", s.contact_stiffness);
+  s.contact_damping = p.number("contact_damping", s.contact_damping);
+  s.mu_rolling = p.number("mu_rolling", s.mu_rolling);
+  s.mu_lateral = p.number("mu_lateral", s.mu_lateral);
+  s.tyre_slip = p.number("tyre_slip", s.tyre_slip);
+  s.max_speed = p.number("max_speed", s.max_speed);
+  XmlRpc::XmlRpcValue patches;
+  if (p.raw("patches", &patches)) {
+    if (patches.getType() != XmlRpc::XmlRpcValue::TypeArray) {
+      throw odd::ConfigError(p.where("patches") + " must be a list of maps, got " +
+                             patches.toXml());
+    }
+    for (int i = 0; i < patches.size(); ++i) {
+      s.patches.push_back(patchFrom(p, "patches[" + std::to_string(i) + "]", patches[i]));
+    }
+  }
+  odd::physics::StandinSettings& st = n.standin;
+  st.deceleration = p.number("deceleration", st.deceleration);
+  st.caster_encoder = p.flag("caster_encoder", st.caster_encoder);
+  st.drop_fraction = p.number("drop_fraction", st.drop_fraction);
+  st.corrupt_fraction = p.number("corrupt_fraction", st.corrupt_fraction);
+  st.seed = static_cast<std::uint64_t>(p.number("fault_seed", 1.0, 0.0, 9e15));
+  try {
+    s.validate();
+    st.validate();
+  } catch (const odd::ConfigError& e) {  // name the node's parameters
+    throw odd::ConfigError("parameters of " + pnh.getNamespace() + ": " + e.what());
+  }
+  const auto pose = p.numbers<3>("initial_pose", {0.0, 0.0, 0.0});
+  for (double v : pose) {
+    if (!std::isfinite(v)) throw odd::ConfigError(p.where("initial_pose") + " must be finite");
+  }
+  const double chassis = p.number("initial_chassis_yaw", pose[2], -1e3, 1e3);
+  const double beta = odd::deg2rad(p.number("initial_caster_deg", -90.0, -360.0, 360.0));
+  n.start = Configuration::fromPose(pose[0], pose[1], pose[2], chassis, beta);
+  n.address = p.text("address", "127.0.0.1");
+  n.port = static_cast<int>(p.number("port", 30001, 1, 65535));
+  n.bridge_address = p.text("bridge_address", "");
+  n.bridge_port = static_cast<int>(p.number("bridge_port", 0, 0, 65535));
+  auto checkAddress = [&](const std::string& name, const std::string& a) {
+    try {
+      odd::udp::address(a, 0);
+    } catch (const std::invalid_argument& e) {
+      throw odd::ConfigError(p.where(name) + ": " + e.what());
+    }
+  };
+  checkAddress("address", n.address);
+  if (!n.bridge_address.empty()) checkAddress("bridge_address", n.bridge_address);
+  n.max_lag = p.number("max_lag", n.max_lag, s.step, 1.0);
+  n.priority = static_cast<int>(p.number("realtime_priority", 0, 0, 99));
+  n.publish_rate = p.number("publish_rate", n.publish_rate, 1.0, 1000.0);
+  n.publish_tf = p.flag("publish_tf", true);
+  n.world_frame = p.text("world_frame", "world");
+  n.base_frame = p.text("base_frame", "ground_truth/base_link");
+  return n;
+}
+
+geometry_msgs::Quaternion yawQuaternion(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(yaw / 2);
+  q.w = std::cos(yaw / 2);
+  return q;
+}
+
+// What the simulation thread hands to ROS: the state after its last step and its statistics.
+struct Snapshot {
+  Configuration q;
+  odd::Vector8 qd = odd::Vector8::Zero();
+  odd::physics::Contacts contacts{};
+  odd::Vector3 torque = odd::Vector3::Zero();
+  double sim_time = 0;
+  bool healthy = true, paused = false;
+  odd::plc::ReceiverCounters receiver;
+  std::int64_t timeouts = 0;
+  std::uint32_t status = 0, session = 0, bridge_session = 0;
+  std::uint64_t cycles = 0, replies = 0, dropped = 0, corrupted = 0;
+  std::int64_t skipped = 0, overruns = 0;
+  // The last complete window of the statistics (about a second).
+  odd::Percentiles lateness_us{}, step_us{};
+  double window = 0, real_time_factor = 0;
+};
+
+class PhysicsNode {
+ public:
+  PhysicsNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : np_(loadNodeParams(pnh)),
+        standin_(np_.robot, np_.physics, np_.standin, np_.start, odd::plc::randomSession()),
+        updater_(nh, pnh) {
+    try {
+      fd_ = odd::udp::bind(np_.address, np_.port);
+    } catch (const std::exception& e) {
+      throw odd::ConfigError(std::string("the PLC's socket (parameters ~address, ~port): ") +
+                             e.what());
+    }
+    odd::udp::enableReceiveTimestamps(fd_);
+    if (!np_.bridge_address.empty()) bridge_ = odd::udp::address(np_.bridge_address, np_.bridge_port);
+    publish(standin_);
+    odom_pub_ = nh.advertise<nav_msgs::Odometry>("ground_truth/odom", 10);
+    contacts_pub_ = nh.advertise<offset_diff_drive::Contacts>("ground_truth/contacts", 10);
+    services_.push_back(pnh.advertiseService("apply_force", &PhysicsNode::onApplyForce, this));
+    services_.push_back(pnh.advertiseService("reset_pose", &PhysicsNode::onResetPose, this));
+    services_.push_back(
+        pnh.advertiseService("add_friction_patch", &PhysicsNode::onAddPatch, this));
+    services_.push_back(pnh.advertiseService("pause", &PhysicsNode::onPause, this));
+    services_.push_back(pnh.advertiseService("resume", &PhysicsNode::onResume, this));
+    updater_.setHardwareID("physics_node: simulated PLC at " + np_.address + ":" +
+                           std::to_string(np_.port));
+    updater_.add("pacing", this, &PhysicsNode::diagPacing);
+    updater_.add("PLC protocol", this, &PhysicsNode::diagProtocol);
+    updater_.add("model", this, &PhysicsNode::diagModel);
+    publish_timer_ =
+        nh.createTimer(ros::Duration(1.0 / np_.publish_rate), &PhysicsNode::onPublish, this);
+    diag_timer_ = nh.createTimer(ros::Duration(updater_.getPeriod()),
+                                 [this](const ros::TimerEvent&) { updater_.force_update(); });
+    const std::string from = np_.bridge_address.empty()
+                                 ? "commands from anyone"
+                                 : "commands from " + np_.bridge_address + ":" +
+                                       std::to_string(np_.bridge_port) + " only";
+    ROS_INFO("physics_node: PLC stand-in on %s:%d (session 0x%08x), %s, step %.1f ms, %s",
+             np_.address.c_str(), np_.port, standin_.plc().session(), from.c_str(),
+             1e3 * np_.physics.step, np_.robot.name.c_str());
+    sim_thread_ = std::thread([this] { simLoop(); });
+  }
+
+  ~PhysicsNode() {
+    running_ = false;
+    if (sim_thread_.joinable()) sim_thread_.join();
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+ private:
+  // ---- the simulation thread -----------------------------------------------------------------
+  void setUpThread() {
+    ::prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not 50 us after it
+    if (np_.priority <= 0) return;
+    sched_param sp{};
+    sp.sched_priority = np_.priority;
+    if (const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp)) {
+      ROS_WARN("physics_node: SCHED_FIFO %d refused (%s%s): stepping without real-time priority",
+               np_.priority, std::strerror(e), e == EPERM ? ": needs root or CAP_SYS_NICE" : "");
+    }
+  }
+
+  void simLoop() {
+    setUpThread();
+    const std::int64_t period = static_cast<std::int64_t>(std::llround(np_.physics.step * 1e9));
+    std::int64_t window_start = odd::udp::monotonicNs();
+    StepPacer pacer(window_start, period, static_cast<std::int64_t>(np_.max_lag * 1e9));
+    double window_sim = 0;  // simulated seconds in this window
+    std::uint8_t buf[512], reply[odd::plc::kFeedbackSize];
+    while (running_) {
+      // Commands are answered as they come; the step waits for its deadline.
+      const std::int64_t wait = std::max<std::int64_t>(pacer.deadline() - odd::udp::monotonicNs(), 0);
+      timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
+      pollfd pfd{fd_, POLLIN, 0};
+      ::ppoll(&pfd, 1, &ts, nullptr);
+      for (int k = 0; k < 16; ++k) {  // bounded: a flood cannot starve the steps
+        sockaddr_in from{};
+        std::int64_t arrival = 0;
+        const ssize_t n = odd::udp::receive(fd_, buf, sizeof buf, &from, &arrival);
+        if (n < 0) break;
+        const bool from_peer = np_.bridge_address.empty() ||
+                               (from.sin_addr.s_addr == bridge_.sin_addr.s_addr &&
+                                (np_.bridge_port == 0 || from.sin_port == bridge_.sin_port));
+        const std::size_t r = standin_.onDatagram(std::min(arrival, odd::udp::monotonicNs()), buf,
+                                                  static_cast<std::size_t>(n), from_peer, reply);
+        if (r > 0) {
+          ::sendto(fd_, reply, r, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
+                   sizeof from);
+        }
+      }
+      const std::int64_t now = odd::udp::monotonicNs();
+      std::int64_t late = 0;
+      const int due = pacer.due(now, &late);
+      if (due == 0) continue;
+      lateness_.record(late * 1e-3);
+      runRequests();
+      for (int i = 0; i < due; ++i) {
+        const double t0 = standin_.robot().time();
+        standin_.step(now);
+        window_sim += standin_.robot().time() - t0;
+      }
+      const std::int64_t done = odd::udp::monotonicNs();
+      step_time_.record((done - now) * 1e-3);
+      if (done - window_start >= 1'000'000'000) {  // close the window
+        window_ = {lateness_.percentiles(), step_time_.percentiles(), (done - window_start) * 1e-9,
+                   0.0};
+        window_.rtf = window_sim / window_.seconds;
+        lateness_.reset();
+        step_time_.reset();
+        window_start = done;
+        window_sim = 0;
+      }
+      skipped_ = pacer.skipped();
+      overruns_ = pacer.overruns();
+      if (!standin_.robot().healthy() && !fault_logged_) {
+        fault_logged_ = true;  // once per fault
+        ROS_ERROR("physics_node: the model faulted (%s): the PLC reports FAULT; call ~reset_pose",
+                  standin_.robot().fault().c_str());
+      }
+      publish(standin_);
+    }
+  }
+
+  // Hands the state to ROS without waiting: when the publisher holds the lock, the next step's
+  // state goes instead.
+  void publish(const PlcStandin& s) {
+    std::unique_lock<std::mutex> lock(snapshot_mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return;
+    Snapshot& o = snapshot_;
+    const odd::physics::OdeRobot& r = s.robot();
+    o.q = r.configuration();
+    o.qd = r.rates();
+    o.contacts = r.contacts();
+    o.torque = s.torque();
+    o.sim_time = r.time();
+    o.healthy = r.healthy();
+    o.paused = s.paused();
+    o.receiver = s.plc().counters();
+    o.timeouts = s.plc().timeouts();
+    o.status = s.plc().status();
+    o.session = s.plc().session();
+    o.bridge_session = s.plc().lastCommand().session;
+    o.cycles = s.cycles();
+    o.replies = s.replies();
+    o.dropped = s.dropped();
+    o.corrupted = s.corrupted();
+    o.skipped = skipped_;
+    o.overruns = overruns_;
+    o.lateness_us = window_.lateness;
+    o.step_us = window_.step;
+    o.window = window_.seconds;
+    o.real_time_factor = window_.rtf;
+  }
+
+  // A service's work, done by the simulation thread between steps; the caller waits for it.
+  using Request = std::function<std::string(PlcStandin&)>;  // an error message, or ""
+  std::string call(Request r) {
+    std::promise<std::string> done;
+    std::future<std::string> result = done.get_future();
+    {
+      std::lock_guard<std::mutex> lock(request_mutex_);
+      requests_.push_back({std::move(r), std::move(done)});
+    }
+    if (result.wait_for(std::chrono::seconds(2)) != std::future_status::ready) {
+      return "the simulation thread did not answer within 2 s";
+    }
+    return result.get();
+  }
+  void runRequests() {
+    std::unique_lock<std::mutex> lock(request_mutex_, std::try_to_lock);
+    if (!lock.owns_lock() || requests_.empty()) return;
+    for (auto& [work, done] : requests_) {
+      try {
+        done.set_value(work(standin_));
+      } catch (const odd::ConfigError& e) {
+        done.set_value(e.what());
+      }
+    }
+    requests_.clear();
+  }
+  template <typename Response>
+  bool answer(Response& res, const std::string& error, const std::string& ok) {
+    res.success = error.empty();
+    res.message = error.empty() ? ok : error;
+    if (!error.empty()) ROS_WARN("physics_node: %s", error.c_str());
+    return true;
+  }
+
+  bool onApplyForce(offset_diff_drive::ApplyForce::Request& req,
+                    offset_diff_drive::ApplyForce::Response& res) {
+    odd::physics::TimedForce f;
+    if (!odd::physics::bodyFromString(req.body, &f.body)) {
+      return answer(res, "apply_force: no body '" + req.body + "' (chassis, left_wheel, "
+                         "right_wheel, platform, caster_fork, caster_wheel)", "");
+    }
+    f.force = Vec3(req.force.x, req.force.y, req.force.z);
+    f.offset = Vec3(req.offset.x, req.offset.y, req.offset.z);
+    f.duration = req.duration;
+    return answer(res, call([f](PlcStandin& s) {
+                    s.applyForce(f);
+                    return std::string();
+                  }),
+                  "applying " + std::to_string(f.force.norm()) + " N to the " + req.body +
+                      " for " + std::to_string(f.duration) + " s");
+  }
+  bool onResetPose(offset_diff_drive::ResetPose::Request& req,
+                   offset_diff_drive::ResetPose::Response& res) {
+    const Configuration c = Configuration::fromPose(req.x, req.y, req.theta_p, req.theta_c, req.beta);
+    const std::string error = call([c, this](PlcStandin& s) {
+      s.resetPose(c);
+      fault_logged_ = false;
+      return std::string();
+    });
+    return answer(res, error, "at rest at the pose; the PLC's FAULT, if latched, clears on RESET");
+  }
+  bool onAddPatch(offset_diff_drive::AddFrictionPatch::Request& req,
+                  offset_diff_drive::AddFrictionPatch::Response& res) {
+    odd::FrictionPatch f;
+    f.x_min = req.x_min;
+    f.x_max = req.x_max;
+    f.y_min = req.y_min;
+    f.y_max = req.y_max;
+    f.mu_rolling = req.mu_rolling;
+    f.mu_lateral = req.mu_lateral;
+    return answer(res, call([f](PlcStandin& s) {
+                    s.addPatch(f);
+                    return std::string();
+                  }),
+                  "patch added");
+  }
+  bool onPause(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    return answer(res, call([](PlcStandin& s) {
+                    s.setPaused(true);
+                    return std::string();
+                  }),
+                  "paused: the PLC answers, the robot does not move");
+  }
+  bool onResume(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+    return answer(res, call([](PlcStandin& s) {
+                    s.setPaused(false);
+                    return std::string();
+                  }),
+                  "resumed");
+  }
+
+  // ---- ROS outputs ---------------------------------------------------------------------------
+  Snapshot snapshot() {
+    std::lock_guard<std::mutex> lock(snapshot_mutex_);
+    return snapshot_;
+  }
+
+  void onPublish(const ros::TimerEvent&) {
+    const Snapshot s = snapshot();
+    const ros::Time now = ros::Time::now();
+    const double theta = s.q.q[odd::kThetaP];
+    nav_msgs::Odometry o;
+    o.header.stamp = now;
+    o.header.frame_id = np_.world_frame;
+    o.child_frame_id = np_.base_frame;
+    o.pose.pose.position.x = s.q.q[odd::kX];
+    o.pose.pose.position.y = s.q.q[odd::kY];
+    o.pose.pose.orientation = yawQuaternion(theta);
+    // The twist in the child frame, as nav_msgs/Odometry says.
+    const double c = std::cos(theta), sn = std::sin(theta);
+    o.twist.twist.linear.x = c * s.qd[odd::kX] + sn * s.qd[odd::kY];
+    o.twist.twist.linear.y = -sn * s.qd[odd::kX] + c * s.qd[odd::kY];
+    o.twist.twist.angular.z = s.qd[odd::kThetaP];
+    odom_pub_.publish(o);
+    if (np_.publish_tf) {
+      geometry_msgs::TransformStamped tf;
+      tf.header = o.header;
+      tf.child_frame_id = np_.base_frame;
+      tf.transform.translation.x = o.pose.pose.position.x;
+      tf.transform.translation.y = o.pose.pose.position.y;
+      tf.transform.rotation = o.pose.pose.orientation;
+      tf_.sendTransform(tf);
+    }
+    offset_diff_drive::Contacts m;
+    m.header = o.header;
+    static const char* kNames[] = {"left_wheel", "right_wheel", "caster_wheel"};
+    for (int i = 0; i < 3; ++i) {
+      const odd::physics::Contact& k = s.contacts[i];
+      offset_diff_drive::WheelContact w;
+      w.name = kNames[i];
+      w.lifted = k.lifted;
+      w.point.x = k.point.x();
+      w.point.y = k.point.y();
+      w.normal_force = k.normal_force;
+      w.rolling_force = k.rolling_force;
+      w.lateral_force = k.lateral_force;
+      w.rolling_slip = k.rolling_slip;
+      w.lateral_slip = k.lateral_slip;
+      w.mu_rolling = k.mu_rolling;
+      w.mu_lateral = k.mu_lateral;
+      w.traction_use = k.tractionUse();
+      m.contacts.push_back(w);
+    }
+    contacts_pub_.publish(m);
+  }
+
+  using Status = diagnostic_updater::DiagnosticStatusWrapper;
+  void diagPacing(Status& st) {
+    const Snapshot s = snapshot();
+    st.add("real-time factor", s.real_time_factor);
+    st.add("window [s]", s.window);
+    st.add("lateness p50 [us]", s.lateness_us[1]);
+    st.add("lateness p99 [us]", s.lateness_us[2]);
+    st.add("lateness max [us]", s.lateness_us[4]);
+    st.add("step time p50 [us]", s.step_us[1]);
+    st.add("step time p99 [us]", s.step_us[2]);
+    st.add("step time max [us]", s.step_us[4]);
+    st.add("overruns", s.overruns);
+    st.add("steps skipped", s.skipped);
+    const bool skipping = s.skipped > skipped_seen_;
+    skipped_seen_ = s.skipped;
+    if (s.paused) {
+      st.summary(Status::OK, "paused");
+    } else if (skipping || s.real_time_factor < 0.95) {
+      st.summaryf(Status::WARN, "behind the wall clock: real-time factor %.2f", s.real_time_factor);
+    } else {
+      st.summaryf(Status::OK, "real time (factor %.3f)", s.real_time_factor);
+    }
+  }
+  void diagProtocol(Status& st) {
+    const Snapshot s = snapshot();
+    for (int r = 0; r < odd::plc::kReceiptCount; ++r) {
+      st.add(odd::plc::toString(static_cast<Receipt>(r)), s.receiver.by_receipt[r]);
+    }
+    st.add("bridge sessions", s.receiver.sessions);
+    st.add("sequence gaps", s.receiver.sequence_gaps);
+    st.add("timeouts", s.timeouts);
+    st.addf("PLC session", "0x%08x", s.session);
+    st.addf("bridge session", "0x%08x", s.bridge_session);
+    st.addf("status", "0x%x", s.status);
+    st.add("cycles", s.cycles);
+    st.add("replies", s.replies);
+    st.add("replies dropped (injected)", s.dropped);
+    st.add("replies corrupted (injected)", s.corrupted);
+    if (s.status & odd::plc::kStatusFault) {
+      st.summary(Status::ERROR, "FAULT latched (clears on RESET once the cause is gone)");
+    } else if (s.status & odd::plc::kStatusTimeout) {
+      st.summary(Status::WARN, "TIMEOUT latched: no valid command in time");
+    } else if (s.receiver.count(Receipt::kAccepted) == 0) {
+      st.summary(Status::WARN, "no command from the bridge yet");
+    } else {
+      st.summary(Status::OK, (s.status & odd::plc::kStatusEnabled) ? "enabled, following"
+                                                                   : "drives disabled");
+    }
+  }
+  void diagModel(Status& st) {
+    const Snapshot s = snapshot();
+    st.add("simulated time [s]", s.sim_time);
+    static const char* kNames[] = {"left", "right", "caster"};
+    double use = 0;
+    for (int i = 0; i < 3; ++i) {
+      st.addf(std::string(kNames[i]) + " normal load [N]", "%.1f%s", s.contacts[i].normal_force,
+              s.contacts[i].lifted ? " (lifted)" : "");
+      use = std::max(use, s.contacts[i].tractionUse());
+    }
+    st.add("traction use max", use);
+    st.addf("torques [N m]", "%.3f %.3f %.3f", s.torque[0], s.torque[1], s.torque[2]);
+    if (!s.healthy) {
+      st.summary(Status::ERROR, "the model faulted: call ~reset_pose");
+    } else if (s.paused) {
+      st.summary(Status::OK, "paused");
+    } else {
+      st.summary(Status::OK, "running");
+    }
+  }
+
+  NodeParams np_;
+  PlcStandin standin_;  // the simulation thread's (requests reach it through runRequests)
+  int fd_ = -1;
+  sockaddr_in bridge_{};
+  std::atomic<bool> running_{true};
+  std::thread sim_thread_;
+  odd::TimingStats lateness_{5000}, step_time_{5000};  // [us], the simulation thread's
+  struct Window {
+    odd::Percentiles lateness{}, step{};
+    double seconds = 0, rtf = 0;
+  } window_;
+  std::int64_t skipped_ = 0, overruns_ = 0;
+  std::atomic<bool> fault_logged_{false};
+  std::mutex snapshot_mutex_;
+  Snapshot snapshot_;
+  std::mutex request_mutex_;
+  std::vector<std::pair<Request, std::promise<std::string>>> requests_;
+  ros::Publisher odom_pub_, contacts_pub_;
+  std::vector<ros::ServiceServer> services_;
+  tf2_ros::TransformBroadcaster tf_;
+  diagnostic_updater::Updater updater_;
+  ros::Timer publish_timer_, diag_timer_;
+  std::int64_t skipped_seen_ = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "physics_node");
+  ros::NodeHandle nh, pnh("~");
+  const auto node = odd::nodes::makeNode<PhysicsNode>("physics_node", nh, pnh);
+  if (!node) return 2;
+  ros::AsyncSpinner spinner(2);  // timers and services; the simulation thread is the node's own
+  spinner.start();
+  ros::waitForShutdown();
+  return 0;
+}

@@ -1,0 +1,163 @@
+#include "offset_diff_drive/physics/plc_standin.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace odd::physics {
+
+void StandinSettings::validate() const {
+  requirePositive(deceleration, "physics_node", "deceleration");
+  if (!(drop_fraction >= 0.0 && drop_fraction <= 1.0)) {
+    throw ConfigError("physics_node: 'drop_fraction' must be in [0, 1], got " +
+                      std::to_string(drop_fraction));
+  }
+  if (!(corrupt_fraction >= 0.0 && corrupt_fraction <= 1.0)) {
+    throw ConfigError("physics_node: 'corrupt_fraction' must be in [0, 1], got " +
+                      std::to_string(corrupt_fraction));
+  }
+}
+
+namespace {
+
+const StandinSettings& validated(const StandinSettings& st) {
+  st.validate();
+  return st;
+}
+
+}  // namespace
+
+PlcStandin::PlcStandin(const RobotParams& p, const PhysicsSettings& s, const StandinSettings& st,
+                       const Configuration& start, std::uint32_t session)
+    : p_(p),
+      st_(validated(st)),
+      robot_(p, s, start),
+      plc_(session, st.deceleration),
+      rng_(st.seed) {}
+
+std::array<double, 3> PlcStandin::encoders() const {
+  const Vector8& q = robot_.configuration().q;
+  return {wheel_offset_[0] + q[kAlphaL], wheel_offset_[1] + q[kAlphaR], q[kPhi]};
+}
+
+std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* data,
+                                   std::size_t n, bool from_peer, std::uint8_t* reply) {
+  if (!plc_.onDatagram(arrival_ns, data, n, from_peer)) return 0;  // counted by the receiver
+  // The measurements of the latest cycle, the status after this frame.
+  plc::FeedbackFrame fb = plc_.reply(arrival_ns, static_cast<std::uint32_t>(cycles_));
+  fb.position = encoders();
+  const Vector8& qd = robot_.rates();
+  fb.velocity = {qd[kAlphaL], qd[kAlphaR], qd[kPhi]};
+  fb.torque = {torque_[0], torque_[1], torque_[2]};
+  if (st_.caster_encoder) {
+    fb.flags |= plc::kFeedbackCasterValid;
+    fb.caster_angle = wrapAngle(robot_.configuration().beta());
+  } else {
+    fb.caster_angle = std::nan("");  // no caster encoder
+  }
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  if (st_.drop_fraction > 0 && u(rng_) < st_.drop_fraction) {
+    ++dropped_;
+    return 0;
+  }
+  plc::encode(fb, reply);
+  if (st_.corrupt_fraction > 0 && u(rng_) < st_.corrupt_fraction) {
+    reply[50] ^= 0x01;  // a bit of a position: only the CRC can tell
+    ++corrupted_;
+  }
+  ++replies_;
+  return plc::kFeedbackSize;
+}
+
+Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
+  const std::uint32_t status = plc_.status();
+  const Vector3 rate = robot_.rates().head<3>();
+  // On TIMEOUT the PLC's own stop (category 1): powered while the target ramps down and until
+  // the axes have stood still for kStandstillTime (the loops holding them, so that switching
+  // off releases no wound-up torque), then off until the latch clears.
+  if (!(status & plc::kStatusTimeout)) {
+    stopped_ = false;
+    standstill_ = 0;
+  } else if (target == std::array<double, 3>{} && rate.cwiseAbs().maxCoeff() < kStandstill) {
+    standstill_ += robot_.settings().step;
+    stopped_ = stopped_ || standstill_ >= kStandstillTime;
+  } else {
+    standstill_ = 0;
+  }
+  const bool powered = !(status & plc::kStatusFault) &&
+                       ((status & plc::kStatusEnabled) || ((status & plc::kStatusTimeout) && !stopped_));
+  if (!powered) {  // disabled, or at once on FAULT (category 0)
+    loops_.reset();
+    return Vector3::Zero();
+  }
+  return loops_.torque(p_, Vector3(target[0], target[1], target[2]) - rate, robot_.settings().step);
+}
+
+void PlcStandin::step(std::int64_t now_ns) {
+  const std::array<double, 3>& target = plc_.update(now_ns);
+  ++cycles_;
+  if (paused_) return;
+  if (!robot_.healthy()) {
+    torque_.setZero();
+    return;
+  }
+  torque_ = driveTorque(target);
+  const double t = robot_.time();
+  for (size_t i = 0; i < forces_.size();) {
+    TimedForce& f = forces_[i];
+    if (t >= f.until) {
+      forces_.erase(forces_.begin() + static_cast<std::ptrdiff_t>(i));
+      continue;
+    }
+    robot_.addForce(f.body, robot_.position(f.body) + f.offset, f.force);
+    ++i;
+  }
+  robot_.step(robot_.settings().step, torque_);
+  if (!robot_.healthy()) {
+    torque_.setZero();
+    plc_.setFaultCause(kFaultPhysicsModel);
+  }
+}
+
+void PlcStandin::applyForce(const TimedForce& f) {
+  if (!f.offset.allFinite() || !f.force.allFinite()) {
+    throw ConfigError("apply_force: the force and the offset must be finite");
+  }
+  if (!(f.duration > 0.0 && std::isfinite(f.duration))) {
+    throw ConfigError("apply_force: 'duration' must be finite and > 0");
+  }
+  TimedForce g = f;
+  g.until = robot_.time() + f.duration;  // from the next step on
+  forces_.push_back(g);
+}
+
+void PlcStandin::resetPose(const Configuration& c) {
+  if (!c.q.allFinite()) throw ConfigError("reset_pose: the pose must be finite");
+  const std::array<double, 3> e = encoders();
+  robot_.reset(c);
+  wheel_offset_ = {e[0] - robot_.configuration().q[kAlphaL],
+                   e[1] - robot_.configuration().q[kAlphaR]};
+  loops_.reset();
+  forces_.clear();
+  torque_.setZero();
+  plc_.setFaultCause(0);
+}
+
+StepPacer::StepPacer(std::int64_t start_ns, std::int64_t period_ns, std::int64_t max_lag_ns)
+    : deadline_(start_ns + period_ns), period_(period_ns), max_lag_(max_lag_ns) {
+  if (period_ns <= 0 || max_lag_ns < period_ns) {
+    throw std::invalid_argument("StepPacer: needs period > 0 and max_lag >= period");
+  }
+}
+
+int StepPacer::due(std::int64_t now_ns, std::int64_t* lateness_ns) {
+  *lateness_ns = now_ns - deadline_;
+  if (now_ns < deadline_) return 0;
+  std::int64_t n = (now_ns - deadline_) / period_ + 1;
+  const std::int64_t run = std::min<std::int64_t>(n, max_lag_ / period_);
+  skipped_ += n - run;
+  if (n > 1) ++overruns_;
+  deadline_ += n * period_;
+  return static_cast<int>(run);
+}
+
+}  // namespace odd::physics
