@@ -1,21 +1,36 @@
 <launch>
-  <!-- Offline: the same stack against plc_emulator (a PLC stand-in that integrates the axes)
-       through the real plc_bridge. The drive comes up enabled. rviz:=true opens RViz. -->
+  <!-- Offline: the same stack through the real plc_bridge against a PLC stand-in: plc:=emulator
+       (plc_emulator, which integrates the commanded axis rates) or plc:=physics (physics_node,
+       the robot in ODE: slip, the caster's swing, impacts and tipping; ground truth in world).
+       The drive comes up enabled. rviz:=true opens RViz. -->
   <arg name="params" default="$(find offset_diff_drive)/config/params/moby.yaml"/>
   <arg name="bridge_config" default="$(find offset_diff_drive)/config/bridge.yaml"/>
   <arg name="drive_config" default="$(find offset_diff_drive)/config/drive.yaml"/>
   <arg name="planner_config" default="$(find offset_diff_drive)/config/planner.yaml"/>
   <arg name="plc_port" default="30001"/>
   <arg name="bridge_port" default="30002"/>
+  <arg name="plc" default="emulator"/>
   <arg name="emulator_args" default=""/>
+  <arg name="physics_config" default="$(find offset_diff_drive)/config/physics.yaml"/>
   <!-- Offline the PLC stand-in and the bridge share a desktop that is not real-time: a PLC
        timeout of 0.1 s rather than the robot's 20 ms, so that a late frame does not latch
        TIMEOUT. -->
   <arg name="bridge_args" default="--plc-timeout 0.1"/>
   <arg name="rviz" default="false"/>
 
-  <node pkg="offset_diff_drive" type="plc_emulator" name="plc_emulator" output="screen"
-        args="--port $(arg plc_port) $(arg emulator_args)"/>
+  <node if="$(eval plc == 'emulator')" pkg="offset_diff_drive" type="plc_emulator"
+        name="plc_emulator" output="screen" args="--port $(arg plc_port) $(arg emulator_args)"/>
+  <node if="$(eval plc == 'physics')" pkg="offset_diff_drive" type="physics_node"
+        name="physics_node" output="screen" required="true">
+    <rosparam command="load" file="$(arg physics_config)"/>
+    <param name="params_file" value="$(arg params)"/>
+    <param name="port" value="$(arg plc_port)"/>
+    <param name="bridge_address" value="127.0.0.1"/>
+    <param name="bridge_port" value="$(arg bridge_port)"/>
+  </node>
+  <!-- Any other plc: fail here rather than run without a PLC. -->
+  <param if="$(eval plc not in ('emulator', 'physics'))" name="plc_invalid"
+         value="$(arg plc_must_be_emulator_or_physics)"/>
   <node pkg="offset_diff_drive" type="plc_bridge" name="plc_bridge" output="screen" required="true"
         args="--config $(arg bridge_config) --plc-port $(arg plc_port) --local-port $(arg bridge_port) $(arg bridge_args)"/>
   <include file="$(find offset_diff_drive)/launch_files/stack.launch">

@@ -3,7 +3,8 @@
 // reach the PLC and feedback comes back; the stale and SIGTERM ramps keep the axis ratios;
 // faulty frames are counted by reason; lost feedback, the PLC's FAULT and TIMEOUT latch until a
 // reset; restarts of either side resynchronise without a fault; nothing enables the drives
-// without an enabling command; LCM commands are checked; the command line matches the file.
+// without an enabling command; LCM commands are checked; the command line matches the file; and
+// plc_emulator passes the PLC-side conformance cases (tests/plc_conformance.h).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sched.h>
@@ -32,6 +33,7 @@
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
+#include "plc_conformance.h"
 #include "process.h"
 
 namespace {
@@ -618,6 +620,29 @@ TEST_F(BridgeLink, TheBridgeAcceptsRoslaunchArguments) {
   waitRunning(l);
   l.bridge->signal(SIGINT);
   EXPECT_EQ(l.bridge->wait(3.0), 0);
+}
+
+// The PLC's side of the protocol from the outside: the cases physics_node passes too
+// (tests/ros/physics.test).
+class PlcConformance : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!g_netns_error.empty()) GTEST_SKIP() << "no private network namespace: " << g_netns_error;
+    emulator = std::make_unique<Process>(
+        std::vector<std::string>{PLC_EMULATOR_BIN, "--port", std::to_string(port)},
+        tmp("conformance_emulator.log"));
+    ASSERT_TRUE(odd::test::waitForPlc(port, 5.0)) << emulator->output();
+  }
+  int port = g_port += 10;
+  std::unique_ptr<Process> emulator;
+};
+
+TEST_F(PlcConformance, ThePlcEmulatorAnswersValidFramesOnly) {
+  odd::test::checkAnswersValidFramesOnly({port, 0.0});
+}
+
+TEST_F(PlcConformance, ThePlcEmulatorFollowsAndTimesOut) {
+  odd::test::checkFollowsAndTimesOut({port, 1e-12});
 }
 
 int run(const std::vector<std::string>& args, std::string* output, const std::string& name) {

@@ -14,6 +14,7 @@
 #include <sched.h>
 #include <std_srvs/Trigger.h>
 #include <sys/prctl.h>
+#include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <atomic>
@@ -56,6 +57,7 @@ struct NodeParams {
   double publish_rate = 50.0;  // [Hz]
   bool publish_tf = true;
   std::string world_frame, base_frame;
+  std::string odom_frame;  // a static world -> odom at the start pose; empty: none
 };
 
 odd::FrictionPatch patchFrom(const odd::nodes::Params& p, const std::string& at,
@@ -148,6 +150,13 @@ NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
   n.publish_tf = p.flag("publish_tf", true);
   n.world_frame = p.text("world_frame", "world");
   n.base_frame = p.text("base_frame", "ground_truth/base_link");
+  n.odom_frame = p.text("odom_frame", "");
+  if (n.world_frame.empty() || n.base_frame.empty() || n.world_frame == n.base_frame ||
+      n.odom_frame == n.world_frame || n.odom_frame == n.base_frame) {
+    throw odd::ConfigError(p.where("world_frame") + ", " + p.where("base_frame") + " and " +
+                           p.where("odom_frame") + " must be distinct names (odom_frame may be "
+                           "empty)");
+  }
   return n;
 }
 
@@ -191,6 +200,17 @@ class PhysicsNode {
     odd::udp::enableReceiveTimestamps(fd_);
     if (!np_.bridge_address.empty()) bridge_ = odd::udp::address(np_.bridge_address, np_.bridge_port);
     publish(standin_);
+    if (!np_.odom_frame.empty()) {
+      // drive_node's odometry starts at zero where the robot starts: odom sits at the start pose.
+      geometry_msgs::TransformStamped tf;
+      tf.header.stamp = ros::Time::now();
+      tf.header.frame_id = np_.world_frame;
+      tf.child_frame_id = np_.odom_frame;
+      tf.transform.translation.x = np_.start.q[odd::kX];
+      tf.transform.translation.y = np_.start.q[odd::kY];
+      tf.transform.rotation = yawQuaternion(np_.start.q[odd::kThetaP]);
+      static_tf_.sendTransform(tf);
+    }
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("ground_truth/odom", 10);
     contacts_pub_ = nh.advertise<offset_diff_drive::Contacts>("ground_truth/contacts", 10);
     services_.push_back(pnh.advertiseService("apply_force", &PhysicsNode::onApplyForce, this));
@@ -565,6 +585,7 @@ class PhysicsNode {
   ros::Publisher odom_pub_, contacts_pub_;
   std::vector<ros::ServiceServer> services_;
   tf2_ros::TransformBroadcaster tf_;
+  tf2_ros::StaticTransformBroadcaster static_tf_;
   diagnostic_updater::Updater updater_;
   ros::Timer publish_timer_, diag_timer_;
   std::int64_t skipped_seen_ = 0;
