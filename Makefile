@@ -13,7 +13,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DPython3_EXECUTABLE=$(PY) -DCMAKE_BUILD
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench bench-bridge bench-ros colcon-test sanitize fuzz format clean
+.PHONY: all deps build test demo bench bench-bridge bench-ros bench-physics colcon-test sanitize fuzz format clean
 
 all: build
 
@@ -70,6 +70,10 @@ bench: build
 BENCH_ROS_SECONDS ?= 60
 bench-ros: build
 	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_ros.py --seconds $(BENCH_ROS_SECONDS)'
+
+# physics_node paced at 1 kHz beside plc_bridge (sim.launch plc:=physics, private namespace, root).
+bench-physics: build
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_physics.py --seconds $(BENCH_ROS_SECONDS)'
 
 # Timing of the bridge's loop against cyclictest, idle and under stress-ng (needs root).
 BENCH_SECONDS ?= 15

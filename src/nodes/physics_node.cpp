@@ -242,6 +242,20 @@ class PhysicsNode {
     running_ = false;
     if (sim_thread_.joinable()) sim_thread_.join();
     if (fd_ >= 0) ::close(fd_);
+    // The run's pacing in one line (make bench-physics reads it).
+    const odd::Percentiles l = lateness_run_.percentiles(), t = step_time_run_.percentiles();
+    const double minutes = std::max(run_seconds_, 1e-9) / 60.0;
+    const Snapshot s = snapshot();
+    std::printf("physics_node: stopped after %.1f s: %llu cycles, simulated %.1f s; lateness us "
+                "p50 %.0f p99 %.0f p99.9 %.0f max %.0f; step us p50 %.0f p99 %.0f max %.0f; "
+                "overruns %lld (%.1f per minute), steps skipped %lld; commands accepted %lld, "
+                "rejected %lld, timeouts %lld\n",
+                run_seconds_, static_cast<unsigned long long>(s.cycles), s.sim_time, l[1], l[2],
+                l[3], l[4], t[1], t[2], t[4], static_cast<long long>(s.overruns),
+                s.overruns / minutes, static_cast<long long>(s.skipped),
+                static_cast<long long>(s.receiver.count(Receipt::kAccepted)),
+                static_cast<long long>(s.receiver.rejected()), static_cast<long long>(s.timeouts));
+    std::fflush(stdout);
   }
 
  private:
@@ -260,8 +274,9 @@ class PhysicsNode {
   void simLoop() {
     setUpThread();
     const std::int64_t period = static_cast<std::int64_t>(std::llround(np_.physics.step * 1e9));
-    std::int64_t window_start = odd::udp::monotonicNs();
-    StepPacer pacer(window_start, period, static_cast<std::int64_t>(np_.max_lag * 1e9));
+    const std::int64_t start = odd::udp::monotonicNs();
+    std::int64_t window_start = start;
+    StepPacer pacer(start, period, static_cast<std::int64_t>(np_.max_lag * 1e9));
     double window_sim = 0;  // simulated seconds in this window
     std::uint8_t buf[512], reply[odd::plc::kFeedbackSize];
     while (running_) {
@@ -290,6 +305,7 @@ class PhysicsNode {
       const int due = pacer.due(now, &late);
       if (due == 0) continue;
       lateness_.record(late * 1e-3);
+      lateness_run_.record(late * 1e-3);
       runRequests();
       for (int i = 0; i < due; ++i) {
         const double t0 = standin_.robot().time();
@@ -298,6 +314,8 @@ class PhysicsNode {
       }
       const std::int64_t done = odd::udp::monotonicNs();
       step_time_.record((done - now) * 1e-3);
+      step_time_run_.record((done - now) * 1e-3);
+      run_seconds_ = (done - start) * 1e-9;
       if (done - window_start >= 1'000'000'000) {  // close the window
         window_ = {lateness_.percentiles(), step_time_.percentiles(), (done - window_start) * 1e-9,
                    0.0};
@@ -571,7 +589,9 @@ class PhysicsNode {
   sockaddr_in bridge_{};
   std::atomic<bool> running_{true};
   std::thread sim_thread_;
-  odd::TimingStats lateness_{5000}, step_time_{5000};  // [us], the simulation thread's
+  // [us], the simulation thread's: this window's and the whole run's.
+  odd::TimingStats lateness_{5000}, step_time_{5000}, lateness_run_{20000}, step_time_run_{5000};
+  double run_seconds_ = 0;
   struct Window {
     odd::Percentiles lateness{}, step{};
     double seconds = 0, rtf = 0;
