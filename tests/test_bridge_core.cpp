@@ -624,6 +624,41 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
   EXPECT_EQ(s.lateness_total[0], 0.0);
 }
 
+TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
+  Config c = config();
+  c.feedback_timeout = 100.0;  // no feedback in this test
+  Core core(c, kSession);
+  FakeClock clock;
+  Mailboxes mail;
+  std::atomic<bool> stop{false};
+  // Asks for a stop after 20 frames (80 ms) and notes every status the loop hands over.
+  class WatchingLink : public FakeLink {
+   public:
+    std::atomic<bool>* stop = nullptr;
+    Mailboxes* mail = nullptr;
+    std::vector<std::pair<size_t, State>> statuses;  // (frames sent before it, its state)
+    void send(const std::uint8_t* d, std::size_t n) override {
+      Status s;
+      if (mail->status.read(&s)) statuses.emplace_back(sent.size(), s.state);
+      FakeLink::send(d, n);
+      if (sent.size() == 20) stop->store(true);
+    }
+  } link;
+  link.clock = &clock;
+  link.stop = &stop;
+  link.mail = &mail;
+  runLoop(core, clock, link, mail, stop, kPeriod);
+  ASSERT_TRUE(core.finished());
+  // The stop request is seen at frame 21, whose tick enters STOPPING; its status is handed over
+  // in that period and read before frame 22 goes out: 84 ms in, far from the second.
+  ASSERT_FALSE(link.statuses.empty());
+  EXPECT_EQ(link.statuses.front().second, State::kStopping);
+  EXPECT_EQ(link.statuses.front().first, 21u);
+  Status last;
+  ASSERT_TRUE(mail.status.read(&last));  // and the final one, on finishing
+  EXPECT_EQ(last.state, State::kStopping);
+}
+
 TEST(LatestValue, HandsOverWholeValuesWithoutTearing) {
   struct Pair {
     std::int64_t a = 0, b = 0;

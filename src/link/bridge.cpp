@@ -312,6 +312,7 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
   std::uint8_t tx[plc::kCommandSize];
   std::int64_t next = clock.now() + period_ns;
   std::int64_t second_start = next;
+  State published_state = core.state();
   while (!core.finished()) {
     clock.sleepUntil(next);
     const std::int64_t now = clock.now();
@@ -343,13 +344,19 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
       next += period_ns;
       ++core.counters().deadline_misses;
     }
-    if (now - second_start >= 1'000'000'000 || core.finished()) {
+    // Once a second, and at once when the state changes (a fault is seen when it happens, not
+    // up to a second later); the last second's window restarts on the second only.
+    const bool second_over = now - second_start >= 1'000'000'000;
+    if (second_over || core.finished() || core.state() != published_state) {
       Status s = core.status(now);
       s.lateness_total = total.percentiles();
       s.lateness_second = second.percentiles();
       mail.status.write(s);
-      second.reset();
-      second_start = now;
+      published_state = s.state;
+      if (second_over) {
+        second.reset();
+        second_start = now;
+      }
     }
   }
 }

@@ -219,7 +219,7 @@ class Link {
 struct Mailboxes {
   LatestValue<AxisCommand> command;      ///< LCM thread -> loop
   LatestValue<FeedbackSample> feedback;  ///< loop -> LCM thread
-  LatestValue<Status> status;            ///< loop -> LCM thread, once a second
+  LatestValue<Status> status;            ///< loop -> LCM thread, once a second and on a state change
 };
 
 /// The real-time loop: absolute deadlines on the period grid; each period it drains the link,
