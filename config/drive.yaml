@@ -4,6 +4,7 @@ period: 0.004                  # the command period, as the bridge's
 cmd_vel_timeout: 0.5           # older cmd_vel brakes to zero; 0 disables
 setpoint_timeout: 0.1          # older planner setpoints brake to zero
 omega_filter: 0.1              # time constant of the cmd_vel turn-rate estimate; 0: none
+omega_step: 0.5                # [rad] a larger change of direction between two cmd_vel is a step, not a turn
 compensation_enabled: true     # eq. 25 in the compensation region
 compensation_gain: 2.0         # k: 1 stops the drift, 2 mirrors it (eqs. 23/24)
 # The compensation region: input directions, as offsets from pure pull relative to the chassis,

@@ -87,6 +87,29 @@ TEST(CommandMux, TheCmdVelTurnRateIsAngularZPlusTheDirectionsRate) {
   EXPECT_THROW(mux.setCmdVel(2.04, Vector3(std::nan(""), 0.0, 0.0)), std::invalid_argument);
 }
 
+// A step in the commanded direction (the experiments' hits: 84 deg at once) is not a turn; a
+// change just under omega_step still is.
+TEST(CommandMux, AStepInTheDirectionIsNotATurn) {
+  MuxSettings s;
+  s.omega_filter = 0.1;
+  s.omega_step = 0.5;
+  const double wz = 0.2;
+  CommandMux mux(s);
+  mux.setCmdVel(0.0, Vector3(-0.05, 0.0, wz));
+  mux.setCmdVel(0.004, Vector3(-0.05, 0.5, wz));  // the hit: direction 180 -> 95.7 deg
+  EXPECT_NEAR(mux.select(0.004, 0.0).command.omega, wz, 1e-12);
+  mux.setCmdVel(0.008, Vector3(-0.05, 0.5, wz));
+  EXPECT_NEAR(mux.select(0.008, 0.0).command.omega, wz, 1e-12);
+  mux.setCmdVel(0.012, Vector3(-0.05, 0.0, wz));  // and back
+  EXPECT_NEAR(mux.select(0.012, 0.0).command.omega, wz, 1e-12);
+  // 0.49 rad in one 4 ms period is taken as a turn (the filter's first step of 122.5 rad/s).
+  CommandMux turn(s);
+  turn.setCmdVel(0.0, Vector3(1.0, 0.0, 0.0));
+  turn.setCmdVel(0.004, Vector3(std::cos(0.49), std::sin(0.49), 0.0));
+  const double a = 1.0 - std::exp(-0.004 / 0.1);
+  EXPECT_NEAR(turn.select(0.004, 0.0).command.omega, a * 0.49 / 0.004, 1e-9);
+}
+
 TEST(CommandMux, BadSettingsAreRefusedByName) {
   MuxSettings s;
   s.cmd_vel_timeout = -1.0;
@@ -98,6 +121,9 @@ TEST(CommandMux, BadSettingsAreRefusedByName) {
   }
   s = MuxSettings{};
   s.omega_filter = std::nan("");
+  EXPECT_THROW(CommandMux{s}, ConfigError);
+  s = MuxSettings{};
+  s.omega_step = 0.0;
   EXPECT_THROW(CommandMux{s}, ConfigError);
 }
 

@@ -24,6 +24,7 @@ void MuxSettings::validate() const {
   requireNonNegative(cmd_vel_timeout, "drive", "cmd_vel_timeout");
   requireNonNegative(setpoint_timeout, "drive", "setpoint_timeout");
   requireNonNegative(omega_filter, "drive", "omega_filter");
+  requirePositive(omega_step, "drive", "omega_step");
   requirePositive(min_speed, "drive", "min_speed");
 }
 
@@ -48,10 +49,14 @@ void CommandMux::setCmdVel(double t, const Vector3& twist) {
     const double direction = std::atan2(twist.y(), twist.x());
     const double dt = t - cmd_vel_t_;
     if (have_direction_ && have_cmd_vel_ && dt > 0.0) {
-      const double raw = wrapAngle(direction - direction_) / dt;
-      // First-order low-pass, exact for the interval between the messages.
-      const double a = s_.omega_filter > 0.0 ? 1.0 - std::exp(-dt / s_.omega_filter) : 1.0;
-      direction_rate_ += a * (raw - direction_rate_);
+      const double change = wrapAngle(direction - direction_);
+      if (std::abs(change) > s_.omega_step) {
+        direction_rate_ = 0.0;  // a step: no path turns like that
+      } else {
+        // First-order low-pass, exact for the interval between the messages.
+        const double a = s_.omega_filter > 0.0 ? 1.0 - std::exp(-dt / s_.omega_filter) : 1.0;
+        direction_rate_ += a * (change / dt - direction_rate_);
+      }
     }
     direction_ = direction;
     have_direction_ = true;

@@ -100,6 +100,7 @@ NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
   d.mux.cmd_vel_timeout = p.number("cmd_vel_timeout", 0.5, 0.0, 3600.0);
   d.mux.setpoint_timeout = p.number("setpoint_timeout", 0.1, 0.0, 3600.0);
   d.mux.omega_filter = p.number("omega_filter", 0.1, 0.0, 10.0);
+  d.mux.omega_step = p.number("omega_step", 0.5, 1e-3, 3.1416);
   d.compensation.enabled = p.flag("compensation_enabled", true);
   d.compensation.gain = p.number("compensation_gain", 2.0, 0.0, 4.0);
   d.compensation.min_speed = p.number("compensation_min_speed", 1e-3, 0.0, 1.0);

@@ -24,6 +24,10 @@ struct MuxSettings {
   double setpoint_timeout = 0.1;  ///< [s] the same for setpoints (the planner streams at 250 Hz)
   /// [s] time constant of the low-pass on the cmd_vel turn-rate estimate; 0: none.
   double omega_filter = 0.1;
+  /// [rad] a change of the commanded direction by more than this between two messages is a
+  /// step (a joystick flick, a hit, a new command), not a turn: the estimate restarts at zero
+  /// instead of taking it for a turn rate (an 84 deg step would read as 15 rad/s for 0.1 s).
+  double omega_step = 0.5;
   /// [m/s] below this the commanded direction, and so its turn rate, is undefined.
   double min_speed = 1e-3;
   void validate() const;  ///< ConfigError naming the field (NaN fails)
@@ -38,7 +42,7 @@ class CommandMux {
   /// own frame (base_link) [m/s, m/s, rad/s]. Non-finite input throws std::invalid_argument (the
   /// node drops it before, counting). Its omega is the turn rate of the commanded direction in
   /// odom: angular.z plus the change of the direction in base_link between consecutive
-  /// messages, low-passed with omega_filter.
+  /// messages, low-passed with omega_filter; a change above omega_step restarts it at zero.
   void setCmdVel(double t, const Vector3& twist_base);
 
   /// A planner setpoint at time t [s]: velocity [m/s] and platform rate [rad/s] in odom when
