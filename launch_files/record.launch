@@ -1,11 +1,12 @@
 <launch>
   <!-- Records the stack's topics into $(arg bag).bag for replay.launch. /tf is left out on
        purpose: replay.launch makes the transforms again from odom and joint_states (the same as
-       live, without the duplicates a recorded /tf would add to robot_state_publisher's). -->
+       live, without the duplicates a recorded /tf would add to robot_state_publisher's).
+       /tf_static is kept: physics_node's world -> odom places the ground truth in replay. -->
   <arg name="bag" default="$(env HOME)/offset_diff_drive"/>
   <arg name="extra_topics" default=""/>
   <node pkg="rosbag" type="record" name="record" output="screen"
         args="-O $(arg bag) /odom /joint_states /chassis_state /markers /cmd_vel /setpoint
               /planned_path /planner_node/status /move_base_simple/goal /path /diagnostics
-              /ground_truth/odom $(arg extra_topics)"/>
+              /ground_truth/odom /tf_static $(arg extra_topics)"/>
 </launch>

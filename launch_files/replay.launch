@@ -8,6 +8,8 @@
   <arg name="rate" default="1.0"/>
   <arg name="start" default="0.0"/>
   <arg name="rviz" default="true"/>
+  <!-- [s] before playing: time for RViz to come up (scripts/e2e's pictures wait longer) -->
+  <arg name="delay" default="1"/>
 
   <param name="use_sim_time" value="true"/>
   <param name="robot_description" command="$(find offset_diff_drive)/scripts/robot_description $(arg params)"/>
@@ -18,7 +20,7 @@
     <param name="odom_tf" value="true"/>
   </node>
   <node pkg="rosbag" type="play" name="play" output="screen"
-        args="--clock -d 1 -r $(arg rate) -s $(arg start) $(arg bag) /markers:=/markers_recorded"/>
+        args="--clock -d $(arg delay) -r $(arg rate) -s $(arg start) $(arg bag) /markers:=/markers_recorded"/>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz"
         args="-d $(find offset_diff_drive)/config/rviz/offset_diff_drive.rviz"/>
 </launch>

@@ -17,11 +17,15 @@
        TIMEOUT. -->
   <arg name="bridge_args" default="--plc-timeout 0.1"/>
   <arg name="rviz" default="false"/>
+  <!-- The fault drills (scripts/e2e) kill the PLC stand-in or the bridge and watch the rest:
+       with these false, the launch outlives them. -->
+  <arg name="physics_required" default="true"/>
+  <arg name="bridge_required" default="true"/>
 
   <node if="$(eval plc == 'emulator')" pkg="offset_diff_drive" type="plc_emulator"
         name="plc_emulator" output="screen" args="--port $(arg plc_port) $(arg emulator_args)"/>
   <node if="$(eval plc == 'physics')" pkg="offset_diff_drive" type="physics_node"
-        name="physics_node" output="screen" required="true">
+        name="physics_node" output="screen" required="$(arg physics_required)">
     <rosparam command="load" file="$(arg physics_config)"/>
     <param name="params_file" value="$(arg params)"/>
     <param name="port" value="$(arg plc_port)"/>
@@ -31,7 +35,7 @@
   <!-- Any other plc: fail here rather than run without a PLC. -->
   <param if="$(eval plc not in ('emulator', 'physics'))" name="plc_invalid"
          value="$(arg plc_must_be_emulator_or_physics)"/>
-  <node pkg="offset_diff_drive" type="plc_bridge" name="plc_bridge" output="screen" required="true"
+  <node pkg="offset_diff_drive" type="plc_bridge" name="plc_bridge" output="screen" required="$(arg bridge_required)"
         args="--config $(arg bridge_config) --plc-port $(arg plc_port) --local-port $(arg bridge_port) $(arg bridge_args)"/>
   <include file="$(find offset_diff_drive)/launch_files/stack.launch">
     <arg name="params" value="$(arg params)"/>

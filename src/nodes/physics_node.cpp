@@ -466,6 +466,7 @@ class PhysicsNode {
 
   void onPublish(const ros::TimerEvent&) {
     const Snapshot s = snapshot();
+    logStatusEdges(s.status);
     const ros::Time now = ros::Time::now();
     const double theta = s.q.q[odd::kThetaP];
     nav_msgs::Odometry o;
@@ -511,6 +512,32 @@ class PhysicsNode {
       m.contacts.push_back(w);
     }
     contacts_pub_.publish(m);
+  }
+
+  // The PLC's drive state in the log, a line per edge (seen at publish_rate): when the bridge
+  // enabled or disabled the drives, when TIMEOUT or FAULT latched and cleared.
+  void logStatusEdges(std::uint32_t status) {
+    using namespace odd::plc;
+    const std::uint32_t changed = status ^ status_logged_;
+    status_logged_ = status;
+    if (changed & kStatusTimeout) {
+      if (status & kStatusTimeout) {
+        ROS_WARN("physics_node: TIMEOUT: no valid command in time; stopping on its own ramp");
+      } else {
+        ROS_INFO("physics_node: TIMEOUT cleared");
+      }
+    }
+    if (changed & kStatusFault) {
+      if (status & kStatusFault) {
+        ROS_ERROR("physics_node: FAULT latched");
+      } else {
+        ROS_INFO("physics_node: FAULT cleared");
+      }
+    }
+    if ((changed & kStatusEnabled) && !(status & (kStatusTimeout | kStatusFault))) {
+      ROS_INFO("physics_node: drives %s by the bridge's frames",
+               (status & kStatusEnabled) ? "enabled" : "disabled");
+    }
   }
 
   using Status = diagnostic_updater::DiagnosticStatusWrapper;
@@ -598,6 +625,7 @@ class PhysicsNode {
   } window_;
   std::int64_t skipped_ = 0, overruns_ = 0;
   std::atomic<bool> fault_logged_{false};
+  std::uint32_t status_logged_ = 0;  // the publish timer's
   std::mutex snapshot_mutex_;
   Snapshot snapshot_;
   std::mutex request_mutex_;

@@ -1,0 +1,639 @@
+"""The paper's experiments closed loop: each runs the real stack (stack.Stack), drives it as an
+operator or a planner user would (live.Live), and is judged from its bag and LCM log.
+
+One source for each experiment: its scenario file in config/scenarios. The scenario runner
+(`oddrive simulate`) gives the operator's command (the trajectory's cmd_* columns: the input
+before compensation, hits included) and the kinematic or dynamic figures it is compared with;
+the scenario's initial state and compensation set physics_node and drive_node up.
+"""
+import csv
+import json
+import math
+import os
+import subprocess
+import time
+
+import numpy as np
+import yaml
+
+import lcmlog
+from bagdata import BagData, polyline_distance
+from stack import SOURCE, Stack
+
+SCENARIOS = os.path.join(SOURCE, "config", "scenarios")
+DEG = math.pi / 180.0
+
+
+def wrap_deg(a):
+    return (a + 180.0) % 360.0 - 180.0
+
+
+class Check:
+    """One claim of a run, with the figure it rests on: the harness fails if any is false."""
+
+    def __init__(self, name, ok, detail):
+        self.name, self.ok, self.detail = name, bool(ok), detail
+
+    def as_dict(self):
+        return {"name": self.name, "ok": self.ok, "detail": self.detail}
+
+
+class Scenario:
+    """A scenario file and the scenario runner's run of it."""
+
+    def __init__(self, name, oddrive, out_dir, model=None, variant=None, tag="runner"):
+        """variant: keys replacing the file's (the run is then of a copy in out_dir)."""
+        self.name = name
+        self.path = os.path.join(SCENARIOS, f"{name}.yaml")
+        with open(self.path) as f:
+            self.spec = yaml.safe_load(f)
+        if variant:
+            self.spec.update(variant)
+            self.spec["params"] = os.path.join(SOURCE, "config", "params",
+                                               f"{self.spec['params']}.yaml")
+            self.path = os.path.join(out_dir, f"{name}.{tag}.yaml")
+            with open(self.path, "w") as f:
+                yaml.safe_dump(self.spec, f)
+            self.spec["params"] = os.path.splitext(os.path.basename(self.spec["params"]))[0]
+        self.dir = os.path.join(out_dir, f"{name}.{tag}")
+        argv = [oddrive, "simulate", self.path, "-o", self.dir, "-q"]
+        if model:
+            argv += ["--model", model]
+        subprocess.run(argv, check=True)
+        with open(os.path.join(self.dir, "summary.json")) as f:
+            self.summary = json.load(f)
+        with open(os.path.join(self.dir, "trajectory.csv")) as f:
+            rows = list(csv.DictReader(f))
+        self.traj = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+        ref = os.path.join(self.dir, "reference.csv")
+        self.reference = None
+        if os.path.exists(ref):
+            a = np.loadtxt(ref, delimiter=",", skiprows=1, ndmin=2)
+            self.reference = a if len(a) >= 2 else None
+
+    @property
+    def duration(self):
+        return float(self.traj["t"][-1])
+
+    def command(self, t):
+        """The operator's command at t (odom frame): the runner's input of the step holding t."""
+        tt = self.traj["t"]
+        i = min(max(int(np.searchsorted(tt, t, side="right")) - 1, 0), len(tt) - 1)
+        return (self.traj["cmd_vx"][i], self.traj["cmd_vy"][i], self.traj["cmd_wp"][i])
+
+    def physics_overrides(self):
+        ini = self.spec.get("initial", {})
+        th_p = ini.get("theta_p_deg", 0.0) * DEG
+        out = {"initial_pose": [float(ini.get("x", 0.0)), float(ini.get("y", 0.0)), th_p],
+               "initial_caster_deg": float(ini.get("beta_deg", -90.0))}
+        if "theta_c_deg" in ini:
+            out["initial_chassis_yaw"] = ini["theta_c_deg"] * DEG
+        else:  # aligned by the runner (pull along the path): take its first chassis heading
+            out["initial_chassis_yaw"] = float(self.traj["theta_c"][0])
+        return out
+
+    def drive_overrides(self):
+        comp = self.spec.get("compensation", {})
+        out = {"compensation_enabled": bool(comp.get("enabled", False)),
+               "compensation_gain": float(comp.get("gain", 2.0)),
+               "initial_caster_deg": float(self.spec.get("initial", {}).get("beta_deg", -90.0))}
+        if "region" in comp:
+            out["compensation_bands"] = comp["region"]
+        return out
+
+
+def run_stack(ctx, name, stack, body):
+    """Starts stack, waits for it, runs body(t_ready), stops it (always); returns body's value."""
+    print(f"{name}: starting the stack", flush=True)
+    ctx.live.forget()
+    stack.start()
+    try:
+        ctx.live.wait_ready()
+        time.sleep(1.0)  # the bag and the LCM log are recording
+        return body()
+    finally:
+        stack.stop()
+
+
+def progress_line(ctx, name, total):
+    def line(t):
+        if int(t) % 10 == 0:
+            cs = ctx.live.fresh("chassis")
+            extra = ""
+            if cs is not None:
+                extra = (f", theta_c {math.degrees(cs.theta_c):.1f} deg, speed "
+                         f"{cs.speed_measured:.2f} m/s, bridge state {cs.bridge_state}")
+            print(f"  {name}: {t:.0f} of {total:.0f} s{extra}", flush=True)
+    return line
+
+
+def drive_scenario(ctx, name, scn, extra=None):
+    """Plays the scenario's command into cmd_vel at 250 Hz, then 2 s of zero; extra(t) is called
+    every period (the impact's service call). Returns the wall time of the command's start."""
+    def velocity(t):
+        if extra:
+            extra(t)
+        return scn.command(t)
+    t0 = ctx.live.drive(velocity, scn.duration, progress=progress_line(ctx, name, scn.duration))
+    ctx.live.hold_zero(2.0)
+    return time.time() - (time.monotonic() - t0)
+
+
+def heading_after_hits(bag, t0, hits, end):
+    """For each hit (start in scenario time): the chassis heading's (ground truth) largest
+    deviation from its value at the hit's start until the next hit (or the end), and the
+    deviation then [deg]."""
+    return deviations(bag.cs["t"] - t0, np.degrees(bag.cs["theta_c_true"]), hits, end)
+
+
+def deviations(t, th_deg, hits, end):
+    out = []
+    for i, h in enumerate(hits):
+        ts = h["start"]
+        te = hits[i + 1]["start"] if i + 1 < len(hits) else end
+        ref = float(np.interp(ts, t, th_deg))
+        sel = (t >= ts) & (t <= te)
+        dev = th_deg[sel] - ref
+        k = int(np.argmax(np.abs(dev)))
+        out.append({"start_s": h["start"], "max_deviation_deg": float(abs(dev[k])),
+                    "t_max_s": float(t[sel][k]), "final_deviation_deg": float(abs(dev[-1]))})
+    return out
+
+
+def feedback_torques(log, t0, duration):
+    """Wheel torques of the PLC's feedback (scenario time, left, right) from the LCM log."""
+    fb = log["ODD_AXIS_FEEDBACK"]
+    t = np.array([m["utime"] * 1e-6 for _, m in fb]) - t0
+    tau = np.array([m["torque"][:2] for _, m in fb])
+    sel = (t >= 0) & (t <= duration)
+    return t[sel], tau[sel]
+
+
+def link_summary(log, t0=None, t1=None):
+    """The link's rates and the bridge's counters; its states between t0 and t1 (wall clock;
+    the whole log by default: the stop at the end of a run is STOPPING)."""
+    st = [m for t, m in log["ODD_BRIDGE_STATUS"]
+          if (t0 is None or t >= t0) and (t1 is None or t <= t1)]
+    rates = lcmlog.rates(log)
+    last = st[-1] if st else {}
+    return {"rates_hz": {c: round(r, 2) for c, r in rates.items()},
+            "bridge_states": sorted({m["state"] for m in st}),
+            "feedback_sequence_gaps": last.get("feedback_sequence_gaps"),
+            "feedback_missed_periods": last.get("feedback_missed_periods"),
+            "feedback_bad_crc": last.get("feedback_bad_crc"),
+            "deadline_misses": last.get("deadline_misses"),
+            "lateness_p99_us": last.get("lateness_total_us", [None] * 5)[2]}
+
+
+def lcm_log_check(log, bag):
+    """lcm-logger's log read back: the three channels at their rates. The bridge's feedback
+    comes once per 4 ms period, its status once a second and on each state change; drive_node
+    sends a command per feedback and one more at once on each new cmd_vel (README), so the
+    commands are the feedback plus the cmd_vel messages of the same span."""
+    rates = lcmlog.rates(log)
+    cmd = log["ODD_AXIS_COMMAND"]
+    t0, t1 = cmd[0][0], cmd[-1][0]
+    n_fb = sum(1 for t, _ in log["ODD_AXIS_FEEDBACK"] if t0 <= t <= t1)
+    n_vel = sum(1 for c in bag.cmd_vel if t0 <= c[0] <= t1)
+    ok = (abs(rates["ODD_AXIS_FEEDBACK"] / 250.0 - 1) < 0.03
+          and abs(len(cmd) / (n_fb + n_vel) - 1) < 0.03
+          and 0.9 <= rates["ODD_BRIDGE_STATUS"] < 3.0)
+    return Check("the LCM log holds the three channels at their rates", ok,
+                 ", ".join(f"{c} {r:.2f} Hz" for c, r in rates.items())
+                 + f"; {len(cmd)} commands for {n_fb} feedback + {n_vel} cmd_vel (bounds: "
+                 "feedback 250 Hz +-3 %, commands = feedback + cmd_vel +-3 %, status 0.9-3 Hz)")
+
+
+# --------------------------------------------------------------------------------------------
+# Reversal (paper 7.1), with and without compensation.
+
+def reversal(ctx, compensated):
+    name = "reversal_compensated" if compensated else "reversal_uncompensated"
+    scn = Scenario(name, ctx.oddrive, ctx.out)
+    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=scn.physics_overrides(),
+                  drive=scn.drive_overrides())
+    t0 = run_stack(ctx, name, stack, lambda: drive_scenario(ctx, name, scn))
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    cs = bag.cs
+    T = scn.duration
+    moving = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["speed_measured"] > 0.1)
+    pull = cs["region_measured"][moving] == -1
+    t_mov = cs["t"][moving] - t0
+    left = None if pull.all() else float(t_mov[np.argmax(~pull)])
+    th_end = float(np.degrees(np.interp(t0 + T, cs["t"], cs["theta_c_true"])))
+    gam = np.degrees(np.abs(np.angle(np.exp(1j * (cs["gamma_measured"][moving] - math.pi)))))
+    t_fb, tau = feedback_torques(log, t0, T)
+    peak_fb = float(np.max(np.abs(tau)))
+    tr = scn.traj
+    peak_model = float(max(np.max(np.abs(tr["tau_l"])), np.max(np.abs(tr["tau_r"]))))
+    # The model's torques at the feedback's instants, for a time series comparison.
+    model_at = np.stack([np.interp(t_fb, tr["t"], tr["tau_l"]),
+                         np.interp(t_fb, tr["t"], tr["tau_r"])], axis=1)
+    rms = float(np.sqrt(np.mean((tau - model_at) ** 2)))
+    s = scn.summary
+    fig = {"t_left_pull_s": left, "runner_t_left_pull_s": s.get("t_left_pull_s"),
+           "theta_c_final_deg": th_end, "runner_theta_c_final_deg": s.get("theta_c_final_deg"),
+           "max_gamma_from_pure_pull_deg": float(np.max(gam)) if len(gam) else None,
+           "peak_wheel_torque_feedback_nm": peak_fb, "peak_wheel_torque_inverse_model_nm":
+           peak_model, "paper_peak_wheel_torque_nm": 5.22 if compensated else 12.38,
+           "wheel_torque_rms_difference_nm": rms, "link": link_summary(log, t0, t0 + T)}
+    checks = []
+    if compensated:
+        checks.append(Check("stays in pull", left is None and np.max(gam) < 10.0,
+                            f"pull in {pull.mean():.1%} of the moving samples, gamma at most "
+                            f"{np.max(gam):.2f} deg from pure pull (bound 10)"))
+        checks.append(Check("peak torque near the inverse model's",
+                            abs(peak_fb - peak_model) < 0.25 * peak_model,
+                            f"feedback {peak_fb:.2f} N m, inverse model {peak_model:.2f} N m "
+                            "(bound 25 %)"))
+    else:
+        checks.append(Check("switches to push", left is not None and abs(wrap_deg(th_end)) < 30,
+                            f"left pull at {left} s (runner {s.get('t_left_pull_s')}), theta_c "
+                            f"ends at {th_end:.1f} deg (push: within 30 of 0)"))
+        checks.append(Check("peak torque above the compensated run's model", peak_fb > 8.0,
+                            f"feedback {peak_fb:.2f} N m, inverse model {peak_model:.2f} N m "
+                            "(the compensated reversal needs about 5)"))
+    checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
+                        f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
+    checks.append(lcm_log_check(log, bag))
+    plots = {"torque": (t_fb, tau, tr["t"], np.stack([tr["tau_l"], tr["tau_r"]], axis=1))}
+    return finish(ctx, name, stack, bag, t0, T, fig, checks, plots,
+                  moments={"start": 0.3, "middle": T / 2, "end": T + 1.0})
+
+
+# --------------------------------------------------------------------------------------------
+# The MOBY experiments (paper 7.3, 7.4): forward, reverse, two hits.
+
+def experiment(ctx, compensated):
+    name = "experiment_compensated" if compensated else "experiment_uncompensated"
+    scn = Scenario(name, ctx.oddrive, ctx.out)
+    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=scn.physics_overrides(),
+                  drive=scn.drive_overrides())
+    t0 = run_stack(ctx, name, stack, lambda: drive_scenario(ctx, name, scn))
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    hits = scn.spec["hits"]
+    T = scn.duration
+    ours = heading_after_hits(bag, t0, hits, T)
+    runner = scn.summary.get("disturbances", [])
+    fig = {"hits": ours,
+           "runner_hits": [{"max_deviation_deg": d["max_heading_deviation_deg"],
+                            "final_deviation_deg": d["final_heading_deviation_deg"]}
+                           for d in runner],
+           "link": link_summary(log, t0, t0 + T)}
+    checks = []
+    if compensated:
+        for i, h in enumerate(ours, 1):
+            checks.append(Check(f"hit {i}: swing under 90 deg", h["max_deviation_deg"] < 90,
+                                f"{h['max_deviation_deg']:.1f} deg (runner "
+                                f"{runner[i - 1]['max_heading_deviation_deg']:.1f})"))
+            checks.append(Check(f"hit {i}: back within a few degrees",
+                                h["final_deviation_deg"] < 5,
+                                f"{h['final_deviation_deg']:.2f} deg off at the next hit or the "
+                                f"end (bound 5; runner "
+                                f"{runner[i - 1]['final_heading_deviation_deg']:.2f})"))
+    else:
+        h = ours[0]
+        checks.append(Check("hit 1 starts a flip near 180 deg", h["final_deviation_deg"] > 150,
+                            f"{h['final_deviation_deg']:.1f} deg when hit 2 comes, largest "
+                            f"{h['max_deviation_deg']:.1f} (runner "
+                            f"{runner[0]['final_heading_deviation_deg']:.1f})"))
+    checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
+                        f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
+    h1 = ours[0]
+    moments = {"before_hit": hits[0]["start"] - 1.0, "largest_swing": h1["t_max_s"],
+               "after_recovery": (hits[1]["start"] - 0.5) if len(hits) > 1 else T}
+    return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, moments)
+
+
+# --------------------------------------------------------------------------------------------
+# The impact (Fig. 9): a blow on the caster fork through physics_node's service.
+
+# Fig. 9 is the Lagrangian model's, where the wheels cannot slip. The blow needs 5.2 times the
+# friction the parameter set's mu 0.8 gives (the runner's peak traction use), so the no-slip
+# run has a floor of mu 6; on mu 0.8 the wheels slide and the chassis spins away (impact_slip).
+NO_SLIP_MU = 6.0
+
+
+def impact(ctx, slip=False):
+    from geometry_msgs.msg import Point, Vector3
+    import rospy
+    from offset_diff_drive.srv import ApplyForce
+
+    name = "impact_slip" if slip else "impact"
+    scn = Scenario("impact", ctx.oddrive, ctx.out)
+    physics = scn.physics_overrides()
+    if not slip:
+        physics.update(mu_rolling=NO_SLIP_MU, mu_lateral=NO_SLIP_MU)
+    drive = scn.drive_overrides()
+    # The runner's compensation region is the whole pull region; drive.yaml's band is +-25 deg,
+    # which the deflection leaves.
+    drive["compensation_bands"] = [{"speed_min": 0.0, "offset_min_deg": -90.0,
+                                    "offset_max_deg": 90.0}]
+    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=physics, drive=drive)
+    blow = scn.spec["impacts"][0]
+    sent = {}
+
+    def hit(t):
+        if "t" in sent or t < blow["start"]:
+            return
+        cs = ctx.live.fresh("chassis")
+        gt = ctx.live.truth_pose()
+        th_c = gt[2] + cs.chassis_yaw  # towards the chassis' left, as the scenario says
+        f = blow["force"]
+        req = dict(body=blow["point"], force=Vector3(-f * math.sin(th_c), f * math.cos(th_c), 0),
+                   offset=Point(0, 0, 0), duration=blow["duration"])
+        sent["t"] = t
+        sent["wall"] = time.time()
+        r = rospy.ServiceProxy("/physics_node/apply_force", ApplyForce)(**req)
+        if not r.success:
+            raise RuntimeError(f"apply_force refused: {r.message}")
+
+    def body():
+        rospy.wait_for_service("/physics_node/apply_force", timeout=10)
+        return drive_scenario(ctx, name, scn, extra=hit)
+
+    t0 = run_stack(ctx, name, stack, body)
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    t_hit = sent["wall"] - t0
+    T = scn.duration
+    ours = heading_after_hits(bag, t0, [{"start": t_hit}], T)[0]
+    cs = bag.cs
+    th = np.degrees(cs["theta_c_true"])
+    ref = float(np.interp(t0 + t_hit, cs["t"], th))
+    after = (cs["t"] > t0 + ours["t_max_s"]) & (cs["t"] <= t0 + T)
+    within = np.abs(th[after] - ref) < 1.0
+    rec = float(cs["t"][after][np.argmax(within)] - t0 - t_hit) if within.any() else None
+    d = scn.summary["disturbances"][0]
+    # The same blow on the ODE model through the scenario runner, on the same floor: the
+    # closed loop's figure against the model's, and both against the Lagrangian one (d).
+    floor = {"mu_rolling": physics.get("mu_rolling", -1.0),
+             "mu_lateral": physics.get("mu_lateral", -1.0)}
+    ode_run = Scenario("impact", ctx.oddrive, ctx.out, model="ode", variant={"physics": floor},
+                       tag=f"{name}.ode")
+    ode = ode_run.summary["disturbances"][0]
+    # The ODE run's traction use after the blow's first step (whose impulse the soft contact
+    # takes in one step), at 1 kHz.
+    tr = ode_run.traj
+    after_onset = tr["t"] > blow["start"] + 2 * scn.spec["dt"]
+    use_after_onset = float(np.nanmax(np.where(np.isfinite(tr["traction_use_max"]),
+                                               tr["traction_use_max"], np.nan)[after_onset]))
+    # The drive recovers the heading it measures: odometry, which the blow's tyre slip leaves
+    # off by the difference of the two platform headings.
+    th_odom = np.degrees(np.unwrap(cs["theta_c"]))
+    ref_odom = float(np.interp(t0 + t_hit, cs["t"], th_odom))
+    end_odom = float(abs(np.interp(t0 + T, cs["t"], th_odom) - ref_odom))
+    odom_heading_error = math.degrees(
+        float(np.interp(t0 + T, bag.gt["t"], np.unwrap(bag.gt["theta_p"])))
+        - float(np.interp(t0 + T, bag.odom["t"], np.unwrap(bag.odom["theta_p"]))))
+    # The path offset it leaves: the lateral distance from the x axis at the end.
+    y_end = bag.truth_at(t0 + T)[1]
+    fig = {"hit_at_s": t_hit, "max_deflection_deg": ours["max_deviation_deg"],
+           "runner_max_deflection_deg": d["max_heading_deviation_deg"],
+           "runner_ode_max_deflection_deg": ode["max_heading_deviation_deg"],
+           "runner_ode_deviation_at_end_deg": ode["final_heading_deviation_deg"],
+           "deviation_at_end_deg": ours["final_deviation_deg"],
+           "deviation_at_end_by_odometry_deg": end_odom,
+           "odometry_heading_error_at_end_deg": odom_heading_error,
+           "lifted_samples": int(np.sum(bag.contacts["lifted"] > 0)),
+           "runner_deviation_at_end_deg": d["final_heading_deviation_deg"],
+           "back_within_1_deg_after_s": rec, "runner_back_within_1_deg_after_s":
+           d.get("recovery_time_s"), "path_offset_at_end_m": y_end,
+           "peak_traction_use": float(np.max(bag.contacts["traction_use"])),
+           "link": link_summary(log, t0, t0 + T)}
+    use = fig["peak_traction_use"]
+    if slip:
+        checks = [Check("the wheels slide and the chassis is thrown round",
+                        (use > 1.0 or fig["lifted_samples"]) and ours["max_deviation_deg"] > 90,
+                        f"traction use up to {use:.2f} on mu 0.8 ({fig['lifted_samples']} "
+                        "samples with a wheel lifted), the chassis turned "
+                        f"{ours['max_deviation_deg']:.0f} deg (no-slip model: "
+                        f"{d['max_heading_deviation_deg']:.1f})")]
+        return finish(ctx, name, stack, bag, t0, T, fig, checks, {},
+                      {"before_hit": t_hit - 0.5, "largest_swing": ours["t_max_s"]})
+    fig["runner_ode_traction_use_after_onset"] = use_after_onset
+    checks = [Check("the mu 6 floor holds", use_after_onset < 1.0,
+                    f"ODE run: traction use up to {use_after_onset:.2f} after the blow's first "
+                    f"step; the closed loop's 50 Hz samples up to {use:.2f}"),
+              Check("deflected as the ODE model is by the runner",
+                    abs(ours["max_deviation_deg"] - ode["max_heading_deviation_deg"])
+                    < 0.1 * ode["max_heading_deviation_deg"],
+                    f"{ours['max_deviation_deg']:.1f} deg; runner: ODE "
+                    f"{ode['max_heading_deviation_deg']:.1f}, Lagrangian "
+                    f"{d['max_heading_deviation_deg']:.1f} (bound 10 % of the ODE figure)"),
+              Check("returns to its orientation (as the drive measures it)", end_odom < 3,
+                    f"{end_odom:.2f} deg off by odometry at the end (bound 3; runner "
+                    f"{d['final_heading_deviation_deg']:.2f})"),
+              Check("the rest is the odometry's heading error from the blow",
+                    abs(ours["final_deviation_deg"] - abs(odom_heading_error)) < 1.0,
+                    f"{ours['final_deviation_deg']:.2f} deg off by ground truth; the blow's "
+                    f"tyre slip left the odometry's heading {odom_heading_error:.2f} deg off "
+                    "(bound: within 1 deg of each other)"),
+              Check("a path offset remains", abs(y_end) > 0.005,
+                    f"{100 * y_end:.1f} cm off the line at the end")]
+    moments = {"before_hit": t_hit - 0.5, "largest_swing": ours["t_max_s"],
+               "after_recovery": T}
+    return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, moments)
+
+
+# --------------------------------------------------------------------------------------------
+# The planner: a 2D Nav Goal with strategy A, the arcs with strategy B.
+
+def strategy_a_goal(ctx):
+    from geometry_msgs.msg import PoseStamped
+    import rospy
+
+    name = "strategy_a_goal"
+    goal_xy, goal_yaw = (-2.5, 0.6), 0.5  # as tests/ros/planner_a.test: pulling along -x
+    stack = Stack(name, ctx.out, params="moby", planner={"strategy": "A"})
+
+    def body():
+        g = PoseStamped()
+        g.header.frame_id = "odom"
+        g.header.stamp = rospy.Time.now()
+        g.pose.position.x, g.pose.position.y = goal_xy
+        g.pose.orientation.z, g.pose.orientation.w = math.sin(goal_yaw / 2), math.cos(goal_yaw / 2)
+        t0 = time.time()
+        ctx.live.goal.publish(g)
+        return t0, wait_arrival(ctx, name, 90.0)[0]
+
+    (t0, T) = run_stack(ctx, name, stack, body)
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    x, y, th = bag.truth_at(t0 + T)
+    err = math.hypot(x - goal_xy[0], y - goal_xy[1])
+    dev = path_deviation(bag, t0, T)
+    fig = {"arrived_after_s": T, "goal_error_m": err,
+           "goal_yaw_error_rad": abs(math.remainder(th - goal_yaw, 2 * math.pi)),
+           "max_distance_from_planned_path_m": dev, "replans": len(bag.planned_paths),
+           "link": link_summary(log, t0, t0 + T)}
+    checks = [Check("arrives at the goal", err < 0.1,
+                    f"{100 * err:.1f} cm from it by ground truth (planner tolerance 10 cm; "
+                    "tests/ros/planner_a.test with plc_emulator: 1.0 cm)"),
+              Check("follows its plan", dev < 0.1,
+                    f"at most {100 * dev:.1f} cm from the planned path (bound 10 cm; the "
+                    "runner's strategy A on the arcs: 2.5 cm)")]
+    return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, {"end": T})
+
+
+def strategy_b_arcs(ctx):
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    import rospy
+
+    name = "strategy_b_arcs"
+    scn = Scenario("arcs", ctx.oddrive, ctx.out)
+    cmd = scn.spec["command"]
+    planner = {"strategy": "B", "v_max": cmd["v_max"], "a_max": cmd["a_max"],
+               "ramp_length": cmd["ramp_length"], "radius_margin": cmd["radius_margin"]}
+    # Lined up with the path as a user does it: pulling along its first heading (the runner
+    # aligns the chassis to gamma_goal, 2.9 deg off; the planner would need a biarc from the
+    # robot to the path's first pose, where it already is).
+    physics = dict(scn.physics_overrides(),
+                   initial_chassis_yaw=math.radians(cmd["path"].get("heading_deg", 0.0)) + math.pi)
+    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=physics,
+                  drive=scn.drive_overrides(), planner=planner)
+    ref = scn.reference
+
+    def body():
+        p = Path()
+        p.header.frame_id = "odom"
+        p.header.stamp = rospy.Time.now()
+        for x, y, h in junction_poses(cmd["path"]):
+            q = PoseStamped()
+            q.header = p.header
+            q.pose.position.x, q.pose.position.y = x, y
+            q.pose.orientation.z, q.pose.orientation.w = math.sin(h / 2), math.cos(h / 2)
+            p.poses.append(q)
+        t0 = time.time()
+        ctx.live.path.publish(p)
+        return (t0,) + wait_arrival(ctx, name, 120.0, end_states="the path ended")
+
+    (t0, T, status) = run_stack(ctx, name, stack, body)
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    g = bag.gt
+    sel = (g["t"] >= t0) & (g["t"] <= t0 + T)
+    err = polyline_distance(np.stack([g["x"][sel], g["y"][sel]], axis=1), ref)
+    runner = scn.summary["max_path_error_m"]
+    # The runner from the same start: the closed loop cannot start as the file does, aligned to
+    # gamma_goal of the first arc (2.9 deg from pure pull), since planner_node starts a path
+    # only from the robot's pull direction; strategy B is open loop, so its error follows the
+    # start (0.88 m from the aligned start, 0.22 m from pure pull, kinematically).
+    ini = dict(scn.spec["initial"], theta_c_deg=math.degrees(physics["initial_chassis_yaw"]))
+    ini.pop("align", None)
+    same_start = Scenario("arcs", ctx.oddrive, ctx.out, variant={"initial": ini},
+                          tag="pure_pull").summary
+    x, y, _ = bag.truth_at(t0 + T)
+    end = junction_poses(cmd["path"])[-1]
+    fig = {"ended_after_s": T, "planner_status": status.reason or "arrived",
+           "max_path_error_m": float(np.max(err)), "final_path_error_m": float(err[-1]),
+           "end_error_m": math.hypot(x - end[0], y - end[1]),
+           "runner_final_path_error_m": scn.summary["final_path_error_m"],
+           "runner_max_path_error_m": runner,
+           "runner_same_start_max_path_error_m": same_start["max_path_error_m"],
+           "runner_same_start_final_path_error_m": same_start["final_path_error_m"],
+           "link": link_summary(log, t0, t0 + T)}
+    ref_err = same_start["max_path_error_m"]
+    checks = [Check("follows the arcs as the runner does", np.max(err) < ref_err + 0.1,
+                    f"at most {np.max(err):.3f} m off the reference by ground truth; runner "
+                    f"from the same start {ref_err:.3f} m (bound + 0.1 m), from the file's "
+                    f"aligned start {runner:.3f} m")]
+    return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, {"end": T})
+
+
+def junction_poses(path_spec):
+    """The poses (x, y, heading) where the scenario path's segments meet, start and end
+    included: what a user sends as a nav_msgs/Path. planner_node joins consecutive poses by
+    equal-tangent biarcs, which for two poses on one circle is that circle's arc."""
+    x, y = path_spec["start"]
+    h = math.radians(path_spec.get("heading_deg", 0.0))
+    poses = [(x, y, h)]
+    for seg in path_spec["segments"]:
+        if "line" in seg:
+            x, y = x + seg["line"] * math.cos(h), y + seg["line"] * math.sin(h)
+        else:
+            r, a = seg["arc"]["radius"], math.radians(seg["arc"]["angle_deg"])
+            side = math.copysign(1.0, a)  # the centre is on the left for a left turn
+            cx, cy = x - side * r * math.sin(h), y + side * r * math.cos(h)
+            h += a
+            x, y = cx + side * r * math.sin(h), cy - side * r * math.cos(h)
+        poses.append((x, y, h))
+    return poses
+
+
+def wait_arrival(ctx, name, timeout, end_states=None):
+    """Waits for planner_node's status to say the goal is reached (or, for a path, that it has
+    ended: strategy B is open loop and reports FAILED when it ends beyond the tolerance);
+    returns the time it took and the last status."""
+    import rospy
+    from offset_diff_drive.msg import PlannerStatus
+
+    state = {}
+    sub = rospy.Subscriber("planner_node/status", PlannerStatus,
+                           lambda m: state.update(m=m), queue_size=1)
+    t0 = time.monotonic()
+    try:
+        seen_active = False
+        next_line = 10.0
+        while True:
+            t = time.monotonic() - t0
+            m = state.get("m")
+            if m is not None:
+                seen_active |= m.state == PlannerStatus.DRIVING
+                if seen_active and m.state == PlannerStatus.ARRIVED:
+                    return t, m
+                if seen_active and m.state == PlannerStatus.FAILED and end_states and \
+                        m.reason.startswith(end_states):
+                    return t, m
+                if m.state == PlannerStatus.FAILED:
+                    raise RuntimeError(f"{name}: the planner failed: {m.reason}")
+            if t > timeout:
+                raise RuntimeError(f"{name}: not arrived after {timeout:.0f} s")
+            if t >= next_line:
+                print(f"  {name}: {t:.0f} s, planner state {m.state if m else None}", flush=True)
+                next_line += 10.0
+            time.sleep(0.05)
+    finally:
+        sub.unregister()
+
+
+def path_deviation(bag, t0, T):
+    """The largest distance of the ground truth from the plan in force at each instant."""
+    g = bag.gt
+    worst = 0.0
+    plans = [(t, p) for t, p in bag.planned_paths if len(p) >= 2]
+    for i, (tp, pts) in enumerate(plans):
+        t_next = plans[i + 1][0] if i + 1 < len(plans) else t0 + T
+        sel = (g["t"] >= max(tp, t0)) & (g["t"] < t_next)
+        if sel.any():
+            d = polyline_distance(np.stack([g["x"][sel], g["y"][sel]], axis=1), pts)
+            worst = max(worst, float(np.max(d)))
+    return worst
+
+
+# --------------------------------------------------------------------------------------------
+
+def finish(ctx, name, stack, bag, t0, T, figures, checks, plots, moments):
+    """Writes the run's summary (JSON) and plot, and returns the summary."""
+    import plots as plotting
+    summary = {"name": name, "params": stack.params_name, "bag": stack.bag,
+               "lcm_log": stack.lcm_log, "t0_wall": t0,
+               "duration_s": T, "figures": figures,
+               "checks": [c.as_dict() for c in checks],
+               "moments_s": moments, "ok": all(c.ok for c in checks)}
+    summary["plot"] = plotting.run_plot(bag, t0, T, name, ctx.out, plots)
+    with open(os.path.join(ctx.out, f"{name}.json"), "w") as f:
+        json.dump(summary, f, indent=2, default=float)
+    for c in checks:
+        print(f"  {name}: {'ok  ' if c.ok else 'FAIL'} {c.name}: {c.detail}", flush=True)
+    return summary
+
+
+EXPERIMENTS = {
+    "reversal_uncompensated": lambda ctx: reversal(ctx, False),
+    "reversal_compensated": lambda ctx: reversal(ctx, True),
+    "experiment_uncompensated": lambda ctx: experiment(ctx, False),
+    "experiment_compensated": lambda ctx: experiment(ctx, True),
+    "impact": impact,
+    "impact_slip": lambda ctx: impact(ctx, True),
+    "strategy_a_goal": strategy_a_goal,
+    "strategy_b_arcs": strategy_b_arcs,
+}

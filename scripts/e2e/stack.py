@@ -1,0 +1,173 @@
+"""The processes of one closed-loop run, as a user starts them: roslaunch sim.launch plc:=physics
+(physics_node, plc_bridge, drive_node, planner_node, markers_node, robot_state_publisher),
+record.launch for the bag and lcm-logger on the link. Every process is started in its own
+process group and stopped by stop(), also when the run fails; stop() then checks by name that
+none is left.
+
+The caller runs inside a private network namespace (netns.enter()) with one roscore for the
+whole session (Master), since rospy initialises a node once per process.
+"""
+import os
+import signal
+import subprocess
+import tempfile
+import time
+
+import yaml
+
+SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CONFIG = os.path.join(SOURCE, "config")
+LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
+# What a run may leave behind if stop() failed: checked by name after every run.
+PROGRAMS = ("physics_node", "plc_bridge", "drive_node", "planner_node", "markers_node",
+            "robot_state_publisher", "lcm-logger", "record")
+STACK_TOPICS = "/ground_truth/contacts"  # beside record.launch's list
+
+
+class ProcessLeft(RuntimeError):
+    pass
+
+
+def _stop_group(proc, sig=signal.SIGINT, timeout=20.0):
+    """Signals the process group of proc and waits; SIGKILL after timeout."""
+    if proc.poll() is not None:
+        return
+    try:
+        os.killpg(proc.pid, sig)
+        proc.wait(timeout=timeout)
+    except ProcessLookupError:
+        pass
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=5)
+
+
+def pids_of(name):
+    """The pids of processes whose executable name is name (pgrep -x)."""
+    out = subprocess.run(["pgrep", "-x", name[:15]], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def leftovers():
+    return {n: pids_of(n) for n in PROGRAMS if pids_of(n)}
+
+
+class Master:
+    """roscore for the session, on its own port; stopped by stop()."""
+
+    def __init__(self, port, log_dir):
+        self.port = port
+        self.uri = f"http://localhost:{port}"
+        os.environ.update(ROS_MASTER_URI=self.uri, ROS_HOSTNAME="localhost",
+                          PYENV_VERSION="system")
+        self.log = open(os.path.join(log_dir, "roscore.log"), "w")
+        self.proc = subprocess.Popen(["roscore", "-p", str(port)], stdout=self.log,
+                                     stderr=subprocess.STDOUT, start_new_session=True)
+        deadline = time.monotonic() + 30
+        while subprocess.run(["rosparam", "get", "/rosdistro"], capture_output=True).returncode:
+            if time.monotonic() > deadline or self.proc.poll() is not None:
+                self.stop()
+                raise RuntimeError(f"roscore did not come up on port {port}")
+            time.sleep(0.3)
+
+    def stop(self):
+        _stop_group(self.proc)
+        self.log.close()
+
+
+def write_config(base, overrides, path):
+    """base (a YAML file of config/) with the keys of overrides replaced, written to path."""
+    with open(base) as f:
+        cfg = yaml.safe_load(f) or {}
+    cfg.update(overrides)
+    with open(path, "w") as f:
+        # rosparam reads 1e+07 as a string: write floats in full.
+        yaml.safe_dump(cfg, f, default_flow_style=None)
+    return path
+
+
+class Stack:
+    """sim.launch plc:=physics with the configuration of one run, the bag and the LCM log.
+
+    physics, drive and planner are overrides of config/physics.yaml, drive.yaml and planner.yaml;
+    params names a parameter set of config/params."""
+
+    def __init__(self, name, out_dir, params="moby", physics=None, drive=None, planner=None,
+                 launch_args=(), record=True):
+        self.name = name
+        self.out_dir = out_dir
+        self.params_name = params
+        self.params = os.path.join(CONFIG, "params", f"{params}.yaml")
+        self.bag = os.path.join(out_dir, f"{name}.bag")
+        self.lcm_log = os.path.join(out_dir, f"{name}.lcmlog")
+        self.tmp = tempfile.mkdtemp(prefix=f"odd_e2e_{name}_")
+        self.physics_cfg = write_config(os.path.join(CONFIG, "physics.yaml"), physics or {},
+                                        os.path.join(self.tmp, "physics.yaml"))
+        self.drive_cfg = write_config(os.path.join(CONFIG, "drive.yaml"), drive or {},
+                                      os.path.join(self.tmp, "drive.yaml"))
+        self.planner_cfg = write_config(os.path.join(CONFIG, "planner.yaml"), planner or {},
+                                        os.path.join(self.tmp, "planner.yaml"))
+        self.launch_args = list(launch_args)
+        self.record = record
+        self.procs = {}
+        self.logs = []
+
+    def _spawn(self, key, argv):
+        log = open(os.path.join(self.out_dir, f"{self.name}.{key}.log"), "w")
+        self.logs.append(log)
+        self.procs[key] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
+                                           start_new_session=True)
+
+    def log_text(self, key):
+        with open(os.path.join(self.out_dir, f"{self.name}.{key}.log")) as f:
+            return f.read()
+
+    def start(self):
+        for f in (self.bag, self.lcm_log):
+            if os.path.exists(f):
+                os.remove(f)
+        if self.record:
+            self._spawn("lcm_logger", ["lcm-logger", f"--lcm-url={LCM_URL}", "-f", "-q", self.lcm_log])
+        self._spawn("sim", ["roslaunch", "offset_diff_drive", "sim.launch", "plc:=physics",
+                            f"params:={self.params}", f"physics_config:={self.physics_cfg}",
+                            f"drive_config:={self.drive_cfg}",
+                            f"planner_config:={self.planner_cfg}"] + self.launch_args)
+        if self.record:
+            self._spawn("record", ["roslaunch", "offset_diff_drive", "record.launch",
+                                   f"bag:={self.bag[:-4]}", f"extra_topics:={STACK_TOPICS}"])
+
+    def pid(self, program):
+        """The pid of a program of this run (the newest of that name)."""
+        pids = pids_of(program)
+        if not pids:
+            raise RuntimeError(f"{program} is not running")
+        return max(pids)
+
+    def alive(self, key="sim"):
+        return self.procs[key].poll() is None
+
+    def stop(self):
+        """Stops the recorder first (so the bag closes cleanly), then the stack, then the LCM log;
+        raises ProcessLeft if anything of the run is still running afterwards."""
+        order = ["record"] + [k for k in self.procs if k not in ("record", "sim", "lcm_logger")]
+        for key in order + ["sim", "lcm_logger"]:
+            if key in self.procs:
+                _stop_group(self.procs[key], timeout=30.0)
+        for log in self.logs:
+            log.close()
+        deadline = time.monotonic() + 10
+        while leftovers() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        left = leftovers()
+        for pids in left.values():
+            for p in pids:
+                try:
+                    os.kill(p, signal.SIGKILL)
+                except ProcessLookupError:
+                    pass
+        if left:
+            raise ProcessLeft(f"{self.name}: still running after stop: {left}")
+        if self.record and os.path.exists(self.bag + ".active"):
+            # rosbag record was killed before it closed the bag: reindex it.
+            subprocess.run(["rosbag", "reindex", self.bag + ".active"], capture_output=True)
+            os.replace(self.bag + ".active", self.bag)
