@@ -13,7 +13,7 @@ CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DPython3_EXECUTABLE=$(PY) -DCMAKE_BUILD
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
 
-.PHONY: all deps build test demo bench bench-bridge bench-ros bench-physics colcon-test sanitize fuzz format clean
+.PHONY: all deps build test demo demo-ros bench bench-bridge bench-ros bench-physics bench-stack colcon-test sanitize fuzz format clean
 
 all: build
 
@@ -60,8 +60,16 @@ colcon-test: deps
 	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
 	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log
 
+# The scenarios through the runner, then the whole stack closed loop (demo-ros).
 demo: build
 	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios --out $(DEMO_OUT)
+	@$(MAKE) --no-print-directory demo-ros
+
+# The paper's experiments and the fault drills through sim.launch plc:=physics in a private
+# network namespace (root), with bags, LCM logs, plots and RViz pictures in $(E2E_OUT).
+E2E_OUT ?= $(BUILD)/e2e
+demo-ros: build
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/e2e.py --render --oddrive $(DEVEL)/oddrive --out $(E2E_OUT)'
 
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
@@ -74,6 +82,11 @@ bench-ros: build
 # physics_node paced at 1 kHz beside plc_bridge (sim.launch plc:=physics, private namespace, root).
 bench-physics: build
 	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_physics.py --seconds $(BENCH_ROS_SECONDS)'
+
+# The whole stack's timing (sim.launch plc:=physics, private namespace, root): the bridge against
+# cyclictest beside it, physics_node's steps, cmd_vel -> UDP frame, every process's CPU.
+bench-stack: build
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_stack.py --seconds $(BENCH_ROS_SECONDS)'
 
 # Timing of the bridge's loop against cyclictest, idle and under stress-ng (needs root).
 BENCH_SECONDS ?= 15

@@ -18,15 +18,10 @@ import sys
 import time
 
 import netns
+from bench_common import cpu_seconds
 
 LOG = "/tmp/odd_bench_physics.log"
 SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def cpu_seconds(pid):
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def run(seconds, priority, env):
@@ -74,15 +69,22 @@ def run(seconds, priority, env):
             except (ProcessLookupError, subprocess.TimeoutExpired):
                 os.killpg(p.pid, signal.SIGKILL)
         log.close()
-    text = open(LOG).read()
+    phys, bridge = summaries(open(LOG).read(), LOG)
+    return phys, bridge, cpu
+
+
+def summaries(text, where="the launch log"):
+    """The run summaries physics_node and plc_bridge print when they stop, as regex matches
+    (physics: 1 seconds, 2-5 lateness p50/p99/p99.9/max, 6-8 step p50/p99/max, 9 overruns,
+    10 per minute, 11 skipped; bridge: 1-4 lateness p50/p99/p99.9/max [us])."""
     phys = re.search(r"physics_node: stopped after ([\d.]+) s: .*?lateness us p50 (\d+) p99 (\d+) "
                      r"p99\.9 (\d+) max (\d+); step us p50 (\d+) p99 (\d+) max (\d+); overruns "
                      r"(\d+) \(([\d.]+) per minute\), steps skipped (\d+)", text)
     bridge = re.search(r"plc_bridge: stopped: .*?lateness us p50 (\d+) p99 (\d+) p99\.9 (\d+) "
                        r"max (\d+)", text)
     if not phys or not bridge:
-        sys.exit(f"bench-physics: no summary from physics_node or plc_bridge (see {LOG})")
-    return phys, bridge, cpu
+        sys.exit(f"no summary from physics_node or plc_bridge (see {where})")
+    return phys, bridge
 
 
 def main():

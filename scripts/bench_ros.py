@@ -19,14 +19,9 @@ import sys
 import time
 
 import netns
+from bench_common import cpu_seconds, frame_latencies
 
 RECORD = "/tmp/odd_bench_ros.rec"
-
-
-def cpu_seconds(pid):
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def main():
@@ -84,18 +79,9 @@ def main():
         for line in f:
             t, _, _, _, _, _, platform = line.split()
             frames.append((int(t), float(platform)))
-    latencies = []
-    j = 0
-    for t_pub, wz in sent:
-        while j < len(frames) and frames[j][0] < t_pub:
-            j += 1
-        for t_frame, platform in frames[j:j + 100]:
-            if abs(platform - wz) < 1e-12:
-                latencies.append((t_frame - t_pub) * 1e-6)
-                break
+    latencies = frame_latencies(sent, frames, window=100)
     if len(latencies) < 0.9 * len(sent):
         sys.exit(f"bench-ros: only {len(latencies)} of {len(sent)} commands found in the frames")
-    latencies.sort()
     p99 = latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))]
     print(f"cmd_vel -> UDP frame: {len(latencies)} commands, median "
           f"{statistics.median(latencies):.2f} ms, p99 {p99:.2f} ms, max {latencies[-1]:.2f} ms "

@@ -55,23 +55,29 @@ def stopping_prediction(v, w_fast):
     return BRIDGE["command_timeout"] * v + v * t_ramp / 2.0, t_ramp
 
 
+def cruise_then(ctx, act, vx, settle):
+    """Drives at vx (odom, pulling) for settle seconds, then act(); keeps the command coming
+    meanwhile, as an operator holding the stick, until act returns."""
+    cruise = ctx.live.cruise(vx, 0.0)
+    try:
+        time.sleep(settle)
+        return act()
+    finally:
+        cruise.stop()
+
+
 def drive_node_killed(ctx):
     name = "drill_drive_node_killed"
     stack = Stack(name, ctx.out, params="moby")
     ev = {}
 
-    def body():
-        cruise = ctx.live.cruise(-SPEED, 0.0)
-        try:
-            time.sleep(5.0)
-            ev["kill"] = time.time()
-            os.kill(stack.pid("drive_node"), signal.SIGKILL)
-            _wait_stopped(ctx)
-        finally:
-            cruise.stop()
+    def kill():
+        ev["kill"] = time.time()
+        os.kill(stack.pid("drive_node"), signal.SIGKILL)
+        _wait_stopped(ctx)
         return ev["kill"]
 
-    t_kill = run_stack(ctx, name, stack, body)
+    t_kill = run_stack(ctx, name, stack, lambda: cruise_then(ctx, kill, -SPEED, 5.0))
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     t_last, _ = _last_before(log["ODD_AXIS_COMMAND"], t_kill)
     _, fb = _last_before(log["ODD_AXIS_FEEDBACK"], t_last)
@@ -110,37 +116,33 @@ def physics_node_killed(ctx):
     stack = Stack(name, ctx.out, params="moby", launch_args=["physics_required:=false"])
     ev = {}
 
-    def body():
-        cruise = ctx.live.cruise(-0.2, 0.0)
-        try:
-            time.sleep(4.0)
-            ev["kill"] = time.time()
-            os.kill(stack.pid("physics_node"), signal.SIGKILL)
-            ctx.live.wait("the bridge to fault", lambda: ctx.live.bridge_state() == BRIDGE_FAULT,
-                          3.0)
-            ctx.live.wait("drive_node's ERROR on /diagnostics",
-                          lambda: ctx.live.diag_level("drive_node: bridge") == 2, 5.0)
-            ev["error"] = time.time()
-            # A new physics_node, as an operator restarts it: its parameters are still on the
-            # server. It starts at its initial pose with a new PLC session.
-            stack._spawn("physics2", ["rosrun", "offset_diff_drive", "physics_node",
-                                      "__name:=physics_node"])
-            rospy.wait_for_service("/physics_node/reset_pose", timeout=20)
-            time.sleep(1.0)
-            ev["reset"] = time.time()
-            r = rospy.ServiceProxy("/drive_node/reset_fault", Trigger)()
-            if not r.success:
-                raise RuntimeError(f"reset_fault refused: {r.message}")
-            ctx.live.wait("the robot to drive again",
-                          lambda: ctx.live.bridge_state() == BRIDGE_RUNNING
-                          and (ctx.live.truth_speed() or 0) > 0.15, 10.0)
-            ev["driving"] = time.time()
-            time.sleep(2.0)
-        finally:
-            cruise.stop()
+    def kill():
+        ev["kill"] = time.time()
+        os.kill(stack.pid("physics_node"), signal.SIGKILL)
+        ctx.live.wait("the bridge to fault", lambda: ctx.live.bridge_state() == BRIDGE_FAULT,
+                      3.0)
+        ctx.live.wait("drive_node's ERROR on /diagnostics",
+                      lambda: ctx.live.diag_level("drive_node: bridge") == 2, 5.0)
+        ev["error"] = time.time()
+        # A new physics_node, as an operator restarts it: its parameters are still on the
+        # server. It starts at its initial pose with a new PLC session.
+        stack.spawn("physics2", ["rosrun", "offset_diff_drive", "physics_node",
+                                  "__name:=physics_node"])
+        rospy.wait_for_service("/physics_node/reset_pose", timeout=20)
+        time.sleep(1.0)
+        ev["reset"] = time.time()
+        r = rospy.ServiceProxy("/drive_node/reset_fault", Trigger)()
+        if not r.success:
+            raise RuntimeError(f"reset_fault refused: {r.message}")
+        ctx.live.wait("the robot to drive again",
+                      lambda: ctx.live.bridge_state() == BRIDGE_RUNNING
+                      and (ctx.live.truth_speed() or 0) > 0.15, 10.0)
+        ev["driving"] = time.time()
+        time.sleep(2.0)
         return ev["kill"]
 
-    t_kill = run_stack(ctx, name, stack, body)  # stop() stops the second physics_node too
+    # stop() stops the second physics_node too.
+    t_kill = run_stack(ctx, name, stack, lambda: cruise_then(ctx, kill, -0.2, 4.0))
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     # On the bridge's CLOCK_MONOTONIC: the last feedback's kernel receive stamp and the loop's
     # time at the state change (LCM's receipt times add the hand-over to the LCM thread).
@@ -180,20 +182,15 @@ def bridge_sigterm(ctx):
     stack = Stack(name, ctx.out, params="moby", launch_args=["bridge_required:=false"])
     ev = {}
 
-    def body():
-        cruise = ctx.live.cruise(-0.2, 0.0)
-        try:
-            time.sleep(4.0)
-            pid = stack.pid("plc_bridge")
-            ev["term"] = time.time()
-            os.kill(pid, signal.SIGTERM)
-            _wait_stopped(ctx)
-            ev["bridge_gone"] = not os.path.exists(f"/proc/{pid}")
-        finally:
-            cruise.stop()
+    def term():
+        pid = stack.pid("plc_bridge")
+        ev["term"] = time.time()
+        os.kill(pid, signal.SIGTERM)
+        _wait_stopped(ctx)
+        ev["bridge_gone"] = not os.path.exists(f"/proc/{pid}")
         return ev["term"]
 
-    t_term = run_stack(ctx, name, stack, body)
+    t_term = run_stack(ctx, name, stack, lambda: cruise_then(ctx, term, -0.2, 4.0))
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     text = stack.log_text("sim")
     disabled = [t for t in _log_events(text, r"physics_node: drives disabled") if t > t_term]

@@ -207,13 +207,19 @@ def lcm_log_check(log, bag):
 # --------------------------------------------------------------------------------------------
 # Reversal (paper 7.1), with and without compensation.
 
-def reversal(ctx, compensated):
-    name = "reversal_compensated" if compensated else "reversal_uncompensated"
+def play_scenario(ctx, name):
+    """The scenario's command closed loop from its initial state, with its compensation:
+    (scenario, stack, t0 [wall clock of the command's start], bag, LCM log)."""
     scn = Scenario(name, ctx.oddrive, ctx.out)
     stack = Stack(name, ctx.out, params=scn.spec["params"], physics=scn.physics_overrides(),
                   drive=scn.drive_overrides())
     t0 = run_stack(ctx, name, stack, lambda: drive_scenario(ctx, name, scn))
-    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    return scn, stack, t0, BagData(stack.bag), lcmlog.read(stack.lcm_log)
+
+
+def reversal(ctx, compensated):
+    name = "reversal_compensated" if compensated else "reversal_uncompensated"
+    scn, stack, t0, bag, log = play_scenario(ctx, name)
     cs = bag.cs
     T = scn.duration
     moving = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["speed_measured"] > 0.1)
@@ -266,11 +272,7 @@ def reversal(ctx, compensated):
 
 def experiment(ctx, compensated):
     name = "experiment_compensated" if compensated else "experiment_uncompensated"
-    scn = Scenario(name, ctx.oddrive, ctx.out)
-    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=scn.physics_overrides(),
-                  drive=scn.drive_overrides())
-    t0 = run_stack(ctx, name, stack, lambda: drive_scenario(ctx, name, scn))
-    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    scn, stack, t0, bag, log = play_scenario(ctx, name)
     hits = scn.spec["hits"]
     T = scn.duration
     ours = heading_after_hits(bag, t0, hits, T)

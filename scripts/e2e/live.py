@@ -7,7 +7,7 @@ import threading
 import time
 
 import rospy
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry, Path
 
@@ -157,6 +157,3 @@ class Live:
 
     def hold_zero(self, duration, rate=50.0):
         self.drive(lambda t: (0.0, 0.0, 0.0), duration, rate)
-
-
-__all__ = ["Live", "DiagnosticStatus", "BRIDGE_RUNNING", "BRIDGE_FAULT", "yaw_of"]

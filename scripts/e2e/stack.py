@@ -12,6 +12,7 @@ import signal
 import subprocess
 import tempfile
 import time
+import xmlrpc.client
 
 import yaml
 
@@ -21,6 +22,7 @@ LCM_URL = "udpm://239.255.76.67:7667?ttl=0"
 # What a run may leave behind if stop() failed: checked by name after every run.
 PROGRAMS = ("physics_node", "plc_bridge", "drive_node", "planner_node", "markers_node",
             "robot_state_publisher", "lcm-logger", "record")
+NODE_NAMESPACES = ("/physics_node", "/plc_bridge", "/drive_node", "/planner_node", "/markers_node")
 STACK_TOPICS = "/ground_truth/contacts"  # beside record.launch's list
 
 
@@ -112,7 +114,8 @@ class Stack:
         self.procs = {}
         self.logs = []
 
-    def _spawn(self, key, argv):
+    def spawn(self, key, argv):
+        """Starts argv as part of this run (stopped by stop()), its output in NAME.key.log."""
         log = open(os.path.join(self.out_dir, f"{self.name}.{key}.log"), "w")
         self.logs.append(log)
         self.procs[key] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
@@ -123,17 +126,22 @@ class Stack:
             return f.read()
 
     def start(self):
+        # A run's parameters must not leak into the next: rosparam load adds and replaces keys
+        # but keeps the others (an initial_chassis_yaw set for one run would stay for all).
+        master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
+        for ns in NODE_NAMESPACES:
+            master.deleteParam("/e2e", ns)  # an error code, not an exception, when absent
         for f in (self.bag, self.lcm_log):
             if os.path.exists(f):
                 os.remove(f)
         if self.record:
-            self._spawn("lcm_logger", ["lcm-logger", f"--lcm-url={LCM_URL}", "-f", "-q", self.lcm_log])
-        self._spawn("sim", ["roslaunch", "offset_diff_drive", "sim.launch", "plc:=physics",
+            self.spawn("lcm_logger", ["lcm-logger", f"--lcm-url={LCM_URL}", "-f", "-q", self.lcm_log])
+        self.spawn("sim", ["roslaunch", "offset_diff_drive", "sim.launch", "plc:=physics",
                             f"params:={self.params}", f"physics_config:={self.physics_cfg}",
                             f"drive_config:={self.drive_cfg}",
                             f"planner_config:={self.planner_cfg}"] + self.launch_args)
         if self.record:
-            self._spawn("record", ["roslaunch", "offset_diff_drive", "record.launch",
+            self.spawn("record", ["roslaunch", "offset_diff_drive", "record.launch",
                                    f"bag:={self.bag[:-4]}", f"extra_topics:={STACK_TOPICS}"])
 
     def pid(self, program):
