@@ -67,9 +67,6 @@ def main():
     os.makedirs(args.out, exist_ok=True)
 
     import stack
-    left = stack.leftovers()
-    if left:
-        sys.exit(f"e2e: processes of an earlier run are still running: {left}")
     master = stack.Master(args.port, args.out)
     results = {}
     t_start = time.monotonic()

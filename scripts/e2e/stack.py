@@ -44,10 +44,19 @@ def _stop_group(proc, sig=signal.SIGINT, timeout=20.0):
         proc.wait(timeout=5)
 
 
+def _netns(pid):
+    try:
+        return os.readlink(f"/proc/{pid}/ns/net")
+    except OSError:
+        return None
+
+
 def pids_of(name):
-    """The pids of processes whose executable name is name (pgrep -x)."""
+    """The pids of processes whose executable name is name (pgrep -x) in this process's network
+    namespace: this session's, not those of other tests running beside it in theirs."""
     out = subprocess.run(["pgrep", "-x", name[:15]], capture_output=True, text=True).stdout
-    return [int(p) for p in out.split()]
+    ours = _netns("self")
+    return [int(p) for p in out.split() if _netns(p) == ours]
 
 
 def leftovers():
