@@ -267,8 +267,11 @@ if(CATKIN_ENABLE_TESTING)
       COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/e2e.py --short --render --oddrive $<TARGET_FILE:oddrive> --out ${CMAKE_BINARY_DIR}/e2e_short --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/e2e-short.xml"
       DEPENDENCIES ${ODD_STACK})
     # After the other tests, not beside them (run_tests -j2): the closed loop and RViz load
-    # both cores, and the timing-bound tests would pay for it.
-    add_dependencies(run_tests_${PROJECT_NAME}_e2e_e2e_short
-      run_tests_${PROJECT_NAME}_gtest run_tests_${PROJECT_NAME}_rostest)
+    # both cores, and the timing-bound tests would pay for it. run_tests runs catkin's hidden
+    # (underscore) targets, run_tests_<package> the others: both are ordered.
+    foreach(_hidden "" "_")
+      add_dependencies(${_hidden}run_tests_${PROJECT_NAME}_e2e_e2e_short
+        ${_hidden}run_tests_${PROJECT_NAME}_gtest ${_hidden}run_tests_${PROJECT_NAME}_rostest)
+    endforeach()
   endif()
 endif()

@@ -10,6 +10,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import time
 
@@ -103,7 +104,8 @@ class Scenario:
 
 
 def run_stack(ctx, name, stack, body):
-    """Starts stack, waits for it, runs body(t_ready), stops it (always); returns body's value."""
+    """Starts stack, waits until it is up, runs body(), stops the stack (also when body fails)
+    and returns what body returned."""
     print(f"{name}: starting the stack", flush=True)
     ctx.live.forget()
     stack.start()
@@ -169,6 +171,12 @@ def feedback_torques(log, t0, duration):
     return t[sel], tau[sel]
 
 
+def physics_summary(stack):
+    """physics_node's closing line (pacing: lateness, overruns, steps skipped), or None."""
+    m = re.search(r"physics_node: stopped after .*", stack.log_text("sim"))
+    return m.group(0) if m else None
+
+
 def link_summary(log, t0=None, t1=None):
     """The link's rates and the bridge's counters; its states between t0 and t1 (wall clock;
     the whole log by default: the stop at the end of a run is STOPPING)."""
@@ -231,7 +239,12 @@ def reversal(ctx, compensated):
     t_fb, tau = feedback_torques(log, t0, T)
     peak_fb = float(np.max(np.abs(tau)))
     tr = scn.traj
-    peak_model = float(max(np.max(np.abs(tr["tau_l"])), np.max(np.abs(tr["tau_r"]))))
+    tau_model = np.abs(np.concatenate([tr["tau_l"], tr["tau_r"]]))
+    peak_model = float(np.max(tau_model))
+    # The checks compare p99s: a stall of this VM (physics_node then skips steps, which it
+    # reports) throws one torque spike that a peak would take for the experiment's.
+    p99_fb = float(np.percentile(np.abs(tau), 99))
+    p99_model = float(np.percentile(tau_model, 99))
     # The model's torques at the feedback's instants, for a time series comparison.
     model_at = np.stack([np.interp(t_fb, tr["t"], tr["tau_l"]),
                          np.interp(t_fb, tr["t"], tr["tau_r"])], axis=1)
@@ -242,23 +255,28 @@ def reversal(ctx, compensated):
            "max_gamma_from_pure_pull_deg": float(np.max(gam)) if len(gam) else None,
            "peak_wheel_torque_feedback_nm": peak_fb, "peak_wheel_torque_inverse_model_nm":
            peak_model, "paper_peak_wheel_torque_nm": 5.22 if compensated else 12.38,
-           "wheel_torque_rms_difference_nm": rms, "link": link_summary(log, t0, t0 + T)}
+           "p99_wheel_torque_feedback_nm": p99_fb, "p99_wheel_torque_inverse_model_nm":
+           p99_model, "wheel_torque_rms_difference_nm": rms,
+           "physics_node_summary": physics_summary(stack),
+           "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
         checks.append(Check("stays in pull", left is None and np.max(gam) < 10.0,
                             f"pull in {pull.mean():.1%} of the moving samples, gamma at most "
                             f"{np.max(gam):.2f} deg from pure pull (bound 10)"))
-        checks.append(Check("peak torque near the inverse model's",
-                            abs(peak_fb - peak_model) < 0.25 * peak_model,
-                            f"feedback {peak_fb:.2f} N m, inverse model {peak_model:.2f} N m "
-                            "(bound 25 %)"))
+        checks.append(Check("wheel torques near the inverse model's",
+                            abs(p99_fb - p99_model) < 0.25 * p99_model,
+                            f"p99 of the feedback's {p99_fb:.2f} N m, of the inverse model's "
+                            f"{p99_model:.2f} N m (bound 25 %); peaks {peak_fb:.2f} and "
+                            f"{peak_model:.2f} N m"))
     else:
         checks.append(Check("switches to push", left is not None and abs(wrap_deg(th_end)) < 30,
                             f"left pull at {left} s (runner {s.get('t_left_pull_s')}), theta_c "
                             f"ends at {th_end:.1f} deg (push: within 30 of 0)"))
-        checks.append(Check("peak torque above the compensated run's model", peak_fb > 8.0,
-                            f"feedback {peak_fb:.2f} N m, inverse model {peak_model:.2f} N m "
-                            "(the compensated reversal needs about 5)"))
+        checks.append(Check("wheel torques above the compensated run's", p99_fb > 8.0,
+                            f"p99 of the feedback's {p99_fb:.2f} N m (peak {peak_fb:.2f}), "
+                            f"inverse model's peak {peak_model:.2f} N m (the compensated "
+                            "reversal needs about 5)"))
     checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
                         f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
     checks.append(lcm_log_check(log, bag))
