@@ -303,7 +303,9 @@ TEST_F(BridgeLink, StaleCommandsRampToZeroKeepingTheDirectionAndResume) {
   Link l("stale");
   const std::array<double, 3> v0{10.0, -8.0, 2.0};
   waitRunning(l, v0[0], v0[1], v0[2]);
-  client.spin(0.3, [&] { client.command(v0[0], v0[1], v0[2]); });
+  // RUNNING is reported as it begins; the output is at the command only after the resume ramp
+  // (10 rad/s at 20 rad/s^2: 0.5 s).
+  client.spin(0.8, [&] { client.command(v0[0], v0[1], v0[2]); });
   const std::int64_t last_command = nowNs();
   ASSERT_TRUE(client.until(1.5, [&] { return client.status.state == kStale; }))
       << "status never said stale (state " << int(client.status.state) << ")";
@@ -426,7 +428,7 @@ TEST_F(BridgeLink, SigtermRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   Link l("sigterm");
   const std::array<double, 3> v0{4.0, 3.0, 0.5};
   waitRunning(l, v0[0], v0[1], v0[2]);
-  client.spin(0.3, [&] { client.command(v0[0], v0[1], v0[2]); });
+  client.spin(0.5, [&] { client.command(v0[0], v0[1], v0[2]); });  // the resume ramp: 0.2 s
   l.bridge->signal(SIGTERM);
   EXPECT_EQ(l.bridge->wait(3.0), 0);
   client.spin(0.1);
