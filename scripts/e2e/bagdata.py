@@ -6,7 +6,8 @@ import numpy as np
 import rosbag
 
 
-def _yaw(q):
+def yaw_of(q):
+    """The heading of a quaternion (geometry_msgs) about z [rad]."""
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
@@ -27,11 +28,11 @@ class BagData:
                 elif topic == "/ground_truth/odom":
                     p, v = m.pose.pose, m.twist.twist
                     gt.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
-                               _yaw(p.orientation), v.linear.x, v.linear.y, v.angular.z))
+                               yaw_of(p.orientation), v.linear.x, v.linear.y, v.angular.z))
                 elif topic == "/odom":
                     p = m.pose.pose
                     od.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
-                               _yaw(p.orientation)))
+                               yaw_of(p.orientation)))
                 elif topic == "/ground_truth/contacts":
                     # A lifted wheel has no friction to use (physics_node says inf): left out,
                     # and counted in lifted.

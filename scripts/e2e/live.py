@@ -13,12 +13,10 @@ from nav_msgs.msg import Odometry, Path
 
 from offset_diff_drive.msg import ChassisState
 
+from bagdata import yaw_of
+
 BRIDGE_RUNNING = 1
 BRIDGE_FAULT = 3
-
-
-def yaw_of(q):
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 class Live:

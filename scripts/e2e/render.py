@@ -14,7 +14,7 @@ import rosbag
 from PIL import Image
 
 from experiments import Check
-from stack import CONFIG, _stop_group
+from stack import CONFIG, stop_group
 
 DISPLAY = ":97"
 RVIZ_DELAY = 12.0  # [s] rosbag play waits for RViz to come up under Xvfb (software GL)
@@ -83,7 +83,7 @@ class Display:
         subprocess.run(["/usr/bin/convert", "xwd:-", path], input=xwd, check=True)
 
     def stop(self):
-        _stop_group(self.proc)
+        stop_group(self.proc)
 
 
 def render_bag(summary, out_dir, port, display):
@@ -130,9 +130,9 @@ def render_bag(summary, out_dir, port, display):
             for name, _ in pending:
                 out[name] = (None, False, "the replay did not reach this moment")
         finally:
-            _stop_group(replay)
+            stop_group(replay)
     finally:
-        _stop_group(core)
+        stop_group(core)
         log.close()
     return out
 

@@ -30,7 +30,7 @@ class ProcessLeft(RuntimeError):
     pass
 
 
-def _stop_group(proc, sig=signal.SIGINT, timeout=20.0):
+def stop_group(proc, sig=signal.SIGINT, timeout=20.0):
     """Signals the process group of proc and waits; SIGKILL after timeout."""
     if proc.poll() is not None:
         return
@@ -82,7 +82,7 @@ class Master:
             time.sleep(0.3)
 
     def stop(self):
-        _stop_group(self.proc)
+        stop_group(self.proc)
         self.log.close()
 
 
@@ -169,7 +169,7 @@ class Stack:
         order = ["record"] + [k for k in self.procs if k not in ("record", "sim", "lcm_logger")]
         for key in order + ["sim", "lcm_logger"]:
             if key in self.procs:
-                _stop_group(self.procs[key], timeout=30.0)
+                stop_group(self.procs[key], timeout=30.0)
         for log in self.logs:
             log.close()
         deadline = time.monotonic() + 10
