@@ -40,7 +40,9 @@ class PlcClient {
   PlcClient& operator=(const PlcClient&) = delete;
 
   std::uint32_t session = 0xC0FFEE01, sequence = 0;
-  std::uint32_t timeout_us = 50000;  ///< the frames' command timeout
+  /// The frames' command timeout: 0.2 s, since this client and the stand-in share a loaded,
+  /// non-real-time machine with the other tests (a 50 ms one latched TIMEOUT in a CI run).
+  std::uint32_t timeout_us = 200000;
 
   /// The next frame of this session (encoded).
   std::vector<std::uint8_t> frame(std::uint32_t flags, std::array<double, 3> v = {}) {
@@ -189,7 +191,7 @@ inline void checkFollowsAndTimesOut(const PlcUnderTest& plc) {
   EXPECT_EQ(moving->status, plc::kStatusEnabled);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(moving->velocity[i], v[i], plc.rate_tolerance) << i;
   EXPECT_GT(moving->position[0], 1.0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // silent: beyond 50 ms
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // silent: beyond the 0.2 s
   const auto stopped = c.command(plc::kFlagEnable, v);
   ASSERT_TRUE(stopped);
   EXPECT_EQ(stopped->status, plc::kStatusTimeout);
