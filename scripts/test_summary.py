@@ -8,6 +8,14 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 
+def _shorten(message, head=300, tail=600):
+    """gtest's message starts with the failed expression and ends with what the test streamed
+    into it (the reason): a long one keeps both ends."""
+    if len(message) <= head + tail:
+        return message
+    return f"{message[:head]} [...] {message[-tail:]}"
+
+
 def main() -> int:
     results = Path(sys.argv[1])
     log = sys.argv[2] if len(sys.argv) > 2 else None
@@ -26,7 +34,7 @@ def main() -> int:
             bad = case.find("failure") if case.find("failure") is not None else case.find("error")
             if bad is not None:
                 failed += 1
-                failures.append(f"{name}: {(bad.get('message') or bad.text or '').strip()[:400]}")
+                failures.append(f"{name}: {_shorten((bad.get('message') or bad.text or '').strip())}")
             elif case.find("skipped") is not None or case.get("status") == "notrun":
                 skipped += 1
             else:

@@ -7,21 +7,16 @@ import signal
 import time
 
 import numpy as np
-import yaml
 
 import lcmlog
 from bagdata import BagData
 from experiments import (Check, Scenario, deviations, finish, heading_after_hits, link_summary,
                          run_stack)
 from live import BRIDGE_FAULT, BRIDGE_RUNNING
-from stack import CONFIG, Stack
+from stack import Stack, bridge_config
 
 BRIDGE_STALE = 2
 SPEED = 0.3  # [m/s] MOBY pulling along -x (the chassis starts with e1 along +x)
-
-with open(os.path.join(CONFIG, "bridge.yaml")) as _f:
-    BRIDGE = yaml.safe_load(_f)
-
 
 def _last_before(msgs, t):
     """The last (time, message) of msgs at or before t."""
@@ -51,8 +46,9 @@ def stopping_prediction(v, w_fast):
     command_timeout, then the fastest axis falls at `deceleration` and the others in ratio, so
     the speed falls linearly over w_fast / deceleration: timeout v + v^2 / (2 a), a the linear
     deceleration that ramp gives."""
-    t_ramp = w_fast / BRIDGE["deceleration"]
-    return BRIDGE["command_timeout"] * v + v * t_ramp / 2.0, t_ramp
+    bridge = bridge_config()
+    t_ramp = w_fast / bridge["deceleration"]
+    return bridge["command_timeout"] * v + v * t_ramp / 2.0, t_ramp
 
 
 def cruise_then(ctx, act, vx, settle):
@@ -91,8 +87,8 @@ def drive_node_killed(ctx):
     lateral = float(np.max(np.abs(g["y"][sel] - y0)))
     states = sorted({m["state"] for t, m in log["ODD_BRIDGE_STATUS"] if t > t_last})
     fig = {"speed_m_per_s": v, "fastest_axis_rad_per_s": w_fast,
-           "command_timeout_s": BRIDGE["command_timeout"],
-           "deceleration_rad_per_s2": BRIDGE["deceleration"], "ramp_s": t_ramp,
+           "command_timeout_s": bridge_config()["command_timeout"],
+           "deceleration_rad_per_s2": bridge_config()["deceleration"], "ramp_s": t_ramp,
            "stopping_distance_m": measured, "predicted_m": predicted,
            "lateral_drift_while_stopping_m": lateral, "bridge_states_after": states,
            "link": link_summary(log)}
@@ -157,16 +153,16 @@ def physics_node_killed(ctx):
     g = bag.gt
     after = g["t"] > ev["driving"]
     v_again = float(np.median(np.hypot(g["vx"], g["vy"])[after])) if after.any() else 0.0
-    limit = BRIDGE["feedback_timeout"] + 2 * BRIDGE["period_ms"] * 1e-3
-    fig = {"fault_after_last_feedback_s": t_fault - t_fb,
-           "feedback_timeout_s": BRIDGE["feedback_timeout"],
+    timeout = bridge_config()["feedback_timeout"]
+    limit = timeout + 2 * bridge_config()["period_ms"] * 1e-3
+    fig = {"fault_after_last_feedback_s": t_fault - t_fb, "feedback_timeout_s": timeout,
            "drive_node_error_after_kill_s": (errors[0] - t_kill) if errors else None,
            "driving_again_after_reset_s": ev["driving"] - ev["reset"],
            "speed_after_reset_m_per_s": v_again, "link": link_summary(log)}
     checks = [
         Check("the bridge faults within its feedback timeout", t_fault - t_fb <= limit,
               f"FAULT {1000 * (t_fault - t_fb):.0f} ms after the last feedback (timeout "
-              f"{1000 * BRIDGE['feedback_timeout']:.0f} ms + 2 periods)"),
+              f"{1000 * timeout:.0f} ms + 2 periods)"),
         Check("drive_node reports ERROR on /diagnostics", bool(errors),
               f"'drive_node: bridge' at ERROR {errors[0] - t_kill:.2f} s after the kill"
               if errors else "no ERROR from drive_node in the bag"),

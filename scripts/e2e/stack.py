@@ -7,11 +7,13 @@ none is left.
 The caller runs inside a private network namespace (netns.enter()) with one roscore for the
 whole session (Master), since rospy initialises a node once per process.
 """
+import functools
 import os
 import signal
 import subprocess
 import tempfile
 import time
+import xml.etree.ElementTree as ET
 import xmlrpc.client
 
 import yaml
@@ -24,6 +26,19 @@ PROGRAMS = ("physics_node", "plc_bridge", "drive_node", "planner_node", "markers
             "robot_state_publisher", "lcm-logger", "record")
 NODE_NAMESPACES = ("/physics_node", "/plc_bridge", "/drive_node", "/planner_node", "/markers_node")
 STACK_TOPICS = "/ground_truth/contacts"  # beside record.launch's list
+
+
+@functools.lru_cache(maxsize=None)
+def bridge_config():
+    """The configuration plc_bridge runs with under sim.launch: config/bridge.yaml with the
+    launch file's default bridge_args on top, as `plc_bridge --print-config` reports it (the
+    offline link timeouts differ from the robot's)."""
+    launch = ET.parse(os.path.join(SOURCE, "launch_files", "sim.launch")).getroot()
+    args = next(a.get("default") for a in launch.iter("arg") if a.get("name") == "bridge_args")
+    out = subprocess.run(["rosrun", "offset_diff_drive", "plc_bridge", "--config",
+                          os.path.join(CONFIG, "bridge.yaml"), *args.split(), "--print-config"],
+                         check=True, capture_output=True, text=True).stdout
+    return yaml.safe_load(out)
 
 
 class ProcessLeft(RuntimeError):

@@ -180,7 +180,10 @@ class DriveNodeTest : public ::testing::Test {
       return s.odom_count > 10 && s.last_feedback.utime > 0 &&
              s.diagnostics.count("drive_node: bridge") &&
              s.diagnostics["drive_node: bridge"].rfind("running", 0) == 0;
-    })) << "the stack did not come up (bridge: " << s.diagnostics["drive_node: bridge"] << ")";
+    })) << "the stack did not come up (bridge: " << s.diagnostics["drive_node: bridge"]
+        << "; feedback missed periods "
+        << s.diagnostics["drive_node: bridge/feedback missed periods"] << ", PLC status "
+        << s.diagnostics["drive_node: bridge/PLC status"] << ")";
   }
   // A motion from the current pose, checked against the emulator's axes and the command.
   void checkMotion(const char* what, double vx, double vy, double wz, double seconds) {

@@ -1,6 +1,7 @@
 // planner_node in the stack of sim.launch: a 2D Nav Goal (as RViz sends it) is driven to with
 // the strategy of the .test file (planner_a.test, planner_b.test), arrival is reported, the
 // robot is where the goal says by odometry, and the planned path is published.
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
 #include <nav_msgs/Odometry.h>
@@ -40,6 +41,14 @@ TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
     std::lock_guard<std::mutex> l(m);
     path_poses = p->poses.size();
   });
+  std::string bridge;  // drive_node's view of the link, for a failure's message
+  auto s4 = nh.subscribe<diagnostic_msgs::DiagnosticArray>(
+      "/diagnostics", 10, [&](const diagnostic_msgs::DiagnosticArray::ConstPtr& d) {
+        std::lock_guard<std::mutex> l(m);
+        for (const auto& st : d->status) {
+          if (st.name == "drive_node: bridge") bridge = st.message;
+        }
+      });
   auto goal_pub = nh.advertise<geometry_msgs::PoseStamped>("move_base_simple/goal", 1, true);
   auto wait = [&](double seconds, const std::function<bool()>& pred) {
     for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
@@ -66,9 +75,13 @@ TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
   goal_pub.publish(goal);
   ASSERT_TRUE(wait(5, [&] { return status.state == offset_diff_drive::PlannerStatus::DRIVING; }))
       << status.reason;
-  EXPECT_TRUE(wait(60, [&] { return status.state != offset_diff_drive::PlannerStatus::DRIVING; }));
+  const bool done =
+      wait(60, [&] { return status.state != offset_diff_drive::PlannerStatus::DRIVING; });
   ros::WallDuration(0.3).sleep();
   std::lock_guard<std::mutex> l(m);
+  EXPECT_TRUE(done) << "still driving after 60 s (" << status.reason << ") at odom ("
+                    << odom.pose.pose.position.x << ", " << odom.pose.pose.position.y
+                    << "); bridge: " << bridge;
   EXPECT_EQ(status.state, offset_diff_drive::PlannerStatus::ARRIVED) << status.reason;
   const double dx = odom.pose.pose.position.x - goal.pose.position.x;
   const double dy = odom.pose.pose.position.y - goal.pose.position.y;
