@@ -12,7 +12,10 @@ feedback_timeout: 0.1        # [s] no valid feedback: fault (ramp, disable; latc
 plc_timeout: 0.02            # [s] carried in every frame: the PLC stops (TIMEOUT) without frames
 deceleration: 20.0           # [rad/s^2] of the fastest axis in every ramp (the others in ratio)
 axis_limits: [30.0, 30.0, 6.0]  # [rad/s] left, right, platform; commands beyond: rejected
-stop_periods: 10             # zero frames before the disable frame on SIGINT/SIGTERM
+stop_periods: 10             # zero frames at least before the disable frame on SIGINT/SIGTERM
+standstill_velocity: 0.05    # [rad/s] every measured axis rate below this: at rest (category 1
+                             # stops hold zero, enabled, until then)
+standstill_timeout: 0.5      # [s] ... or until this long after the ramp (feedback lost: this)
 priority: 80                 # SCHED_FIFO priority of the loop
 cpu: -1                      # pin the loop to this CPU (-1: no pinning)
 cpu_dma_latency_us: 0        # PM QoS request, as cyclictest makes (-1: none)

@@ -60,6 +60,10 @@ struct Harness {
   std::int64_t cmd_session = 0xC0, cmd_seq = 0, resets = 0;
   plc::CommandFrame last;
   std::vector<plc::CommandFrame> sent;
+  // The axis rates the PLC measures: with lag > 0 they follow the frames as a first-order lag
+  // (the fraction lag of the difference per period, as a drive's velocity loop), else as set.
+  std::array<double, 3> measured{};
+  double lag = 0.0;
 
   AxisCommand command(double left, double right, double platform, bool enable = true) {
     AxisCommand c;
@@ -83,6 +87,10 @@ struct Harness {
     f.echo_sequence = last.sequence;
     f.status = plc_status;
     f.faults = faults;
+    if (lag > 0.0) {
+      for (int i = 0; i < 3; ++i) measured[i] += lag * (last.velocity[i] - measured[i]);
+    }
+    f.velocity = measured;
     std::vector<std::uint8_t> b(plc::kFeedbackSize);
     plc::encode(f, b.data());
     return b;
@@ -255,16 +263,87 @@ TEST(BridgeCore, ACommandWithoutEnableRampsThenDisables) {
   EXPECT_EQ(h.core.state(), State::kRunning);
 }
 
+// A category 1 stop (IEC 60204-1) removes power once the stop is achieved: after the ramp the
+// zero is held enabled until the feedback shows every axis below standstill_velocity, so that
+// drives lagging the ramp are braked to rest rather than left to roll unpowered.
+TEST(BridgeCore, ACategory1StopDisablesOnlyOnceTheFeedbackShowsTheAxesAtRest) {
+  for (const bool by_signal : {true, false}) {
+    SCOPED_TRACE(by_signal ? "SIGTERM" : "a disabling command");
+    Harness h;
+    h.lag = 0.1;  // the drives follow with a 40 ms time constant
+    h.cruise(3.0, 1.5, -1.0);
+    for (int i = 0; i < 100; ++i) h.step(h.command(3.0, 1.5, -1.0));  // measured = commanded
+    if (by_signal) h.core.requestStop();
+    int zeros = 0, periods = 0;
+    while (enabled(h.last)) {
+      const AxisCommand off = h.command(3.0, 1.5, -1.0, /*enable=*/false);
+      h.step(by_signal ? nullptr : &off);
+      if (zero(h.last) && enabled(h.last)) {
+        ++zeros;
+        EXPECT_TRUE(stopping(h.last)) << "held zero frames say STOPPING";
+      }
+      ASSERT_LT(++periods, 400);
+    }
+    // The disable frame comes with the axes at rest, and not before: the lag trails the ramp by
+    // about 9 periods of its slope (0.36 rad/s) when the ramp ends, and 0.36 x 0.9^n < 0.05
+    // takes n >= 19 periods more.
+    EXPECT_LT(std::abs(h.measured[0]), 0.05);
+    EXPECT_LT(std::abs(h.measured[1]), 0.05);
+    EXPECT_LT(std::abs(h.measured[2]), 0.05);
+    const auto& before = h.sent[h.sent.size() - 2];
+    EXPECT_TRUE(zero(before) && enabled(before));
+    EXPECT_GT(zeros, 10) << "disabled while the axes still turned";
+    EXPECT_LT(zeros, 125) << "the hold ran into standstill_timeout";
+    EXPECT_EQ(h.core.finished(), by_signal);
+  }
+}
+
+// The hold is bounded: axes that never come to rest (the robot pushed, an encoder stuck) are
+// disabled standstill_timeout after the ramp ends.
+TEST(BridgeCore, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest) {
+  Config c = config();
+  c.standstill_timeout = 0.2;
+  Harness h(c);
+  h.cruise(1.0, 1.0, 0.0);
+  h.measured = {0.0, 0.3, 0.0};  // one wheel keeps turning
+  h.core.requestStop();
+  while (!zero(h.last)) h.step(nullptr);
+  int held = 0;
+  while (!h.core.finished()) {
+    h.step(nullptr);
+    if (enabled(h.last)) ++held;
+    ASSERT_LT(held, 200);
+  }
+  EXPECT_EQ(held, 50);  // 0.2 s of 4 ms periods from the ramp's last frame
+  EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
+}
+
 // Lost feedback: a category 1 stop (the ramp, then disabled) with FAULT, latched until a reset
 // command arrives while feedback is back.
 TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
-  for (int i = 0; i < 60; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+  int silent = 0;
+  while (h.core.state() != State::kFault) {
+    h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+    ASSERT_LT(++silent, 40);
+  }
+  // The ramp, then zero held enabled (STOPPING) for standstill_timeout, since without feedback
+  // the bridge cannot see the axes at rest (a time-bounded category 1 stop), then disabled.
+  int ramp = 0, hold = 0;
+  for (; !zero(h.last); ++ramp) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+  for (; enabled(h.last); ++hold) {
+    EXPECT_TRUE(zero(h.last) && stopping(h.last) && faulted(h.last)) << hold;
+    h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
+    ASSERT_LT(hold, 200);
+  }
+  // Until the fault the bridge ran on (the feedback within its timeout), the resume ramp up to
+  // 1 rad/s: 25 periods down at 10 rad/s^2, the first in the fault's own period.
+  EXPECT_EQ(ramp, 24);
+  EXPECT_EQ(hold, 1 + 125);   // the ramp's last frame, then 0.5 s of 4 ms periods
+  EXPECT_EQ(h.last.flags, plc::kFlagFault);
   EXPECT_EQ(h.core.state(), State::kFault);
-  EXPECT_TRUE(faulted(h.last));
   EXPECT_TRUE(zero(h.last));
-  EXPECT_FALSE(enabled(h.last));
   EXPECT_GT(h.core.counters().feedback_missed_periods, 50);
   // Feedback back is not enough: the fault is latched until a command asks for a reset.
   h.drive(3, 1.0, 1.0, 0.0);
@@ -708,6 +787,14 @@ TEST(BridgeConfig, RejectsBadValues) {
   c = config();
   c.plc_timeout = 0.001;  // shorter than a period
   EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = config();
+  c.standstill_velocity = 0.0;  // nothing would ever be at rest
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c = config();
+  c.standstill_timeout = -0.1;
+  EXPECT_THROW(c.validate(), std::invalid_argument);
+  c.standstill_timeout = 0.0;  // disable at the ramp's end: allowed
+  EXPECT_NO_THROW(c.validate());
 }
 
 }  // namespace

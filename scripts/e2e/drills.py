@@ -7,13 +7,14 @@ import signal
 import time
 
 import numpy as np
+import yaml
 
 import lcmlog
 from bagdata import BagData
 from experiments import (Check, Scenario, deviations, finish, heading_after_hits, link_summary,
                          run_stack)
 from live import BRIDGE_FAULT, BRIDGE_RUNNING
-from stack import Stack, bridge_config
+from stack import CONFIG, Stack, bridge_config
 
 BRIDGE_STALE = 2
 SPEED = 0.3  # [m/s] MOBY pulling along -x (the chassis starts with e1 along +x)
@@ -206,6 +207,12 @@ def bridge_sigterm(ctx):
            "stopping_distance_m": measured, "ramp_prediction_m": v0 * t_ramp / 2.0,
            "bridge_summary": summary_line.group(0) if summary_line else None,
            "link": link_summary(log)}
+    # The bridge disables once the measured axes are below standstill_velocity: the platform's
+    # speed is then at most R w (1 + 2 d1 / d2) from the two wheels.
+    with open(os.path.join(CONFIG, "params", "moby.yaml")) as f:
+        robot = yaml.safe_load(f)
+    at_rest = (bridge_config()["standstill_velocity"] * robot["R"]
+               * (1.0 + 2.0 * robot["d1"] / robot["d2"]))
     checks = [
         Check("the disable frame reaches physics_node before its own TIMEOUT",
               bool(disabled) and (not timeouts or t_dis < timeouts[0]),
@@ -216,6 +223,10 @@ def bridge_sigterm(ctx):
               f"{100 * v0 * t_ramp / 2:.1f} cm; bound twice that + 1 cm), "
               f"{v_at_disable if v_at_disable is None else round(v_at_disable, 4)} m/s when the "
               "drives were disabled"),
+        Check("the drives are disabled at rest (category 1)",
+              v_at_disable is not None and v_at_disable < at_rest,
+              f"{v_at_disable if v_at_disable is None else round(1000 * v_at_disable, 1)} mm/s "
+              f"by ground truth at the disable (at rest: below {1000 * at_rest:.1f} mm/s)"),
         Check("plc_bridge exited", ev["bridge_gone"] and summary_line is not None,
               "gone, with its summary" if ev["bridge_gone"] else "still running")]
     return finish(ctx, name, stack, bag, t_term - 4.0, 6.0, fig, checks, {}, {"end": 5.0})

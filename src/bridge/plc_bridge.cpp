@@ -127,7 +127,11 @@ void addSettings(Settings& s, Options& o) {
   s.add("deceleration", &o.core.deceleration, "[rad/s^2] of the fastest axis in every ramp");
   s.add("axis_limits", &o.axis_limits, "[rad/s] left, right, platform: commands beyond are rejected");
   s.add("stop_periods", &o.core.stop_periods,
-        "zero frames before the disable frame on SIGINT/SIGTERM");
+        "zero frames at least before the disable frame on SIGINT/SIGTERM");
+  s.add("standstill_velocity", &o.core.standstill_velocity,
+        "[rad/s] every measured axis rate below this: at rest, a category 1 stop disables");
+  s.add("standstill_timeout", &o.core.standstill_timeout,
+        "[s] a category 1 stop disables this long after its ramp even if not at rest");
   s.add("priority", &o.priority, "SCHED_FIFO priority of the loop (1..99)");
   s.add("cpu", &o.cpu, "CPU to pin the loop to (-1: none)");
   s.add("cpu_dma_latency_us", &o.cpu_dma_latency_us,

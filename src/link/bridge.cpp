@@ -23,6 +23,11 @@ void Config::validate() const {
   positive(deceleration, "deceleration");
   for (double l : axis_limit) positive(l, "axis_limits");
   if (!(stop_periods >= 1)) throw std::invalid_argument("bridge: 'stop_periods' must be >= 1");
+  positive(standstill_velocity, "standstill_velocity");
+  if (!(standstill_timeout >= 0.0 && std::isfinite(standstill_timeout))) {
+    throw std::invalid_argument("bridge: 'standstill_timeout' must be finite and >= 0, got " +
+                                std::to_string(standstill_timeout));
+  }
   if (!(plc_timeout * 1e9 >= period_ns)) {
     throw std::invalid_argument("bridge: 'plc_timeout' must be at least one period");
   }
@@ -164,6 +169,7 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
   have_feedback_ = true;
   feedback_since_tick_ = true;
   last_feedback_ns_ = std::max(last_feedback_ns_, now_ns);  // a stale stamp never ages it
+  measured_ = f.velocity;
   if (receiver_.newSession() && receiver_.counters().sessions > 1) plc_restarted_ = true;
   onPlcStatus(f);
   out->received_ns = now_ns;
@@ -179,16 +185,36 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
   return true;
 }
 
-std::uint32_t Core::ramp(double dt, bool disable_at_zero) {
+std::uint32_t Core::ramp(std::int64_t now_ns, double dt, bool disable_at_zero) {
   std::uint32_t flags = 0;
   ramped_ = link::rampTowardsZero(output_, cfg_.deceleration * dt);
   if (ramped_) {
     flags |= plc::kFlagStopping;
-  } else if (disable_at_zero) {
-    enabled_ = false;
+  } else if (disable_at_zero && enabled_) {
+    if (holdDone(now_ns)) {
+      enabled_ = false;
+    } else {
+      flags |= plc::kFlagStopping;  // zero, held enabled until the axes are at rest
+    }
   }
   if (enabled_) flags |= plc::kFlagEnable;
   return flags;
+}
+
+bool Core::atRest(std::int64_t now_ns) const {
+  if (!have_feedback_ || (now_ns - last_feedback_ns_) * 1e-9 > cfg_.feedback_timeout) {
+    return false;
+  }
+  for (const double w : measured_) {
+    if (!(std::abs(w) < cfg_.standstill_velocity)) return false;  // NaN is not at rest
+  }
+  return true;
+}
+
+bool Core::holdDone(std::int64_t now_ns) {
+  held_ = true;
+  if (hold_since_ns_ < 0) hold_since_ns_ = now_ns;
+  return atRest(now_ns) || (now_ns - hold_since_ns_) * 1e-9 >= cfg_.standstill_timeout;
 }
 
 void Core::resume(double dt) {
@@ -242,18 +268,20 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   }
 
   std::uint32_t flags = 0;
+  held_ = false;
   if (stop_requested_) {
-    setState(State::kStopping, "stop requested: ramp, zero frames, then disable");
-    flags = ramp(dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
+    setState(State::kStopping, "stop requested: ramp, zero frames until at rest, then disable");
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
     if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
     if (!ramped_) {
       if (stop_left_ < 0) stop_left_ = cfg_.stop_periods;
-      if (stop_left_ == 0) {
+      const bool at_rest = holdDone(now_ns);  // the hold begins with the first zero frame
+      if (stop_left_ > 0) {
+        --stop_left_;
+      } else if (at_rest || !enabled_) {
         enabled_ = false;  // the disable frame
         flags &= ~plc::kFlagEnable;
         finished_ = true;
-      } else {
-        --stop_left_;
       }
     }
   } else if (plc_fault_) {
@@ -271,7 +299,7 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   } else if (feedback_fault_) {
     setState(State::kFault, feedback_ok ? "feedback back: waiting for a reset command"
                                         : "feedback lost: ramp to zero, then disable");
-    flags = ramp(dt, /*disable_at_zero=*/true) | plc::kFlagFault;
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/true) | plc::kFlagFault;
   } else if (!have_feedback_) {
     setState(State::kStarting, "waiting for the PLC's first feedback");
     output_ = {};
@@ -281,10 +309,11 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   } else if (!fresh) {
     setState(State::kStale, "command older than command_timeout: ramp to zero, hold enabled");
     ++counters_.stale_periods;
-    flags = ramp(dt, /*disable_at_zero=*/false);
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/false);
   } else if (!last_cmd_.enable) {
-    setState(State::kDisabled, "the command disables the drives: ramp to zero, then disable");
-    flags = ramp(dt, /*disable_at_zero=*/true);
+    setState(State::kDisabled,
+             "the command disables the drives: ramp to zero, then disable at rest");
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/true);
   } else {
     setState(State::kRunning, "following commands");
     resume(dt);
@@ -292,6 +321,7 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
     flags = plc::kFlagEnable;
   }
   was_running_ = state_ == State::kRunning;
+  if (!held_) hold_since_ns_ = -1;  // a later stop's hold starts afresh
 
   plc::CommandFrame f;
   f.session = session_;

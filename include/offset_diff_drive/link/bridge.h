@@ -23,6 +23,12 @@ struct Config {
   double deceleration = 20.0;          ///< [rad/s^2] of the fastest axis in every ramp
   std::array<double, 3> axis_limit{30.0, 30.0, 6.0};  ///< |rate| limits [rad/s]
   int stop_periods = 10;  ///< zero-velocity frames before the disable frame
+  /// [rad/s] every measured axis rate below this (in fresh feedback): the axes are at rest, and
+  /// a category 1 stop may disable the drives.
+  double standstill_velocity = 0.05;
+  /// [s] a category 1 stop disables this long after its ramp ended even if the feedback does
+  /// not show the axes at rest (or there is none): the time bound of the hold at zero.
+  double standstill_timeout = 0.5;
 
   /// Throws std::invalid_argument naming the first bad value (NaN fails).
   void validate() const;
@@ -152,8 +158,15 @@ class Core {
  private:
   void setState(State s, const char* why);
   /// One period of a ramp: sets STOPPING while the rates fall, keeps ENABLE as it was, and with
-  /// disable_at_zero clears it once they are zero. Returns the flags.
-  std::uint32_t ramp(double dt, bool disable_at_zero);
+  /// disable_at_zero (a category 1 stop) clears it once they are zero and holdDone() says so;
+  /// STOPPING stays set while the zero is held enabled. Returns the flags.
+  std::uint32_t ramp(std::int64_t now_ns, double dt, bool disable_at_zero);
+  /// Fresh feedback shows every axis below standstill_velocity.
+  bool atRest(std::int64_t now_ns) const;
+  /// The end of a category 1 stop, called each period its rates are zero: the drives may be
+  /// disabled once the axes are at rest, or standstill_timeout after the first such period
+  /// (with feedback lost, the time alone decides).
+  bool holdDone(std::int64_t now_ns);
   /// One period of running: the command, or, coming out of any other state, the resume ramp
   /// (the command scaled by one factor rising at the deceleration from where the axes were).
   void resume(double dt);
@@ -177,6 +190,9 @@ class Core {
   bool have_feedback_ = false;
   bool feedback_since_tick_ = false;
   std::int64_t last_feedback_ns_ = 0;
+  std::array<double, 3> measured_{};  // the axis rates of the latest accepted feedback [rad/s]
+  std::int64_t hold_since_ns_ = -1;   // a category 1 stop's hold at zero began (-1: none)
+  bool held_ = false;                 // holdDone() was called in this period
   std::int64_t last_tick_ns_ = -1;
   bool feedback_fault_ = false;  // latched: feedback lost
   bool plc_fault_ = false;       // latched: the PLC reported FAULT or TIMEOUT
