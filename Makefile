@@ -32,20 +32,24 @@ build: deps $(WS)/src/offset_diff_drive
 	@echo 'source "$$(dirname "$${BASH_SOURCE[0]}")/.catkin_ws/devel/setup.bash"' > $(BUILD)/setup.bash
 	@echo "built in $(WS): programs in $(BUILD)/bin, 'source $(BUILD)/setup.bash' for rosrun and roslaunch"
 
-# Runs every test through catkin and reports one closing line; non-zero on any failure.
+# Runs every test through catkin and reports one closing line; non-zero on any failure. The
+# tests are built in parallel and run one at a time: the cross-process ones keep the timing of
+# a real-time link, which they would not with another test on the second core.
 test: build
 	@rm -rf $(WS)/build/test_results
-	@cd $(WS) && catkin_make run_tests $(CMAKE_ARGS) -j$(JOBS) > run_tests.log 2>&1 \
+	@cd $(WS) && { catkin_make tests $(CMAKE_ARGS) -j$(JOBS) && catkin_make run_tests $(CMAKE_ARGS) -j1; } \
+	  > run_tests.log 2>&1 \
 	  || { tail -n 60 run_tests.log; echo "run_tests failed: log in $(WS)/run_tests.log"; exit 1; }
 	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
 
 # The unit tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree.
 SAN := $(BUILD)/.sanitize_ws
+SAN_ARGS := $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON
 sanitize: deps
 	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages && ln -sfn ../../.. $(SAN)/src/offset_diff_drive
 	@rm -rf $(SAN)/build/test_results
-	@cd $(SAN) && catkin_make run_tests $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON \
-	  -j$(JOBS) > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }
+	@cd $(SAN) && { catkin_make tests $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
+	  > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }
 	@$(PY) scripts/test_summary.py $(SAN)/build/test_results $(SAN)/run_tests.log
 
 # Builds and tests once more through colcon (the other way users build).
