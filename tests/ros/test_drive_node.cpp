@@ -10,12 +10,10 @@
 #include <ros/ros.h>
 #include <std_srvs/Empty.h>
 
-#include <atomic>
 #include <cmath>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <lcm/lcm-cpp.hpp>
 #include <mutex>
-#include <thread>
 
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -24,6 +22,7 @@
 #include "offset_diff_drive/SetOdometry.h"
 #include "offset_diff_drive/kinematics.h"
 #include "process.h"
+#include "ros/stack_probe.h"
 
 namespace {
 
@@ -49,21 +48,15 @@ struct Pose {
 // What the test sees of the stack: ROS topics and the LCM link.
 class Stack {
  public:
-  Stack() : lcm_("udpm://239.255.76.67:7667?ttl=0") {
+  Stack() {
     robot = odd::loadParams(std::string(ODD_SOURCE_DIR) + "/config/params/moby.yaml");
     cmd_vel = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
     odom_sub = nh.subscribe("odom", 10, &Stack::onOdom, this);
     state_sub = nh.subscribe("chassis_state", 10, &Stack::onState, this);
     diag_sub = nh.subscribe("/diagnostics", 10, &Stack::onDiagnostics, this);
-    lcm_.subscribe("ODD_AXIS_COMMAND", &Stack::onCommand, this);
-    lcm_.subscribe("ODD_AXIS_FEEDBACK", &Stack::onFeedback, this);
-    lcm_thread = std::thread([this] {
-      while (running) lcm_.handleTimeout(20);
-    });
-  }
-  ~Stack() {
-    running = false;
-    lcm_thread.join();
+    lcm_.lcm().subscribe("ODD_AXIS_COMMAND", &Stack::onCommand, this);
+    lcm_.lcm().subscribe("ODD_AXIS_FEEDBACK", &Stack::onFeedback, this);
+    lcm_.start();
   }
 
   void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
@@ -125,27 +118,13 @@ class Stack {
   /// Publishes (vx, vy, wz) in base_link at 50 Hz for `seconds`, then zero for `rest` seconds
   /// (rest = 0: nothing more, as an operator whose joystick node died).
   void drive(double vx, double vy, double wz, double seconds, double rest = 1.0) {
-    geometry_msgs::Twist t;
-    t.linear.x = vx;
-    t.linear.y = vy;
-    t.angular.z = wz;
-    ros::Rate r(50);
-    for (ros::Time end = ros::Time::now() + ros::Duration(seconds); ros::Time::now() < end;) {
-      cmd_vel.publish(t);
-      r.sleep();
-    }
-    for (ros::Time end = ros::Time::now() + ros::Duration(rest); ros::Time::now() < end;) {
-      cmd_vel.publish(geometry_msgs::Twist());
-      r.sleep();
-    }
+    odd_test::publishTwist(cmd_vel, vx, vy, wz, seconds);
+    odd_test::publishTwist(cmd_vel, 0.0, 0.0, 0.0, rest);
   }
 
+  /// pred locks the mutex itself.
   bool waitFor(double seconds, const std::function<bool()>& pred) {
-    for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
-         ros::WallTime::now() < end; ros::WallDuration(0.01).sleep()) {
-      if (pred()) return true;
-    }
-    return pred();
+    return odd_test::waitFor(seconds, pred);
   }
 
   ros::NodeHandle nh;
@@ -165,9 +144,7 @@ class Stack {
   double theta_c = 0;
 
  private:
-  lcm::LCM lcm_;
-  std::atomic<bool> running{true};
-  std::thread lcm_thread;
+  odd_test::LcmThread lcm_;  // last: it stops before the state its handlers write
 };
 
 Stack* g_stack = nullptr;

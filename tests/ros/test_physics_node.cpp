@@ -13,13 +13,11 @@
 #include <ros/ros.h>
 #include <std_srvs/Trigger.h>
 
-#include <atomic>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <mutex>
 #include <set>
-#include <thread>
 
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -32,6 +30,7 @@
 #include "offset_diff_drive/params.h"
 #include "plc_conformance.h"
 #include "process.h"
+#include "ros/stack_probe.h"
 
 namespace {
 
@@ -49,23 +48,17 @@ double yawOf(const geometry_msgs::Quaternion& q) {
 
 class Stack {
  public:
-  Stack() : lcm_("udpm://239.255.76.67:7667?ttl=0") {
+  Stack() {
     robot = odd::loadParams(std::string(ODD_SOURCE_DIR) + "/config/params/moby.yaml");
     cmd_vel = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
     subs.push_back(nh.subscribe("ground_truth/odom", 10, &Stack::onTruth, this));
     subs.push_back(nh.subscribe("odom", 10, &Stack::onOdom, this));
     subs.push_back(nh.subscribe("ground_truth/contacts", 10, &Stack::onContacts, this));
     subs.push_back(nh.subscribe("/diagnostics", 50, &Stack::onDiagnostics, this));
-    lcm_.subscribe("ODD_AXIS_COMMAND", &Stack::onCommand, this);
-    lcm_.subscribe("ODD_AXIS_FEEDBACK", &Stack::onFeedback, this);
-    lcm_.subscribe("ODD_BRIDGE_STATUS", &Stack::onStatus, this);
-    lcm_thread_ = std::thread([this] {
-      while (running_) lcm_.handleTimeout(20);
-    });
-  }
-  ~Stack() {
-    running_ = false;
-    lcm_thread_.join();
+    lcm_.lcm().subscribe("ODD_AXIS_COMMAND", &Stack::onCommand, this);
+    lcm_.lcm().subscribe("ODD_AXIS_FEEDBACK", &Stack::onFeedback, this);
+    lcm_.lcm().subscribe("ODD_BRIDGE_STATUS", &Stack::onStatus, this);
+    lcm_.start();
   }
   void onTruth(const nav_msgs::Odometry::ConstPtr& m) {
     std::lock_guard<std::mutex> l(mutex);
@@ -106,26 +99,11 @@ class Stack {
   }
 
   void drive(double vx, double vy, double wz, double seconds) {
-    geometry_msgs::Twist t;
-    t.linear.x = vx;
-    t.linear.y = vy;
-    t.angular.z = wz;
-    ros::Rate r(50);
-    for (ros::Time end = ros::Time::now() + ros::Duration(seconds); ros::Time::now() < end;) {
-      cmd_vel.publish(t);
-      r.sleep();
-    }
+    odd_test::publishTwist(cmd_vel, vx, vy, wz, seconds);
   }
+  /// pred runs with the mutex held.
   bool waitFor(double seconds, const std::function<bool()>& pred) {
-    for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
-         ros::WallTime::now() < end; ros::WallDuration(0.01).sleep()) {
-      {
-        std::lock_guard<std::mutex> l(mutex);
-        if (pred()) return true;
-      }
-    }
-    std::lock_guard<std::mutex> l(mutex);
-    return pred();
+    return odd_test::waitFor(seconds, pred, &mutex);
   }
   /// Waits for the next ground truth and returns it.
   nav_msgs::Odometry nextTruth() {
@@ -165,9 +143,7 @@ class Stack {
   std::set<int> states_seen;
 
  private:
-  lcm::LCM lcm_;
-  std::atomic<bool> running_{true};
-  std::thread lcm_thread_;
+  odd_test::LcmThread lcm_;  // last: it stops before the state its handlers write
 };
 
 Stack* g_stack = nullptr;

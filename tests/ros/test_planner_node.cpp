@@ -12,6 +12,7 @@
 #include <mutex>
 
 #include "offset_diff_drive/PlannerStatus.h"
+#include "ros/stack_probe.h"
 
 namespace {
 
@@ -51,13 +52,7 @@ TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
       });
   auto goal_pub = nh.advertise<geometry_msgs::PoseStamped>("move_base_simple/goal", 1, true);
   auto wait = [&](double seconds, const std::function<bool()>& pred) {
-    for (ros::WallTime end = ros::WallTime::now() + ros::WallDuration(seconds);
-         ros::WallTime::now() < end; ros::WallDuration(0.02).sleep()) {
-      std::lock_guard<std::mutex> l(m);
-      if (pred()) return true;
-    }
-    std::lock_guard<std::mutex> l(m);
-    return pred();
+    return odd_test::waitFor(seconds, pred, &m);
   };
   ASSERT_TRUE(wait(30, [&] { return odoms > 50 && !status.strategy.empty(); }))
       << "no odometry or planner status";
