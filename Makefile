@@ -1,8 +1,10 @@
 # offset_diff_drive: the two commands a new user types are `make test` and `make demo`.
 # Everything is built under build/ (git-ignored); the source tree is never written to. The
-# workspaces are hidden folders (build/.catkin_ws, ...): each links back to the package, and
-# roslaunch's search of the package for a launch file skips hidden folders only. build/bin and
-# build/setup.bash point into the catkin workspace.
+# workspaces are hidden folders (build/.catkin_ws, ...). In each, src/offset_diff_drive is a
+# folder of links to the root's entries (all but build/), remade on every build: one link to the
+# root would put the workspace inside its own package, and rosrun's `find -L` over the package
+# then warns of a file system loop on every call. build/bin and build/setup.bash point into the
+# catkin workspace.
 
 BUILD      ?= build
 WS         := $(BUILD)/.catkin_ws
@@ -20,11 +22,17 @@ all: build
 deps:
 	@scripts/install_deps.sh
 
-$(WS)/src/offset_diff_drive:
-	@mkdir -p $(WS)/src $(WS)/devel/lib/python3/dist-packages
-	@ln -sfn ../../.. $@
+# $(call link_package,DIR): DIR becomes a folder of absolute links to the root's entries.
+PACKAGE_ENTRIES = $(filter-out build,$(notdir $(wildcard $(CURDIR)/*)))
+define link_package
+	@if [ -L $(1) ]; then rm $(1); fi
+	@mkdir -p $(1) && find $(1) -maxdepth 1 -type l -delete
+	@for e in $(PACKAGE_ENTRIES); do ln -sfn $(CURDIR)/$$e $(1)/$$e; done
+endef
 
-build: deps $(WS)/src/offset_diff_drive
+build: deps
+	@mkdir -p $(WS)/src $(WS)/devel/lib/python3/dist-packages
+	$(call link_package,$(WS)/src/offset_diff_drive)
 	@cd $(WS) && catkin_make $(CMAKE_ARGS) -j$(JOBS) > build.log 2>&1 \
 	  || { tail -n 60 build.log; echo "build failed: full log in $(WS)/build.log"; exit 1; }
 	@grep -E "warning:" $(WS)/build.log | sort -u | head -n 20 || true
@@ -46,7 +54,8 @@ test: build
 SAN := $(BUILD)/.sanitize_ws
 SAN_ARGS := $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON
 sanitize: deps
-	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages && ln -sfn ../../.. $(SAN)/src/offset_diff_drive
+	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages
+	$(call link_package,$(SAN)/src/offset_diff_drive)
 	@rm -rf $(SAN)/build/test_results
 	@cd $(SAN) && { catkin_make tests $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
 	  > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }

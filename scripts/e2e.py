@@ -56,7 +56,8 @@ def main():
     ap.add_argument("--out", default="build/e2e", help="output folder (default: build/e2e)")
     ap.add_argument("--render", action="store_true", help="RViz pictures of each bag (Xvfb)")
     ap.add_argument("--junit", help="also write the checks as a JUnit XML file")
-    ap.add_argument("--oddrive", default=os.path.join(HERE, "..", "build", "bin", "oddrive"))
+    ap.add_argument("--oddrive", default=os.path.join(os.path.dirname(os.path.realpath(HERE)),
+                                                      "build", "bin", "oddrive"))
     ap.add_argument("--port", type=int, default=11351, help="roscore's port")
     netns.enter()
     args = ap.parse_args()

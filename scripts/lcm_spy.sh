@@ -4,7 +4,7 @@
 # Debian's lcm-spy wrapper passes -Xincgc, which current JVMs refuse, so this starts the same
 # class itself. The jar is built by `make build` (or found with ODD_LCM_JAR).
 set -euo pipefail
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+here=$(cd -P "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)  # the root, also when run from a workspace
 jar=${ODD_LCM_JAR:-}
 for candidate in "$here/build/.catkin_ws/devel/share/offset_diff_drive/java/odd_lcm_types.jar" \
                  "$here/build/.colcon/install/share/offset_diff_drive/java/odd_lcm_types.jar"; do
