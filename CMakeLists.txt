@@ -266,8 +266,8 @@ if(CATKIN_ENABLE_TESTING)
     catkin_run_tests_target("e2e" "e2e_short" "e2e-short.xml"
       COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/e2e.py --short --render --oddrive $<TARGET_FILE:oddrive> --out ${CMAKE_BINARY_DIR}/e2e_short --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/e2e-short.xml"
       DEPENDENCIES ${ODD_STACK})
-    # After the other tests, not beside them (run_tests -j2): the closed loop and RViz load
-    # both cores, and the timing-bound tests would pay for it. run_tests runs catkin's hidden
+    # After the other tests, not beside them (should run_tests run with -j2): the closed loop
+    # and RViz load both cores, and the timing-bound tests would pay for it. run_tests runs catkin's hidden
     # (underscore) targets, run_tests_<package> the others: both are ordered.
     foreach(_hidden "" "_")
       add_dependencies(${_hidden}run_tests_${PROJECT_NAME}_e2e_e2e_short

@@ -1,6 +1,6 @@
 # offset_diff_drive: the two commands a new user types are `make test` and `make demo`.
 # Everything is built under build/ (git-ignored); the source tree is never written to. The
-# workspaces are hidden folders (build/.catkin_ws, ...). In each, src/offset_diff_drive is a
+# workspaces are hidden folders (build/.catkin_ws, ...). In the catkin ones, src/offset_diff_drive is a
 # folder of links to the root's entries (all but build/), remade on every build: one link to the
 # root would put the workspace inside its own package, and rosrun's `find -L` over the package
 # then warns of a file system loop on every call. build/bin and build/setup.bash point into the
@@ -23,7 +23,9 @@ deps:
 	@scripts/install_deps.sh
 
 # $(call link_package,DIR): DIR becomes a folder of absolute links to the root's entries.
-PACKAGE_ENTRIES = $(filter-out build,$(notdir $(wildcard $(CURDIR)/*)))
+# The build folder is left out (build/, or the top folder of BUILD when it is inside the tree).
+BUILD_ENTRY := $(if $(filter $(CURDIR)/%,$(abspath $(BUILD))),$(firstword $(subst /, ,$(patsubst $(CURDIR)/%,%,$(abspath $(BUILD))))))
+PACKAGE_ENTRIES = $(filter-out build $(BUILD_ENTRY),$(notdir $(wildcard $(CURDIR)/*)))
 define link_package
 	@if [ -L $(1) ]; then rm $(1); fi
 	@mkdir -p $(1) && find $(1) -maxdepth 1 -type l -delete
@@ -57,7 +59,7 @@ sanitize: deps
 	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages
 	$(call link_package,$(SAN)/src/offset_diff_drive)
 	@rm -rf $(SAN)/build/test_results
-	@cd $(SAN) && { catkin_make tests $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
+	@cd $(SAN) && { catkin_make all tests $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
 	  > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }
 	@$(PY) scripts/test_summary.py $(SAN)/build/test_results $(SAN)/run_tests.log
 

@@ -15,7 +15,7 @@ axis_limits: [30.0, 30.0, 6.0]  # [rad/s] left, right, platform; commands beyond
 stop_periods: 10             # zero frames at least before the disable frame on SIGINT/SIGTERM
 standstill_velocity: 0.05    # [rad/s] every measured axis rate below this: at rest (category 1
                              # stops hold zero, enabled, until then)
-standstill_timeout: 0.5      # [s] ... or until this long after the ramp (feedback lost: this)
+standstill_timeout: 0.5      # [s] ... or for this long at most (feedback lost: this long)
 priority: 80                 # SCHED_FIFO priority of the loop
 cpu: -1                      # pin the loop to this CPU (-1: no pinning)
 cpu_dma_latency_us: 0        # PM QoS request, as cyclictest makes (-1: none)

@@ -318,8 +318,55 @@ TEST(BridgeCore, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest)
   EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
 }
 
-// Lost feedback: a category 1 stop (the ramp, then disabled) with FAULT, latched until a reset
-// command arrives while feedback is back.
+// Each stop's hold is timed from its own start: a second disabling command after running again
+// holds as long as the first; SIGTERM during a hold continues it (no second 0.2 s), and a PLC
+// fault during the stop ends it at once (the PLC's drives are off: nothing to hold).
+TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
+  Config c = config();
+  c.standstill_timeout = 0.2;
+  Harness h(c);
+  h.measured = {0.3, 0.0, 0.0};  // never at rest
+  auto heldWhileDisabling = [&] {
+    h.cruise(1.0, 1.0, 0.0);
+    int held = 0;
+    for (int i = 0; i < 200 && (enabled(h.last) || held == 0); ++i) {
+      h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
+      if (enabled(h.last) && zero(h.last)) ++held;
+    }
+    return held;
+  };
+  EXPECT_EQ(heldWhileDisabling(), 51);  // the ramp's last frame and 0.2 s of periods
+  EXPECT_EQ(heldWhileDisabling(), 51);  // not cut short by the first hold's start
+  // SIGTERM 20 periods into a hold: the disable frame comes when the hold's 0.2 s are over.
+  h.cruise(1.0, 1.0, 0.0);
+  while (!zero(h.last)) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
+  for (int i = 0; i < 20; ++i) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
+  ASSERT_TRUE(enabled(h.last));
+  h.core.requestStop();
+  int more = 0;
+  while (!h.core.finished()) {
+    h.step(nullptr);
+    ASSERT_LT(++more, 100);
+  }
+  EXPECT_EQ(more, 31);  // 50 held periods in all, then the disable frame
+  // A PLC fault during a stop: zero at once and no ENABLE from then on.
+  Harness g;
+  g.cruise(2.0, 2.0, 0.0);
+  g.core.requestStop();
+  g.step(nullptr);
+  ASSERT_FALSE(zero(g.last));
+  g.plc_status = plc::kStatusFault;
+  g.step(nullptr);
+  EXPECT_TRUE(zero(g.last) && !enabled(g.last) && faulted(g.last) && stopping(g.last));
+  while (!g.core.finished()) {
+    g.step(nullptr);
+    ASSERT_FALSE(enabled(g.last));
+    ASSERT_LT(g.sent.size(), 2000u);
+  }
+}
+
+// Lost feedback: a category 1 stop (the ramp, the hold bounded by time, then disabled) with
+// FAULT, latched until a reset command arrives while feedback is back.
 TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
@@ -566,6 +613,7 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
   int states_seen[7] = {};
   for (int run = 0; run < 40; ++run) {
     Harness h;
+    if (run % 2) h.lag = 0.1;  // drives that lag the frames: the category 1 holds take time
     bool ever_enabled = false, feedback = true;
     std::array<double, 3> v{rate(gen), rate(gen), rate(gen)};
     plc::CommandFrame prev;
@@ -573,7 +621,9 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
     int last_reset = -10;
     for (int k = 0; k < 1500; ++k) {
       const int e = event(gen);
-      if (k == 1200) h.core.requestStop();  // the stop sequence takes at most 156 periods
+      // The stop sequence takes at most 150 periods of ramp (6 rad/s at 10 rad/s^2) and 126 of
+      // hold (standstill_timeout) of the 300 left.
+      if (k == 1200) h.core.requestStop();
       if (e == 0) v = {rate(gen), rate(gen), rate(gen)};
       if (k % 50 == 0 && event(gen) < 4) feedback = !feedback;
       if (k % 97 == 0 && event(gen) < 4) h.plc_status ^= plc::kStatusFault;

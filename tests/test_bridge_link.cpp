@@ -175,23 +175,18 @@ int g_port = 31000;  // each link gets fresh ports
 
 std::unique_ptr<Process> startBridge(const std::string& name, int plc_port,
                                      std::vector<std::string> extra = {}) {
-  // The PLC's timeout is 0.1 s here, not the robot's 20 ms: the tests share two cores with
-  // others (and sanitizers), and a late frame would latch TIMEOUT (the timeout test sets 20 ms).
-  std::vector<std::string> args = {PLC_BRIDGE_BIN,
-                                   "--config",
-                                   BRIDGE_CONFIG,
-                                   "--plc-port",
-                                   std::to_string(plc_port),
-                                   "--local-port",
-                                   std::to_string(plc_port + 1),
-                                   "--command-timeout",
-                                   "0.2",
-                                   "--feedback-timeout",
-                                   "0.2",
-                                   "--priority",
-                                   "20"};
-  if (std::find(extra.begin(), extra.end(), "--plc-timeout") == extra.end()) {
-    args.insert(args.end(), {"--plc-timeout", "0.1"});
+  // The link's timeouts here are longer than the robot's (20 ms to the PLC, 0.1 s for feedback):
+  // the processes share a noisy VM (and sanitizers' slowdown), and one late frame would latch
+  // a fault. A test that wants a timeout sets its own (a flag in extra replaces the default).
+  std::vector<std::string> args = {PLC_BRIDGE_BIN, "--config", BRIDGE_CONFIG, "--plc-port",
+                                   std::to_string(plc_port), "--local-port",
+                                   std::to_string(plc_port + 1), "--priority", "20"};
+  for (const auto& [flag, value] : {std::pair<std::string, std::string>{"--command-timeout", "0.2"},
+                                    {"--feedback-timeout", "0.2"},
+                                    {"--plc-timeout", "0.1"}}) {
+    if (std::find(extra.begin(), extra.end(), flag) == extra.end()) {
+      args.insert(args.end(), {flag, value});
+    }
   }
   args.insert(args.end(), extra.begin(), extra.end());
   return std::make_unique<Process>(args, tmp(name + "_bridge.log"));
@@ -401,7 +396,7 @@ TEST_F(BridgeLink, DroppedRepliesAreSequenceGapsAndMissedPeriods) {
   EXPECT_EQ(s.state, kRunning);
 }
 
-// Lost feedback: category 1 (the ramp, then disabled), FAULT set, latched until a reset.
+// Lost feedback: category 1 (the ramp, the hold, then disabled), FAULT set, latched until a reset.
 TEST_F(BridgeLink, LostFeedbackIsAFaultThatRampsDisablesAndLatches) {
   Link l("silent", {"--silent-after", "1.0", "--silent-for", "0.6"});
   waitRunning(l, 1.0, 1.0, 0.0);
@@ -568,13 +563,15 @@ TEST_F(BridgeLink, APlcFaultIsReportedAndLatchesUntilReset) {
 }
 
 // Finding 4: a bridge that went quiet longer than the PLC's timeout (here: stopped by SIGSTOP
-// for 60 ms, against the 20 ms plc_timeout) finds the PLC in TIMEOUT, reports it and latches.
+// for 250 ms, against a 0.1 s plc_timeout; its own feedback timeout is 0.5 s) finds the PLC in
+// TIMEOUT, reports it and latches. (With the robot's 20 ms, a VM stall after the reset latched
+// TIMEOUT a second time in a CI run.)
 TEST_F(BridgeLink, APlcTimeoutIsReportedAndLatchesUntilReset) {
-  Link l("plc_timeout", {}, {"--plc-timeout", "0.02"});
+  Link l("plc_timeout", {}, {"--plc-timeout", "0.1", "--feedback-timeout", "0.5"});
   waitRunning(l, 1.0, 1.0, 0.0);
   client.spin(0.3, [&] { client.command(1.0, 1.0, 0.0); });
   l.bridge->signal(SIGSTOP);
-  std::this_thread::sleep_for(std::chrono::milliseconds(60));
+  std::this_thread::sleep_for(std::chrono::milliseconds(250));
   l.bridge->signal(SIGCONT);
   ASSERT_TRUE(client.until(
       2.0, [&] { return client.status.state == kPlcFault; },

@@ -19,6 +19,7 @@ from stack import CONFIG, Stack, bridge_config
 BRIDGE_STALE = 2
 SPEED = 0.3  # [m/s] MOBY pulling along -x (the chassis starts with e1 along +x)
 
+
 def _last_before(msgs, t):
     """The last (time, message) of msgs at or before t."""
     before = [m for m in msgs if m[0] <= t]

@@ -131,7 +131,7 @@ void addSettings(Settings& s, Options& o) {
   s.add("standstill_velocity", &o.core.standstill_velocity,
         "[rad/s] every measured axis rate below this: at rest, a category 1 stop disables");
   s.add("standstill_timeout", &o.core.standstill_timeout,
-        "[s] a category 1 stop disables this long after its ramp even if not at rest");
+        "[s] a category 1 stop disables this long into its hold at zero even if not at rest");
   s.add("priority", &o.priority, "SCHED_FIFO priority of the loop (1..99)");
   s.add("cpu", &o.cpu, "CPU to pin the loop to (-1: none)");
   s.add("cpu_dma_latency_us", &o.cpu_dma_latency_us,

@@ -206,7 +206,7 @@ bool Core::atRest(std::int64_t now_ns) const {
     return false;
   }
   for (const double w : measured_) {
-    if (!(std::abs(w) < cfg_.standstill_velocity)) return false;  // NaN is not at rest
+    if (!(std::abs(w) < cfg_.standstill_velocity)) return false;  // NaN (never decoded) is not
   }
   return true;
 }
@@ -271,6 +271,10 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   held_ = false;
   if (stop_requested_) {
     setState(State::kStopping, "stop requested: ramp, zero frames until at rest, then disable");
+    if (plc_fault_) {  // the PLC has stopped its drives itself: nothing to ramp or to hold
+      output_ = {};
+      enabled_ = false;
+    }
     flags = ramp(now_ns, dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
     if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
     if (!ramped_) {

@@ -13,7 +13,9 @@
 #include <cmath>
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <lcm/lcm-cpp.hpp>
+#include <map>
 #include <mutex>
+#include <string>
 
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -74,6 +76,11 @@ class Stack {
       for (const auto& kv : s.values) diagnostics[s.name + "/" + kv.key] = kv.value;
       diagnostics[s.name] = s.message;
     }
+  }
+  /// A diagnostic's message or value ("" if none yet); the mutex is held.
+  std::string diagnostic(const std::string& key) const {
+    const auto it = diagnostics.find(key);
+    return it == diagnostics.end() ? "" : it->second;
   }
   void onCommand(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_command_t* m) {
     std::lock_guard<std::mutex> l(mutex);
@@ -152,15 +159,16 @@ Stack* g_stack = nullptr;
 class DriveNodeTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_TRUE(s.waitFor(30.0, [&] {
+    const bool up = s.waitFor(30.0, [&] {
       std::lock_guard<std::mutex> l(s.mutex);
       return s.odom_count > 10 && s.last_feedback.utime > 0 &&
-             s.diagnostics.count("drive_node: bridge") &&
-             s.diagnostics["drive_node: bridge"].rfind("running", 0) == 0;
-    })) << "the stack did not come up (bridge: " << s.diagnostics["drive_node: bridge"]
-        << "; feedback missed periods "
-        << s.diagnostics["drive_node: bridge/feedback missed periods"] << ", PLC status "
-        << s.diagnostics["drive_node: bridge/PLC status"] << ")";
+             s.diagnostic("drive_node: bridge").rfind("running", 0) == 0;
+    });
+    std::lock_guard<std::mutex> l(s.mutex);
+    ASSERT_TRUE(up) << "the stack did not come up (bridge: "
+                    << s.diagnostic("drive_node: bridge") << "; feedback missed periods "
+                    << s.diagnostic("drive_node: bridge/feedback missed periods")
+                    << ", PLC status " << s.diagnostic("drive_node: bridge/PLC status") << ")";
   }
   // A motion from the current pose, checked against the emulator's axes and the command.
   void checkMotion(const char* what, double vx, double vy, double wz, double seconds) {

@@ -26,8 +26,8 @@ struct Config {
   /// [rad/s] every measured axis rate below this (in fresh feedback): the axes are at rest, and
   /// a category 1 stop may disable the drives.
   double standstill_velocity = 0.05;
-  /// [s] a category 1 stop disables this long after its ramp ended even if the feedback does
-  /// not show the axes at rest (or there is none): the time bound of the hold at zero.
+  /// [s] a category 1 stop disables this long after its first period held at zero even if the
+  /// feedback does not show the axes at rest (or there is none): the bound of the hold.
   double standstill_timeout = 0.5;
 
   /// Throws std::invalid_argument naming the first bad value (NaN fails).
