@@ -43,12 +43,16 @@ def _log_events(text, pattern):
     return out
 
 
-def stopping_prediction(v, w_fast):
+def _bridge(ctx):
+    """plc_bridge's configuration under sim.launch (the programs are beside oddrive)."""
+    return bridge_config(os.path.dirname(ctx.oddrive))
+
+
+def stopping_prediction(bridge, v, w_fast):
     """The stale ramp's stopping distance from the last command: the command is held for
     command_timeout, then the fastest axis falls at `deceleration` and the others in ratio, so
     the speed falls linearly over w_fast / deceleration: timeout v + v^2 / (2 a), a the linear
     deceleration that ramp gives."""
-    bridge = bridge_config()
     t_ramp = w_fast / bridge["deceleration"]
     return bridge["command_timeout"] * v + v * t_ramp / 2.0, t_ramp
 
@@ -82,23 +86,25 @@ def drive_node_killed(ctx):
     w_fast = max(abs(w) for w in fb["velocity"])
     g = bag.gt
     v = float(np.interp(t_last, g["t"], np.hypot(g["vx"], g["vy"])))
-    predicted, t_ramp = stopping_prediction(v, w_fast)
+    predicted, t_ramp = stopping_prediction(_bridge(ctx), v, w_fast)
     measured = bag.distance_travelled(t_last, t_last + 5.0)
     sel = g["t"] >= t_last
     y0 = float(np.interp(t_last, g["t"], g["y"]))
     lateral = float(np.max(np.abs(g["y"][sel] - y0)))
     states = sorted({m["state"] for t, m in log["ODD_BRIDGE_STATUS"] if t > t_last})
     fig = {"speed_m_per_s": v, "fastest_axis_rad_per_s": w_fast,
-           "command_timeout_s": bridge_config()["command_timeout"],
-           "deceleration_rad_per_s2": bridge_config()["deceleration"], "ramp_s": t_ramp,
+           "command_timeout_s": _bridge(ctx)["command_timeout"],
+           "deceleration_rad_per_s2": _bridge(ctx)["deceleration"], "ramp_s": t_ramp,
            "stopping_distance_m": measured, "predicted_m": predicted,
            "lateral_drift_while_stopping_m": lateral, "bridge_states_after": states,
            "link": link_summary(log)}
     checks = [
+        # The drives' PI loops trail the ramp and add 0.3-1.0 cm (5.5-6.2 cm measured in
+        # runs of one day): the bound leaves room for that and catches a ramp half as steep.
         Check("the stale ramp stops the robot where predicted",
-              abs(measured - predicted) < 0.15 * predicted + 0.005,
+              abs(measured - predicted) < 0.25 * predicted + 0.005,
               f"{100 * measured:.1f} cm by ground truth from the last command at {v:.3f} m/s; "
-              f"timeout x v + v^2/(2a) = {100 * predicted:.1f} cm (bound 15 % + 5 mm)"),
+              f"timeout x v + v^2/(2a) = {100 * predicted:.1f} cm (bound 25 % + 5 mm)"),
         Check("stale, not a fault", BRIDGE_STALE in states and BRIDGE_FAULT not in states,
               f"bridge states after the last command {states} (2: STALE, 3: FAULT)"),
         Check("the stop keeps the direction", lateral < 0.01,
@@ -155,8 +161,8 @@ def physics_node_killed(ctx):
     g = bag.gt
     after = g["t"] > ev["driving"]
     v_again = float(np.median(np.hypot(g["vx"], g["vy"])[after])) if after.any() else 0.0
-    timeout = bridge_config()["feedback_timeout"]
-    limit = timeout + 2 * bridge_config()["period_ms"] * 1e-3
+    timeout = _bridge(ctx)["feedback_timeout"]
+    limit = timeout + 2 * _bridge(ctx)["period_ms"] * 1e-3
     fig = {"fault_after_last_feedback_s": t_fault - t_fb, "feedback_timeout_s": timeout,
            "drive_node_error_after_kill_s": (errors[0] - t_kill) if errors else None,
            "driving_again_after_reset_s": ev["driving"] - ev["reset"],
@@ -199,7 +205,7 @@ def bridge_sigterm(ctx):
     v0 = float(np.interp(t_term, g["t"], speed))
     v_at_disable = float(np.interp(t_dis, g["t"], speed)) if disabled else None
     _, fb = _last_before(log["ODD_AXIS_FEEDBACK"], t_term)
-    _, t_ramp = stopping_prediction(v0, max(abs(w) for w in fb["velocity"]))
+    _, t_ramp = stopping_prediction(_bridge(ctx), v0, max(abs(w) for w in fb["velocity"]))
     measured = bag.distance_travelled(t_term, t_term + 5.0)
     summary_line = re.search(r"plc_bridge: stopped: .*", text)
     fig = {"speed_m_per_s": v0, "disable_after_sigterm_s": t_dis - t_term,
@@ -212,7 +218,7 @@ def bridge_sigterm(ctx):
     # speed is then at most R w (1 + 2 d1 / d2) from the two wheels.
     with open(os.path.join(CONFIG, "params", "moby.yaml")) as f:
         robot = yaml.safe_load(f)
-    at_rest = (bridge_config()["standstill_velocity"] * robot["R"]
+    at_rest = (_bridge(ctx)["standstill_velocity"] * robot["R"]
                * (1.0 + 2.0 * robot["d1"] / robot["d2"]))
     checks = [
         Check("the disable frame reaches physics_node before its own TIMEOUT",

@@ -29,13 +29,14 @@ STACK_TOPICS = "/ground_truth/contacts"  # beside record.launch's list
 
 
 @functools.lru_cache(maxsize=None)
-def bridge_config():
+def bridge_config(bin_dir):
     """The configuration plc_bridge runs with under sim.launch: config/bridge.yaml with the
     launch file's default bridge_args on top, as `plc_bridge --print-config` reports it (the
-    offline link timeouts differ from the robot's)."""
+    offline link timeouts differ from the robot's). bin_dir holds the programs (oddrive's
+    folder): rosrun did not find plc_bridge in colcon test's environment."""
     launch = ET.parse(os.path.join(SOURCE, "launch_files", "sim.launch")).getroot()
     args = next(a.get("default") for a in launch.iter("arg") if a.get("name") == "bridge_args")
-    out = subprocess.run(["rosrun", "offset_diff_drive", "plc_bridge", "--config",
+    out = subprocess.run([os.path.join(bin_dir, "plc_bridge"), "--config",
                           os.path.join(CONFIG, "bridge.yaml"), *args.split(), "--print-config"],
                          check=True, capture_output=True, text=True).stdout
     return yaml.safe_load(out)
