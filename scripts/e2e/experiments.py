@@ -162,13 +162,44 @@ def deviations(t, th_deg, hits, end):
     return out
 
 
-def feedback_torques(log, t0, duration):
-    """Wheel torques of the PLC's feedback (scenario time, left, right) from the LCM log."""
+def simulation_stalls(log, threshold_ms=5.0, window=25):
+    """When physics_node fell behind the wall clock and skipped steps (a stall of this VM): its
+    step count (the feedback's plc_cycle, one per `step` of config/physics.yaml) against the
+    bridge's receive times loses more than threshold_ms, judged on the medians of `window`
+    replies either side, so that one late reply is not a stall. [(bridge CLOCK_MONOTONIC [s],
+    wall clock [s], ms lost)]."""
+    with open(os.path.join(SOURCE, "config", "physics.yaml")) as f:
+        step_ms = 1e3 * yaml.safe_load(f)["step"]
+    fb = log["ODD_AXIS_FEEDBACK"]
+    if len(fb) < 2 * window:
+        return []
+    mono = np.array([m["monotonic_ns"] for _, m in fb]) * 1e-6
+    cycles = np.array([m["plc_cycle"] for _, m in fb], dtype=float)
+    lag = (mono - mono[0]) - (cycles - cycles[0]) * step_ms
+    stalls, i = [], window
+    while i < len(fb) - window:
+        lost = np.median(lag[i:i + window]) - np.median(lag[i - window:i])
+        if lost > threshold_ms:
+            k = i - window + int(np.argmax(np.diff(lag[i - window:i + window]))) + 1
+            stalls.append((mono[k] * 1e-3, fb[k][1]["utime"] * 1e-6, float(lost)))
+            i = k + window
+        else:
+            i += 1
+    return stalls
+
+
+def feedback_torques(log, t0, duration, exclude=()):
+    """Wheel torques of the PLC's feedback (scenario time, left, right) from the LCM log, and
+    how many samples were left out: those in an exclude interval (bridge CLOCK_MONOTONIC [s])."""
     fb = log["ODD_AXIS_FEEDBACK"]
     t = np.array([m["utime"] * 1e-6 for _, m in fb]) - t0
+    mono = np.array([m["monotonic_ns"] * 1e-9 for _, m in fb])
     tau = np.array([m["torque"][:2] for _, m in fb])
     sel = (t >= 0) & (t <= duration)
-    return t[sel], tau[sel]
+    kept = sel.copy()
+    for a, b in exclude:
+        kept &= (mono < a) | (mono > b)
+    return t[kept], tau[kept], int(np.sum(sel & ~kept))
 
 
 def physics_summary(stack):
@@ -236,13 +267,16 @@ def reversal(ctx, compensated):
     left = None if pull.all() else float(t_mov[np.argmax(~pull)])
     th_end = float(np.degrees(np.interp(t0 + T, cs["t"], cs["theta_c_true"])))
     gam = np.degrees(np.abs(np.angle(np.exp(1j * (cs["gamma_measured"][moving] - math.pi)))))
-    t_fb, tau = feedback_torques(log, t0, T)
+    # A VM stall that makes physics_node skip steps leaves the drives' PI loops behind the
+    # command, and their catch-up is a torque of the stall, not of the experiment: the torques
+    # are judged without the 0.3 s after each (figures and check say how many samples).
+    stalls = simulation_stalls(log)
+    t_fb, tau, excluded = feedback_torques(log, t0, T, [(a - 0.02, a + 0.3) for a, _, _ in stalls])
     peak_fb = float(np.max(np.abs(tau)))
     tr = scn.traj
     tau_model = np.abs(np.concatenate([tr["tau_l"], tr["tau_r"]]))
     peak_model = float(np.max(tau_model))
-    # The checks compare p99s: a stall of this VM (physics_node then skips steps, which it
-    # reports) throws one torque spike that a peak would take for the experiment's.
+    # The checks compare p99s, which a single spike cannot move.
     p99_fb = float(np.percentile(np.abs(tau), 99))
     p99_model = float(np.percentile(tau_model, 99))
     # The model's torques at the feedback's instants, for a time series comparison.
@@ -258,6 +292,8 @@ def reversal(ctx, compensated):
            "p99_wheel_torque_feedback_nm": p99_fb, "p99_wheel_torque_inverse_model_nm":
            p99_model, "wheel_torque_rms_difference_nm": rms,
            "physics_node_summary": physics_summary(stack),
+           "simulation_stalls": [{"t_s": w - t0, "ms_lost": ms} for _, w, ms in stalls],
+           "torque_samples_excluded": excluded,
            "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
@@ -265,10 +301,12 @@ def reversal(ctx, compensated):
                             f"pull in {pull.mean():.1%} of the moving samples, gamma at most "
                             f"{np.max(gam):.2f} deg from pure pull (bound 10)"))
         checks.append(Check("wheel torques near the inverse model's",
-                            abs(p99_fb - p99_model) < 0.25 * p99_model,
+                            abs(p99_fb - p99_model) < 0.25 * p99_model
+                            and excluded < 0.2 * (len(t_fb) + excluded),
                             f"p99 of the feedback's {p99_fb:.2f} N m, of the inverse model's "
                             f"{p99_model:.2f} N m (bound 25 %); peaks {peak_fb:.2f} and "
-                            f"{peak_model:.2f} N m"))
+                            f"{peak_model:.2f} N m; {excluded} samples after {len(stalls)} "
+                            "simulation stalls left out (at most 20 %)"))
     else:
         checks.append(Check("switches to push", left is not None and abs(wrap_deg(th_end)) < 30,
                             f"left pull at {left} s (runner {s.get('t_left_pull_s')}), theta_c "
