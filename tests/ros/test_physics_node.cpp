@@ -328,7 +328,11 @@ TEST_F(PhysicsNodeTest, DiagnosticsReportRealTimeAndTheProtocolsCounters) {
   std::printf("physics_node: real-time factor %.4f, lateness p99 %s us, step p99 %s us\n", rtf,
               s.diag(linked("pacing/lateness p99 [us]")).c_str(),
               s.diag(linked("pacing/step time p99 [us]")).c_str());
-  EXPECT_NEAR(rtf, 1.0, 0.05);
+  // Never ahead of the wall clock; behind it only by steps skipped in a stall of this VM
+  // (physics_node gives them up beyond max_lag rather than racing, and counts them).
+  const long skipped = std::atol(s.diag(linked("pacing/steps skipped")).c_str());
+  EXPECT_LT(rtf, 1.05);
+  EXPECT_GT(rtf, skipped > 0 ? 0.8 : 0.95) << skipped << " steps skipped since the start";
   EXPECT_GT(std::atol(s.diag(linked("PLC protocol/accepted")).c_str()), 500);
   EXPECT_EQ(s.diag(linked("PLC protocol/bad_crc")), "0");
   EXPECT_EQ(s.diag(linked("model")), "running");
