@@ -1,10 +1,10 @@
 # offset_diff_drive: the two commands a new user types are `make test` and `make demo`.
 # Everything is built under build/ (git-ignored); the source tree is never written to. The
-# workspaces are hidden folders (build/.catkin_ws, ...). In the catkin ones, src/offset_diff_drive is a
-# folder of links to the root's entries (all but build/), remade on every build: one link to the
-# root would put the workspace inside its own package, and rosrun's `find -L` over the package
-# then warns of a file system loop on every call. build/bin and build/setup.bash point into the
-# catkin workspace.
+# workspaces are hidden folders (build/.catkin_ws, ...). In the catkin ones,
+# src/offset_diff_drive is a folder of links to the root's entries (all but build/), remade on
+# every build: one link to the root would put the workspace inside its own package, and
+# rosrun's `find -L` over the package then warns of a file system loop on every call.
+# build/bin and build/setup.bash point into the catkin workspace.
 
 BUILD      ?= build
 WS         := $(BUILD)/.catkin_ws

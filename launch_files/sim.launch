@@ -14,10 +14,10 @@
   <arg name="physics_config" default="$(find offset_diff_drive)/config/physics.yaml"/>
   <!-- Offline the PLC stand-in and the bridge share a machine that is not real-time: on a VM
        one process can lose its CPU for 100 ms while the other runs on (a CI run latched the
-       bridge's feedback fault with a feedback_timeout of 0.1 s). Both link
-       timeouts are 0.25 s here rather than the robot's 20 ms and 0.1 s, so that a stall of
-       the stand-in does not latch TIMEOUT or FAULT. The fault drills read the values in effect
-       as plc_bridge prints them (its print-config flag) with these arguments. -->
+       bridge's feedback fault with a feedback_timeout of 0.1 s). Both link timeouts are
+       0.25 s here rather than the robot's 20 ms and 0.1 s, so that a stall of the stand-in
+       does not latch TIMEOUT or FAULT. The fault drills read the values in effect as
+       plc_bridge prints them (its print-config flag) with these arguments. -->
   <arg name="bridge_args" default="--plc-timeout 0.25 --feedback-timeout 0.25"/>
   <arg name="rviz" default="false"/>
   <!-- The fault drills (scripts/e2e) kill the PLC stand-in or the bridge and watch the rest:

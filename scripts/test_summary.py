@@ -34,7 +34,8 @@ def main() -> int:
             bad = case.find("failure") if case.find("failure") is not None else case.find("error")
             if bad is not None:
                 failed += 1
-                failures.append(f"{name}: {_shorten((bad.get('message') or bad.text or '').strip())}")
+                message = (bad.get("message") or bad.text or "").strip()
+                failures.append(f"{name}: {_shorten(message)}")
             elif case.find("skipped") is not None or case.get("status") == "notrun":
                 skipped += 1
             else:

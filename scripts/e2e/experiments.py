@@ -271,7 +271,8 @@ def reversal(ctx, compensated):
     # command, and their catch-up is a torque of the stall, not of the experiment: the torques
     # are judged without the 0.3 s after each (figures and check say how many samples).
     stalls = simulation_stalls(log)
-    t_fb, tau, excluded = feedback_torques(log, t0, T, [(a - 0.02, a + 0.3) for a, _, _ in stalls])
+    after_stalls = [(a - 0.02, a + 0.3) for a, _, _ in stalls]
+    t_fb, tau, excluded = feedback_torques(log, t0, T, after_stalls)
     peak_fb = float(np.max(np.abs(tau)))
     tr = scn.traj
     tau_model = np.abs(np.concatenate([tr["tau_l"], tr["tau_r"]]))

@@ -69,8 +69,8 @@ def axis_feedback(data):
     r.done("axis_feedback_t")
     return dict(utime=ints[0], monotonic_ns=ints[1], plc_session=ints[2], plc_sequence=ints[3],
                 echo_session=ints[4], echo_sequence=ints[5], plc_timestamp_ns=ints[6],
-                plc_cycle=ints[7], latency_ms=latency, position=pos, velocity=vel, torque=tau, caster_angle=caster,
-                caster_valid=bool(valid), status=status, faults=faults)
+                plc_cycle=ints[7], latency_ms=latency, position=pos, velocity=vel, torque=tau,
+                caster_angle=caster, caster_valid=bool(valid), status=status, faults=faults)
 
 
 STATUS_COUNTERS = (
