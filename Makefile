@@ -5,8 +5,14 @@
 # every build: one link to the root would put the workspace inside its own package, and
 # rosrun's `find -L` over the package then warns of a file system loop on every call.
 # build/bin and build/setup.bash point into the catkin workspace.
+#
+# Every path this file hands to another program is absolute: BUILD, DEMO_OUT and E2E_OUT may be
+# given relative (to this folder) or absolute, and are resolved here, where they are made. The
+# programs that receive a path resolve it against their own working directory too; roslaunch
+# starts its nodes in ROS_HOME, so a relative path that reached a node would name another folder.
 
 BUILD      ?= build
+override BUILD := $(abspath $(BUILD))
 WS         := $(BUILD)/.catkin_ws
 COLCON     := $(BUILD)/.colcon
 JOBS       ?= $(shell nproc)
@@ -14,6 +20,14 @@ PY         := /usr/bin/python3
 CMAKE_ARGS := -DPYTHON_EXECUTABLE=$(PY) -DPython3_EXECUTABLE=$(PY) -DCMAKE_BUILD_TYPE=Release
 DEVEL      := $(WS)/devel/lib/offset_diff_drive
 DEMO_OUT   ?= $(BUILD)/demo
+override DEMO_OUT := $(abspath $(DEMO_OUT))
+E2E_OUT    ?= $(BUILD)/e2e
+override E2E_OUT := $(abspath $(E2E_OUT))
+E2E_ARGS   ?=
+# What the programs write stays under BUILD: Python's byte code would go into the tree and
+# matplotlib's font cache into the home folder.
+export PYTHONPYCACHEPREFIX := $(BUILD)/.cache/python
+export MPLCONFIGDIR := $(BUILD)/.cache/matplotlib
 
 .PHONY: all deps build test demo demo-ros bench bench-bridge bench-ros bench-physics bench-stack colcon-test sanitize fuzz format clean
 
@@ -75,16 +89,23 @@ colcon-test: deps
 	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
 	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log
 
-# The scenarios through the runner, then the whole stack closed loop (demo-ros).
+# The scenarios through the runner, then the whole stack closed loop (demo-ros). E2E_ARGS goes to
+# scripts/e2e.py: `make demo E2E_ARGS=--short` is CI's shorter set (docs/e2e.md).
 demo: build
-	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios --out $(DEMO_OUT)
-	@$(MAKE) --no-print-directory demo-ros
+	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios \
+	  --out $(DEMO_OUT) || { echo "$(DEMO_FAILED) 1 of 2, $(DEMO_STEP1)"; exit 1; }
+	@$(MAKE) --no-print-directory demo-ros || { echo "$(DEMO_FAILED) 2 of 2, $(DEMO_STEP2)"; exit 1; }
+	@echo "make demo: done. The scenarios in $(DEMO_OUT) (summary: $(DEMO_OUT)/summary.json);"
+	@echo "make demo: the closed loop in $(E2E_OUT) (summary: $(E2E_OUT)/summary.json)"
+DEMO_FAILED := make demo: failed in step
+DEMO_STEP1 := the scenarios through oddrive (scripts/demo.py, its messages above)
+DEMO_STEP2 = the stack closed loop (scripts/e2e.py, each run's logs in $(E2E_OUT))
 
 # The paper's experiments and the fault drills through sim.launch plc:=physics in a private
 # network namespace (root), with bags, LCM logs, plots and RViz pictures in $(E2E_OUT).
-E2E_OUT ?= $(BUILD)/e2e
 demo-ros: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/e2e.py --render --oddrive $(DEVEL)/oddrive --out $(E2E_OUT)'
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/e2e.py --render \
+	  --oddrive $(DEVEL)/oddrive --out $(E2E_OUT) $(E2E_ARGS)'
 
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true

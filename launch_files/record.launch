@@ -4,9 +4,13 @@
        live, without the duplicates a recorded /tf would add to robot_state_publisher's).
        /tf_static is kept: physics_node's world -> odom places the ground truth in replay. -->
   <arg name="bag" default="$(env HOME)/offset_diff_drive"/>
+  <!-- Paths given relative are the user's, relative to the directory roslaunch was started in
+       ($PWD); the nodes run in ROS_HOME, so they get them absolute. -->
+  <arg name="bag_path"
+       value="$(eval ('' if bag[:1] == '/' else env('PWD') + '/') + bag)"/>
   <arg name="extra_topics" default=""/>
   <node pkg="rosbag" type="record" name="record" output="screen"
-        args="-O $(arg bag) /odom /joint_states /chassis_state /markers /cmd_vel /setpoint
+        args="-O $(arg bag_path) /odom /joint_states /chassis_state /markers /cmd_vel /setpoint
               /planned_path /planner_node/status /move_base_simple/goal /path /diagnostics
               /ground_truth/odom /tf_static $(arg extra_topics)"/>
 </launch>

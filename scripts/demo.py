@@ -1,5 +1,7 @@
 #!/usr/bin/python3
 """Runs every built-in scenario, plots it, and prints what each shows beside the paper.
+OUT/NAME/ holds each run (CSV, summary.json, plots), OUT/summary.json all the summaries and the
+paper's section 8.1 figures beside ours, OUT/reversal_dynamics.png the torques and friction.
 
 usage: scripts/demo.py --oddrive PATH --scenarios DIR --out DIR
 """
@@ -57,15 +59,19 @@ PAPER_81 = [
 ]
 
 
-def paper_table(summaries: dict) -> None:
+def paper_table(summaries: dict) -> list:
+    """Prints the paper's section 8.1 figures beside ours; returns them as rows."""
     print("\nPaper section 8.1 against this build (inverse dynamics, otbot1):")
     print(f"  {'figure':<56}{'paper':>9}{'ours':>9}{'diff':>8}")
+    rows = []
     for label, paper, scenario, get in PAPER_81:
         s = summaries.get(scenario)
         if s is None or "peak_wheel_torque_nm" not in s:
             continue
         ours = get(s)
         print(f"  {label:<56}{paper:>9.2f}{ours:>9.2f}{100 * (ours - paper) / paper:>+7.1f}%")
+        rows.append({"figure": label, "paper": paper, "ours": ours, "scenario": scenario})
+    return rows
 
 
 def main() -> int:
@@ -74,8 +80,8 @@ def main() -> int:
     ap.add_argument("--scenarios", required=True)
     ap.add_argument("--out", required=True)
     args = ap.parse_args()
-    out = Path(args.out)
-    files = sorted(Path(args.scenarios).glob("*.yaml"))
+    out = Path(args.out).resolve()  # the caller's, relative to this process's directory
+    files = sorted(Path(args.scenarios).resolve().glob("*.yaml"))
     if not files:
         print(f"demo: no scenarios in {args.scenarios}", file=sys.stderr)
         return 1
@@ -83,15 +89,17 @@ def main() -> int:
     for i, f in enumerate(files, 1):
         run = out / f.stem
         print(f"[{i}/{len(files)}] {f.stem} ...", flush=True)
-        r = subprocess.run([args.oddrive, "simulate", str(f), "--out", str(run), "--quiet"],
-                           capture_output=True, text=True)
+        r = subprocess.run([str(Path(args.oddrive).resolve()), "simulate", str(f), "--out", str(run),
+                            "--quiet"], capture_output=True, text=True)
         if r.returncode != 0:
             print(r.stderr, file=sys.stderr)
+            print(f"demo: oddrive simulate {f} failed (exit {r.returncode})", file=sys.stderr)
             return r.returncode
         p = subprocess.run([sys.executable, str(HERE / "plot_run.py"), str(run)],
                            capture_output=True, text=True)
         if p.returncode != 0:
             print(p.stderr, file=sys.stderr)
+            print(f"demo: plotting {run} failed (exit {p.returncode})", file=sys.stderr)
             return p.returncode
         rows.append((f.stem, json.loads((run / "summary.json").read_text()), run))
 
@@ -110,7 +118,9 @@ def main() -> int:
                 print(f"  {'':<10}  {line}")
         print(f"  {'files':<10}  {run}/{{trajectory.csv,summary.json,path.png,angles.png,velocities.png}}")
     summaries = {name: s for name, s, _ in rows}
-    paper_table(summaries)
+    table = paper_table(summaries)
+    with open(out / "summary.json", "w") as f:
+        json.dump({"scenarios": summaries, "paper_section_8_1": table}, f, indent=2)
     if "reversal_uncompensated" in summaries and "reversal_compensated" in summaries:
         page = out / "reversal_dynamics.png"
         r = subprocess.run([sys.executable, str(HERE / "plot_dynamics.py"),
@@ -118,8 +128,10 @@ def main() -> int:
                             str(page)], capture_output=True, text=True)
         if r.returncode != 0:
             print(r.stderr, file=sys.stderr)
+            print(f"demo: plotting {page} failed (exit {r.returncode})", file=sys.stderr)
             return r.returncode
         print(f"  torques and friction demand like Figs. 14-16: {page}")
+    print(f"demo: {len(rows)} scenarios in {out}, summaries in {out / 'summary.json'}")
     return 0
 
 

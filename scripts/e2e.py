@@ -61,6 +61,10 @@ def main():
     ap.add_argument("--port", type=int, default=11351, help="roscore's port")
     netns.enter()
     args = ap.parse_args()
+    # Paths given on the command line are the caller's, relative to this process's working
+    # directory; the processes started below run elsewhere (roslaunch's nodes in ROS_HOME).
+    args.out = os.path.abspath(args.out)
+    args.junit = args.junit and os.path.abspath(args.junit)
     names = args.only or (SHORT if args.short else list(runs))
     unknown = [n for n in names if n not in runs]
     if unknown:

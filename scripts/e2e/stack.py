@@ -11,7 +11,6 @@ import functools
 import os
 import signal
 import subprocess
-import tempfile
 import time
 import xml.etree.ElementTree as ET
 import xmlrpc.client
@@ -122,18 +121,20 @@ class Stack:
     def __init__(self, name, out_dir, params="moby", physics=None, drive=None, planner=None,
                  launch_args=(), record=True):
         self.name = name
-        self.out_dir = out_dir
+        self.out_dir = out_dir = os.path.abspath(out_dir)  # handed to roslaunch's nodes
         self.params_name = params
         self.params = os.path.join(CONFIG, "params", f"{params}.yaml")
         self.bag = os.path.join(out_dir, f"{name}.bag")
         self.lcm_log = os.path.join(out_dir, f"{name}.lcmlog")
-        self.tmp = tempfile.mkdtemp(prefix=f"odd_e2e_{name}_")
+        # The nodes' configuration of this run, kept beside its bag (OUT/NAME.config/).
+        self.config_dir = os.path.join(out_dir, f"{name}.config")
+        os.makedirs(self.config_dir, exist_ok=True)
         self.physics_cfg = write_config(os.path.join(CONFIG, "physics.yaml"), physics or {},
-                                        os.path.join(self.tmp, "physics.yaml"))
+                                        os.path.join(self.config_dir, "physics.yaml"))
         self.drive_cfg = write_config(os.path.join(CONFIG, "drive.yaml"), drive or {},
-                                      os.path.join(self.tmp, "drive.yaml"))
+                                      os.path.join(self.config_dir, "drive.yaml"))
         self.planner_cfg = write_config(os.path.join(CONFIG, "planner.yaml"), planner or {},
-                                        os.path.join(self.tmp, "planner.yaml"))
+                                        os.path.join(self.config_dir, "planner.yaml"))
         self.launch_args = list(launch_args)
         self.record = record
         self.procs = {}

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The README's second command as a new user types it, the way it broke once (issue 14: the bags
+# were named relative to a folder the nodes did not run in): a fresh clone of HEAD in a temporary
+# folder, `make demo` there with a relative build folder (E2E_ARGS, default --short: CI's set).
+# Then checks that it left its results (summaries, bags, LCM logs, plots, RViz pictures) under
+# the build folder and wrote nothing outside it but ROS's logs in ~/.ros/log.
+# usage: tests/ci/fresh_clone_demo.sh   (root: make demo installs packages and uses namespaces)
+set -euo pipefail
+src=$(git -C "$(dirname "${BASH_SOURCE[0]}")" rev-parse --show-toplevel)
+tmp=$(mktemp -d /tmp/odd_fresh_clone.XXXXXX)
+trap 'rm -rf "$tmp"' EXIT
+clone=$tmp/offset_diff_drive
+git clone -q "$src" "$clone"
+marker=$tmp/started
+touch "$marker"
+sleep 1  # find -newer compares whole seconds on some file systems
+
+fail() { echo "fresh_clone_demo: FAILED: $*" >&2; exit 1; }
+cd "$clone"
+make demo BUILD=out E2E_ARGS="${E2E_ARGS:---short}" || fail "make demo exited $?"
+
+# Its results, where the README says they are.
+for f in out/demo/summary.json out/demo/reversal_dynamics.png out/e2e/summary.json; do
+  [[ -s $f ]] || fail "$f is missing or empty"
+done
+for kind in bag lcmlog png json; do
+  n=$(find out/e2e -maxdepth 1 -name "*.$kind" | wc -l)
+  ((n > 0)) || fail "no .$kind file in out/e2e"
+done
+
+# Nothing written to the tree but the build folder ...
+stray=$(git status --porcelain --ignored | grep -v '^!! out/$' || true)
+[[ -z $stray ]] || fail "files written in the tree outside out/: $stray"
+# ... nor anywhere else on this file system but ROS's logs (and X's sockets in /tmp).
+outside=$(find / -xdev \( -path /proc -o -path /sys -o -path /dev -o -path /run \
+  -o -path "$tmp" -o -path "$HOME/.ros/log" -o -path /tmp/.X11-unix \) -prune \
+  -o -type f -newer "$marker" ! -name '.X*-lock' -print 2>/dev/null | head -n 20)
+[[ -z $outside ]] || fail "files written outside the build folder: $outside"
+echo "fresh_clone_demo: make demo in a fresh clone with BUILD=out passed; results in out/"
