@@ -29,7 +29,7 @@ for kind in bag lcmlog png json; do
 done
 
 # Nothing written to the tree but the build folder ...
-stray=$(git status --porcelain --ignored | grep -v '^!! out/$' || true)
+stray=$(git status --porcelain --ignored | grep -vE '^(!!|\?\?) out/$' || true)
 [[ -z $stray ]] || fail "files written in the tree outside out/: $stray"
 # ... nor anywhere else on this file system but ROS's logs (and X's sockets in /tmp).
 outside=$(find / -xdev \( -path /proc -o -path /sys -o -path /dev -o -path /run \
