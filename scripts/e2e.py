@@ -65,6 +65,9 @@ def main():
     # directory; the processes started below run elsewhere (roslaunch's nodes in ROS_HOME).
     args.out = os.path.abspath(args.out)
     args.junit = args.junit and os.path.abspath(args.junit)
+    # ROS's files of the session (roscore's pid file, rospack's cache, the nodes' logs) stay
+    # with its results: OUT/ros_home/log has each run's roslaunch logs.
+    os.environ["ROS_HOME"] = os.path.join(args.out, "ros_home")
     names = args.only or (SHORT if args.short else list(runs))
     unknown = [n for n in names if n not in runs]
     if unknown:

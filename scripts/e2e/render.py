@@ -94,8 +94,12 @@ def render_bag(summary, out_dir, port, display):
     t0 = summary["t0_wall"]
     moments = sorted(summary["moments_s"].items(), key=lambda kv: kv[1])
     start = max(0.0, t0 + moments[0][1] - bag_start - 3.0)
+    # RViz keeps its settings in HOME/.rviz and Mesa its shader cache in HOME/.cache: a HOME of
+    # the session's own, so that nothing is written outside the output folder.
+    home = os.path.join(out_dir, "rviz_home")
+    os.makedirs(home, exist_ok=True)  # RViz aborts if it cannot make HOME/.rviz
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", DISPLAY=DISPLAY,
-               LIBGL_ALWAYS_SOFTWARE="1")
+               LIBGL_ALWAYS_SOFTWARE="1", HOME=home)
     core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     params = summary.get("params", "moby")

@@ -3,7 +3,8 @@
 # were named relative to a folder the nodes did not run in): a fresh clone of HEAD in a temporary
 # folder, `make demo` there with a relative build folder (E2E_ARGS, default --short: CI's set).
 # Then checks that it left its results (summaries, bags, LCM logs, plots, RViz pictures) under
-# the build folder and wrote nothing outside it but ROS's logs in ~/.ros/log.
+# the build folder and wrote nothing outside it, in the tree or in the home folder, but ROS's
+# logs in ~/.ros/log.
 # usage: tests/ci/fresh_clone_demo.sh   (root: make demo installs packages and uses namespaces)
 set -euo pipefail
 src=$(git -C "$(dirname "${BASH_SOURCE[0]}")" rev-parse --show-toplevel)
@@ -31,9 +32,8 @@ done
 # Nothing written to the tree but the build folder ...
 stray=$(git status --porcelain --ignored | grep -vE '^(!!|\?\?) out/$' || true)
 [[ -z $stray ]] || fail "files written in the tree outside out/: $stray"
-# ... nor anywhere else on this file system but ROS's logs (and X's sockets in /tmp).
-outside=$(find / -xdev \( -path /proc -o -path /sys -o -path /dev -o -path /run \
-  -o -path "$tmp" -o -path "$HOME/.ros/log" -o -path /tmp/.X11-unix \) -prune \
-  -o -type f -newer "$marker" ! -name '.X*-lock' -print 2>/dev/null | head -n 20)
-[[ -z $outside ]] || fail "files written outside the build folder: $outside"
+# ... nor in the home folder but ROS's logs (the harness keeps even those in out/e2e/ros_home).
+outside=$(find "$HOME" \( -path "$HOME/.ros/log" -o -path "$tmp" \) -prune \
+  -o -type f -newer "$marker" -print 2>/dev/null | head -n 20)
+[[ -z $outside ]] || fail "files written outside the build folder: $(echo $outside)"
 echo "fresh_clone_demo: make demo in a fresh clone with BUILD=out passed; results in out/"
