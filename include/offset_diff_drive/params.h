@@ -1,16 +1,11 @@
 // Robot parameters: geometry, mass properties and limits (DESIGN.md section 7).
 #pragma once
 
-#include <stdexcept>
 #include <string>
 
-namespace odd {
+#include "offset_diff_drive/config/error.h"
 
-/// Thrown for any invalid parameter or configuration value; the message names the key and value.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace odd {
 
 /// Throws ConfigError "<where>: '<name>' must be finite and > 0 (>= 0), got <value>" unless the
 /// value is; NaN fails both.

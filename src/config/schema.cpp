@@ -1,0 +1,171 @@
+#include "offset_diff_drive/config/schema.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <algorithm>
+#include <sstream>
+
+namespace odd::config {
+
+std::string FieldInfo::rangeText() const {
+  if (!choices.empty()) {
+    std::string s = "one of ";
+    for (size_t i = 0; i < choices.size(); ++i) s += (i ? ", " : "") + choices[i];
+    return s;
+  }
+  if (type == "string" || type == "bool") return non_empty ? "non-empty" : "";
+  if (type == "list of maps") return lo > 0 ? "at least " + detail::formatNumber(lo) + " items" : "";
+  const bool has_lo = std::isfinite(lo), has_hi = std::isfinite(hi);
+  if (has_lo && has_hi) {
+    return std::string(lo_open ? "(" : "[") + detail::formatNumber(lo) + ", " +
+           detail::formatNumber(hi) + (hi_open ? ")" : "]");
+  }
+  if (has_lo) return std::string(lo_open ? "> " : ">= ") + detail::formatNumber(lo);
+  if (has_hi) return std::string(hi_open ? "< " : "<= ") + detail::formatNumber(hi);
+  return "finite";
+}
+
+bool FieldInfo::inRange(double x) const {
+  if (std::isnan(x)) return false;
+  const bool above = lo_open ? x > lo : x >= lo;
+  const bool below = hi_open ? x < hi : x <= hi;
+  return above && below;
+}
+
+namespace detail {
+
+std::string written(const YAML::Node& v) {
+  if (!v || v.IsNull()) return "(nothing)";
+  if (v.IsScalar()) return v.Scalar().empty() ? "\"\"" : v.Scalar();
+  YAML::Emitter e;
+  e << YAML::Flow << v;
+  return e.c_str();
+}
+
+std::string describe(const std::string& section, const std::string& path, const YAML::Node& v,
+                     const std::string& origin) {
+  std::string s = section + ": '" + path + "' = " + written(v);
+  if (!origin.empty()) s += " (" + origin + ")";
+  return s;
+}
+
+namespace {
+
+std::string withUnit(const FieldInfo& f) {
+  return f.unit.empty() ? "" : " " + f.unit;
+}
+
+// A number as YAML writes it: decimal, exponent, .inf, .nan (reported, not accepted).
+bool parseNumber(const std::string& s, double* out) {
+  if (s == ".inf" || s == ".Inf" || s == "+.inf") {
+    *out = kInf;
+    return true;
+  }
+  if (s == "-.inf" || s == "-.Inf") {
+    *out = -kInf;
+    return true;
+  }
+  if (s == ".nan" || s == ".NaN" || s == "nan" || s == "NaN") {
+    *out = std::nan("");
+    return true;
+  }
+  if (s.empty()) return false;
+  char* end = nullptr;
+  *out = std::strtod(s.c_str(), &end);
+  return end && *end == '\0' && s.find_first_of("xX") == std::string::npos;
+}
+
+}  // namespace
+
+double number(const YAML::Node& v, const FieldInfo& f, const std::string& section,
+              const std::string& path, const std::string& origin) {
+  double x = 0;
+  if (!v.IsScalar() || !parseNumber(v.Scalar(), &x)) {
+    throw ConfigError(describe(section, path, v, origin) + " must be a number" +
+                      (f.unit.empty() ? "" : " (" + f.unit + ")"));
+  }
+  if (!std::isfinite(x) || !f.inRange(x)) {
+    throw ConfigError(describe(section, path, v, origin) + " is out of range: it must be " +
+                      (std::isfinite(x) ? "" : "finite, ") + "in " + f.rangeText() + withUnit(f));
+  }
+  return x;
+}
+
+long long integer(const YAML::Node& v, const FieldInfo& f, const std::string& section,
+                  const std::string& path, const std::string& origin) {
+  const std::string s = v.IsScalar() ? v.Scalar() : "";
+  char* end = nullptr;
+  errno = 0;
+  const long long n = s.empty() ? 0 : std::strtoll(s.c_str(), &end, 10);
+  if (s.empty() || !end || *end != '\0' || errno == ERANGE) {
+    throw ConfigError(describe(section, path, v, origin) + " must be an integer" +
+                      (f.unit.empty() ? "" : " (" + f.unit + ")"));
+  }
+  if (!f.inRange(static_cast<double>(n))) {
+    throw ConfigError(describe(section, path, v, origin) + " is out of range: it must be in " +
+                      f.rangeText() + withUnit(f));
+  }
+  return n;
+}
+
+bool boolean(const YAML::Node& v, const std::string& section, const std::string& path,
+             const std::string& origin) {
+  const std::string s = v.IsScalar() ? v.Scalar() : "";
+  if (s == "true" || s == "True") return true;
+  if (s == "false" || s == "False") return false;
+  throw ConfigError(describe(section, path, v, origin) + " must be true or false");
+}
+
+std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& section,
+                 const std::string& path, const std::string& origin) {
+  if (!v.IsScalar()) throw ConfigError(describe(section, path, v, origin) + " must be a string");
+  const std::string s = v.Scalar();
+  if (f.non_empty && s.empty()) {
+    throw ConfigError(describe(section, path, v, origin) + " must not be empty");
+  }
+  if (!f.choices.empty()) {
+    bool ok = false;
+    for (const std::string& c : f.choices) ok = ok || s == c;
+    if (!ok) throw ConfigError(describe(section, path, v, origin) + " must be " + f.rangeText());
+  }
+  return s;
+}
+
+std::string formatNumber(double x) {
+  if (std::isnan(x)) return ".nan";
+  if (std::isinf(x)) return x > 0 ? ".inf" : "-.inf";
+  char buf[40];
+  // As many digits as the integer part has at least, so that 100 is "100", not "1e+02".
+  const int digits = x == 0 ? 1 : static_cast<int>(std::floor(std::log10(std::abs(x)))) + 1;
+  for (int p = std::clamp(digits, 1, 17); p <= 17; ++p) {
+    std::snprintf(buf, sizeof buf, "%.*g", p, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
+  std::string s = buf;
+  // A number stays a number when read as YAML: 1 -> 1, 1e+07 -> 1e+07 (rosparam reads "1e7" as
+  // a string, but 1e+07 as a float).
+  return s;
+}
+
+std::string keysHint(const std::vector<std::string>& keys) {
+  std::string s;
+  for (const std::string& k : keys) s += (s.empty() ? "" : ", ") + k;
+  return " (keys: " + s + ")";
+}
+
+std::string markdownTable(const std::vector<FieldInfo>& fields) {
+  std::ostringstream os;
+  os << "| key | type | unit | range | default | meaning |\n|---|---|---|---|---|---|\n";
+  for (const FieldInfo& f : fields) {
+    std::string def = f.required ? "required" : f.default_text;
+    if (def.empty()) def = "\"\"";
+    os << "| `" << f.key << "` | " << f.type << " | " << f.unit << " | " << f.rangeText() << " | `"
+       << def << "` | " << f.doc << " |\n";
+  }
+  return os.str();
+}
+
+}  // namespace detail
+}  // namespace odd::config
