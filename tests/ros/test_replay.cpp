@@ -61,8 +61,12 @@ TEST(Replay, ABagReplaysWithTheSameMarkersAsLive) {
   auto rec = std::make_unique<Process>(
       std::vector<std::string>{"roslaunch", "offset_diff_drive", "record.launch", "bag:=" + kBag},
       log("record"));
-  ros::WallDuration(2.0).sleep();
   ros::Publisher cmd = nh.advertise<geometry_msgs::Twist>("cmd_vel", 10);
+  // Recording begins when rosbag has subscribed (drive_node is the other subscriber): roslaunch
+  // took from 1 to 5 s to get there on this VM, so the test waits for it rather than a time.
+  for (int i = 0; i < 300 && cmd.getNumSubscribers() < 2; ++i) ros::WallDuration(0.1).sleep();
+  ASSERT_GE(cmd.getNumSubscribers(), 2u) << "rosbag record never subscribed\n" << rec->output();
+  ros::WallDuration(0.5).sleep();  // its other subscriptions
   geometry_msgs::Twist t;  // the chassis starts at theta_c = 0: pulling is along -x
   t.linear.x = -0.15;
   t.linear.y = 0.05;
