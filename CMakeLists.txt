@@ -45,9 +45,18 @@ generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+  LIBRARIES ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
   CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
+
+# ---------------------------------------------------------------------------------------------
+# The configuration schema (src/config): each key's type, unit, range and default, and the one
+# loader for YAML files, ROS parameters and flags. No ROS, no LCM.
+add_library(${PROJECT_NAME}_config src/config/schema.cpp)
+target_include_directories(${PROJECT_NAME}_config PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_config PUBLIC yaml-cpp)
+set_target_properties(${PROJECT_NAME}_config PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---------------------------------------------------------------------------------------------
 # Core library: all of the mathematics (src/core) and the ROS-free logic of the drive node
@@ -78,19 +87,23 @@ add_library(${PROJECT_NAME}_core
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen ${PROJECT_NAME}_config
+  PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The link library: the PLC protocol's codec, the bridge's state machine and real-time loop,
-# the lock-free hand-over and the timing statistics. No sockets, threads, ROS or LCM.
+# its settings, the lock-free hand-overs and the timing statistics. No sockets, threads, ROS or
+# LCM.
 add_library(${PROJECT_NAME}_link
   src/link/plc_protocol.cpp
   src/link/timing_stats.cpp
   src/link/bridge.cpp
+  src/link/bridge_settings.cpp
   src/link/plc_side.cpp
 )
 target_include_directories(${PROJECT_NAME}_link PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_link PUBLIC ${PROJECT_NAME}_config)
 set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # The physics stand-in (src/physics): the robot in ODE (the only code that includes ode/) and the
@@ -108,22 +121,27 @@ target_link_libraries(${PROJECT_NAME}_physics PUBLIC ${PROJECT_NAME}_core ${PROJ
 set_target_properties(${PROJECT_NAME}_physics PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---------------------------------------------------------------------------------------------
-# LCM types (lcm_types/*.lcm): C++ headers into the build tree, and a jar for lcm-spy.
+# LCM types (lcm_types/*.lcm): C++ headers into the build tree, a jar for lcm-spy and Python
+# modules (the package odd_lcm) in the devel space's Python path, for the e2e harness.
 set(ODD_LCM_TYPES axis_command_t axis_feedback_t bridge_status_t)
 set(ODD_LCM_GEN ${CMAKE_CURRENT_BINARY_DIR}/lcm_gen)
 set(ODD_LCM_JAR ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_SHARE_DESTINATION}/java/odd_lcm_types.jar)
+set(ODD_LCM_PY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION})
 set(odd_lcm_sources "")
 set(odd_lcm_headers "")
 set(odd_lcm_java "")
+set(odd_lcm_python "")
 foreach(t ${ODD_LCM_TYPES})
   list(APPEND odd_lcm_sources ${CMAKE_CURRENT_SOURCE_DIR}/lcm_types/${t}.lcm)
   list(APPEND odd_lcm_headers ${ODD_LCM_GEN}/odd_lcm/${t}.hpp)
   list(APPEND odd_lcm_java ${ODD_LCM_GEN}/java/odd_lcm/${t}.java)
+  list(APPEND odd_lcm_python ${ODD_LCM_PY}/odd_lcm/${t}.py)
 endforeach()
 add_custom_command(
-  OUTPUT ${odd_lcm_headers} ${odd_lcm_java}
+  OUTPUT ${odd_lcm_headers} ${odd_lcm_java} ${odd_lcm_python}
   COMMAND ${LCM_GEN} --cpp --cpp-hpath ${ODD_LCM_GEN} ${odd_lcm_sources}
   COMMAND ${LCM_GEN} --java --jpath ${ODD_LCM_GEN}/java ${odd_lcm_sources}
+  COMMAND ${LCM_GEN} --python --ppath ${ODD_LCM_PY} ${odd_lcm_sources}
   DEPENDS ${odd_lcm_sources}
   COMMENT "lcm-gen: C++ and Java for the LCM types")
 add_custom_command(
@@ -133,7 +151,7 @@ add_custom_command(
   COMMAND ${JAR} cf ${ODD_LCM_JAR} -C ${ODD_LCM_GEN}/classes .
   DEPENDS ${odd_lcm_java}
   COMMENT "javac: the LCM types jar for lcm-spy")
-add_custom_target(odd_lcm_gen ALL DEPENDS ${odd_lcm_headers} ${ODD_LCM_JAR})
+add_custom_target(odd_lcm_gen ALL DEPENDS ${odd_lcm_headers} ${ODD_LCM_JAR} ${odd_lcm_python})
 add_library(odd_lcm INTERFACE)
 add_dependencies(odd_lcm odd_lcm_gen)
 target_include_directories(odd_lcm INTERFACE ${ODD_LCM_GEN})
@@ -151,13 +169,13 @@ install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # ---------------------------------------------------------------------------------------------
 # The hardware link: plc_bridge (no ROS) and the PLC emulator used by the tests.
 add_executable(plc_bridge src/bridge/plc_bridge.cpp)
-target_link_libraries(plc_bridge ${PROJECT_NAME}_link odd_lcm CLI11::CLI11 yaml-cpp Threads::Threads)
+target_link_libraries(plc_bridge ${PROJECT_NAME}_link odd_lcm CLI11::CLI11 Threads::Threads)
 add_executable(plc_emulator src/bridge/plc_emulator.cpp)
 target_link_libraries(plc_emulator ${PROJECT_NAME}_link CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -193,8 +211,8 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core cli physics
-            plc_standin)
+            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core bridge_settings
+            cli physics plc_standin)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -205,6 +223,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
+  target_link_libraries(test_bridge_settings ${PROJECT_NAME}_link)
   target_link_libraries(test_physics ${PROJECT_NAME}_physics)
   target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
 

@@ -130,14 +130,16 @@ bench-bridge: build
 	@$(PY) scripts/bridge_timing.py --bridge $(DEVEL)/plc_bridge --emulator $(DEVEL)/plc_emulator \
 	  --config config/bridge.yaml --seconds $(BENCH_SECONDS)
 
-# libFuzzer over the PLC frame decoders with clang (FUZZ_SECONDS, default 60).
+# libFuzzer over the PLC frame decoders and the link's rules with clang (FUZZ_SECONDS, default 60).
 FUZZ_SECONDS ?= 60
 FUZZ_BIN     := $(BUILD)/fuzz/fuzz_plc_decode
+FUZZ_SOURCES := src/link/plc_protocol.cpp src/link/plc_side.cpp src/link/bridge.cpp \
+  src/link/timing_stats.cpp src/config/schema.cpp
 fuzz:
 	@scripts/install_deps.sh clang libclang-rt-14-dev
 	@mkdir -p $(BUILD)/fuzz/corpus
 	@clang++ -std=c++17 -O1 -g -fsanitize=fuzzer,address,undefined -Iinclude \
-	  tests/fuzz/fuzz_plc_decode.cpp src/link/plc_protocol.cpp src/link/plc_side.cpp src/link/bridge.cpp src/link/timing_stats.cpp -o $(FUZZ_BIN)
+	  tests/fuzz/fuzz_plc_decode.cpp $(FUZZ_SOURCES) -lyaml-cpp -o $(FUZZ_BIN)
 	@cp -n tests/fuzz/corpus/* $(BUILD)/fuzz/corpus/ 2>/dev/null || true
 	@$(FUZZ_BIN) -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(BUILD)/fuzz/corpus 2>&1 \
 	  | grep -E "^(stat::number_of_executed_units|stat::peak_rss|Done|==.*ERROR)|INFO: -max_total" || true

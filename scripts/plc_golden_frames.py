@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The golden frames of docs/plc_protocol.md (version 2), made with struct and zlib alone,
+"""The golden frames of docs/plc_protocol.md (version 3), made with struct and zlib alone,
 independently of the C++ codec; tests/test_plc_protocol.cpp pins the codec to these bytes.
 
   plc_golden_frames.py                 print each frame as a hex dump, as in the document
@@ -18,20 +18,26 @@ def with_crc(body):
     return body + struct.pack("<I", zlib.crc32(body) & 0xFFFFFFFF)
 
 
-def command(session, sequence, timestamp, flags, timeout_us, velocity):
-    return with_crc(struct.pack("<4sHHIIQII3d", b"ODDC", 2, 60, session, sequence, timestamp,
-                                flags, timeout_us, *velocity))
+VERSION = 3
+
+
+def command(session, sequence, timestamp, flags, timeout_us, echo_session, echo_sequence,
+            velocity):
+    return with_crc(struct.pack("<4sHHIIQIIII3d", b"ODDC", VERSION, 68, session, sequence,
+                                timestamp, flags, timeout_us, echo_session, echo_sequence,
+                                *velocity))
 
 
 def feedback(session, sequence, echo_session, echo_sequence, timestamp, cycle, status, faults,
              flags, position, velocity, torque, caster):
-    return with_crc(struct.pack("<4sHHIIIIQIIII3d3d3dd", b"ODDF", 2, 132, session, sequence,
+    return with_crc(struct.pack("<4sHHIIIIQIIII3d3d3dd", b"ODDF", VERSION, 132, session, sequence,
                                 echo_session, echo_sequence, timestamp, cycle, status, faults,
                                 flags, *position, *velocity, *torque, caster))
 
 
 FRAMES = {
-    "command": command(0x1A2B3C4D, 0x01020304, 123456789012345, 1, 20000, (1.5, -2.25, 0.125)),
+    "command": command(0x1A2B3C4D, 0x01020304, 123456789012345, 1, 20000, 0x0BADCAFE, 76,
+                       (1.5, -2.25, 0.125)),
     "feedback": feedback(0x0BADCAFE, 77, 0x1A2B3C4D, 0x01020304, 987654321, 4242, 1, 0, 1,
                          (1.0, 2.0, -3.0), (0.5, -0.5, 0.25), (1.25, -1.5, 0.0), -math.pi / 2),
     "feedback_no_caster": feedback(0x0BADCAFE, 78, 0x1A2B3C4D, 0x01020305, 991654321, 4246, 1,
@@ -41,11 +47,18 @@ FRAMES = {
 
 
 def stream():
-    """Datagrams as the fuzz target reads them: a length byte (length / 2; bit 7: foreign)."""
+    """A script as the fuzz target reads it (tests/fuzz/fuzz_plc_decode.cpp): op bytes, each with
+    its payload. Periods with an enabling command (op 3 | 4 | 8: three rate bytes and a reset
+    byte), the golden frames as raw datagrams (op 0: a length byte, the bytes), a sealed feedback
+    frame echoing the bridge (op 1 | 4: 132 bytes), a sealed command frame (op 2: 68 bytes)."""
     out = b""
-    for frame in (FRAMES["command"], FRAMES["feedback"], FRAMES["feedback_no_caster"], b"",
-                  FRAMES["feedback"]):
-        out += bytes([len(frame) // 2]) + frame
+    for _ in range(5):
+        out += bytes([3 | 4 | 8, 140, 120, 129, 0])
+    for frame in (FRAMES["command"], FRAMES["feedback"], FRAMES["feedback_no_caster"], b""):
+        out += bytes([0, len(frame)]) + frame
+    out += bytes([1 | 4]) + FRAMES["feedback"] + bytes([2]) + FRAMES["command"]
+    for _ in range(5):
+        out += bytes([3 | 4 | 8, 140, 120, 129, 0])
     return out
 
 

@@ -43,6 +43,9 @@ class PlcClient {
   /// The frames' command timeout: 0.2 s, since this client and the stand-in share a loaded,
   /// non-real-time machine with the other tests (a 50 ms one latched TIMEOUT in a CI run).
   std::uint32_t timeout_us = 200000;
+  /// The PLC session and feedback sequence the frames echo: learned from each reply, as the
+  /// bridge does (the power-up rule: ENABLE counts only with the PLC's own session).
+  std::uint32_t plc_session = 0, plc_sequence = 0;
 
   /// The next frame of this session (encoded).
   std::vector<std::uint8_t> frame(std::uint32_t flags, std::array<double, 3> v = {}) {
@@ -53,6 +56,8 @@ class PlcClient {
         std::chrono::steady_clock::now().time_since_epoch().count());
     f.flags = flags;
     f.timeout_us = timeout_us;
+    f.echo_session = plc_session;
+    f.echo_sequence = plc_sequence;
     f.velocity = v;
     std::vector<std::uint8_t> b(plc::kCommandSize);
     plc::encode(f, b.data());
@@ -75,10 +80,22 @@ class PlcClient {
     if (n < 0 || plc::decode(buf, static_cast<std::size_t>(n), &f) != plc::Receipt::kAccepted) {
       return std::nullopt;
     }
+    plc_session = f.session;
+    plc_sequence = f.sequence;
     return f;
   }
   std::optional<plc::FeedbackFrame> command(std::uint32_t flags, std::array<double, 3> v = {}) {
     return exchange(frame(flags, v));
+  }
+  /// Disabled frames until the PLC answers (it adopts this session once the previous one, of
+  /// another client, has been silent for its command timeout); false after `seconds`.
+  bool connect(double seconds = 2.0) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      if (command(0)) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(4));
+    }
+    return false;
   }
   /// Commands every 4 ms for `seconds`; returns the last reply.
   std::optional<plc::FeedbackFrame> drive(double seconds, std::uint32_t flags,
@@ -108,11 +125,7 @@ class PlcClient {
 inline bool waitForPlc(int port, double seconds) {
   PlcClient c(port);
   c.session = 0x5EED0001;
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
-  while (std::chrono::steady_clock::now() < end) {
-    if (c.command(0)) return true;
-  }
-  return false;
+  return c.connect(seconds);
 }
 
 /// How closely the stand-in's axes follow (0 for plc_emulator, which reports its target).
@@ -125,6 +138,7 @@ struct PlcUnderTest {
 /// of the receiver table goes unanswered.
 inline void checkAnswersValidFramesOnly(const PlcUnderTest& plc) {
   PlcClient c(plc.port);
+  ASSERT_TRUE(c.connect()) << "no reply to valid command frames";
   const auto first = c.command(0);
   ASSERT_TRUE(first) << "no reply to a valid command frame";
   EXPECT_NE(first->session, 0u);
@@ -152,8 +166,11 @@ inline void checkAnswersValidFramesOnly(const PlcUnderTest& plc) {
   edited("session 0", [](auto& b) { std::memset(b.data() + 8, 0, 4); }, true);
   edited("NaN velocity", [](auto& b) {
     const double nan = std::nan("");
-    std::memcpy(b.data() + 32, &nan, 8);
+    std::memcpy(b.data() + 40, &nan, 8);
   }, true);
+  edited("timeout 0", [](auto& b) { std::memset(b.data() + 28, 0, 4); }, true);
+  edited("timestamp from 2^63", [](auto& b) { b[23] |= 0x80; }, true);
+  edited("version 2", [](auto& b) { b[4] = 2; }, true);
   for (const Bad& b : bad) {
     EXPECT_FALSE(c.exchange(b.bytes, 30)) << b.what << " was answered";
   }
@@ -165,9 +182,17 @@ inline void checkAnswersValidFramesOnly(const PlcUnderTest& plc) {
   ASSERT_TRUE(r);
   EXPECT_EQ(r->echo_sequence, c.sequence);
   EXPECT_FALSE(c.exchange(older, 30)) << "an out-of-order frame was answered";
-  // A new session (a restarted bridge) is followed at once; the old one's frames are refused.
+  // Another session while this one is live (a stray frame, a second bridge) is refused ...
   const std::uint32_t old_session = c.session;
   const std::vector<std::uint8_t> late = c.frame(0);
+  PlcClient stray(plc.port);
+  stray.session = c.session + 7;
+  stray.timeout_us = c.timeout_us;
+  EXPECT_FALSE(stray.exchange(stray.frame(0), 30)) << "another session displaced a live one";
+  ASSERT_TRUE(c.command(0)) << "the live session was locked out";
+  // ... and a restarted bridge is followed once the old session has been silent for its command
+  // timeout (rule 11, 2); the old one's frames are refused from then on.
+  std::this_thread::sleep_for(std::chrono::microseconds(c.timeout_us + 100000));
   c.session += 1;
   c.sequence = 0;
   const auto fresh = c.command(0);
@@ -179,12 +204,36 @@ inline void checkAnswersValidFramesOnly(const PlcUnderTest& plc) {
   EXPECT_EQ(c.command(0)->sequence, fresh->sequence + 1);  // one feedback per accepted frame
 }
 
+/// The power-up rule: a frame with ENABLE that does not echo the PLC's own session (one made
+/// before the bridge knew of a restart) is answered but not followed.
+inline void checkEnablesOnlyOnItsOwnSession(const PlcUnderTest& plc) {
+  PlcClient c(plc.port);
+  c.session = 0xC0FFEE40;
+  ASSERT_TRUE(c.connect());
+  const std::uint32_t own = c.plc_session;
+  c.plc_session = own ^ 0x5A5A5A5A;  // the session of a PLC before its restart
+  const auto refused = c.command(plc::kFlagEnable, {1.0, 1.0, 0.0});
+  ASSERT_TRUE(refused) << "a valid frame with a stale echo was not answered";
+  EXPECT_EQ(refused->status & plc::kStatusEnabled, 0u) << "enabled on another session's echo";
+  c.plc_session = own;
+  const auto moving = c.drive(0.3, plc::kFlagEnable, {1.0, 1.0, 0.0});
+  ASSERT_TRUE(moving);
+  EXPECT_EQ(moving->status, plc::kStatusEnabled);
+  c.drive(0.3, 0);  // at rest, drives off: silence then is no TIMEOUT
+  std::this_thread::sleep_for(std::chrono::microseconds(2 * c.timeout_us));
+  const auto after = c.command(0);
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->status & plc::kStatusTimeout, 0u) << "TIMEOUT armed on a disabled PLC";
+}
+
 /// Enabled frames are followed (status ENABLED, the velocities, the encoders advancing);
 /// without frames the PLC stops the axes itself and latches TIMEOUT, which an enabled frame
 /// does not clear and a disabled one at rest does; only then does ENABLE move the axes again.
 inline void checkFollowsAndTimesOut(const PlcUnderTest& plc) {
   PlcClient c(plc.port);
+  c.session = 0xC0FFEE20;
   const std::array<double, 3> v = {2.0, 2.0, 0.0};
+  ASSERT_TRUE(c.connect());
   c.drive(0.1, 0);
   const auto moving = c.drive(1.5, plc::kFlagEnable, v);
   ASSERT_TRUE(moving);

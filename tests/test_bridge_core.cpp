@@ -1,10 +1,11 @@
-// The bridge's logic with a fake PLC, clock and link, finding by finding of the protocol review
-// (docs/plc_protocol.md, version 2): what it sends in every state, how it ramps and stops, when
-// it faults and how the faults clear, what it counts, how it checks LCM commands, and that a
-// missed period keeps the grid.
+// The bridge's logic with a fake PLC, clock and link, finding by finding of the protocol reviews
+// (docs/plc_protocol.md, version 3): what it sends in every state, how it ramps, resumes and
+// stops, when it faults and how the faults clear, what it counts, how it checks LCM commands,
+// that every feedback frame is handed over, and that a missed period keeps the grid.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <thread>
 #include <vector>
@@ -157,8 +158,8 @@ TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
   // From standstill the command is reached by the resume ramp: 2 rad/s at 10 rad/s^2.
   EXPECT_NEAR(f.velocity[1], -0.04, kRateTolerance);
   EXPECT_EQ(expectResumeRamp(h, {1.0, -2.0, 0.5}, 10.0) + 1, 50);
-  // Running, a new command is followed as it is (drive_node limits the acceleration).
-  EXPECT_EQ(h.step(h.command(3.0, 1.0, 0.0)).velocity, (std::array<double, 3>{3.0, 1.0, 0.0}));
+  // Running, a new command within the acceleration bound (50 rad/s^2) is followed as it is.
+  EXPECT_EQ(h.step(h.command(1.1, -2.1, 0.6)).velocity, (std::array<double, 3>{1.1, -2.1, 0.6}));
 }
 
 // Finding 2: ENABLE only after a command that asked for it, never from a fault or a stop.
@@ -238,7 +239,8 @@ TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
     ++ramp;
   } while (!zero(h.last));
   EXPECT_EQ(ramp, 75);  // 3 rad/s at 10 rad/s^2 = 0.3 s
-  for (int i = 0; i < 5; ++i) {
+  // stop_periods (5) held frames, the zero frame included, then the disable frame.
+  for (int i = 0; i < 4; ++i) {
     h.step(nullptr);
     EXPECT_TRUE(zero(h.last) && enabled(h.last) && stopping(h.last)) << i;
     EXPECT_FALSE(h.core.finished());
@@ -314,7 +316,9 @@ TEST(BridgeCore, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest)
     if (enabled(h.last)) ++held;
     ASSERT_LT(held, 200);
   }
-  EXPECT_EQ(held, 50);  // 0.2 s of 4 ms periods from the ramp's last frame
+  // 50 held frames (0.2 s of 4 ms periods), the zero frame the first of them, counted in frames
+  // rather than timed on the wake-ups: the disable frame goes out 0.2 s after the zero frame.
+  EXPECT_EQ(held, 49);
   EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
 }
 
@@ -335,8 +339,8 @@ TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
     }
     return held;
   };
-  EXPECT_EQ(heldWhileDisabling(), 51);  // the ramp's last frame and 0.2 s of periods
-  EXPECT_EQ(heldWhileDisabling(), 51);  // not cut short by the first hold's start
+  EXPECT_EQ(heldWhileDisabling(), 50);  // the zero frame and 0.2 s of periods in all
+  EXPECT_EQ(heldWhileDisabling(), 50);  // not cut short by the first hold's start
   // SIGTERM 20 periods into a hold: the disable frame comes when the hold's 0.2 s are over.
   h.cruise(1.0, 1.0, 0.0);
   while (!zero(h.last)) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
@@ -348,7 +352,7 @@ TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
     h.step(nullptr);
     ASSERT_LT(++more, 100);
   }
-  EXPECT_EQ(more, 31);  // 50 held periods in all, then the disable frame
+  EXPECT_EQ(more, 30);  // 50 held frames in all (21 before the signal), then the disable frame
   // A PLC fault during a stop: zero at once and no ENABLE from then on.
   Harness g;
   g.cruise(2.0, 2.0, 0.0);
@@ -387,7 +391,7 @@ TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   // Until the fault the bridge ran on (the feedback within its timeout), the resume ramp up to
   // 1 rad/s: 25 periods down at 10 rad/s^2, the first in the fault's own period.
   EXPECT_EQ(ramp, 24);
-  EXPECT_EQ(hold, 1 + 125);   // the ramp's last frame, then 0.5 s of 4 ms periods
+  EXPECT_EQ(hold, 125);  // the zero frame and the rest of 0.5 s of 4 ms periods
   EXPECT_EQ(h.last.flags, plc::kFlagFault);
   EXPECT_EQ(h.core.state(), State::kFault);
   EXPECT_TRUE(zero(h.last));
@@ -531,8 +535,9 @@ TEST(BridgeCore, TheEchoGivesTheLatencyOnlyForOurOwnSession) {
   EXPECT_EQ(s.latency_ms, -1.0);
 }
 
-// Finding 8: LCM commands are checked; duplicates and old ones are dropped, a restarted
-// publisher (new session, sequence from 1) is not locked out, and the age decides staleness.
+// Finding 8: LCM commands are checked; duplicates and old ones are dropped, a second publisher
+// is refused while the first is live, a restarted publisher (new session, sequence from 1) is
+// not locked out once the old one is stale, and the age decides staleness.
 TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) {
   Config c = config();
   CommandFilter filter(c);
@@ -548,30 +553,38 @@ TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) 
   EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kOld);
   cmd.sequence = 101;
   EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kAccepted);
-  AxisCommand restarted = cmd;  // the publisher restarted: a new session, sequence from 1
+  AxisCommand other = cmd;  // a second publisher while the first is live: refused
+  other.session = 44;
+  other.sequence = 1;
+  EXPECT_EQ(filter.check(&other, false, now), CommandVerdict::kOld);
+  // The publisher restarted: a new session, sequence from 1, once the old one is stale.
+  const std::int64_t later = now + 150'000'000;
+  AxisCommand restarted = cmd;
   restarted.session = 43;
   restarted.sequence = 1;
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kAccepted);
+  restarted.stamp_ns = later - 1'000'000;
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kAccepted);
   cmd.sequence = 102;  // the old publisher's late message
-  EXPECT_EQ(filter.check(&cmd, false, now), CommandVerdict::kOld);
+  cmd.stamp_ns = later - 2'000'000;
+  EXPECT_EQ(filter.check(&cmd, false, later), CommandVerdict::kOld);
   restarted.sequence = 2;
   restarted.stamp_ns = 0;  // utime 0 was accepted by version 1
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kBadTime);
-  restarted.stamp_ns = now + 1;  // another computer's clock
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kBadTime);
-  restarted.stamp_ns = now - 200'000'000;  // 0.2 s old, timeout 0.1 s
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kExpired);
-  restarted.stamp_ns = now;
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kBadTime);
+  restarted.stamp_ns = later + 1;  // another computer's clock: later by any amount
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kBadTime);
+  restarted.stamp_ns = later - 200'000'000;  // 0.2 s old, timeout 0.1 s
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kExpired);
+  restarted.stamp_ns = later;
   restarted.rate[1] = std::nan("");
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kNonFinite);
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kNonFinite);
   restarted.rate[1] = 31.0;  // beyond 30 rad/s
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kRange);
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kRange);
   restarted.rate[1] = -30.0;
-  EXPECT_EQ(filter.check(&restarted, false, now), CommandVerdict::kAccepted);
+  EXPECT_EQ(filter.check(&restarted, false, later), CommandVerdict::kAccepted);
   const CommandCounters& k = filter.counters();
   EXPECT_EQ(k.count(CommandVerdict::kAccepted), 4);
   EXPECT_EQ(k.count(CommandVerdict::kDuplicate), 7);
-  EXPECT_EQ(k.count(CommandVerdict::kOld), 2);
+  EXPECT_EQ(k.count(CommandVerdict::kOld), 3);
   EXPECT_EQ(k.count(CommandVerdict::kBadTime), 2);
   EXPECT_EQ(k.count(CommandVerdict::kExpired), 1);
   EXPECT_EQ(k.count(CommandVerdict::kNonFinite), 1);
@@ -669,6 +682,13 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
       if (s == State::kRunning) {
         ASSERT_EQ(f.flags, plc::kFlagEnable) << at;
       }
+      // What a PLC may rely on: between two frames no rate changes by more than the larger of
+      // acceleration (50 rad/s^2) and deceleration times the period, but to zero at once.
+      if (!zero(f)) {
+        double change = 0;
+        for (int i = 0; i < 3; ++i) change = std::max(change, std::abs(f.velocity[i] - prev.velocity[i]));
+        ASSERT_LE(change, 50.0 * 0.004 + 1e-9) << at;
+      }
       // Out of any stop the output rises by the resume ramp, never in one step.
       if (s == State::kRunning && prev_state != State::kRunning) {
         auto fastest = [](const std::array<double, 3>& v) {
@@ -717,7 +737,7 @@ class FakeLink : public Link {
 
 TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
   Config c = config();
-  c.feedback_timeout = 100.0;  // no feedback in this test
+  c.feedback_timeout = 10.0;  // no feedback in this test
   Core core(c, kSession);
   FakeClock clock;
   clock.late_at_ = 10;
@@ -755,7 +775,7 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
 
 TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
   Config c = config();
-  c.feedback_timeout = 100.0;  // no feedback in this test
+  c.feedback_timeout = 10.0;  // no feedback in this test
   Core core(c, kSession);
   FakeClock clock;
   Mailboxes mail;
@@ -778,14 +798,177 @@ TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
   link.mail = &mail;
   runLoop(core, clock, link, mail, stop, kPeriod);
   ASSERT_TRUE(core.finished());
-  // The stop request is seen at frame 21, whose tick enters STOPPING; its status is handed over
-  // in that period and read before frame 22 goes out: 84 ms in, far from the second.
-  ASSERT_FALSE(link.statuses.empty());
-  EXPECT_EQ(link.statuses.front().second, State::kStopping);
-  EXPECT_EQ(link.statuses.front().first, 21u);
+  // The first status goes out in the first period (a listener started with the bridge need not
+  // wait a second); the stop request is seen at frame 21, whose tick enters STOPPING; its status
+  // is handed over in that period and read before frame 22 goes out: 84 ms in.
+  ASSERT_EQ(link.statuses.size(), 2u);
+  EXPECT_EQ(link.statuses[0].second, State::kStarting);
+  EXPECT_EQ(link.statuses[0].first, 1u);
+  EXPECT_EQ(link.statuses[1].second, State::kStopping);
+  EXPECT_EQ(link.statuses[1].first, 21u);
   Status last;
   ASSERT_TRUE(mail.status.read(&last));  // and the final one, on finishing
   EXPECT_EQ(last.state, State::kStopping);
+}
+
+// Finding 2 of version 2: two feedback frames in one period were both accepted but one was
+// published. Every accepted frame goes into the queue, in order; a full queue is counted.
+TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
+  Config c = config();
+  c.feedback_timeout = 10.0;
+  Core core(c, kSession);
+  FakeClock clock;
+  Mailboxes mail;
+  std::atomic<bool> stop{false};
+  // A PLC that answers every frame twice (a late reply sharing a period with the next one).
+  class TwiceLink : public FakeLink {
+   public:
+    std::atomic<bool>* stop = nullptr;
+    std::vector<std::vector<std::uint8_t>> waiting;
+    std::uint32_t seq = 0;
+    int periods = 0;
+    void send(const std::uint8_t* d, std::size_t n) override {
+      FakeLink::send(d, n);
+      for (int i = 0; i < 2; ++i) {
+        plc::FeedbackFrame f;
+        f.session = 0xA1;
+        f.sequence = ++seq;
+        f.echo_session = sent.back().session;
+        f.echo_sequence = sent.back().sequence;
+        std::vector<std::uint8_t> b(plc::kFeedbackSize);
+        plc::encode(f, b.data());
+        waiting.push_back(b);
+      }
+      if (++periods == limit) stop->store(true);
+    }
+    bool receive(std::uint8_t* buf, std::size_t, std::size_t* n, bool* from_peer,
+                 std::int64_t* arrival) override {
+      if (waiting.empty()) return false;
+      std::copy(waiting.front().begin(), waiting.front().end(), buf);
+      *n = waiting.front().size();
+      *from_peer = true;
+      *arrival = clock->now();
+      waiting.erase(waiting.begin());
+      return true;
+    }
+    int limit = 20;
+  } link;
+  link.clock = &clock;
+  link.stop = &stop;
+  runLoop(core, clock, link, mail, stop, kPeriod);
+  std::vector<std::uint32_t> published;
+  FeedbackSample fb;
+  while (mail.feedback.pop(&fb)) published.push_back(fb.frame.sequence);
+  const std::int64_t accepted = core.counters().feedback.count(plc::Receipt::kAccepted);
+  ASSERT_GE(accepted, 40);
+  EXPECT_EQ(static_cast<std::int64_t>(published.size()), accepted);
+  for (size_t i = 0; i < published.size(); ++i) EXPECT_EQ(published[i], i + 1) << i;
+  EXPECT_EQ(core.counters().feedback_unpublished, 0);
+
+  // Nobody takes them (the LCM thread starved): the queue's capacity, the rest counted.
+  Core core2(c, kSession);
+  Mailboxes mail2;
+  stop = false;
+  link.sent.clear();
+  link.waiting.clear();
+  link.seq = 0;
+  link.periods = 0;
+  link.limit = 200;  // 400 replies for a queue of 256
+  runLoop(core2, clock, link, mail2, stop, kPeriod);
+  const std::int64_t accepted2 = core2.counters().feedback.count(plc::Receipt::kAccepted);
+  EXPECT_EQ(core2.counters().feedback_unpublished,
+            accepted2 - static_cast<std::int64_t>(kFeedbackQueue));
+  EXPECT_EQ(mail2.feedback.refused(), static_cast<std::uint64_t>(accepted2) - kFeedbackQueue);
+}
+
+// Hazard 5 of version 2: a step inside running went out as a step (1.5 -> 30 rad/s in one
+// period). The bridge bounds every change at `acceleration`, with one factor on the change.
+TEST(BridgeCore, AStepInTheCommandIsBoundedByTheAcceleration) {
+  Config c = config();
+  c.acceleration = 50.0;
+  Harness h(c);
+  h.cruise(1.5, 1.5, 0.0);
+  int periods = 0;
+  while (h.last.velocity[0] != 30.0) {
+    const double before = h.last.velocity[0];
+    h.step(h.command(30.0, 30.0, 0.0));
+    EXPECT_LE(h.last.velocity[0] - before, 50.0 * 0.004 + kRateTolerance);
+    EXPECT_EQ(h.last.velocity[0], h.last.velocity[1]);
+    ASSERT_LT(++periods, 1000);
+  }
+  EXPECT_EQ(periods, 143);  // 28.5 rad/s at 0.2 rad/s a period, the last step shorter
+  // A command within the bound is followed exactly, at once.
+  h.step(h.command(29.9, 30.0, 0.1));
+  EXPECT_EQ(h.last.velocity, (std::array<double, 3>{29.9, 30.0, 0.1}));
+}
+
+// The ambiguity of version 2: the resume ramp towards a command in another direction, or smaller
+// than where the ramp left the axes. The output moves there in a straight line at the
+// deceleration: never a jump.
+TEST(BridgeCore, TheResumeRampApproachesACommandInAnotherDirectionWithoutAJump) {
+  Harness h;
+  h.cruise(3.0, -2.0, 1.0);
+  for (int i = 0; i < 40; ++i) h.step(nullptr);  // stale for a while: ramping down
+  ASSERT_EQ(h.core.state(), State::kStale);
+  ASSERT_FALSE(zero(h.last));
+  const std::array<double, 3> from = h.last.velocity, to{-0.5, 0.5, 0.0};
+  int periods = 0;
+  std::array<double, 3> prev = from;
+  while (h.last.velocity != to) {
+    h.step(h.command(to[0], to[1], to[2]));
+    double change = 0;
+    for (int i = 0; i < 3; ++i) change = std::max(change, std::abs(h.last.velocity[i] - prev[i]));
+    EXPECT_LE(change, 10.0 * 0.004 + kRateTolerance) << periods;
+    // On the straight line from `from` to `to`.
+    const double u = (h.last.velocity[0] - from[0]) / (to[0] - from[0]);
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(h.last.velocity[i], from[i] + u * (to[i] - from[i]), 1e-9) << i;
+    }
+    prev = h.last.velocity;
+    ASSERT_LT(++periods, 1000);
+  }
+  EXPECT_EQ(h.core.state(), State::kRunning);
+}
+
+// Finding 5 of version 2: frames without ENABLE carried -0.0 on axes whose command was
+// negative. Every zero goes out as +0.0, its bits all clear.
+TEST(BridgeCore, ZeroIsSentAsPositiveZero) {
+  Harness h;
+  h.cruise(-2.0, -1.0, -0.5);
+  for (int i = 0; i < 200; ++i) h.step(h.command(-2.0, -1.0, -0.5, /*enable=*/false));
+  ASSERT_FALSE(enabled(h.last));
+  int zero_frames = 0;
+  for (const plc::CommandFrame& f : h.sent) {
+    if (!zero(f)) continue;
+    ++zero_frames;
+    for (double v : f.velocity) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &v, 8);
+      ASSERT_EQ(bits, 0u);
+    }
+  }
+  EXPECT_GT(zero_frames, 100);
+}
+
+// The ambiguity of version 2: when the time-bounded hold ends (the bridge disabled 508 ms after
+// the zero frame once). It is counted in frames: ceil(0.5 s / 4 ms) = 125 held frames, the zero
+// frame the first, whatever the wake-ups' lateness; the disable frame is the 126th.
+TEST(BridgeCore, TheTimeBoundedHoldIsCountedInFramesNotWakeUps) {
+  Harness h;
+  h.measured = {0.3, 0.0, 0.0};  // never at rest
+  h.cruise(1.0, 1.0, 0.0);
+  std::mt19937 gen(3);
+  std::uniform_int_distribution<std::int64_t> late(0, 900'000);  // [ns] of lateness
+  int held = 0;
+  bool ramp_done = false;
+  for (int k = 0; k < 400 && (enabled(h.last) || !ramp_done); ++k) {
+    h.t += late(gen);  // each wake-up late by up to 0.9 ms: off the grid
+    h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
+    ramp_done = ramp_done || zero(h.last);
+    if (ramp_done && enabled(h.last)) ++held;
+  }
+  EXPECT_EQ(held, 125);
+  EXPECT_TRUE(zero(h.last) && !enabled(h.last));
 }
 
 TEST(LatestValue, HandsOverWholeValuesWithoutTearing) {
@@ -832,17 +1015,17 @@ TEST(TimingStats, PercentilesOfAKnownDistribution) {
 TEST(BridgeConfig, RejectsBadValues) {
   Config c = config();
   c.deceleration = std::nan("");
-  EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_THROW(c.validate(), ConfigError);
   EXPECT_THROW(Core(config(), 0), std::invalid_argument);  // session 0 is never valid
   c = config();
   c.plc_timeout = 0.001;  // shorter than a period
-  EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_THROW(c.validate(), ConfigError);
   c = config();
   c.standstill_velocity = 0.0;  // nothing would ever be at rest
-  EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_THROW(c.validate(), ConfigError);
   c = config();
   c.standstill_timeout = -0.1;
-  EXPECT_THROW(c.validate(), std::invalid_argument);
+  EXPECT_THROW(c.validate(), ConfigError);
   c.standstill_timeout = 0.0;  // disable at the ramp's end: allowed
   EXPECT_NO_THROW(c.validate());
 }

@@ -1,5 +1,5 @@
 // plc_bridge and plc_emulator as separate processes, LCM in this one, all inside a private
-// network namespace (DESIGN.md section 10), against docs/plc_protocol.md version 2: commands
+// network namespace (README, "Tests"), against docs/plc_protocol.md version 3: commands
 // reach the PLC and feedback comes back; the stale and SIGTERM ramps keep the axis ratios;
 // faulty frames are counted by reason; lost feedback, the PLC's FAULT and TIMEOUT latch until a
 // reset; restarts of either side resynchronise without a fault; nothing enables the drives
@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -347,6 +348,7 @@ TEST_F(BridgeLink, FaultyFramesAreCountedByReasonNoneMovesTheRobotAndThePeriodHo
   waitRunning(l);
   ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.5, 0.5, 0.0); }));
   const odd_lcm::bridge_status_t s0 = client.status;
+  client.feedback.clear();  // from here on the axes are at the command (past the ramp)
   client.spin(3.0, [&] { client.command(0.5, 0.5, 0.0); });
   ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.5, 0.5, 0.0); }));
   const odd_lcm::bridge_status_t s = client.status;
@@ -449,7 +451,7 @@ TEST_F(BridgeLink, SigtermRampsKeepingTheDirectionThenZeroFramesThenADisable) {
       EXPECT_LT(ratioError(rec[i].v, v0), kRatioTolerance) << i;
     }
   }
-  EXPECT_EQ(zeros, 1 + 10);          // the ramp's last frame reaches zero, then stop_periods
+  EXPECT_EQ(zeros, 10);              // stop_periods zero frames, the ramp's last the first
   EXPECT_NEAR(ramp, 50, 2);          // 4 rad/s at 20 rad/s^2 = 0.2 s
   EXPECT_NE(l.bridge->output().find("stopped"), std::string::npos);
 }
@@ -488,6 +490,73 @@ TEST_F(BridgeLink, APlcRestartResynchronisesWithoutAFault) {
   ASSERT_FALSE(client.feedback.empty());
   EXPECT_EQ(client.feedback.back().plc_session, s.plc_session);
   EXPECT_NE(client.feedback.front().plc_session, s.plc_session);
+  EXPECT_EQ(client.feedback.back().velocity[0], 1.0);
+  // Hazard 3 of version 2: the restarted PLC got the old command with ENABLE, a step. Now the
+  // frame made before the bridge knew is refused (the power-up rule) and the new session's
+  // axes rise from zero by the resume ramp: 20 rad/s^2, at most 0.08 rad/s a period.
+  const auto first_new = std::find_if(client.feedback.begin(), client.feedback.end(),
+                                      [&](const auto& f) { return f.plc_session == s.plc_session; });
+  ASSERT_NE(first_new, client.feedback.end());
+  double previous = 0.0, largest = 0.0;
+  for (auto it = first_new; it != client.feedback.end(); ++it) {
+    largest = std::max(largest, it->velocity[0] - previous);
+    previous = it->velocity[0];
+  }
+  EXPECT_LT(first_new->velocity[0], 0.2) << "the restarted PLC followed the old command";
+  EXPECT_LE(largest, 2 * 20.0 * kPeriodMs * 1e-3 + 1e-9);  // a late frame may carry two steps
+}
+
+// Finding 2 of version 2: when two valid feedback frames arrived in one period both were
+// accepted but one was published (20 of 40 missing). Every accepted frame is published, for
+// this listener and for an independent one alike, and none goes unpublished.
+TEST_F(BridgeLink, EveryAcceptedFeedbackFrameIsPublishedEvenTwoInAPeriod) {
+  Link l("twice", {"--twice-every", "2"});
+  Client other;  // an independent listener, in a thread of its own
+  std::atomic<bool> done{false};
+  std::thread listener([&] {
+    while (!done) other.spin(0.02);
+  });
+  waitRunning(l, 1.0, 1.0, 0.0);
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(1.0, 1.0, 0.0); }));
+  const odd_lcm::bridge_status_t s0 = client.status;
+  client.spin(1.0, [&] { client.command(1.0, 1.0, 0.0); });
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(1.0, 1.0, 0.0); }));
+  client.spin(0.1);
+  done = true;
+  listener.join();
+  const odd_lcm::bridge_status_t& s = client.status;
+  // The frames the bridge accepted between the two statuses, and those this listener got with
+  // a receive time in that window.
+  const std::int64_t accepted = s.feedback_received - s0.feedback_received;
+  auto within = [&](const std::vector<odd_lcm::axis_feedback_t>& fb) {
+    return std::count_if(fb.begin(), fb.end(), [&](const auto& f) {
+      return f.monotonic_ns > s0.monotonic_ns && f.monotonic_ns <= s.monotonic_ns;
+    });
+  };
+  std::printf("accepted %lld, published to this listener %ld, to another %ld (PLC replies "
+              "twice to every second frame)\n",
+              static_cast<long long>(accepted), static_cast<long>(within(client.feedback)),
+              static_cast<long>(within(other.feedback)));
+  EXPECT_GT(accepted, 1.4 * (s.frames_sent - s0.frames_sent));  // the double replies came
+  EXPECT_EQ(within(client.feedback), accepted);
+  EXPECT_EQ(within(other.feedback), accepted);
+  EXPECT_EQ(s.feedback_unpublished, 0);
+}
+
+// Hazard 4 of version 2: a stray frame of the session before last was adopted, and from then on
+// every frame of the real session was old_session: the bridge faulted. Two restarts of the
+// emulator, then a reply of its first session once more: refused, and nothing else changes.
+TEST_F(BridgeLink, AStrayFrameFromSessionsBackIsRefusedAndTheLinkStaysUp) {
+  Link l("stray", {"--restart-after", "1.0", "--restart-after", "1.8", "--stray-after", "2.6"});
+  waitRunning(l, 1.0, 1.0, 0.0);
+  client.spin(3.5, [&] { client.command(1.0, 1.0, 0.0); });
+  ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(1.0, 1.0, 0.0); }));
+  const odd_lcm::bridge_status_t& s = client.status;
+  EXPECT_NE(l.emulator->output().find("stray frame"), std::string::npos) << l.emulator->output();
+  EXPECT_EQ(s.plc_sessions, 3) << "the stray was adopted as a session";
+  EXPECT_EQ(s.feedback_old_session, 1);
+  EXPECT_EQ(s.state, kRunning);
+  for (int st : client.states_seen) EXPECT_TRUE(st == kRunning || st == kStarting) << st;
   EXPECT_EQ(client.feedback.back().velocity[0], 1.0);
 }
 
@@ -587,8 +656,9 @@ TEST_F(BridgeLink, APlcTimeoutIsReportedAndLatchesUntilReset) {
   EXPECT_EQ(readRecord(l.record).back().v[0], 1.0);
 }
 
-// Finding 8: duplicate and old LCM commands are dropped, a restarted publisher is followed, a
-// command without a time is refused; each is counted.
+// Finding 8: duplicate and old LCM commands are dropped, a second publisher is refused while the
+// first is live, a restarted publisher is followed once the old one is stale, a command without
+// a time is refused; each is counted, and received = accepted + every rejection.
 TEST_F(BridgeLink, LcmCommandsAreCheckedAndCountedByReason) {
   Link l("commands");
   waitRunning(l);
@@ -603,14 +673,28 @@ TEST_F(BridgeLink, LcmCommandsAreCheckedAndCountedByReason) {
   odd_lcm::axis_command_t untimed = client.make(0.9, 0.9, 0.0);
   untimed.monotonic_ns = 0;
   client.publish(untimed);
-  client.restart();  // a new drive node: its sequence starts at 1 again
+  // A second publisher while this one is live: refused, so that two never take turns.
+  for (int i = 1; i <= 5; ++i) {
+    odd_lcm::axis_command_t intruder = client.make(2.0, 2.0, 0.0);
+    intruder.session = 0x7E57;
+    intruder.sequence = i;
+    client.publish(intruder);
+    client.spin(0.01, [&] { client.command(0.7, 0.7, 0.0); });
+  }
+  EXPECT_NEAR(readRecord(l.record).back().v[0], 0.7, 1e-12);
+  // A new drive node (its sequence from 1 again) once the old one is stale: followed.
+  client.restart();
+  client.spin(0.3);
   client.spin(0.3, [&] { client.command(0.4, 0.4, 0.0); });
   ASSERT_TRUE(client.freshStatus(1.5, [&] { client.command(0.4, 0.4, 0.0); }));
   const odd_lcm::bridge_status_t& s = client.status;
   EXPECT_EQ(s.commands_duplicate - s0.commands_duplicate, 7);
-  EXPECT_EQ(s.commands_old - s0.commands_old, 1);
+  EXPECT_EQ(s.commands_old - s0.commands_old, 1 + 5);
   EXPECT_EQ(s.commands_bad_time - s0.commands_bad_time, 1);
   EXPECT_EQ(s.command_sessions, 2);
+  EXPECT_EQ(s.commands_received - s.commands_accepted,
+            s.commands_nonfinite + s.commands_range + s.commands_bad_time + s.commands_expired +
+                s.commands_duplicate + s.commands_old);
   EXPECT_EQ(s.state, kRunning);
   EXPECT_NEAR(readRecord(l.record).back().v[0], 0.4, 1e-12);  // the restarted publisher drives
 }
@@ -646,6 +730,10 @@ TEST_F(PlcConformance, ThePlcEmulatorFollowsAndTimesOut) {
   odd::test::checkFollowsAndTimesOut({port, 1e-12});
 }
 
+TEST_F(PlcConformance, ThePlcEmulatorEnablesOnlyOnItsOwnSession) {
+  odd::test::checkEnablesOnlyOnItsOwnSession({port, 0.0});
+}
+
 int run(const std::vector<std::string>& args, std::string* output, const std::string& name) {
   const std::string log = tmp(name + ".log");
   Process p(args, log);
@@ -668,12 +756,40 @@ TEST(BridgeConfig, BadConfigurationIsRefusedWithTheKeyNamed) {
   EXPECT_EQ(runYaml("plc_address: not.an.address\n", &out), 2);
   EXPECT_NE(out.find("not.an.address"), std::string::npos) << out;
   EXPECT_EQ(runYaml("plc_port: [1, 2]\n", &out), 2);
-  EXPECT_NE(out.find("'plc_port' has the wrong type"), std::string::npos) << out;
+  EXPECT_NE(out.find("'plc_port' = [1, 2]"), std::string::npos) << out;
+  EXPECT_NE(out.find("must be an integer"), std::string::npos) << out;
   EXPECT_EQ(runYaml("axis_limits: [1, 2]\n", &out), 2);
   EXPECT_NE(out.find("axis_limits"), std::string::npos) << out;
   EXPECT_EQ(run({PLC_BRIDGE_BIN, "--no-such-flag"}, &out, "bad_flag"), 2);
   EXPECT_EQ(run({PLC_BRIDGE_BIN, "--stop-periods", "0"}, &out, "bad_flag"), 2);
   EXPECT_NE(out.find("stop_periods"), std::string::npos) << out;
+}
+
+// Finding 1 of version 2: values that started the bridge and wrapped into the frames (ports
+// beyond 16 bits, a timeout beyond the u32 microsecond field, a CPU of -2, an empty channel).
+// Each is refused, in the file and as a flag alike, with exit 2 naming the key and the value.
+TEST(BridgeConfig, ValuesThatWrappedAreRefusedInTheFileAndAsFlags) {
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"plc_port", "0"},          {"plc_port", "70000"},         {"plc_port", "-1"},
+      {"plc_port", "95537"},      {"local_port", "65536"},       {"plc_timeout", "5000"},
+      {"plc_timeout", "4294.967296"}, {"cpu", "-2"},             {"cpu_dma_latency_us", "-2"},
+      {"channel_command", ""},    {"period_ms", "0"},            {"period_ms", "nan"}};
+  for (const auto& [key, value] : bad) {
+    SCOPED_TRACE(key + " = '" + value + "'");
+    std::string flag = "--" + key;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    std::string out;
+    EXPECT_EQ(run({PLC_BRIDGE_BIN, "--config", BRIDGE_CONFIG, flag, value, "--print-config"}, &out,
+                  "wrap_flag"),
+              2);
+    EXPECT_NE(out.find("'" + key + "' = " + (value.empty() ? "\"\"" : value)), std::string::npos)
+        << out;
+    const std::string file = tmp("wrap.yaml");
+    std::ofstream(file) << key << ": \"" << value << "\"\n";
+    EXPECT_EQ(run({PLC_BRIDGE_BIN, "--config", file, "--print-config"}, &out, "wrap_file"), 2);
+    EXPECT_NE(out.find("'" + key + "'"), std::string::npos) << out;
+    EXPECT_NE(out.find(file), std::string::npos) << out;  // where it came from
+  }
 }
 
 // Finding 9: every key of config/bridge.yaml has a flag, and the flags override the file.
@@ -693,9 +809,11 @@ TEST(BridgeConfig, EveryConfigurationKeyHasAFlag) {
        ++it) {
     std::string f = (*it)[1];
     std::replace(f.begin(), f.end(), '-', '_');
-    if (f != "help" && f != "config" && f != "print_config") flags.insert(f);
+    if (f != "help" && f != "config" && f != "print_config" && f != "print_schema") {
+      flags.insert(f);
+    }
   }
-  EXPECT_EQ(keys.size(), 21u);
+  EXPECT_EQ(keys.size(), 22u);
   EXPECT_EQ(keys, flags);
   // The file and the flags, merged: each flag wins over the file.
   std::string printed;

@@ -22,6 +22,8 @@ Configuration rest() {
   return Configuration::fromPose(0, 0, 0, 0, -kPi / 2);
 }
 
+constexpr std::uint32_t kPlcSession = 0x0C1;
+
 struct Bridge {
   std::uint32_t session = 0xB1, sequence = 0;
   std::vector<std::uint8_t> frame(std::uint32_t flags, std::array<double, 3> v = {}) {
@@ -30,6 +32,7 @@ struct Bridge {
     f.sequence = ++sequence;
     f.flags = flags;
     f.timeout_us = 20000;
+    f.echo_session = kPlcSession;  // the PLC's own: ENABLE is followed (the power-up rule)
     f.velocity = v;
     std::vector<std::uint8_t> b(plc::kCommandSize);
     plc::encode(f, b.data());
@@ -40,7 +43,7 @@ struct Bridge {
 // The PLC stand-in as physics_node runs it: a command every 4 ms, a step every 1 ms.
 struct Fixture {
   explicit Fixture(StandinSettings st = {}, PhysicsSettings ph = {})
-      : robot(test::moby()), standin(robot, ph, st, rest(), 0x0C1) {}
+      : robot(test::moby()), standin(robot, ph, st, rest(), kPlcSession) {}
   RobotParams robot;
   PlcStandin standin;
   Bridge bridge;

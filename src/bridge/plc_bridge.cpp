@@ -13,6 +13,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <deque>
 #include <ctime>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
@@ -24,6 +25,7 @@
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
 #include "offset_diff_drive/link/bridge.h"
+#include "offset_diff_drive/link/bridge_settings.h"
 #include "ros_args.h"
 #include "../common/udp.h"
 
@@ -37,121 +39,42 @@ void onSignal(int) {
   g_stop.store(true);
 }
 
-struct Options {
-  std::string config;
-  std::string plc_address = "127.0.0.1", local_address = "127.0.0.1";
-  int plc_port = 30001, local_port = 30002;
-  std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  double period_ms = 4.0;
-  odd::bridge::Config core;
-  std::vector<double> axis_limits{30.0, 30.0, 6.0};
-  int priority = 80, cpu = -1;
-  int cpu_dma_latency_us = 0;  // written to /dev/cpu_dma_latency (-1: leave the idle states alone)
-  std::string realtime = "best_effort";
-  std::string channel_command = "ODD_AXIS_COMMAND", channel_feedback = "ODD_AXIS_FEEDBACK",
-              channel_status = "ODD_BRIDGE_STATUS";
-};
+using odd::bridge::Settings;
 
-// Every configuration key, once: its YAML name, its flag (the name with dashes) and its field.
-// The file is read first; flags given on the command line then override it.
-class Settings {
+// One flag per key of the schema (the key with dashes), collected as text and handed to the
+// schema with the file's values, so that both are checked by the same code.
+class Flags {
  public:
-  explicit Settings(CLI::App& app) : app_(app) {}
-
-  template <typename T>
-  void add(const char* key, T* field, const std::string& help) {
-    std::string flag = std::string("--") + key;
-    for (char& c : flag) c = c == '_' ? '-' : c;
-    CLI::Option* o = app_.add_option(flag, *field, help);
-    if constexpr (std::is_same_v<T, std::vector<double>>) o->expected(3);
-    keys_.push_back({key, [field](const YAML::Node& n) { *field = n.as<T>(); },
-                     [field](YAML::Emitter& e) { e << *field; }});
-  }
-
-  void loadYaml(const std::string& file) {
-    YAML::Node y;
-    try {
-      y = YAML::LoadFile(file);
-    } catch (const YAML::Exception& e) {
-      throw std::invalid_argument(file + ": " + e.what());
-    }
-    if (!y.IsMap()) throw std::invalid_argument(file + ": not a map of keys");
-    for (const auto& kv : y) {
-      const std::string k = kv.first.as<std::string>();
-      const auto it = std::find_if(keys_.begin(), keys_.end(), [&](const Key& x) { return k == x.name; });
-      if (it == keys_.end()) throw std::invalid_argument(file + ": unknown key '" + k + "'");
-      try {
-        it->load(kv.second);
-      } catch (const YAML::Exception&) {
-        throw std::invalid_argument(file + ": '" + k + "' has the wrong type: " +
-                                    YAML::Dump(kv.second));
+  explicit Flags(CLI::App& app) {
+    for (const odd::config::FieldInfo& f : odd::bridge::settingsSchema().fields()) {
+      std::string flag = "--" + f.key;
+      for (char& c : flag) c = c == '_' ? '-' : c;
+      std::string help = f.doc;
+      if (!f.unit.empty()) help += " [" + f.unit + "]";
+      const std::string range = f.rangeText();
+      if (!range.empty()) help += "; " + range;
+      help += "; default " + f.default_text;
+      values_.push_back({f.key, {}});
+      CLI::Option* o = app.add_option(flag, values_.back().second, help);
+      if (f.type.find("numbers") != std::string::npos) {
+        o->expected(std::stoi(f.type));
+      } else {
+        o->expected(1);
       }
     }
   }
-
-  std::string dump() const {
-    YAML::Emitter e;
-    e.SetDoublePrecision(12);
-    e << YAML::BeginMap;
-    for (const Key& k : keys_) {
-      e << YAML::Key << k.name << YAML::Value << YAML::Flow;
-      k.dump(e);
+  /// The flags that were given.
+  odd::bridge::FlagValues given() const {
+    odd::bridge::FlagValues out;
+    for (const auto& v : values_) {
+      if (!v.second.empty()) out.push_back(v);
     }
-    e << YAML::EndMap;
-    return e.c_str();
+    return out;
   }
 
  private:
-  struct Key {
-    const char* name;
-    std::function<void(const YAML::Node&)> load;
-    std::function<void(YAML::Emitter&)> dump;
-  };
-  CLI::App& app_;
-  std::vector<Key> keys_;
+  std::deque<std::pair<std::string, std::vector<std::string>>> values_;  // stable addresses
 };
-
-void addSettings(Settings& s, Options& o) {
-  s.add("plc_address", &o.plc_address, "PLC IPv4 address (or plc_emulator / physics_node)");
-  s.add("plc_port", &o.plc_port, "PLC UDP port; the PLC answers from it");
-  s.add("local_address", &o.local_address, "own IPv4 address to bind");
-  s.add("local_port", &o.local_port, "own UDP port; the PLC answers to it");
-  s.add("lcm_url", &o.lcm_url, "LCM provider URL");
-  s.add("period_ms", &o.period_ms, "command period [ms]");
-  s.add("command_timeout", &o.core.command_timeout,
-        "[s] a command older than this is stale: ramp to zero, drives kept enabled");
-  s.add("feedback_timeout", &o.core.feedback_timeout,
-        "[s] no valid feedback for this long: fault (ramp, then disabled; latched)");
-  s.add("plc_timeout", &o.core.plc_timeout,
-        "[s] sent in every frame: the PLC stops the axes without frames for this long");
-  s.add("deceleration", &o.core.deceleration, "[rad/s^2] of the fastest axis in every ramp");
-  s.add("axis_limits", &o.axis_limits, "[rad/s] left, right, platform: commands beyond are rejected");
-  s.add("stop_periods", &o.core.stop_periods,
-        "zero frames at least before the disable frame on SIGINT/SIGTERM");
-  s.add("standstill_velocity", &o.core.standstill_velocity,
-        "[rad/s] every measured axis rate below this: at rest, a category 1 stop disables");
-  s.add("standstill_timeout", &o.core.standstill_timeout,
-        "[s] a category 1 stop disables this long into its hold at zero even if not at rest");
-  s.add("priority", &o.priority, "SCHED_FIFO priority of the loop (1..99)");
-  s.add("cpu", &o.cpu, "CPU to pin the loop to (-1: none)");
-  s.add("cpu_dma_latency_us", &o.cpu_dma_latency_us,
-        "PM QoS request on /dev/cpu_dma_latency [us], as cyclictest makes (-1: none)");
-  s.add("realtime", &o.realtime, "required (refuse to run without SCHED_FIFO and mlockall) or "
-                                 "best_effort (warn and run)");
-  s.add("channel_command", &o.channel_command, "LCM channel of axis_command_t (in)");
-  s.add("channel_feedback", &o.channel_feedback, "LCM channel of axis_feedback_t (out)");
-  s.add("channel_status", &o.channel_status, "LCM channel of bridge_status_t (out)");
-}
-
-// The --config value, read before the flags are parsed (so that flags override the file).
-std::string configFile(const std::vector<std::string>& reversed) {
-  for (size_t i = reversed.size(); i-- > 0;) {
-    const std::string& a = reversed[i];
-    if ((a == "--config" || a == "-c") && i > 0) return reversed[i - 1];
-    if (a.rfind("--config=", 0) == 0) return a.substr(9);
-  }
-  return "";
-}
 
 using odd::clocks::wallUsAt;
 
@@ -197,7 +120,7 @@ struct RealtimeReport {
 };
 
 // Runs in the loop thread before the loop: SCHED_FIFO, affinity, a pre-faulted stack.
-RealtimeReport setUpThread(const Options& o) {
+RealtimeReport setUpThread(const Settings& o) {
   RealtimeReport r;
   sched_param sp{};
   sp.sched_priority = o.priority;
@@ -224,10 +147,55 @@ RealtimeReport setUpThread(const Options& o) {
   return r;
 }
 
+// The wall clock as the status line's prefix: "[2026-12-17 03:20:01.123]".
+std::string timestamp() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  tm t{};
+  localtime_r(&ts.tv_sec, &t);
+  char buf[40];
+  const std::size_t n = std::strftime(buf, sizeof buf, "[%Y-%m-%d %H:%M:%S", &t);
+  std::snprintf(buf + n, sizeof buf - n, ".%03ld]", ts.tv_nsec / 1'000'000);
+  return buf;
+}
+
+// One line of the bridge's health: the state, the link's counts (each rejection reason only
+// when it occurred), the commands, the timing.
+void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
+  const std::pair<const char*, std::int64_t> reasons[] = {
+      {"foreign", m.feedback_foreign},         {"short", m.feedback_short},
+      {"long", m.feedback_long},               {"bad_magic", m.feedback_bad_magic},
+      {"bad_version", m.feedback_bad_version}, {"bad_length", m.feedback_bad_length},
+      {"bad_crc", m.feedback_bad_crc},         {"bad_value", m.feedback_bad_value},
+      {"old_session", m.feedback_old_session}, {"duplicate", m.feedback_duplicate},
+      {"out_of_order", m.feedback_out_of_order}};
+  std::string rejected;
+  long n_rejected = 0;
+  for (const auto& [name, n] : reasons) {
+    if (n == 0) continue;
+    n_rejected += n;
+    rejected += (rejected.empty() ? ": " : ", ") + std::string(name) + " " + std::to_string(n);
+  }
+  const long bad_commands = m.commands_received - m.commands_accepted;
+  std::printf(
+      "%s plc_bridge: %sstate %s (%s); sent %ld; feedback %ld, rejected %ld%s, unpublished %ld, "
+      "missed periods %ld, sequence gaps %ld, late %ld, PLC sessions %ld; commands %ld "
+      "accepted, %ld rejected; stale periods %ld, misses %ld; lateness us p50 %.0f p99 %.0f "
+      "p99.9 %.0f max %.0f\n",
+      timestamp().c_str(), what, odd::bridge::toString(static_cast<odd::bridge::State>(m.state)),
+      m.reason.c_str(), long(m.frames_sent), long(m.feedback_received), n_rejected,
+      rejected.c_str(), long(m.feedback_unpublished), long(m.feedback_missed_periods),
+      long(m.feedback_sequence_gaps), long(m.feedback_late), long(m.plc_sessions),
+      long(m.commands_accepted), bad_commands, long(m.stale_periods), long(m.deadline_misses),
+      m.lateness_total_us[1], m.lateness_total_us[2], m.lateness_total_us[3],
+      m.lateness_total_us[4]);
+  std::fflush(stdout);
+}
+
 // LCM side: commands in (checked by the CommandFilter), feedback and status out.
 class LcmSide {
  public:
-  LcmSide(lcm::LCM& lcm, const Options& o, Mailboxes& mail)
+  LcmSide(lcm::LCM& lcm, const Settings& o, Mailboxes& mail)
       : lcm_(lcm), o_(o), mail_(mail), filter_(o.core) {
     lcm_.subscribe(o.channel_command, &LcmSide::onCommand, this);
   }
@@ -276,7 +244,7 @@ class LcmSide {
     m.reason = s.reason;
     m.realtime = rt.fifo && rt.locked;
     m.priority = rt.priority;
-    m.period_ms = o_.period_ms;
+    m.period_ms = o_.core.period_ns * 1e-6;
     m.session = session_;
     m.plc_session = s.plc_session;
     m.plc_status = s.plc_status;
@@ -285,6 +253,7 @@ class LcmSide {
     const auto& fb = k.feedback;
     m.frames_sent = k.frames_sent;
     m.feedback_received = fb.count(Receipt::kAccepted);
+    m.feedback_unpublished = k.feedback_unpublished;
     m.plc_sessions = fb.sessions;
     m.feedback_sequence_gaps = fb.sequence_gaps;
     m.feedback_missed_periods = k.feedback_missed_periods;
@@ -303,6 +272,7 @@ class LcmSide {
     const odd::bridge::CommandCounters& c = filter_.counters();
     m.commands_received = 0;
     for (std::int64_t n : c.by_verdict) m.commands_received += n;
+    m.commands_accepted = c.count(V::kAccepted);
     m.command_sessions = c.sessions;
     m.commands_nonfinite = c.count(V::kNonFinite);
     m.commands_range = c.count(V::kRange);
@@ -323,87 +293,154 @@ class LcmSide {
   }
   void setSession(std::uint32_t s) { session_ = s; }
 
+  /// Until the loop is done: LCM commands in, every feedback frame and each status out; the
+  /// status line every 10 s and on each change of state. Returns the exit code.
+  int serve(const std::atomic<bool>& loop_done, const RealtimeReport& rt) {
+    std::int64_t printed_ns = odd::udp::monotonicNs();
+    std::int8_t printed_state = -1;
+    while (!loop_done) {
+      lcm_.handleTimeout(2);
+      publishWaiting(rt);
+      if (have_last_ && (last_.state != printed_state ||
+                         last_.monotonic_ns - printed_ns >= 10'000'000'000)) {
+        printStatus(last_, "");
+        printed_ns = last_.monotonic_ns;
+        printed_state = last_.state;
+      }
+    }
+    return 0;
+  }
+  /// After the loop: what it handed over last, and the closing line.
+  void drain(const RealtimeReport& rt) {
+    publishWaiting(rt);
+    printStatus(last_, "stopped: ");
+  }
+
  private:
+  void publishWaiting(const RealtimeReport& rt) {
+    odd::bridge::FeedbackSample fb;
+    while (mail_.feedback.pop(&fb)) publishFeedback(fb);
+    odd::bridge::Status st;
+    if (mail_.status.read(&st)) {
+      last_ = publishStatus(st, rt);
+      have_last_ = true;
+    }
+  }
+
   lcm::LCM& lcm_;
-  const Options& o_;
+  const Settings& o_;
   Mailboxes& mail_;
   odd::bridge::CommandFilter filter_;
   std::uint32_t session_ = 0;
+  odd_lcm::bridge_status_t last_{};
+  bool have_last_ = false;
 };
 
-void printStatus(const odd_lcm::bridge_status_t& m, const char* prefix) {
-  const long rejected = m.feedback_foreign + m.feedback_short + m.feedback_long +
-                        m.feedback_bad_magic + m.feedback_bad_version + m.feedback_bad_length +
-                        m.feedback_bad_crc + m.feedback_bad_value + m.feedback_old_session +
-                        m.feedback_duplicate + m.feedback_out_of_order;
-  const long bad_commands = m.commands_nonfinite + m.commands_range + m.commands_bad_time +
-                            m.commands_expired + m.commands_duplicate + m.commands_old;
+// The settings from --config and the flags; returns an exit code (0: run) and prints what a
+// --help, --print-config or --print-schema asked for (*done: exit with the code at once).
+int parseSettings(int argc, char** argv, Settings* out, bool* done) {
+  std::string config;
+  bool print_config = false, print_schema = false;
+  CLI::App app{
+      "plc_bridge: LCM axis commands to the PLC over UDP every period, feedback back "
+      "(docs/plc_protocol.md, version 3). Every configuration key is also a flag; flags "
+      "override the file; file and flags are checked alike."};
+  app.name("plc_bridge");
+  app.add_option("--config,-c", config, "YAML configuration (config/bridge.yaml)");
+  app.add_flag("--print-config", print_config,
+               "print the configuration in effect (file and flags) as YAML and exit");
+  app.add_flag("--print-schema", print_schema,
+               "print every key with its type, unit, range and default (Markdown) and exit");
+  Flags flags(app);
+  std::vector<std::string> args = odd::withoutRosArguments(argc, argv);
+  std::reverse(args.begin(), args.end());  // CLI11 takes a vector in reverse order
+  *done = true;
+  try {
+    app.parse(args);
+    if (print_schema) {
+      std::printf("%s", odd::bridge::settingsSchema().markdown().c_str());
+      return 0;
+    }
+    *out = odd::bridge::loadSettings(config, flags.given());
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const std::exception& e) {  // the schema's messages begin with "plc_bridge: "
+    std::fprintf(stderr, "%s\n", e.what());
+    return 2;
+  }
+  if (print_config) {
+    YAML::Emitter e;
+    e << odd::bridge::settingsSchema().toYaml(*out);
+    std::printf("%s\n", e.c_str());
+    return 0;
+  }
+  *done = false;
+  return 0;
+}
+
+// mlockall and the PM QoS request, as cyclictest makes them; what was achieved goes into rt.
+// Returns the /dev/cpu_dma_latency descriptor to hold until exit (-1: none).
+int lockAndHoldLatency(const Settings& o, RealtimeReport* rt) {
+  rt->locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+  if (!rt->locked) {
+    rt->notes += std::string("mlockall refused (") + std::strerror(errno) +
+                 (errno == EPERM || errno == ENOMEM
+                      ? ": needs root, CAP_IPC_LOCK or a higher RLIMIT_MEMLOCK"
+                      : "") +
+                 "); ";
+  }
+  // A PM QoS request that keeps the CPUs out of deep idle states, whose exit latency would
+  // otherwise add to every wake-up. Released when the process exits.
+  if (o.cpu_dma_latency_us < 0) return -1;
+  int fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
+  const std::int32_t v = o.cpu_dma_latency_us;
+  if (fd < 0 || ::write(fd, &v, sizeof v) != static_cast<ssize_t>(sizeof v)) {
+    rt->notes += std::string("/dev/cpu_dma_latency not set (") + std::strerror(errno) + "); ";
+    if (fd >= 0) ::close(fd);
+    fd = -1;
+  }
+  return fd;
+}
+
+// Keeps the calling (LCM) thread off the loop's CPU.
+void avoidCpu(int cpu) {
+  if (cpu < 0) return;
+  cpu_set_t others;
+  CPU_ZERO(&others);
+  for (int c = 0; c < CPU_SETSIZE && c < static_cast<int>(std::thread::hardware_concurrency()); ++c) {
+    if (c != cpu) CPU_SET(c, &others);
+  }
+  if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
+}
+
+void printStart(const Settings& o, std::uint32_t session, const RealtimeReport& rt, bool dma) {
   std::printf(
-      "%sstate %s (%s); sent %ld; feedback %ld, rejected %ld (foreign %ld, short %ld, long %ld, "
-      "bad magic %ld, version %ld, length %ld, CRC %ld, value %ld, old session %ld, duplicate "
-      "%ld, out of order %ld), missed periods %ld, sequence gaps %ld, late %ld, PLC sessions "
-      "%ld; commands %ld, rejected %ld; stale periods %ld, misses %ld; lateness us p50 %.0f p99 "
-      "%.0f p99.9 %.0f max %.0f\n",
-      prefix, odd::bridge::toString(static_cast<odd::bridge::State>(m.state)), m.reason.c_str(),
-      long(m.frames_sent), long(m.feedback_received), rejected, long(m.feedback_foreign),
-      long(m.feedback_short), long(m.feedback_long), long(m.feedback_bad_magic),
-      long(m.feedback_bad_version), long(m.feedback_bad_length), long(m.feedback_bad_crc),
-      long(m.feedback_bad_value), long(m.feedback_old_session), long(m.feedback_duplicate),
-      long(m.feedback_out_of_order), long(m.feedback_missed_periods),
-      long(m.feedback_sequence_gaps), long(m.feedback_late), long(m.plc_sessions),
-      long(m.commands_received), bad_commands, long(m.stale_periods), long(m.deadline_misses),
-      m.lateness_total_us[1], m.lateness_total_us[2], m.lateness_total_us[3],
-      m.lateness_total_us[4]);
+      "plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s, session 0x%08x (protocol "
+      "version %d)\n",
+      o.plc_address.c_str(), o.plc_port, o.local_address.c_str(), o.local_port,
+      o.core.period_ns * 1e-6, o.lcm_url.c_str(), session, odd::plc::kVersion);
+  std::printf(
+      "plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s, "
+      "cpu_dma_latency %s%s%s\n",
+      rt.fifo ? "on" : "off", rt.priority, rt.locked ? "on" : "off",
+      dma ? (std::to_string(o.cpu_dma_latency_us) + " us").c_str() : "off",
+      rt.notes.empty() ? "" : "; ", rt.notes.c_str());
+  if (!(rt.fifo && rt.locked)) std::printf("plc_bridge: warning: running best-effort\n");
   std::fflush(stdout);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  Options o;
-  bool print_config = false;
-  CLI::App app{
-      "plc_bridge: LCM axis commands to the PLC over UDP every period, feedback back "
-      "(docs/plc_protocol.md). Every configuration key is also a flag; flags override the file."};
-  app.name("plc_bridge");
-  app.add_option("--config,-c", o.config, "YAML configuration (config/bridge.yaml)");
-  app.add_flag("--print-config", print_config,
-               "print the configuration in effect (file and flags) as YAML and exit");
-  Settings settings(app);
-  addSettings(settings, o);
-  std::vector<std::string> args = odd::withoutRosArguments(argc, argv);
-  std::reverse(args.begin(), args.end());  // CLI11 takes a vector in reverse order
-  try {
-    const std::string file = configFile(args);
-    if (!file.empty()) settings.loadYaml(file);
-    app.parse(args);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "plc_bridge: configuration error: %s\n", e.what());
-    return 2;
-  }
-  if (print_config) {
-    std::printf("%s\n", settings.dump().c_str());
-    return 0;
-  }
-  o.core.period_ns = static_cast<std::int64_t>(o.period_ms * 1e6);
-
-  int fd = -1;
+  Settings o;
+  bool done = false;
+  if (const int code = parseSettings(argc, argv, &o, &done); done) return code;
+  odd::udp::Socket socket;
   sockaddr_in plc{};
   try {
-    if (o.realtime != "required" && o.realtime != "best_effort") {
-      throw std::invalid_argument("'realtime' must be required or best_effort, got '" +
-                                  o.realtime + "'");
-    }
-    if (!(o.priority >= 1 && o.priority <= 99))
-      throw std::invalid_argument("'priority' must be 1..99");
-    if (o.axis_limits.size() != 3) throw std::invalid_argument("'axis_limits' needs 3 values");
-    for (int i = 0; i < 3; ++i) o.core.axis_limit[i] = o.axis_limits[i];
-    o.core.validate();
     plc = odd::udp::address(o.plc_address, o.plc_port);
-    fd = odd::udp::bind(o.local_address, o.local_port);
+    socket = odd::udp::Socket::bound(o.local_address, o.local_port);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_bridge: configuration error: %s\n", e.what());
     return 2;
@@ -414,26 +451,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   RealtimeReport rt;
-  rt.locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  if (!rt.locked) {
-    rt.notes += std::string("mlockall refused (") + std::strerror(errno) +
-                (errno == EPERM || errno == ENOMEM ? ": needs root, CAP_IPC_LOCK or a higher "
-                                                     "RLIMIT_MEMLOCK"
-                                                   : "") +
-                "); ";
-  }
-  // Like cyclictest: hold a PM QoS request that keeps the CPUs out of deep idle states, whose
-  // exit latency would otherwise add to every wake-up. Released when the process exits.
-  int dma_fd = -1;
-  if (o.cpu_dma_latency_us >= 0) {
-    dma_fd = ::open("/dev/cpu_dma_latency", O_WRONLY | O_CLOEXEC);
-    const std::int32_t v = o.cpu_dma_latency_us;
-    if (dma_fd < 0 || ::write(dma_fd, &v, sizeof v) != static_cast<ssize_t>(sizeof v)) {
-      rt.notes += std::string("/dev/cpu_dma_latency not set (") + std::strerror(errno) + "); ";
-      if (dma_fd >= 0) ::close(dma_fd);
-      dma_fd = -1;
-    }
-  }
+  const int dma_fd = lockAndHoldLatency(o, &rt);
   struct sigaction sa {};
   sa.sa_handler = onSignal;
   sigaction(SIGINT, &sa, nullptr);
@@ -444,65 +462,29 @@ int main(int argc, char** argv) {
   odd::bridge::Core core(o.core, odd::plc::randomSession());
   side.setSession(core.session());
   RealClock clock;
-  UdpLink link(fd, plc);
+  UdpLink link(socket.fd(), plc);
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
   std::thread loop([&] {
     const RealtimeReport thread_rt = setUpThread(o);
     rt.fifo = thread_rt.fifo;
     rt.priority = thread_rt.priority;
     rt.notes += thread_rt.notes;
-    const bool ok = rt.fifo && rt.locked;
-    setup_ok = ok || o.realtime != "required";
+    setup_ok = (rt.fifo && rt.locked) || o.realtime != "required";
     setup_done = true;
     if (setup_ok) odd::bridge::runLoop(core, clock, link, mail, g_stop, o.core.period_ns);
     loop_done = true;
   });
   while (!setup_done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  if (o.cpu >= 0) {  // keep this (LCM) thread off the loop's CPU
-    cpu_set_t others;
-    CPU_ZERO(&others);
-    for (int c = 0; c < CPU_SETSIZE && c < static_cast<int>(std::thread::hardware_concurrency());
-         ++c) {
-      if (c != o.cpu) CPU_SET(c, &others);
-    }
-    if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
-  }
-  std::printf(
-      "plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s, session 0x%08x (protocol "
-      "version %d)\n",
-      o.plc_address.c_str(), o.plc_port, o.local_address.c_str(), o.local_port, o.period_ms,
-      o.lcm_url.c_str(), core.session(), odd::plc::kVersion);
-  std::printf(
-      "plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s, "
-      "cpu_dma_latency %s%s%s\n",
-      rt.fifo ? "on" : "off", rt.priority, rt.locked ? "on" : "off",
-      dma_fd >= 0 ? (std::to_string(o.cpu_dma_latency_us) + " us").c_str() : "off",
-      rt.notes.empty() ? "" : "; ", rt.notes.c_str());
+  avoidCpu(o.cpu);
+  printStart(o, core.session(), rt, dma_fd >= 0);
   if (!setup_ok) {
     std::fprintf(stderr, "plc_bridge: real-time set-up required but not achieved; exiting\n");
     loop.join();
     return 1;
   }
-  if (!(rt.fifo && rt.locked)) std::printf("plc_bridge: warning: running best-effort\n");
-  std::fflush(stdout);
-
-  odd::bridge::FeedbackSample fb;
-  odd::bridge::Status st;
-  odd_lcm::bridge_status_t last{};
-  int seconds = 0;
-  while (!loop_done) {
-    lcm.handleTimeout(2);
-    while (mail.feedback.read(&fb)) side.publishFeedback(fb);
-    if (mail.status.read(&st)) {
-      last = side.publishStatus(st, rt);
-      if (++seconds % 10 == 0) printStatus(last, "plc_bridge: ");
-    }
-  }
+  const int code = side.serve(loop_done, rt);
   loop.join();
-  while (mail.feedback.read(&fb)) side.publishFeedback(fb);
-  if (mail.status.read(&st)) last = side.publishStatus(st, rt);
-  printStatus(last, "plc_bridge: stopped: ");
-  ::close(fd);
+  side.drain(rt);
   if (dma_fd >= 0) ::close(dma_fd);
-  return 0;
+  return code;
 }

@@ -1,8 +1,9 @@
-// plc_emulator: a PLC stand-in speaking docs/plc_protocol.md (version 2), for tests and by hand.
-// The PLC's rules are odd::plc::PlcSide (sessions, TIMEOUT and FAULT latches); this program
-// integrates the axes it commands and can be told to misbehave: drop, delay, duplicate,
-// reorder, corrupt or truncate its replies, send from a foreign port, go silent, restart (a new
-// session) or raise a drive fault. --record writes every accepted command frame.
+// plc_emulator: a PLC stand-in speaking docs/plc_protocol.md (version 3), for tests and by hand.
+// The PLC's rules are odd::plc::PlcSide (sessions, the power-up rule, TIMEOUT and FAULT
+// latches); this program integrates the axes it commands and can be told to misbehave: drop,
+// delay, duplicate, reorder, corrupt or truncate its replies, send from a foreign port, go
+// silent, answer twice, restart (a new session, any number of times), send a stray frame of its
+// first session or raise a drive fault. --record writes every accepted command frame.
 #include <poll.h>
 
 #include <CLI/CLI.hpp>
@@ -29,9 +30,11 @@ void onSignal(int) {
 struct Faults {
   int drop_every = 0, duplicate_every = 0, reorder_every = 0, corrupt_every = 0, truncate_every = 0;
   int empty_every = 0;    // also send an empty datagram after every n-th reply
+  int twice_every = 0;    // answer every n-th command twice: two valid replies, two sequences
   int foreign_every = 0;  // also send every n-th reply from another port
   double delay_ms = 0, silent_after = -1, silent_for = -1;
-  double restart_after = -1;  // a PLC restart: new session, sequences and cycle from the start
+  std::vector<double> restart_after;  // PLC restarts: new session, sequences and cycle anew
+  double stray_after = -1;  // then the first reply of the first session once more (a stray)
   double fault_after = -1, fault_for = -1;
   std::uint32_t fault_bits = 0x1;
 };
@@ -51,7 +54,7 @@ int main(int argc, char** argv) {
   int port = 30001, foreign_port = 30009;
   double duration = -1, deceleration = 20.0, caster_angle = std::nan("");
   Faults f;
-  CLI::App app{"plc_emulator: a PLC stand-in on UDP (docs/plc_protocol.md, version 2)"};
+  CLI::App app{"plc_emulator: a PLC stand-in on UDP (docs/plc_protocol.md, version 3)"};
   app.add_option("--address", address, "IPv4 address to listen on");
   app.add_option("--port", port, "UDP port to listen on (and to answer from)");
   app.add_option("--record", record,
@@ -68,6 +71,9 @@ int main(int argc, char** argv) {
   app.add_option("--corrupt-every", f.corrupt_every, "flip a bit in every n-th reply");
   app.add_option("--truncate-every", f.truncate_every, "cut every n-th reply short");
   app.add_option("--empty-every", f.empty_every, "also send an empty datagram every n-th reply");
+  app.add_option("--twice-every", f.twice_every,
+                 "answer every n-th command with two feedback frames (each its own sequence), as "
+                 "a PLC that sends twice, or a late reply sharing a period with the next, would");
   app.add_option("--delay-ms", f.delay_ms, "delay every reply [ms]");
   app.add_option("--silent-after", f.silent_after, "stop replying after this many seconds");
   app.add_option("--silent-for", f.silent_for, "reply again after this many silent seconds");
@@ -75,7 +81,11 @@ int main(int argc, char** argv) {
                  "also send every n-th reply from another port");
   app.add_option("--foreign-port", foreign_port, "port of those foreign replies");
   app.add_option("--restart-after", f.restart_after,
-                 "restart after this many seconds: a new session, sequences from 1, drives off");
+                 "restart after this many seconds: a new session, sequences from 1, drives off "
+                 "(repeat the flag for several restarts)");
+  app.add_option("--stray-after", f.stray_after,
+                 "after this many seconds send the first reply of the first session again, as a "
+                 "stray frame from sessions back would arrive");
   app.add_option("--fault-after", f.fault_after, "raise a drive fault after this many seconds");
   app.add_option("--fault-for", f.fault_for,
                  "the fault's cause goes away after this many seconds (default: never)");
@@ -110,7 +120,10 @@ int main(int argc, char** argv) {
   const std::int64_t start = odd::udp::monotonicNs();
   std::int64_t program_start = start, last_update = start;
   auto plc = std::make_unique<odd::plc::PlcSide>(odd::plc::randomSession(), deceleration);
-  bool restarted = false;
+  std::size_t restarts = 0;
+  std::vector<std::uint8_t> first_reply;  // of the first session, for --stray-after
+  bool stray_sent = false;
+  sockaddr_in bridge{};  // where the replies go
   std::array<double, 3> position{};  // absolute encoders: kept through a restart
   std::array<double, 3> velocity{};
   std::uint64_t replies = 0;
@@ -130,9 +143,13 @@ int main(int argc, char** argv) {
     ::poll(&p, 1, 1);
     const std::int64_t now = odd::udp::monotonicNs();
     const double t = (now - start) * 1e-9;
-    if (!restarted && f.restart_after >= 0 && t >= f.restart_after) {
-      restarted = true;
-      before_restart = plc->counters();
+    if (restarts < f.restart_after.size() && t >= f.restart_after[restarts]) {
+      ++restarts;
+      for (int i = 0; i < odd::plc::kReceiptCount; ++i) {
+        before_restart.by_receipt[i] += plc->counters().by_receipt[i];
+      }
+      before_restart.sessions += plc->counters().sessions;
+      before_restart.sequence_gaps += plc->counters().sequence_gaps;
       plc = std::make_unique<odd::plc::PlcSide>(odd::plc::randomSession(), deceleration);
       program_start = now;
       out.clear();
@@ -185,6 +202,8 @@ int main(int argc, char** argv) {
       if (silent || every(f.drop_every, replies)) continue;
       std::vector<std::uint8_t> b(odd::plc::kFeedbackSize);
       odd::plc::encode(fb, b.data());
+      if (restarts == 0 && first_reply.empty()) first_reply = b;
+      bridge = from;
       if (every(f.corrupt_every, replies)) b[50] ^= 0x01;
       if (every(f.truncate_every, replies)) b.resize(b.size() - 7);
       const std::int64_t due = now + static_cast<std::int64_t>(f.delay_ms * 1e6);
@@ -201,8 +220,21 @@ int main(int argc, char** argv) {
       if (every(f.duplicate_every, replies)) out.push_back({due, b, from, false});
       if (every(f.foreign_every, replies)) out.push_back({due, b, from, true});
       if (every(f.empty_every, replies)) out.push_back({due, {}, from, false});
+      if (every(f.twice_every, replies)) {
+        odd::plc::FeedbackFrame again = fb;
+        again.sequence = plc->reply(now, fb.cycle).sequence;  // the PLC's next sequence
+        std::vector<std::uint8_t> b2(odd::plc::kFeedbackSize);
+        odd::plc::encode(again, b2.data());
+        out.push_back({due, b2, from, false});
+      }
     }
     advance(now);
+    if (!stray_sent && f.stray_after >= 0 && t >= f.stray_after && !first_reply.empty()) {
+      stray_sent = true;
+      out.push_back({now, first_reply, bridge, false});
+      std::printf("plc_emulator: sent a stray frame of the first session at %.3f s\n", t);
+      std::fflush(stdout);
+    }
     while (!out.empty() && out.front().due <= now) {
       const Pending& q = out.front();
       ::sendto(q.foreign ? foreign : fd, q.bytes.data(), q.bytes.size(), 0,

@@ -41,6 +41,39 @@ inline int bind(const std::string& ip, int port) {
   return fd;
 }
 
+/// A UDP socket that closes itself: move-only, from Socket::bound().
+class Socket {
+ public:
+  Socket() = default;
+  /// A non-blocking UDP socket bound to ip:port; throws as bind() does.
+  static Socket bound(const std::string& ip, int port) {
+    Socket s;
+    s.fd_ = bind(ip, port);
+    return s;
+  }
+  Socket(Socket&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  Socket& operator=(Socket&& o) noexcept {
+    if (this != &o) {
+      close();
+      fd_ = o.fd_;
+      o.fd_ = -1;
+    }
+    return *this;
+  }
+  Socket(const Socket&) = delete;
+  Socket& operator=(const Socket&) = delete;
+  ~Socket() { close(); }
+  int fd() const { return fd_; }
+  explicit operator bool() const { return fd_ >= 0; }
+
+ private:
+  void close() {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+  }
+  int fd_ = -1;
+};
+
 inline bool same(const sockaddr_in& a, const sockaddr_in& b) {
   return a.sin_addr.s_addr == b.sin_addr.s_addr && a.sin_port == b.sin_port;
 }

@@ -9,28 +9,52 @@
 
 namespace odd::bridge {
 
+const config::Schema<Config>& configSchema() {
+  static const config::Schema<Config> schema = [] {
+    config::Schema<Config> s("plc_bridge");
+    s.number(
+         "period_ms", [](const Config& c) { return c.period_ns * 1e-6; },
+         [](Config& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); })
+        .unit("ms").range(0.5, 100.0).doc("command period: one frame to the PLC per period");
+    s.number("command_timeout", &Config::command_timeout).unit("s").range(0.001, 10.0)
+        .doc("a command older than this is stale: ramp to zero, drives kept enabled");
+    s.number("feedback_timeout", &Config::feedback_timeout).unit("s").range(0.001, 10.0)
+        .doc("no valid feedback for this long: fault (ramp, hold, disabled; latched until reset)");
+    s.number("plc_timeout", &Config::plc_timeout).unit("s").range(0.001, 10.0)
+        .doc("sent in every frame: the PLC stops the axes (TIMEOUT) without frames for this long");
+    s.number("deceleration", &Config::deceleration).unit("rad/s^2").range(0.0, 1000.0).openLow()
+        .doc("of the fastest axis in every ramp, the others in ratio; also the resume ramp's");
+    s.number("acceleration", &Config::acceleration).unit("rad/s^2").range(0.0, 10000.0).openLow()
+        .doc("the largest change per second of any axis while running (the last line)");
+    s.numbers<3>("axis_limits", &Config::axis_limit).unit("rad/s").range(0.0, 1000.0).openLow()
+        .doc("left, right, platform: commands beyond are rejected (range)");
+    s.integer<int>("stop_periods", &Config::stop_periods).range(1, 10000)
+        .doc("held zero frames at least, the zero frame included, before the disable frame on "
+             "SIGINT/SIGTERM");
+    s.number("standstill_velocity", &Config::standstill_velocity).unit("rad/s").range(0.0, 100.0)
+        .openLow().doc("every measured axis rate below this: at rest (a category 1 stop disables)");
+    s.number("standstill_timeout", &Config::standstill_timeout).unit("s").range(0.0, 10.0)
+        .doc("a category 1 stop disables after ceil(this / period) held frames even if not at rest");
+    s.rule([](const Config& c) -> std::string {
+      const double period = c.period_ns * 1e-9;
+      for (const auto& [name, v] : {std::pair<const char*, double>{"command_timeout", c.command_timeout},
+                                    {"feedback_timeout", c.feedback_timeout},
+                                    {"plc_timeout", c.plc_timeout}}) {
+        if (!(v >= period)) {
+          return std::string("'") + name + "' = " + config::detail::formatNumber(v) +
+                 " s must be at least one period (period_ms " +
+                 config::detail::formatNumber(period * 1e3) + ")";
+        }
+      }
+      return "";
+    });
+    return s;
+  }();
+  return schema;
+}
+
 void Config::validate() const {
-  auto positive = [](double v, const char* name) {
-    if (!(v > 0.0 && std::isfinite(v))) {
-      throw std::invalid_argument(std::string("bridge: '") + name +
-                                  "' must be finite and > 0, got " + std::to_string(v));
-    }
-  };
-  if (!(period_ns > 0)) throw std::invalid_argument("bridge: 'period_ms' must be > 0");
-  positive(command_timeout, "command_timeout");
-  positive(feedback_timeout, "feedback_timeout");
-  positive(plc_timeout, "plc_timeout");
-  positive(deceleration, "deceleration");
-  for (double l : axis_limit) positive(l, "axis_limits");
-  if (!(stop_periods >= 1)) throw std::invalid_argument("bridge: 'stop_periods' must be >= 1");
-  positive(standstill_velocity, "standstill_velocity");
-  if (!(standstill_timeout >= 0.0 && std::isfinite(standstill_timeout))) {
-    throw std::invalid_argument("bridge: 'standstill_timeout' must be finite and >= 0, got " +
-                                std::to_string(standstill_timeout));
-  }
-  if (!(plc_timeout * 1e9 >= period_ns)) {
-    throw std::invalid_argument("bridge: 'plc_timeout' must be at least one period");
-  }
+  configSchema().checkValues(*this, "in effect");
 }
 
 const char* toString(CommandVerdict v) {
@@ -76,6 +100,8 @@ const char* toString(State s) {
 // ------------------------------------------------------------------------------------------
 CommandFilter::CommandFilter(const Config& c) : cfg_(c) {
   cfg_.validate();
+  // Rule 11, 2 for publishers: another session once the current one is stale.
+  sessions_.setSilence(static_cast<std::int64_t>(cfg_.command_timeout * 1e9));
 }
 
 CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t now_ns) {
@@ -91,16 +117,17 @@ CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t n
     if ((now_ns - c.stamp_ns) * 1e-9 > cfg_.command_timeout) return CommandVerdict::kExpired;
     if (c.session == 0) return CommandVerdict::kOld;  // no session: cannot be ordered
     std::uint64_t gaps;
-    switch (sessions_.check(c.session, c.sequence, &gaps)) {
-      case plc::SessionTracker<std::int64_t>::Verdict::kDuplicate:
+    using V = plc::SessionTracker<std::int64_t>::Verdict;
+    switch (sessions_.check(c.session, c.sequence, c.stamp_ns, /*newer=*/false, &gaps)) {
+      case V::kDuplicate:
         return CommandVerdict::kDuplicate;
-      case plc::SessionTracker<std::int64_t>::Verdict::kOldSession:
-      case plc::SessionTracker<std::int64_t>::Verdict::kOutOfOrder:
+      case V::kOldSession:
+      case V::kOutOfOrder:
         return CommandVerdict::kOld;
-      case plc::SessionTracker<std::int64_t>::Verdict::kNewSession:
+      case V::kNewSession:
         ++counters_.sessions;
         break;
-      case plc::SessionTracker<std::int64_t>::Verdict::kAccept:
+      case V::kAccept:
         break;
     }
     return CommandVerdict::kAccepted;
@@ -114,9 +141,14 @@ CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t n
 }
 
 // ------------------------------------------------------------------------------------------
-Core::Core(const Config& c, std::uint32_t session) : cfg_(c), session_(session) {
+Core::Core(const Config& c, std::uint32_t session)
+    : cfg_(c), session_(session), receiver_(session) {
   cfg_.validate();
   if (session_ == 0) throw std::invalid_argument("bridge: the session must not be 0");
+  // Rule 11, 2 on the bridge's side: another PLC session once the current one is lost.
+  receiver_.setSilence(static_cast<std::int64_t>(cfg_.feedback_timeout * 1e9));
+  hold_limit_ = std::max(1, static_cast<int>(std::ceil(cfg_.standstill_timeout * 1e9 /
+                                                       static_cast<double>(cfg_.period_ns) - 1e-9)));
   sent_ns_.fill(-1);
 }
 
@@ -163,7 +195,7 @@ void Core::onPlcStatus(const plc::FeedbackFrame& f) {
 bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
                       FeedbackSample* out) {
   plc::FeedbackFrame f;
-  const plc::Receipt r = receiver_.receive(data, n, from_peer, &f);
+  const plc::Receipt r = receiver_.receive(now_ns, data, n, from_peer, &f);
   counters_.feedback = receiver_.counters();
   if (r != plc::Receipt::kAccepted) return false;
   have_feedback_ = true;
@@ -188,14 +220,17 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
 std::uint32_t Core::ramp(std::int64_t now_ns, double dt, bool disable_at_zero) {
   std::uint32_t flags = 0;
   ramped_ = link::rampTowardsZero(output_, cfg_.deceleration * dt);
-  if (ramped_) {
+  const bool at_zero = link::fastest(output_) == 0.0;
+  if (!at_zero) {
     flags |= plc::kFlagStopping;
   } else if (disable_at_zero && enabled_) {
-    if (holdDone(now_ns)) {
+    if (holdDone(now_ns, 1, /*need_rest=*/true)) {
       enabled_ = false;
     } else {
       flags |= plc::kFlagStopping;  // zero, held enabled until the axes are at rest
     }
+  } else if (ramped_) {
+    flags |= plc::kFlagStopping;  // the zero frame of a stop that holds enabled (stale)
   }
   if (enabled_) flags |= plc::kFlagEnable;
   return flags;
@@ -206,32 +241,25 @@ bool Core::atRest(std::int64_t now_ns) const {
     return false;
   }
   for (const double w : measured_) {
-    if (!(std::abs(w) < cfg_.standstill_velocity)) return false;  // NaN (never decoded) is not
+    if (!(std::abs(w) < cfg_.standstill_velocity)) return false;
   }
   return true;
 }
 
-bool Core::holdDone(std::int64_t now_ns) {
+bool Core::holdDone(std::int64_t now_ns, int min_held, bool need_rest) {
   held_ = true;
-  if (hold_since_ns_ < 0) hold_since_ns_ = now_ns;
-  return atRest(now_ns) || (now_ns - hold_since_ns_) * 1e-9 >= cfg_.standstill_timeout;
+  if (held_frames_ >= min_held &&
+      (!need_rest || atRest(now_ns) || held_frames_ >= hold_limit_)) {
+    return true;
+  }
+  ++held_frames_;  // this frame is held
+  return false;
 }
 
-void Core::resume(double dt) {
-  const std::array<double, 3>& cmd = last_cmd_.rate;
-  const double fastest = std::max({std::abs(cmd[0]), std::abs(cmd[1]), std::abs(cmd[2])});
-  if (!was_running_) {
-    // Coming out of a stop (or a start): the command is followed from the speed the axes were
-    // left at, rising by one factor so that its direction is the command's (docs: the ramp).
-    const double now = std::max({std::abs(output_[0]), std::abs(output_[1]), std::abs(output_[2])});
-    resume_scale_ = fastest > 0.0 ? std::min(now / fastest, 1.0) : 1.0;
-  }
-  if (resume_scale_ < 1.0 && fastest > 0.0) {
-    resume_scale_ = std::min(1.0, resume_scale_ + cfg_.deceleration * dt / fastest);
-  } else {
-    resume_scale_ = 1.0;
-  }
-  for (int i = 0; i < 3; ++i) output_[i] = resume_scale_ * cmd[i];
+void Core::follow(double dt) {
+  if (!was_running_) resuming_ = true;  // from another state: the resume ramp
+  const double rate = resuming_ ? cfg_.deceleration : cfg_.acceleration;
+  if (link::approach(output_, last_cmd_.rate, rate * dt)) resuming_ = false;
 }
 
 plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
@@ -250,7 +278,7 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   if (cmd) {
     last_cmd_ = *cmd;
     have_cmd_ = true;
-    if (cmd->resets > resets_seen_) {
+    if (cmd->resets > resets_seen_) {  // several requests since the last period act once
       resets_seen_ = cmd->resets;
       if (feedback_fault_ && feedback_ok) feedback_fault_ = false;
       if (plc_fault_) reset_request_ = true;
@@ -260,8 +288,8 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
       have_cmd_ && (now_ns - last_cmd_.stamp_ns) * 1e-9 <= cfg_.command_timeout;
 
   if (plc_restarted_) {
-    // A restarted PLC's axes are at rest: the command rises again from zero (the resume ramp),
-    // not in one step to where the old session had them.
+    // A restarted PLC's axes are at rest and it refuses ENABLE until our frames echo its new
+    // session (the power-up rule): the command rises again from zero by the resume ramp.
     output_ = {};
     was_running_ = false;
     plc_restarted_ = false;
@@ -277,16 +305,12 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
     }
     flags = ramp(now_ns, dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
     if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
-    if (!ramped_) {
-      if (stop_left_ < 0) stop_left_ = cfg_.stop_periods;
-      const bool at_rest = holdDone(now_ns);  // the hold begins with the first zero frame
-      if (stop_left_ > 0) {
-        --stop_left_;
-      } else if (at_rest || !enabled_) {
-        enabled_ = false;  // the disable frame
-        flags &= ~plc::kFlagEnable;
-        finished_ = true;
-      }
+    // At least stop_periods zero frames, so that one lost datagram cannot lose the disable;
+    // held with ENABLE until at rest if the drives were enabled.
+    if (link::fastest(output_) == 0.0 && holdDone(now_ns, cfg_.stop_periods, enabled_)) {
+      enabled_ = false;  // the disable frame
+      flags &= ~plc::kFlagEnable;
+      finished_ = true;
     }
   } else if (plc_fault_) {
     setState(State::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
@@ -320,20 +344,24 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
     flags = ramp(now_ns, dt, /*disable_at_zero=*/true);
   } else {
     setState(State::kRunning, "following commands");
-    resume(dt);
+    follow(dt);
     enabled_ = true;
     flags = plc::kFlagEnable;
   }
   was_running_ = state_ == State::kRunning;
-  if (!held_) hold_since_ns_ = -1;  // a later stop's hold starts afresh
+  if (!held_) held_frames_ = 0;  // a later stop's hold starts afresh
 
   plc::CommandFrame f;
   f.session = session_;
   f.sequence = ++sequence_;
   f.flags = flags;
   f.timestamp_ns = static_cast<std::uint64_t>(now_ns);
-  f.timeout_us = static_cast<std::uint32_t>(cfg_.plc_timeout * 1e6);
-  f.velocity = output_;
+  f.timeout_us = static_cast<std::uint32_t>(std::llround(cfg_.plc_timeout * 1e6));
+  f.echo_session = receiver_.peerSession();
+  f.echo_sequence = receiver_.peerSequence();
+  // Zero is +0.0, and a frame without ENABLE carries zero (docs: Common rules, flags).
+  if (!(flags & plc::kFlagEnable)) output_ = {};
+  for (int i = 0; i < 3; ++i) f.velocity[i] = output_[i] == 0.0 ? 0.0 : output_[i];
   sent_ns_[f.sequence % kSentRing] = now_ns;
   ++counters_.frames_sent;
   return f;
@@ -347,6 +375,7 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
   std::int64_t next = clock.now() + period_ns;
   std::int64_t second_start = next;
   State published_state = core.state();
+  bool published = false;  // the first status goes out in the first period
   while (!core.finished()) {
     clock.sleepUntil(next);
     const std::int64_t now = clock.now();
@@ -364,7 +393,10 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     for (; read < kMaxDatagramsPerPeriod && link.receive(rx, sizeof rx, &n, &from_peer, &arrival);
          ++read) {
       FeedbackSample fb;
-      if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb)) mail.feedback.write(fb);
+      if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb) &&
+          !mail.feedback.push(fb)) {
+        ++core.counters().feedback_unpublished;
+      }
     }
     if (read == kMaxDatagramsPerPeriod) ++core.counters().receive_capped_periods;
     AxisCommand cmd;
@@ -381,7 +413,8 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     // Once a second, and at once when the state changes (a fault is seen when it happens, not
     // up to a second later); the last second's window restarts on the second only.
     const bool second_over = now - second_start >= 1'000'000'000;
-    if (second_over || core.finished() || core.state() != published_state) {
+    if (!published || second_over || core.finished() || core.state() != published_state) {
+      published = true;
       Status s = core.status(now);
       s.lateness_total = total.percentiles();
       s.lateness_second = second.percentiles();

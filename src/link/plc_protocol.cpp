@@ -73,14 +73,16 @@ std::uint32_t readU32(const std::uint8_t* p) {
   return Reader(p).u32();
 }
 
-// The checks every frame type shares, in the documented order (rules 2-7).
+// The checks every frame type shares, in the documented order (rules 2-8): the header before
+// the size, so that a frame of another version is reported as such whatever its length.
 Receipt checkFrame(const std::uint8_t* data, std::size_t n, std::size_t size,
                    const std::uint8_t* magic) {
-  if (n < size) return Receipt::kShort;
-  if (n > size) return Receipt::kLong;
+  if (n < kHeaderSize) return Receipt::kShort;
   if (std::memcmp(data, magic, 4) != 0) return Receipt::kBadMagic;
   Reader r(data + 4);
   if (r.u16() != kVersion) return Receipt::kBadVersion;
+  if (n < size) return Receipt::kShort;
+  if (n > size) return Receipt::kLong;
   if (r.u16() != size) return Receipt::kBadLength;
   if (crc32(data, size - 4) != readU32(data + size - 4)) return Receipt::kBadCrc;
   return Receipt::kAccepted;
@@ -142,6 +144,8 @@ void encode(const CommandFrame& f, std::uint8_t* out) {
   w.u64(f.timestamp_ns);
   w.u32(f.flags);
   w.u32(f.timeout_us);
+  w.u32(f.echo_session);
+  w.u32(f.echo_sequence);
   for (double v : f.velocity) w.f64(v);
   Writer(out + kCommandSize - 4).u32(crc32(out, kCommandSize - 4));
 }
@@ -175,10 +179,15 @@ Receipt decode(const std::uint8_t* data, std::size_t n, CommandFrame* out) {
   f.session = r.u32();
   f.sequence = r.u32();
   f.timestamp_ns = r.u64();
-  f.flags = r.u32();
+  f.flags = r.u32() & kCommandFlagsDefined;
   f.timeout_us = r.u32();
+  f.echo_session = r.u32();
+  f.echo_sequence = r.u32();
   for (double& v : f.velocity) v = r.f64();
-  if (f.session == 0 || !finite(f.velocity)) return Receipt::kBadValue;
+  if (f.session == 0 || f.timestamp_ns >= kTimestampLimit || !finite(f.velocity) ||
+      f.timeout_us < kTimeoutMinUs || f.timeout_us > kTimeoutMaxUs) {
+    return Receipt::kBadValue;
+  }
   *out = f;
   return Receipt::kAccepted;
 }
@@ -194,17 +203,17 @@ Receipt decode(const std::uint8_t* data, std::size_t n, FeedbackFrame* out) {
   f.echo_sequence = r.u32();
   f.timestamp_ns = r.u64();
   f.cycle = r.u32();
-  f.status = r.u32();
+  f.status = r.u32() & kStatusDefined;
   f.faults = r.u32();
-  f.flags = r.u32();
+  f.flags = r.u32() & kFeedbackFlagsDefined;
   for (double& v : f.position) v = r.f64();
   for (double& v : f.velocity) v = r.f64();
   for (double& v : f.torque) v = r.f64();
   f.caster_angle = r.f64();
-  // The caster angle is meaningful, and so checked, only with CASTER_VALID (rule 8).
+  // The caster angle is meaningful, and so checked, only with CASTER_VALID (rule 9).
   const bool caster_ok = !(f.flags & kFeedbackCasterValid) || std::isfinite(f.caster_angle);
-  if (f.session == 0 || !finite(f.position) || !finite(f.velocity) || !finite(f.torque) ||
-      !caster_ok) {
+  if (f.session == 0 || f.timestamp_ns >= kTimestampLimit || !finite(f.position) ||
+      !finite(f.velocity) || !finite(f.torque) || !caster_ok) {
     return Receipt::kBadValue;
   }
   *out = f;
@@ -218,30 +227,41 @@ std::int64_t ReceiverCounters::rejected() const {
 }
 
 template <typename Frame>
-Receipt Receiver<Frame>::receive(const std::uint8_t* data, std::size_t n, bool from_peer,
-                                 Frame* out) {
+Receipt Receiver<Frame>::receive(std::int64_t now_ns, const std::uint8_t* data, std::size_t n,
+                                 bool from_peer, Frame* out) {
   new_session_ = false;
   Receipt r = Receipt::kForeign;
   Frame f;
   std::uint64_t gaps = 0;
   if (from_peer && (r = decode(data, n, &f)) == Receipt::kAccepted) {
-    switch (sessions_.check(f.session, f.sequence, &gaps)) {
-      case SessionTracker<std::uint32_t>::Verdict::kOldSession:
+    // Rule 11, 3: the frame answers one of our frames that the current session never answered.
+    const bool ours = own_session_ != 0 && f.echo_session == own_session_;
+    const bool newer =
+        ours && (!have_echo_ || static_cast<std::int32_t>(f.echo_sequence - newest_echo_) > 0);
+    using V = SessionTracker<std::uint32_t>::Verdict;
+    switch (sessions_.check(f.session, f.sequence, now_ns, newer, &gaps)) {
+      case V::kOldSession:
         r = Receipt::kOldSession;
         break;
-      case SessionTracker<std::uint32_t>::Verdict::kDuplicate:
+      case V::kDuplicate:
         r = Receipt::kDuplicate;
         break;
-      case SessionTracker<std::uint32_t>::Verdict::kOutOfOrder:
+      case V::kOutOfOrder:
         r = Receipt::kOutOfOrder;
         break;
-      case SessionTracker<std::uint32_t>::Verdict::kNewSession:
+      case V::kNewSession:
         new_session_ = true;
+        have_echo_ = false;
         ++counters_.sessions;
         break;
-      case SessionTracker<std::uint32_t>::Verdict::kAccept:
+      case V::kAccept:
         counters_.sequence_gaps += static_cast<std::int64_t>(gaps);
         break;
+    }
+    if (r == Receipt::kAccepted && ours &&
+        (!have_echo_ || static_cast<std::int32_t>(f.echo_sequence - newest_echo_) > 0)) {
+      have_echo_ = true;
+      newest_echo_ = f.echo_sequence;
     }
   }
   ++counters_.by_receipt[static_cast<int>(r)];

@@ -9,7 +9,7 @@
 namespace odd::plc {
 
 PlcSide::PlcSide(std::uint32_t session, double deceleration)
-    : session_(session), deceleration_(deceleration) {
+    : session_(session), deceleration_(deceleration), receiver_(session) {
   if (session == 0) throw std::invalid_argument("plc: the session must not be 0");
   if (!(deceleration > 0.0 && std::isfinite(deceleration))) {
     throw std::invalid_argument("plc: 'deceleration' must be finite and > 0");
@@ -19,15 +19,20 @@ PlcSide::PlcSide(std::uint32_t session, double deceleration)
 bool PlcSide::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n,
                          bool from_peer) {
   CommandFrame f;
-  if (receiver_.receive(data, n, from_peer, &f) != Receipt::kAccepted) return false;
+  if (receiver_.receive(now_ns, data, n, from_peer, &f) != Receipt::kAccepted) return false;
   update(now_ns);  // a timeout that passed before this frame still counts
   last_ = f;
   have_command_ = true;
   last_valid_ns_ = now_ns;
-  enable_ = f.flags & kFlagEnable;
-  // Cleared by a disabled frame, and only once its own stop has brought the axes to rest: a
-  // disabled frame during the ramp must not switch the drives off at speed.
-  if (timeout_ && !enable_ && target_ == std::array<double, 3>{}) timeout_ = false;
+  // Rule 11, 2: this bridge session is followed until it has been silent for its own timeout.
+  receiver_.setSilence(std::int64_t(f.timeout_us) * 1000);
+  const bool asks = f.flags & kFlagEnable;
+  // The power-up rule: ENABLE counts only from a frame that echoes this PLC's session.
+  enable_ = asks && f.echo_session == session_;
+  if (asks && !enable_) ++enable_refused_;
+  // Cleared by a frame without ENABLE, and only once its own stop has brought the axes to rest:
+  // a disabled frame during the ramp must not switch the drives off at speed.
+  if (timeout_ && !asks && atRest()) timeout_ = false;
   if (fault_ && fault_cause_ == 0 && (f.flags & kFlagReset)) {
     fault_ = false;
     fault_bits_ = 0;
@@ -40,11 +45,17 @@ bool PlcSide::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::siz
   return true;
 }
 
+bool PlcSide::atRest() const {
+  return target_ == std::array<double, 3>{} && axes_at_rest_;
+}
+
 const std::array<double, 3>& PlcSide::update(std::int64_t now_ns) {
   // Time never runs back: a frame judged at its (earlier) arrival does not undo a ramp step.
   const double dt = last_update_ns_ < 0 ? 0.0 : std::max<std::int64_t>(now_ns - last_update_ns_, 0) * 1e-9;
   last_update_ns_ = std::max(last_update_ns_, now_ns);
-  if (have_command_ && !timeout_ && now_ns - last_valid_ns_ > std::int64_t(last_.timeout_us) * 1000) {
+  // Armed only while the drives follow: a PLC left disabled (a clean stop) has nothing to stop.
+  if (have_command_ && following() &&
+      now_ns - last_valid_ns_ > std::int64_t(last_.timeout_us) * 1000) {
     timeout_ = true;
     ++timeouts_;
   }

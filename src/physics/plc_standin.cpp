@@ -101,6 +101,7 @@ void PlcStandin::step(std::int64_t now_ns) {
     return;
   }
   torque_ = driveTorque(target);
+  plc_.setAxesAtRest(stopped_);  // its own stop done: TIMEOUT may clear (docs/plc_protocol.md)
   const double t = robot_.time();
   for (size_t i = 0; i < forces_.size();) {
     TimedForce& f = forces_[i];

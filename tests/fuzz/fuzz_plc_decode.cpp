@@ -1,9 +1,20 @@
-// libFuzzer target for the PLC protocol, version 2 (make fuzz; see the README). Any input must be
-// rejected with a reason or decoded into a frame that re-encodes to the same bytes; the same
-// input split into datagrams and fed through both ends' receivers and the bridge's core must
-// keep every counter consistent (each datagram counted exactly once) and never send ENABLE
-// without an enabling command.
+// libFuzzer target for the PLC protocol, version 3 (make fuzz; see the README). Any input must be
+// rejected with a reason or decoded into a frame that re-encodes to the same bytes (but for the
+// reserved bits, which the receiver clears). The input is then read as a script of events for
+// the bridge's Core, a live PLC (PlcSide) answering its frames, and a second PLC side: raw
+// datagrams, frames sealed with a valid header and CRC (so that the session rules are reached,
+// not only the checks before them), LCM commands and periods. After every event:
+// - every datagram is counted exactly once, under one reason;
+// - the bridge never sends ENABLE without an accepted enabling command, a frame without ENABLE
+//   carries +0.0 on every axis, and no rate changes between frames by more than the larger of
+//   acceleration and deceleration times the period (except to zero);
+// - a PLC side is ENABLED only after a frame with ENABLE that echoed its own session, and never
+//   in TIMEOUT without having been enabled;
+// - the bridge adopts a PLC session exactly when docs/plc_protocol.md's rule 11 says (restated
+//   here independently: none current, the current one silent, or the frame answers a newer frame
+//   of ours than the current session ever did).
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -14,9 +25,14 @@
 
 namespace {
 
-void require(bool ok) {
-  if (!ok) std::abort();
-}
+// A broken invariant: the check and its line, then abort (libFuzzer keeps the input).
+#define require(ok)                                                            \
+  do {                                                                         \
+    if (!(ok)) {                                                               \
+      std::fprintf(stderr, "fuzz: '%s' broken at line %d\n", #ok, __LINE__);  \
+      std::abort();                                                            \
+    }                                                                          \
+  } while (0)
 
 template <std::size_t N>
 bool finite(const std::array<double, N>& a) {
@@ -27,62 +43,225 @@ bool finite(const std::array<double, N>& a) {
 }
 
 bool valid(const odd::plc::CommandFrame& f) {
-  return f.session != 0 && finite(f.velocity);
+  return f.session != 0 && finite(f.velocity) && f.timestamp_ns < odd::plc::kTimestampLimit &&
+         f.timeout_us >= odd::plc::kTimeoutMinUs && f.timeout_us <= odd::plc::kTimeoutMaxUs &&
+         (f.flags & ~odd::plc::kCommandFlagsDefined) == 0;
 }
 bool valid(const odd::plc::FeedbackFrame& f) {
   return f.session != 0 && finite(f.position) && finite(f.velocity) && finite(f.torque) &&
-         (!(f.flags & odd::plc::kFeedbackCasterValid) || std::isfinite(f.caster_angle));
+         f.timestamp_ns < odd::plc::kTimestampLimit &&
+         (!(f.flags & odd::plc::kFeedbackCasterValid) || std::isfinite(f.caster_angle)) &&
+         (f.status & ~odd::plc::kStatusDefined) == 0 &&
+         (f.flags & ~odd::plc::kFeedbackFlagsDefined) == 0;
 }
 
-// A frame that decodes must be valid, and encode -> decode -> encode must give the same bytes
-// (the decoded input itself may differ only where the encoder is free: nowhere in version 2).
+void putU32(std::uint8_t* p, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+std::uint32_t getU32(const std::uint8_t* p) {
+  return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+         std::uint32_t(p[3]) << 24;
+}
+
+// The input with its reserved bits cleared and the CRC made right again: what a decode and an
+// encode give back.
+template <std::size_t Size>
+void clearReserved(std::uint8_t* b, std::initializer_list<std::pair<int, std::uint32_t>> fields) {
+  for (const auto& [offset, defined] : fields) putU32(b + offset, getU32(b + offset) & defined);
+  putU32(b + Size - 4, odd::plc::crc32(b, Size - 4));
+}
+
 template <typename Frame, std::size_t Size>
-void roundTrip(const std::uint8_t* data, std::size_t n) {
+void roundTrip(const std::uint8_t* data, std::size_t n,
+               std::initializer_list<std::pair<int, std::uint32_t>> reserved) {
   Frame f;
   if (odd::plc::decode(data, n, &f) != odd::plc::Receipt::kAccepted) return;
   require(valid(f));
-  std::uint8_t a[Size], b[Size];
+  std::uint8_t a[Size], b[Size], in[Size];
   odd::plc::encode(f, a);
-  require(std::memcmp(a, data, Size) == 0);
+  std::memcpy(in, data, Size);
+  clearReserved<Size>(in, reserved);
+  require(std::memcmp(a, in, Size) == 0);
   Frame g;
   require(odd::plc::decode(a, Size, &g) == odd::plc::Receipt::kAccepted);
   odd::plc::encode(g, b);
   require(std::memcmp(a, b, Size) == 0);
 }
 
+// A frame built from the script's bytes with a right header and CRC.
+template <std::size_t Size>
+void seal(std::uint8_t* b, const char* magic) {
+  std::memcpy(b, magic, 4);
+  b[4] = static_cast<std::uint8_t>(odd::plc::kVersion);
+  b[5] = 0;
+  b[6] = static_cast<std::uint8_t>(Size);
+  b[7] = 0;
+  putU32(b + Size - 4, odd::plc::crc32(b, Size - 4));
+}
+
+struct Reader {
+  const std::uint8_t* data;
+  std::size_t size, at = 0;
+  bool done() const { return at >= size; }
+  std::uint8_t byte() { return at < size ? data[at++] : 0; }
+  void bytes(std::uint8_t* out, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) out[i] = byte();
+  }
+};
+
+constexpr std::uint32_t kBridge = 0xB1D, kLive = 0x11FE, kOther = 0xC0FFEE;
+constexpr std::int64_t kPeriod = 4'000'000;
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  roundTrip<odd::plc::CommandFrame, odd::plc::kCommandSize>(data, size);
-  roundTrip<odd::plc::FeedbackFrame, odd::plc::kFeedbackSize>(data, size);
+  using odd::plc::FeedbackFrame;
+  roundTrip<odd::plc::CommandFrame, odd::plc::kCommandSize>(
+      data, size, {{24, odd::plc::kCommandFlagsDefined}});
+  roundTrip<FeedbackFrame, odd::plc::kFeedbackSize>(
+      data, size, {{36, odd::plc::kStatusDefined}, {44, odd::plc::kFeedbackFlagsDefined}});
 
-  // The input as a stream of datagrams: a length byte (its top bit: from a foreign address),
-  // then that many bytes, delivered to the PLC's side and to the bridge, one period each.
-  odd::plc::PlcSide plc(0xC0FFEE, 20.0);
   odd::bridge::Config cfg;
-  odd::bridge::Core core(cfg, 0xB1D);
-  std::int64_t t = 1'000'000'000, datagrams = 0;
-  for (std::size_t i = 0; i < size;) {
-    const bool foreign = data[i] & 0x80;
-    const std::size_t n = std::min<std::size_t>(data[i] & 0x7F ? (data[i] & 0x7F) * 2 : 0,
-                                                size - i - 1);
-    const std::uint8_t* d = data + i + 1;
-    i += n + 1;
-    ++datagrams;
-    t += 4'000'000;
-    plc.onDatagram(t, d, n, !foreign);
-    plc.update(t);
+  odd::bridge::Core core(cfg, kBridge);
+  odd::bridge::CommandFilter filter(cfg);
+  odd::plc::PlcSide live(kLive, 20.0), other(kOther, 20.0);
+  std::int64_t t = 1'000'000'000, to_bridge = 0, to_other = 0, to_live = 0, cmd_seq = 0;
+  bool enabling_accepted = false;
+  std::array<double, 3> prev_out{};
+  std::uint32_t prev_echo = 0;
+  // The rule-11 bookkeeping, kept here apart from the receiver's.
+  std::uint32_t current = 0, newest_echo = 0;
+  bool have_echo = false;
+  std::int64_t current_last = 0;
+  const std::int64_t silence = static_cast<std::int64_t>(cfg.feedback_timeout * 1e9);
+
+  auto toBridge = [&](const std::uint8_t* d, std::size_t n, bool from_peer) {
+    FeedbackFrame f;
+    const bool decodes = from_peer && odd::plc::decode(d, n, &f) == odd::plc::Receipt::kAccepted;
+    const std::int64_t before = core.counters().feedback.sessions;
     odd::bridge::FeedbackSample s;
-    core.onDatagram(t, d, n, !foreign, &s);
-    const odd::plc::CommandFrame f = core.tick(t, nullptr);
-    require((f.flags & odd::plc::kFlagEnable) == 0);  // nothing ever enabled it
-    require(f.velocity == (std::array<double, 3>{}));
+    const bool accepted = core.onDatagram(t, d, n, from_peer, &s);
+    ++to_bridge;
+    if (!decodes) return;
+    const bool ours = f.echo_session == kBridge;
+    const bool newer =
+        ours && (!have_echo || static_cast<std::int32_t>(f.echo_sequence - newest_echo) > 0);
+    const bool other_session = current == 0 || f.session != current;
+    const bool adopt = other_session && (current == 0 || t - current_last >= silence || newer);
+    require((core.counters().feedback.sessions > before) == adopt);
+    if (adopt) {
+      current = f.session;
+      have_echo = false;
+    }
+    if (accepted) {
+      require(f.session == current);
+      current_last = std::max(current_last, t);
+      if (ours && (!have_echo || static_cast<std::int32_t>(f.echo_sequence - newest_echo) > 0)) {
+        have_echo = true;
+        newest_echo = f.echo_sequence;
+      }
+    }
+    require(core.status(t).plc_session == current);
+  };
+  bool live_enabled = false, other_enabled = false;  // ever
+  auto checkPlc = [](const odd::plc::PlcSide& p, std::uint32_t own, bool* ever) {
+    if (p.status() & odd::plc::kStatusEnabled) {
+      require(p.lastCommand().flags & odd::plc::kFlagEnable);
+      require(p.lastCommand().echo_session == own);
+      *ever = true;
+    }
+    if (p.status() & odd::plc::kStatusTimeout) require(*ever);  // armed only while enabled
+  };
+
+  Reader in{data, size};
+  while (!in.done()) {
+    const std::uint8_t op = in.byte();
+    switch (op & 3) {
+      case 0: {  // a raw datagram to both ends (bit 2: from a foreign address)
+        std::uint8_t d[200];
+        const std::size_t n = std::min<std::size_t>(in.byte(), sizeof d);
+        in.bytes(d, n);
+        toBridge(d, n, !(op & 4));
+        other.onDatagram(t, d, n, !(op & 4));
+        ++to_other;
+        break;
+      }
+      case 1: {  // a sealed feedback frame to the bridge (bit 2: it echoes the bridge's session)
+        std::uint8_t b[odd::plc::kFeedbackSize];
+        in.bytes(b, sizeof b);
+        if (op & 4) putU32(b + 16, kBridge);
+        seal<odd::plc::kFeedbackSize>(b, "ODDF");
+        toBridge(b, sizeof b, true);
+        break;
+      }
+      case 2: {  // a sealed command frame to the other PLC side (bit 2: it echoes its session)
+        std::uint8_t b[odd::plc::kCommandSize];
+        in.bytes(b, sizeof b);
+        if (op & 4) putU32(b + 32, kOther);
+        seal<odd::plc::kCommandSize>(b, "ODDC");
+        other.onDatagram(t, b, sizeof b, true);
+        ++to_other;
+        break;
+      }
+      case 3: {  // a period: an LCM command (bit 2; bit 3 enables), the frame to the live PLC,
+                 // its reply to the bridge (unless bit 4); time moves by the period (bit 5: x30)
+        t += (op & 32) ? 30 * kPeriod : kPeriod;
+        odd::bridge::AxisCommand c;
+        bool have = false;  // only accepted commands reach the loop, as in plc_bridge
+        if (op & 4) {
+          c.stamp_ns = c.received_ns = t;
+          c.session = 7;
+          c.sequence = ++cmd_seq;
+          for (double& r : c.rate) r = (static_cast<int>(in.byte()) - 128) * 0.05;
+          c.enable = op & 8;
+          have = filter.check(&c, in.byte() & 1, t) == odd::bridge::CommandVerdict::kAccepted;
+          enabling_accepted = enabling_accepted || (have && c.enable);
+        }
+        const odd::plc::CommandFrame f = core.tick(t, have ? &c : nullptr);
+        if (f.flags & odd::plc::kFlagEnable) {
+          require(enabling_accepted);
+        } else {
+          for (double v : f.velocity) {
+            std::uint64_t bits;
+            std::memcpy(&bits, &v, 8);
+            require(bits == 0);  // +0.0
+          }
+        }
+        // Between frames echoing the same PLC session (a restarted PLC's axes are at rest, and
+        // the output rises from zero for it).
+        if (f.velocity != std::array<double, 3>{} && f.echo_session == prev_echo) {
+          const double dt = ((op & 32) ? 30 : 1) * kPeriod * 1e-9;
+          const double bound = std::max(cfg.acceleration, cfg.deceleration) * dt + 1e-9;
+          for (int i = 0; i < 3; ++i) require(std::abs(f.velocity[i] - prev_out[i]) <= bound);
+        }
+        prev_out = f.velocity;
+        prev_echo = f.echo_session;
+        std::uint8_t b[odd::plc::kCommandSize];
+        odd::plc::encode(f, b);
+        live.onDatagram(t, b, sizeof b, true);
+        live.update(t);
+        ++to_live;
+        if (!(op & 16)) {
+          std::uint8_t r[odd::plc::kFeedbackSize];
+          FeedbackFrame fb = live.reply(t, 0);
+          odd::plc::encode(fb, r);
+          toBridge(r, sizeof r, true);
+        }
+        break;
+      }
+    }
+    checkPlc(live, kLive, &live_enabled);
+    checkPlc(other, kOther, &other_enabled);
+    other.update(t);
+    checkPlc(other, kOther, &other_enabled);
   }
-  std::int64_t counted = 0;
-  for (std::int64_t c : plc.counters().by_receipt) counted += c;
-  require(counted == datagrams);
-  counted = 0;
-  for (std::int64_t c : core.counters().feedback.by_receipt) counted += c;
-  require(counted == datagrams);
+  auto total = [](const odd::plc::ReceiverCounters& k) {
+    std::int64_t n = 0;
+    for (std::int64_t c : k.by_receipt) n += c;
+    return n;
+  };
+  require(total(core.counters().feedback) == to_bridge);
+  require(total(other.counters()) == to_other);
+  require(total(live.counters()) == to_live);
   return 0;
 }

@@ -357,6 +357,10 @@ TEST(PhysicsNodeAlone, FollowsAndTimesOutAsThePlcDoes) {
   odd::test::checkFollowsAndTimesOut({g_alone_port, kRateTolerance});
 }
 
+TEST(PhysicsNodeAlone, EnablesOnlyOnItsOwnSession) {
+  odd::test::checkEnablesOnlyOnItsOwnSession({g_alone_port, kRateTolerance});
+}
+
 TEST(PhysicsNodeAlone, ABadParameterStopsTheNodeNamingIt) {
   auto run = [](std::vector<std::string> args) {
     odd::test::Process p(args, "/tmp/odd_bad_physics_node.log");

@@ -1,7 +1,7 @@
-// The PLC bridge's logic (DESIGN.md section 9, docs/plc_protocol.md "The bridge's side"): the
-// check of LCM commands, the state machine with its stop categories and counters, and the
-// real-time loop, behind clock and link interfaces so that tests replace them. No sockets, LCM or
-// threads here; src/bridge/plc_bridge.cpp provides the real clock, the UDP link and LCM.
+// The PLC bridge's logic (docs/plc_protocol.md, "The bridge's side"): the check of LCM commands,
+// the state machine with its stop categories and counters, and the real-time loop, behind clock
+// and link interfaces so that tests replace them. No sockets, LCM or threads here;
+// src/bridge/plc_bridge.cpp provides the real clock, the UDP link and LCM.
 #pragma once
 
 #include <array>
@@ -9,30 +9,40 @@
 #include <cstdint>
 #include <string>
 
+#include "offset_diff_drive/config/schema.h"
 #include "offset_diff_drive/link/latest_value.h"
 #include "offset_diff_drive/link/plc_protocol.h"
+#include "offset_diff_drive/link/spsc_queue.h"
 #include "offset_diff_drive/link/timing_stats.h"
 
 namespace odd::bridge {
 
+/// The loop's configuration; its keys, ranges and defaults are configSchema()'s (the table in
+/// docs/plc_protocol.md, "Configuration of the bridge").
 struct Config {
-  std::int64_t period_ns = 4'000'000;  ///< command period [ns]
+  std::int64_t period_ns = 4'000'000;  ///< command period [ns] (written in ms: period_ms)
   double command_timeout = 0.1;        ///< [s] a command older than this is stale: the ramp
   double feedback_timeout = 0.1;       ///< [s] without valid feedback: fault
   double plc_timeout = 0.02;           ///< [s] sent to the PLC in every frame
   double deceleration = 20.0;          ///< [rad/s^2] of the fastest axis in every ramp
+  /// [rad/s^2] the largest change per second of any axis while running: the last line against
+  /// a step in the commands (drive_node's own limits are below it).
+  double acceleration = 50.0;
   std::array<double, 3> axis_limit{30.0, 30.0, 6.0};  ///< |rate| limits [rad/s]
-  int stop_periods = 10;  ///< zero-velocity frames before the disable frame
+  int stop_periods = 10;  ///< held zero frames at least before the disable frame on a signal
   /// [rad/s] every measured axis rate below this (in fresh feedback): the axes are at rest, and
   /// a category 1 stop may disable the drives.
   double standstill_velocity = 0.05;
-  /// [s] a category 1 stop disables this long after its first period held at zero even if the
-  /// feedback does not show the axes at rest (or there is none): the bound of the hold.
+  /// [s] a category 1 stop disables after ceil(this / period) held frames even if the feedback
+  /// does not show the axes at rest (or there is none): the bound of the hold.
   double standstill_timeout = 0.5;
 
-  /// Throws std::invalid_argument naming the first bad value (NaN fails).
+  /// Throws ConfigError naming the first value out of its range (NaN fails) or a broken rule.
   void validate() const;
 };
+
+/// The keys of Config with their ranges (used by Config::validate() and plc_bridge's settings).
+const config::Schema<Config>& configSchema();
 
 /// A command as the LCM thread hands it to the loop.
 struct AxisCommand {
@@ -55,7 +65,7 @@ enum class CommandVerdict : std::uint8_t {
   kBadTime,    ///< timestamp 0 or from the future (not this computer's CLOCK_MONOTONIC)
   kExpired,    ///< older than command_timeout on arrival
   kDuplicate,  ///< the same sequence as the last accepted one
-  kOld,        ///< an older sequence, or a superseded publisher session
+  kOld,        ///< an older sequence, session 0, or another session while the current is live
 };
 constexpr int kCommandVerdictCount = 7;
 const char* toString(CommandVerdict v);
@@ -66,8 +76,9 @@ struct CommandCounters {
   std::int64_t count(CommandVerdict v) const { return by_verdict[static_cast<int>(v)]; }
 };
 
-/// Checks LCM commands (LCM thread). A new publisher session (a restarted drive node, whose
-/// sequence starts again) restarts the sequence check rather than being locked out.
+/// Checks LCM commands (LCM thread). Another publisher session is accepted (a restarted drive
+/// node, whose sequence starts again) once the current one's last accepted command is older than
+/// command_timeout; before that it is kOld, so that two publishers never take turns.
 class CommandFilter {
  public:
   explicit CommandFilter(const Config& c);
@@ -97,6 +108,8 @@ const char* toString(State s);
 
 struct Counters {
   std::int64_t frames_sent = 0;
+  /// Accepted feedback frames the loop could not hand to the LCM thread (its queue was full).
+  std::int64_t feedback_unpublished = 0;
   plc::ReceiverCounters feedback;  ///< per receiver rule, PLC sessions, sequence gaps
   std::int64_t feedback_missed_periods = 0;  ///< periods after the first feedback without one
   std::int64_t feedback_late = 0;  ///< accepted with the echoed frame sent over a period before
@@ -157,19 +170,20 @@ class Core {
 
  private:
   void setState(State s, const char* why);
-  /// One period of a ramp: sets STOPPING while the rates fall, keeps ENABLE as it was, and with
-  /// disable_at_zero (a category 1 stop) clears it once they are zero and holdDone() says so;
-  /// STOPPING stays set while the zero is held enabled. Returns the flags.
+  /// One period of a ramp: the rates fall at the deceleration (STOPPING while they fall, and in
+  /// the frame that reaches zero), ENABLE kept as it was; with disable_at_zero (a category 1 stop)
+  /// the zero is held with ENABLE and STOPPING until holdDone(), then ENABLE goes. Returns the
+  /// flags.
   std::uint32_t ramp(std::int64_t now_ns, double dt, bool disable_at_zero);
   /// Fresh feedback shows every axis below standstill_velocity.
   bool atRest(std::int64_t now_ns) const;
-  /// The end of a category 1 stop, called each period its rates are zero: the drives may be
-  /// disabled once the axes are at rest, or standstill_timeout after the first such period
-  /// (with feedback lost, the time alone decides).
-  bool holdDone(std::int64_t now_ns);
-  /// One period of running: the command, or, coming out of any other state, the resume ramp
-  /// (the command scaled by one factor rising at the deceleration from where the axes were).
-  void resume(double dt);
+  /// Whether this period's frame of a hold at zero is the disable frame: after at least
+  /// min_held held frames and, with need_rest, the axes at rest or the hold's bound of frames
+  /// reached. Otherwise the frame is held (counted).
+  bool holdDone(std::int64_t now_ns, int min_held, bool need_rest);
+  /// One period of running: the output approaches the command, at the deceleration coming out
+  /// of another state (the resume ramp) until it reaches it, at the acceleration bound after.
+  void follow(double dt);
   void onPlcStatus(const plc::FeedbackFrame& f);
 
   Config cfg_;
@@ -185,13 +199,14 @@ class Core {
   bool enabled_ = false;            // the last frame carried ENABLE
   bool ramped_ = false;             // the last ramp() reduced the rates
   bool was_running_ = false;        // the last period was running
-  double resume_scale_ = 1.0;       // of the resume ramp (1: following the command)
+  bool resuming_ = false;           // the resume ramp has not reached the command yet
   bool plc_restarted_ = false;      // a new PLC session since the last period
   bool have_feedback_ = false;
   bool feedback_since_tick_ = false;
   std::int64_t last_feedback_ns_ = 0;
   std::array<double, 3> measured_{};  // the axis rates of the latest accepted feedback [rad/s]
-  std::int64_t hold_since_ns_ = -1;   // a category 1 stop's hold at zero began (-1: none)
+  int held_frames_ = 0;               // frames of the current hold at zero sent so far
+  int hold_limit_ = 1;                // ceil(standstill_timeout / period), at least 1
   bool held_ = false;                 // holdDone() was called in this period
   std::int64_t last_tick_ns_ = -1;
   bool feedback_fault_ = false;  // latched: feedback lost
@@ -205,7 +220,6 @@ class Core {
   static constexpr int kSentRing = 256;  // send times by sequence, for the echo latency
   std::array<std::int64_t, kSentRing> sent_ns_{};
   bool stop_requested_ = false;
-  int stop_left_ = -1;
   bool finished_ = false;
 };
 
@@ -231,15 +245,19 @@ class Link {
                        std::int64_t* arrival_ns) = 0;
 };
 
+/// Accepted feedback frames the loop can hand over before the LCM thread must have taken some:
+/// 256 periods at one reply a period, 32 at the most the loop reads (kMaxDatagramsPerPeriod).
+constexpr std::size_t kFeedbackQueue = 256;
+
 /// Hand-over points between the loop and the other threads.
 struct Mailboxes {
-  LatestValue<AxisCommand> command;      ///< LCM thread -> loop
-  LatestValue<FeedbackSample> feedback;  ///< loop -> LCM thread
-  LatestValue<Status> status;            ///< loop -> LCM thread, once a second and on a state change
+  LatestValue<AxisCommand> command;  ///< LCM thread -> loop: the newest command
+  SpscQueue<FeedbackSample, kFeedbackQueue> feedback;  ///< loop -> LCM thread: every one, in order
+  LatestValue<Status> status;  ///< loop -> LCM thread: at start, once a second, on a change
 };
 
-/// The real-time loop: absolute deadlines on the period grid; each period it drains the link,
-/// takes the newest command, sends one frame. A period that starts after its deadline has
+/// The real-time loop: absolute deadlines on the period grid; each period it drains the link
+/// (every accepted feedback frame into mail.feedback), takes the newest command, sends one frame. A period that starts after its deadline has
 /// passed (a miss) is counted and the grid kept: the next deadline is the next grid point in the
 /// future, never a burst of catch-up frames. Returns when the core has finished (after `stop`
 /// is set: the stop sequence, then a disable frame). No allocation, locking or logging inside.
