@@ -46,6 +46,7 @@ generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 catkin_package(
   INCLUDE_DIRS include
   LIBRARIES ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+    ${PROJECT_NAME}_settings
   CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
 
@@ -77,6 +78,7 @@ add_library(${PROJECT_NAME}_core
   src/core/output.cpp
   src/core/axis_loops.cpp
   src/core/physics_settings.cpp
+  src/core/settings_schema.cpp
   src/core/robot_description.cpp
   src/core/markers.cpp
   src/core/planner.cpp
@@ -121,6 +123,16 @@ target_link_libraries(${PROJECT_NAME}_physics PUBLIC ${PROJECT_NAME}_core ${PROJ
 set_target_properties(${PROJECT_NAME}_physics PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # ---------------------------------------------------------------------------------------------
+# The nodes' parameters (src/settings): one schema per node, ROS-free, so that gtest checks every
+# key's range and the nodes only convert their parameter server into the schema's input.
+add_library(${PROJECT_NAME}_settings src/settings/drive_node.cpp src/settings/other_nodes.cpp)
+target_include_directories(${PROJECT_NAME}_settings PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_settings PUBLIC ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+  ${PROJECT_NAME}_physics)
+set_target_properties(${PROJECT_NAME}_settings PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ---------------------------------------------------------------------------------------------
 # LCM types (lcm_types/*.lcm): C++ headers into the build tree, a jar for lcm-spy and Python
 # modules (the package odd_lcm) in the devel space's Python path, for the e2e harness.
 set(ODD_LCM_TYPES axis_command_t axis_feedback_t bridge_status_t)
@@ -161,7 +173,10 @@ install(FILES ${ODD_LCM_JAR} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/jav
 # ---------------------------------------------------------------------------------------------
 # The oddrive command-line tool.
 add_executable(oddrive src/tools/oddrive.cpp)
-target_link_libraries(oddrive ${PROJECT_NAME}_core ${PROJECT_NAME}_physics CLI11::CLI11)
+target_link_libraries(oddrive ${PROJECT_NAME}_settings CLI11::CLI11)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/package.xml ODD_PACKAGE_XML)
+string(REGEX MATCH "<version>([^<]+)</version>" _ ${ODD_PACKAGE_XML})
+target_compile_definitions(oddrive PRIVATE ODD_VERSION="${CMAKE_MATCH_1}")
 set_target_properties(oddrive PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -176,6 +191,7 @@ set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+  ${PROJECT_NAME}_settings
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
@@ -186,7 +202,7 @@ install(DIRECTORY config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 foreach(n drive_node planner_node markers_node physics_node)
   add_executable(${n} src/nodes/${n}.cpp)
   target_include_directories(${n} PRIVATE ${catkin_INCLUDE_DIRS})
-  target_link_libraries(${n} ${PROJECT_NAME}_core ${catkin_LIBRARIES})
+  target_link_libraries(${n} ${PROJECT_NAME}_settings ${catkin_LIBRARIES})
   add_dependencies(${n} ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
   set_target_properties(${n} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
@@ -212,7 +228,7 @@ if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   foreach(t params kinematics regions compensation stability dynamics planning scenarios
             dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core bridge_settings
-            cli physics plc_standin)
+            cli physics plc_standin settings)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -224,6 +240,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
   target_link_libraries(test_bridge_settings ${PROJECT_NAME}_link)
+  target_link_libraries(test_settings ${PROJECT_NAME}_settings)
   target_link_libraries(test_physics ${PROJECT_NAME}_physics)
   target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
 
@@ -273,6 +290,13 @@ if(CATKIN_ENABLE_TESTING)
   odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
   odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})
   odd_add_rostest(tests/ros/planner_b.test DEPENDENCIES test_planner_node ${ODD_STACK})
+  # Every node refusing bad parameters, as a user sets them (its own roscore and namespace).
+  odd_add_rostest_gtest(test_node_params tests/ros/test_node_params.cpp)
+  target_compile_definitions(test_node_params PRIVATE
+    ODD_DEVEL_BIN="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
+  catkin_run_tests_target("gtest" "test_node_params" "gtest-test_node_params.xml"
+    COMMAND "${PROJECT_SOURCE_DIR}/tests/ros/netns_run.sh $<TARGET_FILE:test_node_params> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-test_node_params.xml"
+    DEPENDENCIES test_node_params ${ODD_STACK})
   # The launch files end to end (its own roscore, in its own namespace).
   odd_add_rostest_gtest(test_replay tests/ros/test_replay.cpp)
   catkin_run_tests_target("gtest" "test_replay" "gtest-test_replay.xml"

@@ -35,6 +35,7 @@
   <!-- The fault drills (scripts/e2e) kill the PLC stand-in or the bridge and watch the rest:
        with these false, the launch outlives them. -->
   <arg name="physics_required" default="true"/>
+  <arg name="drive_required" default="true"/>
   <arg name="bridge_required" default="true"/>
 
   <node if="$(eval plc == 'emulator')" pkg="offset_diff_drive" type="plc_emulator"
@@ -58,5 +59,6 @@
     <arg name="planner_config" value="$(arg planner_config_path)"/>
     <arg name="start_enabled" value="true"/>
     <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="drive_required" value="$(arg drive_required)"/>
   </include>
 </launch>

@@ -91,6 +91,23 @@ TEST(Cli, BadInputGivesAClearErrorAndExitCode) {
   EXPECT_EQ(oddrive("--help").code, 0);
 }
 
+// Issue 19: `oddrive help` and `oddrive --version` said "A subcommand is required".
+TEST(Cli, HelpVersionAndTheNodesParameters) {
+  CliRun r = oddrive("help");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("Subcommands:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("simulate"), std::string::npos) << r.output;
+  r = oddrive("--version");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("oddrive 0.", 0), 0u) << r.output;
+  r = oddrive("parameters drive_node");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("| `cmd_vel_timeout` | number | s | [0, 3600] | `0.5` |"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(oddrive("parameters no_such_node").code, 2);
+}
+
 TEST(Cli, ParamsValidatesAFile) {
   const CliRun ok = oddrive("params " + test::sourcePath("config/params/moby.yaml"));
   EXPECT_EQ(ok.code, 0) << ok.output;

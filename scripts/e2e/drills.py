@@ -70,7 +70,7 @@ def cruise_then(ctx, act, vx, settle):
 
 def drive_node_killed(ctx):
     name = "drill_drive_node_killed"
-    stack = Stack(name, ctx.out, params="moby")
+    stack = Stack(name, ctx.out, params="moby", launch_args=["drive_required:=false"])
     ev = {}
 
     def kill():

@@ -433,6 +433,7 @@ void printStart(const Settings& o, std::uint32_t session, const RealtimeReport& 
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   Settings o;
   bool done = false;
   if (const int code = parseSettings(argc, argv, &o, &done); done) return code;

@@ -50,6 +50,7 @@ bool inWindow(double t, double start, double length) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   std::string address = "127.0.0.1", record;
   int port = 30001, foreign_port = 30009;
   double duration = -1, deceleration = 20.0, caster_angle = std::nan("");

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "offset_diff_drive/regions.h"
+#include "offset_diff_drive/settings_schema.h"
 #include "yaml_util.h"
 
 namespace odd {
@@ -133,21 +134,10 @@ CompensationSettings loadCompensation(const YAML::Node& n) {
   s.enabled = yaml::asBool(require(n, "enabled", "compensation"), "enabled");
   s.gain = optional(n, "gain", s.gain);
   s.min_speed = optional(n, "min_speed", s.min_speed);
-  if (const YAML::Node r = n["region"]) {
-    if (!r.IsSequence()) throw ConfigError("'compensation.region' must be a list of bands");
-    std::vector<CompensationBand> bands;
-    for (size_t i = 0; i < r.size(); ++i) {
-      const std::string where = "compensation.region[" + std::to_string(i) + "]";
-      rejectUnknownKeys(r[i], {"speed_min", "speed_max", "offset_min_deg", "offset_max_deg"},
-                        where);
-      CompensationBand b;
-      b.speed_min = optional(r[i], "speed_min", b.speed_min);
-      if (r[i]["speed_max"]) b.speed_max = yaml::asDouble(r[i]["speed_max"], "speed_max");
-      b.offset_min = angleDeg(r[i], "offset_min", b.offset_min);
-      b.offset_max = angleDeg(r[i], "offset_max", b.offset_max);
-      bands.push_back(b);
-    }
-    s.region = CompensationRegion(bands);
+  if (const YAML::Node r = n["region"]) {  // the bands as drive_node reads them
+    s.region = compensationRegion(
+        config::loadItems(compensationBandSchema(), r, "scenario", "compensation.region", "", 1),
+        "compensation.region");
   }
   s.validate();
   return s;
@@ -238,21 +228,8 @@ PhysicsSettings loadPhysics(const YAML::Node& n) {
   ph.mu_lateral = optional(n, "mu_lateral", ph.mu_lateral);
   ph.max_speed = optional(n, "max_speed", ph.max_speed);
   ph.tyre_slip = optional(n, "tyre_slip", ph.tyre_slip);
-  if (const YAML::Node patches = n["patches"]) {
-    if (!patches.IsSequence()) throw ConfigError("'physics.patches' must be a list");
-    for (size_t i = 0; i < patches.size(); ++i) {
-      const std::string where = "physics.patches[" + std::to_string(i) + "]";
-      rejectUnknownKeys(patches[i],
-                        {"x_min", "x_max", "y_min", "y_max", "mu_rolling", "mu_lateral"}, where);
-      FrictionPatch f;
-      f.x_min = finiteDouble(require(patches[i], "x_min", where), "x_min");
-      f.x_max = finiteDouble(require(patches[i], "x_max", where), "x_max");
-      f.y_min = finiteDouble(require(patches[i], "y_min", where), "y_min");
-      f.y_max = finiteDouble(require(patches[i], "y_max", where), "y_max");
-      f.mu_rolling = finiteDouble(require(patches[i], "mu_rolling", where), "mu_rolling");
-      f.mu_lateral = optional(patches[i], "mu_lateral", f.mu_rolling);
-      ph.patches.push_back(f);
-    }
+  if (const YAML::Node patches = n["patches"]) {  // as physics_node reads them
+    ph.patches = config::loadItems(frictionPatchSchema(), patches, "scenario", "physics.patches", "");
   }
   ph.validate();
   return ph;

@@ -5,7 +5,6 @@
 // /diagnostics. The logic is odd::drive::DriveCore (ROS-free, tested with gtest); this is glue.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
-#include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
 #include <nav_msgs/Odometry.h>
@@ -19,6 +18,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <mutex>
@@ -26,7 +26,6 @@
 #include <thread>
 
 #include "../common/clock.h"
-#include "node_params.h"
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
@@ -38,7 +37,10 @@
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/regions.h"
 #include "offset_diff_drive/robot_description.h"
+#include "offset_diff_drive/settings/drive_node.h"
 #include "offset_diff_drive/stability.h"
+#include "reconfigure.h"
+#include "ros_params.h"
 
 namespace {
 
@@ -78,65 +80,20 @@ geometry_msgs::Quaternion yawQuaternion(double yaw) {
   return q;
 }
 
-// Everything read from the parameter server, checked once.
+// Everything read from the parameter server, checked once (settings/drive_node.h's schema).
 struct NodeParams {
+  odd::settings::DriveNode node;
   odd::RobotParams robot;
   DriveSettings drive;
-  bool start_enabled = false;
-  std::string lcm_url, channel_command, channel_feedback, channel_status;
-  double publish_rate = 50.0;
-  bool enable_odom_tf = true;
-  std::string odom_frame, base_frame;
-  std::array<double, 6> pose_covariance{}, twist_covariance{};
   double feedback_rate = 250.0;  // expected [Hz], for the diagnostics
 };
 
 NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
-  const odd::nodes::Params p(pnh);
   NodeParams n;
-  n.robot = odd::nodes::robotParams(p);
-  DriveSettings& d = n.drive = DriveSettings::defaults(n.robot);
-  d.period = p.number("period", 0.004, 1e-4, 0.1);
-  d.mux.cmd_vel_timeout = p.number("cmd_vel_timeout", 0.5, 0.0, 3600.0);
-  d.mux.setpoint_timeout = p.number("setpoint_timeout", 0.1, 0.0, 3600.0);
-  d.mux.omega_filter = p.number("omega_filter", 0.1, 0.0, 10.0);
-  d.mux.omega_step = p.number("omega_step", 0.5, 1e-3, 3.1416);
-  d.compensation.enabled = p.flag("compensation_enabled", true);
-  d.compensation.gain = p.number("compensation_gain", 2.0, 0.0, 4.0);
-  d.compensation.min_speed = p.number("compensation_min_speed", 1e-3, 0.0, 1.0);
-  d.compensation.region =
-      odd::nodes::compensationRegion(p, "compensation_bands", d.compensation.region);
-  d.wheel_speed_max = p.number("wheel_speed_max", n.robot.wheel_speed_max, 1e-3,
-                               n.robot.wheel_speed_max);
-  d.platform_speed_max = p.number("platform_speed_max", n.robot.platform_speed_max, 1e-3,
-                                  n.robot.platform_speed_max);
-  d.accel_max[0] = d.accel_max[1] = p.number("wheel_accel_max", 20.0, 1e-3, 1e4);
-  d.accel_max[2] = p.number("platform_accel_max", 10.0, 1e-3, 1e4);
-  const auto spike = p.numbers<3>("encoder_spike_rate",
-                                  {d.odometry.spike_rate[0], d.odometry.spike_rate[1],
-                                   d.odometry.spike_rate[2]});
-  d.odometry.spike_rate = Vector3(spike[0], spike[1], spike[2]);
-  d.odometry.initial_beta = odd::deg2rad(p.number("initial_caster_deg", -90.0, -360.0, 360.0));
-  d.validate(n.robot);
-  n.start_enabled = p.flag("start_enabled", false);
-  n.lcm_url = p.text("lcm_url", "udpm://239.255.76.67:7667?ttl=0");
-  n.channel_command = p.text("channel_command", "ODD_AXIS_COMMAND");
-  n.channel_feedback = p.text("channel_feedback", "ODD_AXIS_FEEDBACK");
-  n.channel_status = p.text("channel_status", "ODD_BRIDGE_STATUS");
-  n.publish_rate = p.number("publish_rate", 50.0, 1.0, 250.0);
-  n.enable_odom_tf = p.flag("enable_odom_tf", true);
-  n.odom_frame = p.text("odom_frame", "odom");
-  n.base_frame = p.text("base_frame", "base_link");
-  n.pose_covariance = p.numbers<6>("pose_covariance_diagonal", {1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3});
-  n.twist_covariance =
-      p.numbers<6>("twist_covariance_diagonal", {1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3});
-  for (double c : n.pose_covariance) {
-    if (!(c >= 0.0)) throw odd::ConfigError(p.where("pose_covariance_diagonal") + " must be >= 0");
-  }
-  for (double c : n.twist_covariance) {
-    if (!(c >= 0.0)) throw odd::ConfigError(p.where("twist_covariance_diagonal") + " must be >= 0");
-  }
-  n.feedback_rate = 1.0 / d.period;
+  n.node = odd::nodes::loadParameters(pnh, odd::settings::driveNodeSchema());
+  n.robot = odd::nodes::robotParams(n.node.params_file);
+  n.drive = odd::settings::driveSettings(n.node, n.robot);
+  n.feedback_rate = 1.0 / n.drive.period;
   return n;
 }
 
@@ -158,14 +115,16 @@ class DriveNode {
   DriveNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : np_(loadNodeParams(pnh)),
         core_(np_.robot, np_.drive),
-        lcm_(np_.lcm_url),
+        lcm_(np_.node.lcm_url),
         session_(odd::plc::randomSession()),  // the LCM publisher's, new at every start
         updater_(nh, pnh, ros::this_node::getName()),
-        reconfigure_(reconfigure_mutex_, pnh) {
-    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np_.lcm_url + "'");
-    core_.setEnabled(np_.start_enabled);
-    lcm_.subscribe(np_.channel_feedback, &DriveNode::onFeedback, this);
-    lcm_.subscribe(np_.channel_status, &DriveNode::onBridgeStatus, this);
+        reconfigure_(pnh, odd::settings::driveNodeSchema(), odd::settings::driveReconfigurableKeys(),
+                     shown(np_.node, np_.drive),
+                     [this](const odd::settings::DriveNode& n) { onReconfigure(n); }) {
+    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np_.node.lcm_url + "'");
+    core_.setEnabled(np_.node.start_enabled);
+    lcm_.subscribe(np_.node.channel_feedback, &DriveNode::onFeedback, this);
+    lcm_.subscribe(np_.node.channel_status, &DriveNode::onBridgeStatus, this);
 
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
@@ -187,14 +146,6 @@ class DriveNode {
     updater_.add("compensation", this, &DriveNode::diagCompensation);
     updater_.add("odometry", this, &DriveNode::diagOdometry);
 
-    offset_diff_drive::DriveConfig cfg = offset_diff_drive::DriveConfig::__getDefault__();
-    toConfig(np_.drive, &cfg);
-    cfg.publish_rate = np_.publish_rate;
-    cfg.enable_odom_tf = np_.enable_odom_tf;
-    reconfigure_.updateConfig(cfg);
-    reconfigure_.setCallback(
-        [this](offset_diff_drive::DriveConfig& c, std::uint32_t) { onReconfigure(c); });
-
     publish_timer_ =
         nh.createTimer(ros::Duration(1.0 / publish_rate_), &DriveNode::onPublish, this);
     // One diagnostics message per updater period (~diagnostic_period, 1 s): update() alone
@@ -206,8 +157,8 @@ class DriveNode {
     lcm_thread_ = std::thread([this] { lcmLoop(); });
     ROS_INFO("drive_node: %s, d1 %.3f m; compensation %s (k %.1f); %s; LCM %s, session %lld",
              np_.robot.name.c_str(), np_.robot.d1, np_.drive.compensation.enabled ? "on" : "off",
-             np_.drive.compensation.gain, np_.start_enabled ? "enabled" : "disabled until ~enable",
-             np_.lcm_url.c_str(), static_cast<long long>(session_));
+             np_.drive.compensation.gain, np_.node.start_enabled ? "enabled" : "disabled until ~enable",
+             np_.node.lcm_url.c_str(), static_cast<long long>(session_));
   }
 
   ~DriveNode() {
@@ -233,13 +184,13 @@ class DriveNode {
   }
 
   void onSetpoint(const offset_diff_drive::Setpoint::ConstPtr& m) {
-    const bool in_odom = m->header.frame_id.empty() || m->header.frame_id == np_.odom_frame;
+    const bool in_odom = m->header.frame_id.empty() || m->header.frame_id == np_.node.odom_frame;
     odd::drive::TaskCommand sp;
     sp.v = Vec2(m->x_dot, m->y_dot);
     sp.wp = m->theta_p_dot;
     sp.omega = m->omega;
     std::lock_guard<std::mutex> lock(mutex_);
-    const bool frame_ok = in_odom || m->header.frame_id == np_.base_frame;
+    const bool frame_ok = in_odom || m->header.frame_id == np_.node.base_frame;
     if (!frame_ok || !sp.v.allFinite() || !std::isfinite(sp.wp) || !std::isfinite(sp.omega)) {
       ++setpoint_rejected_;
       ROS_WARN_THROTTLE(1.0, "drive_node: dropped a setpoint (%s; %lld so far)",
@@ -290,7 +241,7 @@ class DriveNode {
     const DriveStep d = core_.step(t);
     if (d.cmd_vel_timed_out != cmd_vel_timed_out_) {  // once per edge
       if (d.cmd_vel_timed_out) {
-        ROS_WARN("drive_node: cmd_vel older than %.2f s: braking to zero",
+        ROS_INFO("drive_node: cmd_vel older than %.2f s: braking to zero",
                  core_.settings().mux.cmd_vel_timeout);
       } else {
         ROS_INFO("drive_node: cmd_vel back");
@@ -299,7 +250,7 @@ class DriveNode {
     }
     if (d.setpoint_timed_out != setpoint_timed_out_) {
       if (d.setpoint_timed_out) {
-        ROS_WARN("drive_node: setpoints older than %.2f s: braking to zero",
+        ROS_INFO("drive_node: setpoints older than %.2f s: braking to zero",
                  core_.settings().mux.setpoint_timeout);
       } else {
         ROS_INFO("drive_node: setpoints back");
@@ -316,7 +267,7 @@ class DriveNode {
     c.platform = d.axis_rates[2];
     c.flags = (d.enable ? odd_lcm::axis_command_t::FLAG_ENABLE : 0) |
               (d.reset ? odd_lcm::axis_command_t::FLAG_RESET : 0);
-    lcm_.publish(np_.channel_command, &c);
+    lcm_.publish(np_.node.channel_command, &c);
     ++periods_;
     if (d.limited()) ++limited_periods_;
     if (d.comp.applied()) ++compensated_periods_;
@@ -351,8 +302,8 @@ class DriveNode {
 
     nav_msgs::Odometry o;
     o.header.stamp = now;
-    o.header.frame_id = np_.odom_frame;
-    o.child_frame_id = np_.base_frame;
+    o.header.frame_id = np_.node.odom_frame;
+    o.child_frame_id = np_.node.base_frame;
     o.pose.pose.position.x = q.q[odd::kX];
     o.pose.pose.position.y = q.q[odd::kY];
     o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
@@ -360,8 +311,8 @@ class DriveNode {
     o.twist.twist.linear.y = tw.y();
     o.twist.twist.angular.z = tw.z();
     for (int i = 0; i < 6; ++i) {
-      o.pose.covariance[7 * i] = np_.pose_covariance[i];
-      o.twist.covariance[7 * i] = np_.twist_covariance[i];
+      o.pose.covariance[7 * i] = np_.node.pose_covariance_diagonal[i];
+      o.twist.covariance[7 * i] = np_.node.twist_covariance_diagonal[i];
     }
     odom_pub_.publish(o);
     odom_rate_.tick();
@@ -369,7 +320,7 @@ class DriveNode {
     if (enable_odom_tf_) {
       geometry_msgs::TransformStamped tf;
       tf.header = o.header;
-      tf.child_frame_id = np_.base_frame;
+      tf.child_frame_id = np_.node.base_frame;
       tf.transform.translation.x = q.q[odd::kX];
       tf.transform.translation.y = q.q[odd::kY];
       tf.transform.rotation = o.pose.pose.orientation;
@@ -396,7 +347,7 @@ class DriveNode {
     const odd::Configuration& q = od.configuration();
     ChassisState s;
     s.header.stamp = now;
-    s.header.frame_id = np_.base_frame;
+    s.header.frame_id = np_.node.base_frame;
     s.phi = q.q[odd::kPhi];
     s.chassis_yaw = odd::wrapAngle(-q.q[odd::kPhi]);
     s.theta_c = odd::wrapAngle(q.thetaC());
@@ -474,36 +425,25 @@ class DriveNode {
   }
 
   // ---- dynamic_reconfigure ------------------------------------------------------------------
-  static void toConfig(const DriveSettings& s, offset_diff_drive::DriveConfig* c) {
-    c->compensation_enabled = s.compensation.enabled;
-    c->compensation_gain = s.compensation.gain;
-    c->wheel_speed_max = s.wheel_speed_max;
-    c->platform_speed_max = s.platform_speed_max;
-    c->wheel_accel_max = s.accel_max[0];
-    c->platform_accel_max = s.accel_max[2];
-    c->cmd_vel_timeout = s.mux.cmd_vel_timeout;
+  // The settings as dynamic_reconfigure shows them: the speed limits in effect (the parameter
+  // set's where none was given).
+  static odd::settings::DriveNode shown(odd::settings::DriveNode n, const DriveSettings& d) {
+    n.wheel_speed_max = d.wheel_speed_max;
+    n.platform_speed_max = d.platform_speed_max;
+    return n;
   }
 
-  void onReconfigure(offset_diff_drive::DriveConfig& c) {
+  // A request that passed the schema (reconfigure.h); ConfigError refuses it, changing nothing.
+  void onReconfigure(const odd::settings::DriveNode& n) {
     std::lock_guard<std::mutex> lock(mutex_);
-    DriveSettings s = core_.settings();
-    s.compensation.enabled = c.compensation_enabled;
-    s.compensation.gain = c.compensation_gain;
-    s.wheel_speed_max = c.wheel_speed_max;
-    s.platform_speed_max = c.platform_speed_max;
-    s.accel_max = Vector3(c.wheel_accel_max, c.wheel_accel_max, c.platform_accel_max);
-    s.mux.cmd_vel_timeout = c.cmd_vel_timeout;
-    try {
-      core_.reconfigure(s);
-    } catch (const odd::ConfigError& e) {
-      ROS_ERROR("drive_node: reconfigure refused: %s", e.what());
-      toConfig(core_.settings(), &c);  // report what stays in effect
-    }
-    enable_odom_tf_ = c.enable_odom_tf;
-    if (c.publish_rate != publish_rate_) {
-      publish_rate_ = c.publish_rate;
+    core_.reconfigure(odd::settings::driveSettings(n, np_.robot));
+    np_.node = n;
+    enable_odom_tf_ = n.enable_odom_tf;
+    if (n.publish_rate != publish_rate_) {
+      publish_rate_ = n.publish_rate;
       publish_timer_.setPeriod(ros::Duration(1.0 / publish_rate_));
     }
+    ROS_INFO("drive_node: reconfigured");
   }
 
   // ---- diagnostics (called with the mutex held) ---------------------------------------------
@@ -617,10 +557,9 @@ class DriveNode {
   tf2_ros::TransformBroadcaster tf_;
   ros::Timer publish_timer_, diag_timer_;
   diagnostic_updater::Updater updater_;
-  boost::recursive_mutex reconfigure_mutex_;
-  dynamic_reconfigure::Server<offset_diff_drive::DriveConfig> reconfigure_;
-  double publish_rate_ = np_.publish_rate;
-  bool enable_odom_tf_ = np_.enable_odom_tf;
+  odd::nodes::Reconfigure<odd::settings::DriveNode, offset_diff_drive::DriveConfig> reconfigure_;
+  double publish_rate_ = np_.node.publish_rate;
+  bool enable_odom_tf_ = np_.node.enable_odom_tf;
   double last_feedback_ = 0;
   odd_lcm::bridge_status_t bridge_{};
   double bridge_seen_ = -1e9;
@@ -635,10 +574,12 @@ class DriveNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   ros::init(argc, argv, "drive_node");
   ros::NodeHandle nh, pnh("~");
-  const auto node = odd::nodes::makeNode<DriveNode>("drive_node", nh, pnh);
-  if (!node) return 2;
+  int code = 0;
+  const auto node = odd::nodes::makeNode<DriveNode>("drive_node", nh, pnh, &code);
+  if (!node) return code;
   ros::AsyncSpinner spinner(2);  // callbacks and timers; the LCM thread is the node's own
   spinner.start();
   ros::waitForShutdown();

@@ -5,13 +5,15 @@
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
+
+#include <cstdio>
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
 
-#include "node_params.h"
 #include "offset_diff_drive/ChassisState.h"
-#include "offset_diff_drive/drive/drive_core.h"
 #include "offset_diff_drive/markers.h"
+#include "offset_diff_drive/settings/other_nodes.h"
+#include "ros_params.h"
 
 namespace {
 
@@ -66,19 +68,17 @@ visualization_msgs::Marker toMarker(const odd::viz::Shape& s, const ros::Time& s
 
 class MarkersNode {
  public:
-  MarkersNode(ros::NodeHandle& nh, ros::NodeHandle& pnh) : params_(pnh) {
-    robot_ = odd::nodes::robotParams(params_);
-    region_ = odd::nodes::compensationRegion(  // drive_node's default when absent
-        params_, "compensation_bands",
-        odd::drive::DriveSettings::defaults(robot_).compensation.region);
-    settings_.region_radius = params_.number("region_radius", settings_.region_radius, 0.01, 100.0);
-    settings_.arrow_scale = params_.number("arrow_scale", settings_.arrow_scale, 0.0, 100.0);
-    settings_.margin_ok = params_.number("margin_ok", settings_.margin_ok, 0.0, 10.0);
-    base_frame_ = params_.text("base_frame", "base_link");
-    odom_frame_ = params_.text("odom_frame", "odom");
+  MarkersNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : s_(odd::nodes::loadParameters(pnh, odd::settings::markersNodeSchema())),
+        robot_(odd::nodes::robotParams(s_.drive.params_file)),
+        region_(odd::compensationRegion(s_.drive.compensation_bands,
+                                        "markers_node: 'compensation_bands'")) {
+    base_frame_ = s_.drive.base_frame;
+    odom_frame_ = s_.drive.odom_frame;
+    settings_ = s_.markers;
     pub_ = nh.advertise<visualization_msgs::MarkerArray>("markers", 10);
     sub_ = nh.subscribe("chassis_state", 10, &MarkersNode::onState, this);
-    if (params_.flag("odom_tf", false)) {
+    if (s_.odom_tf) {
       odom_sub_ = nh.subscribe("odom", 10, &MarkersNode::onOdom, this);
     }
   }
@@ -117,7 +117,7 @@ class MarkersNode {
     tf_.sendTransform(tf);
   }
 
-  odd::nodes::Params params_;
+  odd::settings::MarkersNode s_;
   odd::RobotParams robot_;
   odd::CompensationRegion region_;
   odd::viz::MarkerSettings settings_;
@@ -130,10 +130,12 @@ class MarkersNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   ros::init(argc, argv, "markers_node");
   ros::NodeHandle nh, pnh("~");
-  const auto node = odd::nodes::makeNode<MarkersNode>("markers_node", nh, pnh);
-  if (!node) return 2;
+  int code = 0;
+  const auto node = odd::nodes::makeNode<MarkersNode>("markers_node", nh, pnh, &code);
+  if (!node) return code;
   ros::spin();
   return 0;
 }

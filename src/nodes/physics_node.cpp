@@ -19,6 +19,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <future>
 #include <memory>
@@ -26,7 +27,8 @@
 #include <thread>
 
 #include "../common/udp.h"
-#include "node_params.h"
+#include "offset_diff_drive/settings/other_nodes.h"
+#include "ros_params.h"
 #include "offset_diff_drive/AddFrictionPatch.h"
 #include "offset_diff_drive/ApplyForce.h"
 #include "offset_diff_drive/Contacts.h"
@@ -43,120 +45,18 @@ using odd::physics::StepPacer;
 using odd::physics::Vec3;
 using odd::plc::Receipt;
 
+// Everything read from the parameter server, checked once (settings/other_nodes.h's schema).
 struct NodeParams {
+  odd::settings::PhysicsNode node;
   odd::RobotParams robot;
-  odd::PhysicsSettings physics;
-  odd::physics::StandinSettings standin;
   Configuration start;
-  std::string address;
-  int port = 30001;
-  std::string bridge_address;  // empty: commands from anywhere
-  int bridge_port = 0;         // 0: from any port
-  double max_lag = 0.02;       // [s] behind the wall clock before steps are skipped
-  int priority = 0;            // SCHED_FIFO of the simulation thread, 0: none
-  double publish_rate = 50.0;  // [Hz]
-  bool publish_tf = true;
-  std::string world_frame, base_frame;
-  std::string odom_frame;  // a static world -> odom at the start pose; empty: none
 };
 
-odd::FrictionPatch patchFrom(const odd::nodes::Params& p, const std::string& at,
-                             XmlRpc::XmlRpcValue& m) {
-  if (m.getType() != XmlRpc::XmlRpcValue::TypeStruct) {
-    throw odd::ConfigError(p.where(at) + " must be a map, got " + m.toXml());
-  }
-  odd::FrictionPatch f;
-  bool lateral = false;
-  for (auto it = m.begin(); it != m.end(); ++it) {
-    const double x = p.toNumber(at + "/" + it->first, it->second);
-    if (it->first == "x_min") {
-      f.x_min = x;
-    } else if (it->first == "x_max") {
-      f.x_max = x;
-    } else if (it->first == "y_min") {
-      f.y_min = x;
-    } else if (it->first == "y_max") {
-      f.y_max = x;
-    } else if (it->first == "mu_rolling") {
-      f.mu_rolling = x;
-    } else if (it->first == "mu_lateral") {
-      f.mu_lateral = x;
-      lateral = true;
-    } else {
-      throw odd::ConfigError(p.where(at) + ": unknown key '" + it->first + "'");
-    }
-  }
-  if (!lateral) f.mu_lateral = f.mu_rolling;
-  return f;
-}
-
 NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
-  const odd::nodes::Params p(pnh);
   NodeParams n;
-  n.robot = odd::nodes::robotParams(p);
-  odd::PhysicsSettings& s = n.physics;
-  s.step = p.number("step", s.step, 1e-5, 0.01);
-  s.contact_stiffness = p.number("contact_stiffness", s.contact_stiffness);
-  s.contact_damping = p.number("contact_damping", s.contact_damping);
-  s.mu_rolling = p.number("mu_rolling", s.mu_rolling);
-  s.mu_lateral = p.number("mu_lateral", s.mu_lateral);
-  s.tyre_slip = p.number("tyre_slip", s.tyre_slip);
-  s.max_speed = p.number("max_speed", s.max_speed);
-  XmlRpc::XmlRpcValue patches;
-  if (p.raw("patches", &patches)) {
-    if (patches.getType() != XmlRpc::XmlRpcValue::TypeArray) {
-      throw odd::ConfigError(p.where("patches") + " must be a list of maps, got " +
-                             patches.toXml());
-    }
-    for (int i = 0; i < patches.size(); ++i) {
-      s.patches.push_back(patchFrom(p, "patches[" + std::to_string(i) + "]", patches[i]));
-    }
-  }
-  odd::physics::StandinSettings& st = n.standin;
-  st.deceleration = p.number("deceleration", st.deceleration);
-  st.caster_encoder = p.flag("caster_encoder", st.caster_encoder);
-  st.drop_fraction = p.number("drop_fraction", st.drop_fraction);
-  st.corrupt_fraction = p.number("corrupt_fraction", st.corrupt_fraction);
-  st.seed = static_cast<std::uint64_t>(p.number("fault_seed", 1.0, 0.0, 9e15));
-  try {
-    s.validate();
-    st.validate();
-  } catch (const odd::ConfigError& e) {  // name the node's parameters
-    throw odd::ConfigError("parameters of " + pnh.getNamespace() + ": " + e.what());
-  }
-  const auto pose = p.numbers<3>("initial_pose", {0.0, 0.0, 0.0});
-  for (double v : pose) {
-    if (!std::isfinite(v)) throw odd::ConfigError(p.where("initial_pose") + " must be finite");
-  }
-  const double chassis = p.number("initial_chassis_yaw", pose[2], -1e3, 1e3);
-  const double beta = odd::deg2rad(p.number("initial_caster_deg", -90.0, -360.0, 360.0));
-  n.start = Configuration::fromPose(pose[0], pose[1], pose[2], chassis, beta);
-  n.address = p.text("address", "127.0.0.1");
-  n.port = static_cast<int>(p.number("port", 30001, 1, 65535));
-  n.bridge_address = p.text("bridge_address", "");
-  n.bridge_port = static_cast<int>(p.number("bridge_port", 0, 0, 65535));
-  auto checkAddress = [&](const std::string& name, const std::string& a) {
-    try {
-      odd::udp::address(a, 0);
-    } catch (const std::invalid_argument& e) {
-      throw odd::ConfigError(p.where(name) + ": " + e.what());
-    }
-  };
-  checkAddress("address", n.address);
-  if (!n.bridge_address.empty()) checkAddress("bridge_address", n.bridge_address);
-  n.max_lag = p.number("max_lag", n.max_lag, s.step, 1.0);
-  n.priority = static_cast<int>(p.number("realtime_priority", 0, 0, 99));
-  n.publish_rate = p.number("publish_rate", n.publish_rate, 1.0, 1000.0);
-  n.publish_tf = p.flag("publish_tf", true);
-  n.world_frame = p.text("world_frame", "world");
-  n.base_frame = p.text("base_frame", "ground_truth/base_link");
-  n.odom_frame = p.text("odom_frame", "");
-  if (n.world_frame.empty() || n.base_frame.empty() || n.world_frame == n.base_frame ||
-      n.odom_frame == n.world_frame || n.odom_frame == n.base_frame) {
-    throw odd::ConfigError(p.where("world_frame") + ", " + p.where("base_frame") + " and " +
-                           p.where("odom_frame") + " must be distinct names (odom_frame may be "
-                           "empty)");
-  }
+  n.node = odd::nodes::loadParameters(pnh, odd::settings::physicsNodeSchema());
+  n.robot = odd::nodes::robotParams(n.node.params_file);
+  n.start = n.node.start();
   return n;
 }
 
@@ -189,23 +89,23 @@ class PhysicsNode {
  public:
   PhysicsNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : np_(loadNodeParams(pnh)),
-        standin_(np_.robot, np_.physics, np_.standin, np_.start, odd::plc::randomSession()),
+        standin_(np_.robot, np_.node.physics, np_.node.standin, np_.start, odd::plc::randomSession()),
         updater_(nh, pnh) {
     try {
-      fd_ = odd::udp::bind(np_.address, np_.port);
+      socket_ = odd::udp::Socket::bound(np_.node.address, np_.node.port);
     } catch (const std::exception& e) {
       throw odd::ConfigError(std::string("the PLC's socket (parameters ~address, ~port): ") +
                              e.what());
     }
-    odd::udp::enableReceiveTimestamps(fd_);
-    if (!np_.bridge_address.empty()) bridge_ = odd::udp::address(np_.bridge_address, np_.bridge_port);
+    odd::udp::enableReceiveTimestamps(socket_.fd());
+    if (!np_.node.bridge_address.empty()) bridge_ = odd::udp::address(np_.node.bridge_address, np_.node.bridge_port);
     publish(standin_);
-    if (!np_.odom_frame.empty()) {
+    if (!np_.node.odom_frame.empty()) {
       // drive_node's odometry starts at zero where the robot starts: odom sits at the start pose.
       geometry_msgs::TransformStamped tf;
       tf.header.stamp = ros::Time::now();
-      tf.header.frame_id = np_.world_frame;
-      tf.child_frame_id = np_.odom_frame;
+      tf.header.frame_id = np_.node.world_frame;
+      tf.child_frame_id = np_.node.odom_frame;
       tf.transform.translation.x = np_.start.q[odd::kX];
       tf.transform.translation.y = np_.start.q[odd::kY];
       tf.transform.rotation = yawQuaternion(np_.start.q[odd::kThetaP]);
@@ -219,29 +119,28 @@ class PhysicsNode {
         pnh.advertiseService("add_friction_patch", &PhysicsNode::onAddPatch, this));
     services_.push_back(pnh.advertiseService("pause", &PhysicsNode::onPause, this));
     services_.push_back(pnh.advertiseService("resume", &PhysicsNode::onResume, this));
-    updater_.setHardwareID("physics_node: simulated PLC at " + np_.address + ":" +
-                           std::to_string(np_.port));
+    updater_.setHardwareID("physics_node: simulated PLC at " + np_.node.address + ":" +
+                           std::to_string(np_.node.port));
     updater_.add("pacing", this, &PhysicsNode::diagPacing);
     updater_.add("PLC protocol", this, &PhysicsNode::diagProtocol);
     updater_.add("model", this, &PhysicsNode::diagModel);
     publish_timer_ =
-        nh.createTimer(ros::Duration(1.0 / np_.publish_rate), &PhysicsNode::onPublish, this);
+        nh.createTimer(ros::Duration(1.0 / np_.node.publish_rate), &PhysicsNode::onPublish, this);
     diag_timer_ = nh.createTimer(ros::Duration(updater_.getPeriod()),
                                  [this](const ros::TimerEvent&) { updater_.force_update(); });
-    const std::string from = np_.bridge_address.empty()
+    const std::string from = np_.node.bridge_address.empty()
                                  ? "commands from anyone"
-                                 : "commands from " + np_.bridge_address + ":" +
-                                       std::to_string(np_.bridge_port) + " only";
+                                 : "commands from " + np_.node.bridge_address + ":" +
+                                       std::to_string(np_.node.bridge_port) + " only";
     ROS_INFO("physics_node: PLC stand-in on %s:%d (session 0x%08x), %s, step %.1f ms, %s",
-             np_.address.c_str(), np_.port, standin_.plc().session(), from.c_str(),
-             1e3 * np_.physics.step, np_.robot.name.c_str());
+             np_.node.address.c_str(), np_.node.port, standin_.plc().session(), from.c_str(),
+             1e3 * np_.node.physics.step, np_.robot.name.c_str());
     sim_thread_ = std::thread([this] { simLoop(); });
   }
 
   ~PhysicsNode() {
     running_ = false;
     if (sim_thread_.joinable()) sim_thread_.join();
-    if (fd_ >= 0) ::close(fd_);
     // The run's pacing in one line (make bench-physics reads it).
     const odd::Percentiles l = lateness_run_.percentiles(), t = step_time_run_.percentiles();
     const double minutes = std::max(run_seconds_, 1e-9) / 60.0;
@@ -262,41 +161,41 @@ class PhysicsNode {
   // ---- the simulation thread -----------------------------------------------------------------
   void setUpThread() {
     ::prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not 50 us after it
-    if (np_.priority <= 0) return;
+    if (np_.node.realtime_priority <= 0) return;
     sched_param sp{};
-    sp.sched_priority = np_.priority;
+    sp.sched_priority = np_.node.realtime_priority;
     if (const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp)) {
       ROS_WARN("physics_node: SCHED_FIFO %d refused (%s%s): stepping without real-time priority",
-               np_.priority, std::strerror(e), e == EPERM ? ": needs root or CAP_SYS_NICE" : "");
+               np_.node.realtime_priority, std::strerror(e), e == EPERM ? ": needs root or CAP_SYS_NICE" : "");
     }
   }
 
   void simLoop() {
     setUpThread();
-    const std::int64_t period = static_cast<std::int64_t>(std::llround(np_.physics.step * 1e9));
+    const std::int64_t period = static_cast<std::int64_t>(std::llround(np_.node.physics.step * 1e9));
     const std::int64_t start = odd::udp::monotonicNs();
     std::int64_t window_start = start;
-    StepPacer pacer(start, period, static_cast<std::int64_t>(np_.max_lag * 1e9));
+    StepPacer pacer(start, period, static_cast<std::int64_t>(np_.node.max_lag * 1e9));
     double window_sim = 0;  // simulated seconds in this window
     std::uint8_t buf[512], reply[odd::plc::kFeedbackSize];
     while (running_) {
       // Commands are answered as they come; the step waits for its deadline.
       const std::int64_t wait = std::max<std::int64_t>(pacer.deadline() - odd::udp::monotonicNs(), 0);
       timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
-      pollfd pfd{fd_, POLLIN, 0};
+      pollfd pfd{socket_.fd(), POLLIN, 0};
       ::ppoll(&pfd, 1, &ts, nullptr);
       for (int k = 0; k < 16; ++k) {  // bounded: a flood cannot starve the steps
         sockaddr_in from{};
         std::int64_t arrival = 0;
-        const ssize_t n = odd::udp::receive(fd_, buf, sizeof buf, &from, &arrival);
+        const ssize_t n = odd::udp::receive(socket_.fd(), buf, sizeof buf, &from, &arrival);
         if (n < 0) break;
-        const bool from_peer = np_.bridge_address.empty() ||
+        const bool from_peer = np_.node.bridge_address.empty() ||
                                (from.sin_addr.s_addr == bridge_.sin_addr.s_addr &&
-                                (np_.bridge_port == 0 || from.sin_port == bridge_.sin_port));
+                                (np_.node.bridge_port == 0 || from.sin_port == bridge_.sin_port));
         const std::size_t r = standin_.onDatagram(std::min(arrival, odd::udp::monotonicNs()), buf,
                                                   static_cast<std::size_t>(n), from_peer, reply);
         if (r > 0) {
-          ::sendto(fd_, reply, r, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
+          ::sendto(socket_.fd(), reply, r, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
                    sizeof from);
         }
       }
@@ -471,8 +370,8 @@ class PhysicsNode {
     const double theta = s.q.q[odd::kThetaP];
     nav_msgs::Odometry o;
     o.header.stamp = now;
-    o.header.frame_id = np_.world_frame;
-    o.child_frame_id = np_.base_frame;
+    o.header.frame_id = np_.node.world_frame;
+    o.child_frame_id = np_.node.base_frame;
     o.pose.pose.position.x = s.q.q[odd::kX];
     o.pose.pose.position.y = s.q.q[odd::kY];
     o.pose.pose.orientation = yawQuaternion(theta);
@@ -482,10 +381,10 @@ class PhysicsNode {
     o.twist.twist.linear.y = -sn * s.qd[odd::kX] + c * s.qd[odd::kY];
     o.twist.twist.angular.z = s.qd[odd::kThetaP];
     odom_pub_.publish(o);
-    if (np_.publish_tf) {
+    if (np_.node.publish_tf) {
       geometry_msgs::TransformStamped tf;
       tf.header = o.header;
-      tf.child_frame_id = np_.base_frame;
+      tf.child_frame_id = np_.node.base_frame;
       tf.transform.translation.x = o.pose.pose.position.x;
       tf.transform.translation.y = o.pose.pose.position.y;
       tf.transform.rotation = o.pose.pose.orientation;
@@ -612,7 +511,7 @@ class PhysicsNode {
 
   NodeParams np_;
   PlcStandin standin_;  // the simulation thread's (requests reach it through runRequests)
-  int fd_ = -1;
+  odd::udp::Socket socket_;
   sockaddr_in bridge_{};
   std::atomic<bool> running_{true};
   std::thread sim_thread_;
@@ -642,10 +541,12 @@ class PhysicsNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   ros::init(argc, argv, "physics_node");
   ros::NodeHandle nh, pnh("~");
-  const auto node = odd::nodes::makeNode<PhysicsNode>("physics_node", nh, pnh);
-  if (!node) return 2;
+  int code = 0;
+  const auto node = odd::nodes::makeNode<PhysicsNode>("physics_node", nh, pnh, &code);
+  if (!node) return code;
   ros::AsyncSpinner spinner(2);  // timers and services; the simulation thread is the node's own
   spinner.start();
   ros::waitForShutdown();

@@ -7,14 +7,16 @@
 #include <ros/ros.h>
 
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 
 #include "../common/clock.h"
-#include "node_params.h"
 #include "offset_diff_drive/ChassisState.h"
 #include "offset_diff_drive/PlannerStatus.h"
 #include "offset_diff_drive/Setpoint.h"
 #include "offset_diff_drive/planner.h"
+#include "offset_diff_drive/settings/other_nodes.h"
+#include "ros_params.h"
 
 namespace {
 
@@ -26,35 +28,14 @@ double yawOf(const geometry_msgs::Quaternion& q) {
   return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
 }
 
-odd::PlannerSettings loadSettings(const odd::nodes::Params& p, const odd::RobotParams& robot) {
-  odd::PlannerSettings s;
-  s.strategy = p.choice("strategy", "A", {"A", "B"}) == "A" ? odd::PlannerSettings::Strategy::kA
-                                                            : odd::PlannerSettings::Strategy::kB;
-  s.drive = p.choice("drive", "pull", {"pull", "push"}) == "pull" ? odd::Drive::kPull
-                                                                  : odd::Drive::kPush;
-  s.limits.v_max = p.number("v_max", 0.3, 1e-3, robot.wheel_speed_max * robot.R);
-  s.limits.a_max = p.number("a_max", 0.3, 1e-3, 100.0);
-  s.limits.dt = p.number("period", 0.004, 1e-4, 0.1);
-  s.limits.radius_margin = p.number("radius_margin", 1.5, 1.0, 100.0);
-  s.replan_period = p.number("replan_period", 0.5, 0.01, 60.0);
-  s.lookahead = p.number("lookahead", 1.0, 0.01, 100.0);
-  s.ramp_length = p.number("ramp_length", 0.3, 0.0, 100.0);
-  s.xy_tolerance = p.number("xy_tolerance", 0.1, 1e-3, 10.0);
-  s.yaw_tolerance = p.number("yaw_tolerance", 0.1, 1e-3, odd::kPi);
-  s.platform_rate_max = p.number("platform_rate_max", 0.5, 1e-3, robot.platform_speed_max);
-  s.odom_timeout = p.number("odom_timeout", 0.25, 1e-3, 60.0);
-  s.validate();
-  return s;
-}
-
 class PlannerNode {
  public:
   PlannerNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : params_(pnh),
-        robot_(odd::nodes::robotParams(params_)),
-        settings_(loadSettings(params_, robot_)),
+      : node_(odd::nodes::loadParameters(pnh, odd::settings::plannerNodeSchema())),
+        robot_(odd::nodes::robotParams(node_.params_file)),
+        settings_(odd::settings::plannerSettings(node_, robot_)),
         planner_(robot_, settings_),
-        odom_frame_(params_.text("odom_frame", "odom")) {
+        odom_frame_(node_.odom_frame) {
     setpoint_pub_ = nh.advertise<offset_diff_drive::Setpoint>("setpoint", 10);
     path_pub_ = nh.advertise<nav_msgs::Path>("planned_path", 1, /*latch=*/true);
     status_pub_ = pnh.advertise<offset_diff_drive::PlannerStatus>("status", 10, /*latch=*/true);
@@ -192,7 +173,7 @@ class PlannerNode {
     status_pub_.publish(m);
   }
 
-  odd::nodes::Params params_;
+  odd::settings::PlannerNode node_;
   odd::RobotParams robot_;
   odd::PlannerSettings settings_;
   std::mutex mutex_;
@@ -210,10 +191,12 @@ class PlannerNode {
 }  // namespace
 
 int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
   ros::init(argc, argv, "planner_node");
   ros::NodeHandle nh, pnh("~");
-  const auto node = odd::nodes::makeNode<PlannerNode>("planner_node", nh, pnh);
-  if (!node) return 2;
+  int code = 0;
+  const auto node = odd::nodes::makeNode<PlannerNode>("planner_node", nh, pnh, &code);
+  if (!node) return code;
   ros::AsyncSpinner spinner(1);
   spinner.start();
   ros::waitForShutdown();

@@ -2,6 +2,7 @@
 //   oddrive simulate <scenario.yaml> --out DIR [--model kinematic]
 //   oddrive params <params.yaml>
 //   oddrive urdf <params.yaml>       the robot description, for robot_state_publisher
+//   oddrive parameters <node>        a node's parameters: type, unit, range, default (Markdown)
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
@@ -11,7 +12,9 @@
 #include "offset_diff_drive/params.h"
 #include "offset_diff_drive/physics/ode_plant.h"
 #include "offset_diff_drive/robot_description.h"
+#include "offset_diff_drive/link/bridge_settings.h"
 #include "offset_diff_drive/scenario.h"
+#include "offset_diff_drive/settings/other_nodes.h"
 #include "offset_diff_drive/simulation.h"
 #include "offset_diff_drive/stability.h"
 
@@ -82,6 +85,19 @@ int paramsCommand(const std::string& file) {
   return 0;
 }
 
+// The table of a node's parameters; markers_node's own keys only (it reads drive_node's too).
+int parametersCommand(const std::string& node) {
+  using namespace odd::settings;
+  std::string table;
+  if (node == "drive_node") table = driveNodeSchema().markdown();
+  if (node == "planner_node") table = plannerNodeSchema().markdown();
+  if (node == "physics_node") table = physicsNodeSchema().markdown();
+  if (node == "plc_bridge") table = odd::bridge::settingsSchema().markdown();
+  if (node == "markers_node") table = markersOwnParameters();
+  std::fputs(table.c_str(), stdout);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -89,6 +105,8 @@ int main(int argc, char** argv) {
       "oddrive: offset-differential robot scenarios (kinematics, compensation, "
       "driving strategies)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("oddrive ") + ODD_VERSION);
+  CLI::App* help = app.add_subcommand("help", "print this help");
 
   std::string scenario, out, model;
   bool quiet = false;
@@ -111,6 +129,13 @@ int main(int argc, char** argv) {
       app.add_subcommand("urdf", "print the robot description (URDF) of a parameter set");
   urdf->add_option("file", urdf_file, "parameter YAML (config/params/*.yaml)")->required();
 
+  std::string node;
+  CLI::App* parameters = app.add_subcommand(
+      "parameters", "print a node's parameters with their type, unit, range and default");
+  parameters->add_option("node", node, "drive_node, planner_node, markers_node, physics_node or plc_bridge")
+      ->required()
+      ->check(CLI::IsMember({"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -119,6 +144,11 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    if (help->parsed()) {
+      std::cout << app.get_formatter()->make_help(&app, "oddrive", CLI::AppFormatMode::Normal);
+      return 0;
+    }
+    if (parameters->parsed()) return parametersCommand(node);
     if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
     if (par->parsed()) return paramsCommand(params_file);
     if (urdf->parsed()) {

@@ -333,6 +333,16 @@ dynamic_reconfigure::Config setDouble(const std::string& name, double value) {
   return srv.response.config;
 }
 
+// A request the node refuses: the call fails (dynparam exits non-zero), nothing changes.
+bool refused(const std::string& name, double value) {
+  dynamic_reconfigure::Reconfigure srv;
+  dynamic_reconfigure::DoubleParameter d;
+  d.name = name;
+  d.value = value;
+  srv.request.config.doubles.push_back(d);
+  return !ros::service::call("drive_node/set_parameters", srv);
+}
+
 TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
   ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
   EXPECT_DOUBLE_EQ(reconfigured(setDouble("publish_rate", 20.0), "publish_rate"), 20.0);
@@ -352,9 +362,30 @@ TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
   std::printf("odom at publish_rate 20: %.1f Hz\n", rate);
   EXPECT_NEAR(rate, 20.0, 2.0);
   setDouble("publish_rate", 50.0);
-  // A speed above the parameter set's is refused and the old value reported back.
-  const auto answer = setDouble("wheel_speed_max", s.robot.wheel_speed_max + 10);
-  EXPECT_DOUBLE_EQ(reconfigured(answer, "wheel_speed_max"), s.robot.wheel_speed_max);
+}
+
+// Issue 16: a value outside the schema's range was clamped by dynamic_reconfigure's server
+// (cmd_vel_timeout 20 became 10), and one the parameter set forbids was refused only in the
+// node's log. Now every request goes through the schema: in range it takes effect (20 s is
+// 20 s), outside it or above the set's limits the call fails and the value stays.
+TEST_F(DriveNodeTest, DynamicReconfigureRefusesWhatTheSchemaRefusesNeverClamps) {
+  ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
+  EXPECT_DOUBLE_EQ(reconfigured(setDouble("cmd_vel_timeout", 20.0), "cmd_vel_timeout"), 20.0);
+  double held = 0;
+  EXPECT_TRUE(ros::param::get("drive_node/cmd_vel_timeout", held));
+  EXPECT_DOUBLE_EQ(held, 20.0);  // the parameter server says the same
+  EXPECT_TRUE(refused("wheel_speed_max", s.robot.wheel_speed_max + 10));  // the set's 30
+  EXPECT_TRUE(refused("cmd_vel_timeout", 3600.5));                       // [0, 3600]
+  EXPECT_TRUE(refused("cmd_vel_timeout", -0.1));
+  EXPECT_TRUE(refused("compensation_gain", 4.01));                       // [0, 4]
+  EXPECT_TRUE(refused("publish_rate", 0.0));                             // [1, 250]
+  EXPECT_TRUE(refused("wheel_accel_max", 0.0));                          // (0, 10000]
+  EXPECT_TRUE(refused("period", 0.002));  // not reconfigurable at all
+  const auto now = setDouble("wheel_accel_max", 20.0);  // an in-range one: the rest unchanged
+  EXPECT_DOUBLE_EQ(reconfigured(now, "cmd_vel_timeout"), 20.0);
+  EXPECT_DOUBLE_EQ(reconfigured(now, "wheel_speed_max"), s.robot.wheel_speed_max);
+  EXPECT_DOUBLE_EQ(reconfigured(now, "compensation_gain"), 2.0);
+  setDouble("cmd_vel_timeout", 0.5);
 }
 
 TEST_F(DriveNodeTest, ABadParameterMakesTheNodeExitNamingIt) {

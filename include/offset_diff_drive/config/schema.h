@@ -13,9 +13,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include <array>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -54,9 +56,9 @@ struct FieldInfo {
 
 namespace detail {
 
-/// "section: 'path' = value (origin)": how every message starts.
-std::string describe(const std::string& section, const std::string& path, const YAML::Node& v,
-                     const std::string& origin);
+/// "section: 'path' = value": how every message about a value starts (where it came from,
+/// from(origin), ends it).
+std::string describe(const std::string& section, const std::string& path, const YAML::Node& v);
 /// The scalar as written, or a flow dump of a list or map.
 std::string written(const YAML::Node& v);
 /// The conversions with their checks; each throws ConfigError starting with describe().
@@ -70,7 +72,14 @@ std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& sec
                  const std::string& path, const std::string& origin);
 /// The shortest text that reads back as x.
 std::string formatNumber(double x);
+/// x to 12 digits, for messages about values converted back to their units (30, not
+/// 29.999999999999996 deg).
+std::string formatShort(double x);
 std::string markdownTable(const std::vector<FieldInfo>& fields);
+/// " (origin)", or nothing for an empty origin.
+inline std::string from(const std::string& origin) {
+  return origin.empty() ? "" : " (" + origin + ")";
+}
 /// " (keys: a, b, c)"
 std::string keysHint(const std::vector<std::string>& keys);
 
@@ -80,6 +89,13 @@ struct Identity {
 };
 
 }  // namespace detail
+
+template <typename S>
+class Schema;
+template <typename S>
+std::vector<S> loadItems(const Schema<S>& item, const YAML::Node& v, const std::string& section,
+                         const std::string& path, const std::string& origin,
+                         std::size_t min_items = 0);
 
 /// A settings struct T's keys. Build one per struct (a function returning a static Schema), then
 /// load any number of sources onto a T.
@@ -156,7 +172,10 @@ class Schema {
       *at(t) = detail::number(v, fd.info_, section, path, origin) * fd.scale_;
     };
     f.write_ = [at](const T& t, const Field& fd) {
-      return YAML::Node(detail::formatNumber(*at(const_cast<T&>(t)) / fd.scale_));
+      // A field whose default has a name ("no limit") keeps it as a non-finite value: left out.
+      const double x = *at(const_cast<T&>(t));
+      if (!std::isfinite(x) && !fd.default_override_.empty()) return YAML::Node();
+      return YAML::Node(detail::formatNumber(x / fd.scale_));
     };
     return f;
   }
@@ -170,6 +189,20 @@ class Schema {
       set(t, detail::number(v, fd.info_, section, path, origin));
     };
     f.write_ = [get](const T& t, const Field&) { return YAML::Node(detail::formatNumber(get(t))); };
+    return f;
+  }
+
+  /// A number that may be left out: absent (std::nullopt) means the default that the field's
+  /// defaultText() names (e.g. "the parameter set's limit"), applied by the caller.
+  Field& optionalNumber(const std::string& key, std::optional<double> T::*m) {
+    Field& f = add(key, "number");
+    f.read_ = [m](T& t, const YAML::Node& v, const Field& fd, const std::string& section,
+                  const std::string& path, const std::string& origin) {
+      t.*m = detail::number(v, fd.info_, section, path, origin) * fd.scale_;
+    };
+    f.write_ = [m](const T& t, const Field& fd) {
+      return (t.*m) ? YAML::Node(detail::formatNumber(*(t.*m) / fd.scale_)) : YAML::Node();
+    };
     return f;
   }
 
@@ -230,8 +263,8 @@ class Schema {
     f.read_ = [at](T& t, const YAML::Node& v, const Field& fd, const std::string& section,
                    const std::string& path, const std::string& origin) {
       if (!v.IsSequence() || v.size() != N) {
-        throw ConfigError(detail::describe(section, path, v, origin) + " must be a list of " +
-                          std::to_string(N) + " numbers");
+        throw ConfigError(detail::describe(section, path, v) + " must be a list of " +
+                          std::to_string(N) + " numbers" + detail::from(origin));
       }
       std::array<double, N> out{};
       for (std::size_t i = 0; i < N; ++i) {
@@ -262,18 +295,7 @@ class Schema {
     f.read_ = [at, sub, min_items](T& t, const YAML::Node& v, const Field&,
                                    const std::string& section, const std::string& path,
                                    const std::string& origin) {
-      if (!v.IsSequence() || v.size() < min_items) {
-        throw ConfigError(detail::describe(section, path, v, origin) + " must be a list of " +
-                          (min_items ? "at least " + std::to_string(min_items) + " " : "") +
-                          "maps with keys " + sub->keyList());
-      }
-      std::vector<S> out;
-      for (std::size_t i = 0; i < v.size(); ++i) {
-        S value = sub->defaults();
-        sub->loadItem(v[i], &value, section, path + "[" + std::to_string(i) + "]", origin);
-        out.push_back(value);
-      }
-      *at(t) = out;
+      *at(t) = loadItems(*sub, v, section, path, origin, min_items);
     };
     f.write_ = [at, sub](const T& t, const Field&) {
       YAML::Node n(YAML::NodeType::Sequence);
@@ -291,6 +313,9 @@ class Schema {
   /// A rule over several fields, checked by validate() and for each list item: returns "" when
   /// it holds, else what is wrong, in the words and units of the keys as written.
   void rule(std::function<std::string(const T&)> r) { rules_.push_back(std::move(r)); }
+  /// A default that depends on other keys, applied to each list item after its keys (e.g. a
+  /// patch's mu_lateral that is its mu_rolling when not given): f(item, the item as written).
+  void finish(std::function<void(T&, const YAML::Node&)> f) { finish_ = std::move(f); }
 
   /// The value a loader starts from: T's initialisers (a list item starts from these too).
   T defaults() const { return T{}; }
@@ -314,7 +339,7 @@ class Schema {
       } else if (unknown == Unknown::kReport && unknown_keys) {
         unknown_keys->push_back(key);
       } else {
-        throw ConfigError(section_ + ": unknown key '" + key + "' (" + origin + "); keys: " +
+        throw ConfigError(section_ + ": unknown key '" + key + "'" + detail::from(origin) + "; keys: " +
                           keyList());
       }
     }
@@ -324,7 +349,7 @@ class Schema {
   void applyKey(const std::string& key, const YAML::Node& value, T* out,
                 const std::string& origin) const {
     const Field* f = find(key);
-    if (!f) throw ConfigError(section_ + ": unknown key '" + key + "' (" + origin + ")");
+    if (!f) throw ConfigError(section_ + ": unknown key '" + key + "'" + detail::from(origin));
     read(*f, *out, value, section_, key, origin);
   }
 
@@ -345,7 +370,8 @@ class Schema {
   void checkValues(const T& t, const std::string& origin) const {
     for (const auto& f : fields_) {
       T copy = t;
-      read(*f, copy, f->write_(t, *f), section_, f->info_.key, origin);
+      const YAML::Node v = f->write_(t, *f);
+      if (!v.IsNull()) read(*f, copy, v, section_, f->info_.key, origin);  // a left-out optional
     }
     validate(t);
   }
@@ -353,7 +379,10 @@ class Schema {
   /// t as a YAML map in the keys' order (--print-config, the parameters in effect).
   YAML::Node toYaml(const T& t) const {
     YAML::Node n(YAML::NodeType::Map);
-    for (const auto& f : fields_) n[f->info_.key] = f->write_(t, *f);
+    for (const auto& f : fields_) {
+      const YAML::Node v = f->write_(t, *f);
+      if (!v.IsNull()) n[f->info_.key] = v;  // a left-out optional stays out
+    }
     return n;
   }
   /// One key of t as written (for messages and dynamic_reconfigure's view).
@@ -395,22 +424,23 @@ class Schema {
   void loadItem(const YAML::Node& v, T* out, const std::string& section, const std::string& path,
                 const std::string& origin) const {
     if (!v.IsMap()) {
-      throw ConfigError(detail::describe(section, path, v, origin) + " must be a map with keys " +
-                        keyList());
+      throw ConfigError(detail::describe(section, path, v) + " must be a map with keys " +
+                        keyList() + detail::from(origin));
     }
     for (const auto& kv : v) {
       const std::string key = kv.first.as<std::string>();
       const Field* f = find(key);
       if (!f) {
-        throw ConfigError(section + ": unknown key '" + path + "/" + key + "' (" + origin +
-                          "); keys: " + keyList());
+        throw ConfigError(section + ": unknown key '" + path + "/" + key + "'" +
+                          detail::from(origin) + "; keys: " + keyList());
       }
       read(*f, *out, kv.second, section, path + "/" + key, origin);
     }
     requireKeys(v, section, path, origin);
+    if (finish_) finish_(*out, v);
     for (const auto& r : rules_) {
       const std::string e = r(*out);
-      if (!e.empty()) throw ConfigError(section + ": '" + path + "': " + e + " (" + origin + ")");
+      if (!e.empty()) throw ConfigError(section + ": '" + path + "': " + e + detail::from(origin));
     }
   }
 
@@ -436,7 +466,7 @@ class Schema {
     f.read_(t, v, f, section, path, origin);
     if (f.extra_) {
       const std::string e = f.extra_(v);
-      if (!e.empty()) throw ConfigError(detail::describe(section, path, v, origin) + " " + e);
+      if (!e.empty()) throw ConfigError(detail::describe(section, path, v) + " " + e + detail::from(origin));
     }
   }
   void requireKeys(const YAML::Node& doc, const std::string& section, const std::string& path,
@@ -444,7 +474,7 @@ class Schema {
     for (const auto& f : fields_) {
       if (f->info_.required && !(doc && doc.IsMap() && doc[f->info_.key])) {
         throw ConfigError(section + ": missing key '" + path + (path.empty() ? "" : "/") +
-                          f->info_.key + "' (" + origin + "); keys: " + keyList());
+                          f->info_.key + "'" + detail::from(origin) + "; keys: " + keyList());
       }
     }
   }
@@ -452,6 +482,27 @@ class Schema {
   std::string section_;
   std::vector<std::shared_ptr<Field>> fields_;
   std::vector<std::function<std::string(const T&)>> rules_;
+  std::function<void(T&, const YAML::Node&)> finish_;
 };
+
+/// A list of maps read item by item with the item schema, as a list field reads it: messages
+/// under `section` name `path[i]/key` (a file's nested list: "compensation.region").
+template <typename S>
+std::vector<S> loadItems(const Schema<S>& item, const YAML::Node& v, const std::string& section,
+                         const std::string& path, const std::string& origin,
+                         std::size_t min_items) {
+  if (!v.IsSequence() || v.size() < min_items) {
+    throw ConfigError(detail::describe(section, path, v) + " must be a list of " +
+                      (min_items ? "at least " + std::to_string(min_items) + " " : "") +
+                      "maps with keys " + item.keyList() + detail::from(origin));
+  }
+  std::vector<S> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    S value = item.defaults();
+    item.loadItem(v[i], &value, section, path + "[" + std::to_string(i) + "]", origin);
+    out.push_back(value);
+  }
+  return out;
+}
 
 }  // namespace odd::config

@@ -1,0 +1,75 @@
+// The parameters of planner_node, markers_node and physics_node (their private namespaces;
+// config/planner.yaml, config/drive.yaml for markers_node, config/physics.yaml), one schema
+// each: every key's type, unit, range and default. ROS-free, as settings/drive_node.h.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "offset_diff_drive/config/schema.h"
+#include "offset_diff_drive/markers.h"
+#include "offset_diff_drive/physics/plc_standin.h"
+#include "offset_diff_drive/physics_settings.h"
+#include "offset_diff_drive/planner.h"
+#include "offset_diff_drive/settings/drive_node.h"
+
+namespace odd::settings {
+
+struct PlannerNode {
+  std::string params_file;
+  std::string strategy = "A";  ///< A: tangent arcs with replanning; B: axle ICR
+  std::string drive = "pull";  ///< pull (the paper's case) or push
+  double v_max = 0.3, a_max = 0.3;  ///< [m/s], [m/s^2]
+  double period = 0.004;            ///< [s] one setpoint per bridge period
+  double radius_margin = 1.5;       ///< arcs not tighter than this x d1 (rule 2)
+  double replan_period = 0.5;       ///< [s] strategy A
+  double lookahead = 1.0;           ///< [m] strategy A's merge distance
+  double ramp_length = 0.3;         ///< [m] strategy B's curvature ramps
+  double xy_tolerance = 0.1;        ///< [m]
+  double yaw_tolerance = 0.1;       ///< [rad]
+  double platform_rate_max = 0.5;   ///< [rad/s]
+  double odom_timeout = 0.25;       ///< [s]
+  std::string odom_frame = "odom";
+};
+const config::Schema<PlannerNode>& plannerNodeSchema();
+/// The planner's settings; ConfigError naming the key for a value the robot cannot reach
+/// (v_max above its wheels' limit, platform_rate_max above the joint's).
+PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot);
+
+/// markers_node reads drive_node's parameters (the launch files load config/drive.yaml into
+/// both, for the compensation bands and the frames) and its own.
+struct MarkersNode {
+  DriveNode drive;
+  viz::MarkerSettings markers;
+  bool odom_tf = false;  ///< turn odom into odom -> base_link (replay.launch)
+};
+const config::Schema<MarkersNode>& markersNodeSchema();
+/// The table of markers_node's own keys (those it does not share with drive_node).
+std::string markersOwnParameters();
+
+struct PhysicsNode {
+  std::string params_file;
+  PhysicsSettings physics;
+  physics::StandinSettings standin;
+  std::array<double, 3> initial_pose{0.0, 0.0, 0.0};  ///< x, y [m], theta_p [rad] in world
+  std::optional<double> initial_chassis_yaw;          ///< [rad]; none: initial_pose's heading
+  double initial_caster_deg = -90.0;                  ///< [deg]
+  std::string address = "127.0.0.1";  ///< the PLC's socket
+  int port = 30001;
+  std::string bridge_address;  ///< empty: commands from anywhere
+  int bridge_port = 0;         ///< 0: from any port
+  double max_lag = 0.02;       ///< [s] behind the wall clock before steps are skipped
+  int realtime_priority = 0;   ///< SCHED_FIFO of the simulation thread; 0: none
+  double publish_rate = 50.0;  ///< [Hz]
+  double diagnostic_period = 1.0;  ///< [s] of /diagnostics (diagnostic_updater reads it itself)
+  bool publish_tf = true;
+  std::string world_frame = "world", base_frame = "ground_truth/base_link";
+  std::string odom_frame = "odom";  ///< a static world -> odom at the start pose; "": none
+  /// The start: the robot at rest in initial_pose with its chassis and caster.
+  Configuration start() const;
+};
+const config::Schema<PhysicsNode>& physicsNodeSchema();
+
+}  // namespace odd::settings

@@ -1,0 +1,128 @@
+#include "offset_diff_drive/settings/drive_node.h"
+
+
+namespace odd::settings {
+
+namespace {
+
+std::string channel(const YAML::Node& v) {
+  const std::string s = v.IsScalar() ? v.Scalar() : "";
+  if (s.empty() || s.size() > 63) return "must be 1 to 63 characters (an LCM channel)";
+  return "";
+}
+
+std::string frame(const YAML::Node& v) {
+  const std::string s = v.IsScalar() ? v.Scalar() : "";
+  if (s.empty() || s.find(' ') != std::string::npos) return "must be a frame name without spaces";
+  return "";
+}
+
+}  // namespace
+
+const config::Schema<DriveNode>& driveNodeSchema() {
+  static const config::Schema<DriveNode> schema = [] {
+    using D = DriveNode;
+    config::Schema<D> s("drive_node");
+    s.text("params_file", &D::params_file).required()
+        .doc("the robot's parameter set (config/params/*.yaml)");
+    s.number("period", &D::period).unit("s").range(1e-4, 0.1)
+        .doc("the command period, as the bridge's");
+    s.number("cmd_vel_timeout", &D::cmd_vel_timeout).unit("s").range(0.0, 3600.0)
+        .doc("older cmd_vel brakes to zero; 0: never");
+    s.number("setpoint_timeout", &D::setpoint_timeout).unit("s").range(0.0, 3600.0)
+        .doc("older planner setpoints brake to zero; 0: never");
+    s.number("omega_filter", &D::omega_filter).unit("s").range(0.0, 10.0)
+        .doc("time constant of the cmd_vel turn-rate estimate; 0: none");
+    s.number("omega_step", &D::omega_step).unit("rad").range(1e-3, 3.1416)
+        .doc("a larger change of direction between two cmd_vel is a step, not a turn");
+    s.boolean("compensation_enabled", &D::compensation_enabled)
+        .doc("eq. 25 in the compensation region");
+    s.number("compensation_gain", &D::compensation_gain).range(0.0, 4.0)
+        .doc("k of eq. 25: 1 stops the drift, 2 mirrors it");
+    s.number("compensation_min_speed", &D::compensation_min_speed).unit("m/s").range(0.0, 1.0)
+        .doc("below this speed the input passes unchanged");
+    s.list<CompensationBand>("compensation_bands", &D::compensation_bands,
+                             compensationBandSchema(), 1)
+        .defaultText("[{offset_min_deg: -25, offset_max_deg: 25}]")
+        .doc("where eq. 25 applies: offsets of the input from pure pull, by speed band");
+    s.optionalNumber("wheel_speed_max", &D::wheel_speed_max).unit("rad/s").range(0.0, 1000.0)
+        .openLow().defaultText("the parameter set's").doc("each drive wheel, at most the set's");
+    s.optionalNumber("platform_speed_max", &D::platform_speed_max).unit("rad/s")
+        .range(0.0, 1000.0).openLow().defaultText("the parameter set's")
+        .doc("the platform joint, at most the set's");
+    s.number("wheel_accel_max", &D::wheel_accel_max).unit("rad/s^2").range(0.0, 1e4).openLow()
+        .doc("each drive wheel");
+    s.number("platform_accel_max", &D::platform_accel_max).unit("rad/s^2").range(0.0, 1e4)
+        .openLow().doc("the platform joint");
+    s.number("encoder_spike_factor", &D::encoder_spike_factor).range(1.0, 100.0).openLow()
+        .doc("an encoder sample faster than this times the axis' speed limit is a spike");
+    s.number("initial_caster_deg", &D::initial_caster_deg).unit("deg").range(-360.0, 360.0)
+        .doc("the caster's assumed angle until it is measured or estimated");
+    s.boolean("start_enabled", &D::start_enabled)
+        .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
+    s.text("lcm_url", &D::lcm_url).nonEmpty().doc("LCM provider URL");
+    s.text("channel_command", &D::channel_command).check(channel)
+        .doc("LCM channel of axis_command_t (out)");
+    s.text("channel_feedback", &D::channel_feedback).check(channel)
+        .doc("LCM channel of axis_feedback_t (in)");
+    s.text("channel_status", &D::channel_status).check(channel)
+        .doc("LCM channel of bridge_status_t (in)");
+    s.number("publish_rate", &D::publish_rate).unit("Hz").range(1.0, 250.0)
+        .doc("odom, tf, joint_states, chassis_state");
+    s.number("diagnostic_period", &D::diagnostic_period).unit("s").range(0.01, 60.0)
+        .doc("of /diagnostics (diagnostic_updater's own parameter)");
+    s.boolean("enable_odom_tf", &D::enable_odom_tf).doc("publish odom -> base_link");
+    s.text("odom_frame", &D::odom_frame).check(frame).doc("the odometry's frame");
+    s.text("base_frame", &D::base_frame).check(frame).doc("the platform's frame");
+    s.numbers<6>("pose_covariance_diagonal", &D::pose_covariance_diagonal).range(0.0, 1e9)
+        .doc("odom's pose covariance: x, y, z, roll, pitch, yaw");
+    s.numbers<6>("twist_covariance_diagonal", &D::twist_covariance_diagonal).range(0.0, 1e9)
+        .doc("odom's twist covariance");
+    s.rule([](const D& d) -> std::string {
+      return d.odom_frame == d.base_frame ? "'odom_frame' and 'base_frame' must differ" : "";
+    });
+    return s;
+  }();
+  return schema;
+}
+
+drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot) {
+  drive::DriveSettings d = drive::DriveSettings::defaults(robot);
+  d.period = n.period;
+  d.mux.cmd_vel_timeout = n.cmd_vel_timeout;
+  d.mux.setpoint_timeout = n.setpoint_timeout;
+  d.mux.omega_filter = n.omega_filter;
+  d.mux.omega_step = n.omega_step;
+  d.compensation.enabled = n.compensation_enabled;
+  d.compensation.gain = n.compensation_gain;
+  d.compensation.min_speed = n.compensation_min_speed;
+  d.compensation.region = compensationRegion(n.compensation_bands, "drive_node: 'compensation_bands'");
+  auto atMostTheSets = [&](const std::optional<double>& v, double set, const char* key) {
+    if (v && !(*v <= set)) {
+      throw ConfigError(std::string("drive_node: '") + key + "' = " +
+                        config::detail::formatNumber(*v) + " rad/s is above the parameter set " +
+                        robot.name + "'s " + config::detail::formatNumber(set) + " rad/s");
+    }
+    return v.value_or(set);
+  };
+  d.wheel_speed_max = atMostTheSets(n.wheel_speed_max, robot.wheel_speed_max, "wheel_speed_max");
+  d.platform_speed_max =
+      atMostTheSets(n.platform_speed_max, robot.platform_speed_max, "platform_speed_max");
+  d.accel_max = Vector3(n.wheel_accel_max, n.wheel_accel_max, n.platform_accel_max);
+  d.odometry.spike_rate = n.encoder_spike_factor *
+                          Vector3(robot.wheel_speed_max, robot.wheel_speed_max,
+                                  robot.platform_speed_max);
+  d.odometry.initial_beta = deg2rad(n.initial_caster_deg);
+  d.validate(robot);
+  return d;
+}
+
+const std::vector<std::string>& driveReconfigurableKeys() {
+  static const std::vector<std::string> keys = {
+      "compensation_enabled", "compensation_gain",  "wheel_speed_max", "platform_speed_max",
+      "wheel_accel_max",      "platform_accel_max", "cmd_vel_timeout", "publish_rate",
+      "enable_odom_tf"};
+  return keys;
+}
+
+}  // namespace odd::settings

@@ -1,0 +1,323 @@
+// The nodes' parameters (settings/*.h): every numeric key of every node just outside its range
+// and at its edge; the defaults pass their own checks; compensation bands and friction patches
+// malformed in every way (unknown key, missing key, wrong type, min above max) refused naming the
+// key and in the units written, by every reader (drive_node, markers_node, physics_node, the
+// scenario files); cfg/Drive.cfg carrying exactly the schema's ranges and defaults; unknown keys
+// reported, not fatal, at the top level only.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+
+#include "offset_diff_drive/scenario.h"
+#include "offset_diff_drive/settings/drive_node.h"
+#include "offset_diff_drive/settings/other_nodes.h"
+#include "test_fixtures.h"
+
+namespace odd::settings {
+namespace {
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string text(double x, bool integer) {
+  if (integer) return std::to_string(static_cast<long long>(x));
+  std::ostringstream os;
+  os.precision(17);
+  os << x;
+  return os.str();
+}
+
+// A value just outside each end of f's range and, for a closed end, the end itself.
+std::vector<std::pair<std::string, std::string>> probes(const config::FieldInfo& f) {
+  const bool integer = f.type == "integer";
+  const double lo_step = integer ? 1.0 : std::max(1e-9, std::abs(f.lo) * 1e-6);
+  const double hi_step = integer ? 1.0 : std::max(1e-9, std::abs(f.hi) * 1e-6);
+  std::vector<std::pair<std::string, std::string>> out;  // (outside, edge or "")
+  out.push_back({text(f.lo_open ? f.lo : f.lo - lo_step, integer),
+                 f.lo_open ? "" : text(f.lo, integer)});
+  out.push_back({text(f.hi_open ? f.hi : f.hi + hi_step, integer),
+                 f.hi_open ? "" : text(f.hi, integer)});
+  return out;
+}
+
+YAML::Node value(const config::FieldInfo& f, const std::string& v) {
+  if (f.type.find("numbers") == std::string::npos) return YAML::Node(v);
+  YAML::Node n(YAML::NodeType::Sequence);
+  for (int i = 0; i < std::stoi(f.type); ++i) n.push_back(v);
+  return n;
+}
+
+// Every numeric key of the schema: refused just outside, naming the key, the value, the range
+// and the origin; accepted at a closed edge. Returns how many keys it probed.
+template <typename T>
+int probeEveryKey(const config::Schema<T>& schema) {
+  int keys = 0;
+  for (const config::FieldInfo& f : schema.fields()) {
+    if (f.type != "number" && f.type != "integer" && f.type.find("numbers") == std::string::npos) {
+      continue;
+    }
+    EXPECT_TRUE(std::isfinite(f.lo) && std::isfinite(f.hi)) << f.key << " has no finite range";
+    ++keys;
+    for (const auto& [outside, edge] : probes(f)) {
+      T t{};
+      YAML::Node doc;
+      doc[f.key] = value(f, outside);
+      try {
+        schema.apply(doc, &t, "test.yaml");
+        ADD_FAILURE() << schema.section() << ": " << f.key << " = " << outside << " accepted";
+      } catch (const ConfigError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find(schema.section() + ": '" + f.key), std::string::npos) << m;
+        EXPECT_NE(m.find(outside), std::string::npos) << m;
+        EXPECT_NE(m.find(f.rangeText()), std::string::npos) << m;
+        EXPECT_NE(m.find("test.yaml"), std::string::npos) << m;
+      }
+      if (!edge.empty()) {
+        YAML::Node ok;
+        ok[f.key] = value(f, edge);
+        EXPECT_NO_THROW(schema.apply(ok, &t, "test.yaml")) << f.key << " = " << edge;
+      }
+    }
+    YAML::Node nan;
+    nan[f.key] = value(f, "nan");
+    T t{};
+    EXPECT_THROW(schema.apply(nan, &t, "test.yaml"), ConfigError) << f.key << " = nan";
+    YAML::Node word;
+    word[f.key] = value(f, "abc");
+    EXPECT_THROW(schema.apply(word, &t, "test.yaml"), ConfigError) << f.key << " = abc";
+  }
+  return keys;
+}
+
+TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {
+  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 17);
+  EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 11);
+  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 17 + 3);
+  EXPECT_EQ(probeEveryKey(physicsNodeSchema()), 20);
+  EXPECT_EQ(probeEveryKey(compensationBandSchema()), 4);
+  EXPECT_EQ(probeEveryKey(frictionPatchSchema()), 6);
+}
+
+TEST(Settings, TheDefaultsPassTheirOwnChecks) {
+  DriveNode d;
+  d.params_file = "x";
+  EXPECT_NO_THROW(driveNodeSchema().checkValues(d, "defaults"));
+  PlannerNode p;
+  EXPECT_NO_THROW(plannerNodeSchema().checkValues(p, "defaults"));
+  EXPECT_NO_THROW(markersNodeSchema().checkValues(MarkersNode{}, "defaults"));
+  EXPECT_NO_THROW(physicsNodeSchema().checkValues(PhysicsNode{}, "defaults"));
+  // And the files the launch files load are exactly the schemas' keys, every value in range.
+  for (const auto& [file, check] :
+       std::vector<std::pair<std::string, std::function<void(const YAML::Node&)>>>{
+           {"drive.yaml", [](const YAML::Node& y) { DriveNode t; driveNodeSchema().apply(y, &t, "drive.yaml"); }},
+           {"planner.yaml", [](const YAML::Node& y) { PlannerNode t; plannerNodeSchema().apply(y, &t, "planner.yaml"); }},
+           {"physics.yaml", [](const YAML::Node& y) { PhysicsNode t; physicsNodeSchema().apply(y, &t, "physics.yaml"); }}}) {
+    SCOPED_TRACE(file);
+    EXPECT_NO_THROW(check(YAML::LoadFile(std::string(ODD_SOURCE_DIR) + "/config/" + file)));
+  }
+}
+
+// Issue 19: a typo inside a band crashed two nodes (ros::InvalidNameException); a band without
+// offset_min_deg was accepted; min > max was reported in radians for values written in degrees.
+TEST(Settings, MalformedBandsAreRefusedNamingTheKeyInTheUnitsWritten) {
+  struct Case {
+    const char* yaml;
+    const char* words;  // in the message
+  };
+  const std::vector<Case> cases = {
+      {"[{speed_min: 0, offset_min: -25, offset_max_deg: 25}]", "unknown key 'compensation_bands[0]/offset_min'"},
+      {"[{speed_min: 0, offset_max_deg: 25}]", "missing key 'compensation_bands[0]/offset_min_deg'"},
+      {"[{offset_min_deg: abc, offset_max_deg: 25}]", "'compensation_bands[0]/offset_min_deg' = abc must be a number"},
+      {"[{offset_min_deg: [1], offset_max_deg: 25}]", "'compensation_bands[0]/offset_min_deg' = [1] must be a number"},
+      {"[{offset_min_deg: 30, offset_max_deg: 20}]", "'offset_min_deg' = 30 deg must not exceed 'offset_max_deg' = 20 deg"},
+      {"[{offset_min_deg: -200, offset_max_deg: 20}]", "is out of range: it must be in [-180, 180] deg"},
+      {"[{offset_min_deg: -20, offset_max_deg: 20, speed_min: 2, speed_max: 1}]", "'speed_min' = 2 m/s must be below 'speed_max' = 1 m/s"},
+      {"[5]", "'compensation_bands[0]' = 5 must be a map"},
+      {"[]", "must be a list of at least 1 maps"},
+      {"{offset_min_deg: -20}", "must be a list of at least 1 maps"},
+  };
+  auto refused = [](auto& schema, auto t, const char* yaml, const std::string& words) {
+    YAML::Node doc;
+    doc["compensation_bands"] = YAML::Load(yaml);
+    try {
+      schema.apply(doc, &t, "parameters of /node");
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+      return true;
+    }
+    return false;
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.yaml);
+    EXPECT_TRUE(refused(driveNodeSchema(), DriveNode{}, c.yaml, c.words));
+    EXPECT_TRUE(refused(markersNodeSchema(), MarkersNode{}, c.yaml, c.words));
+  }
+  // A good one, read in degrees and kept in radians.
+  DriveNode d;
+  YAML::Node doc;
+  doc["compensation_bands"] = YAML::Load("[{speed_min: 0.5, offset_min_deg: -10, offset_max_deg: 30}]");
+  driveNodeSchema().apply(doc, &d, "test");
+  ASSERT_EQ(d.compensation_bands.size(), 1u);
+  EXPECT_NEAR(d.compensation_bands[0].offset_min, -10 * kPi / 180, 1e-15);
+  EXPECT_EQ(d.compensation_bands[0].speed_min, 0.5);
+  EXPECT_TRUE(std::isinf(d.compensation_bands[0].speed_max));
+}
+
+TEST(Settings, MalformedPatchesAreRefusedNamingTheKey) {
+  const std::vector<std::pair<const char*, const char*>> cases = {
+      {"[{x_min: 0, x_max: 1, y_min: 0, y_max: 1, mu: 0.1}]", "unknown key 'patches[0]/mu'"},
+      {"[{x_min: 0, x_max: 1, y_min: 0, mu_rolling: 0.1}]", "missing key 'patches[0]/y_max'"},
+      {"[{x_min: 0, x_max: one, y_min: 0, y_max: 1, mu_rolling: 0.1}]", "'patches[0]/x_max' = one must be a number"},
+      {"[{x_min: 2, x_max: 1, y_min: 0, y_max: 1, mu_rolling: 0.1}]", "'x_min' = 2 m must not exceed 'x_max' = 1 m"},
+      {"[{x_min: 0, x_max: 1, y_min: 0, y_max: 1, mu_rolling: -0.1}]", "'patches[0]/mu_rolling' = -0.1 is out of range"},
+      {"[x_min]", "'patches[0]' = x_min must be a map"},
+  };
+  for (const auto& [yaml, words] : cases) {
+    SCOPED_TRACE(yaml);
+    PhysicsNode p;
+    YAML::Node doc;
+    doc["patches"] = YAML::Load(yaml);
+    try {
+      physicsNodeSchema().apply(doc, &p, "parameters of /physics_node");
+      ADD_FAILURE() << "accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
+  PhysicsNode p;
+  YAML::Node doc;
+  doc["patches"] = YAML::Load("[{x_min: 0, x_max: 1, y_min: 0, y_max: 1, mu_rolling: 0.1}]");
+  physicsNodeSchema().apply(doc, &p, "test");
+  ASSERT_EQ(p.physics.patches.size(), 1u);
+  EXPECT_EQ(p.physics.patches[0].mu_lateral, 0.1);  // mu_lateral defaults to mu_rolling
+}
+
+// The scenario files read bands and patches with the same item schemas.
+TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
+  const std::string base = readFile(std::string(ODD_SOURCE_DIR) +
+                                    "/config/scenarios/experiment_compensated.yaml");
+  auto load = [&](const std::string& replace_from, const std::string& replace_to) {
+    std::string s = base;
+    const size_t at = s.find(replace_from);
+    EXPECT_NE(at, std::string::npos);
+    s.replace(at, replace_from.size(), replace_to);
+    const std::string file = "/tmp/odd_settings_scenario.yaml";
+    std::ofstream(file) << s;
+    return loadScenario(file);
+  };
+  try {
+    load("offset_min_deg: -90.0", "offset_min: -90.0");
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'compensation.region[0]/offset_min'"),
+              std::string::npos)
+        << e.what();
+  }
+  try {
+    load("offset_min_deg: -90.0", "offset_min_deg: 95.0");
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'offset_min_deg' = 95 deg must not exceed"),
+              std::string::npos)
+        << e.what();
+  }
+  const Scenario sc = load("params: moby", "params: moby\nphysics:\n  patches: [{x_min: 0, x_max: 1, y_min: 0, y_max: 1, mu_rolling: 0.2}]");
+  ASSERT_EQ(sc.physics.patches.size(), 1u);
+  EXPECT_EQ(sc.physics.patches[0].mu_lateral, 0.2);
+}
+
+// Unknown top-level keys are reported to the caller (a node warns once); inside lists refused.
+TEST(Settings, UnknownTopLevelKeysAreReportedNotFatal) {
+  DriveNode d;
+  std::vector<std::string> unknown;
+  YAML::Node doc = YAML::Load("{compensaton_gain: 1, odom_frame_id: x, cmd_vel_timeout: 20}");
+  driveNodeSchema().apply(doc, &d, "test", config::Unknown::kReport, &unknown);
+  EXPECT_EQ(unknown, (std::vector<std::string>{"compensaton_gain", "odom_frame_id"}));
+  EXPECT_EQ(d.cmd_vel_timeout, 20.0);  // issue 16: 20 s works as 20 s, never 10
+  EXPECT_THROW(driveNodeSchema().apply(doc, &d, "test"), ConfigError);
+}
+
+// cfg/Drive.cfg (dynamic_reconfigure) has exactly the reconfigurable keys, each with the
+// schema's range and default: its server would otherwise clamp what the schema accepts.
+TEST(Settings, DriveCfgHasTheSchemasRangesAndDefaults) {
+  const std::string cfg = readFile(std::string(ODD_SOURCE_DIR) + "/cfg/Drive.cfg");
+  const std::regex add(R"re(gen\.add\("(\w+)",\s*(\w+),\s*0,\s*"[^"]*",\s*([^,\)]+)(?:,\s*([^,\)]+),\s*([^,\)]+))?\))re");
+  std::map<std::string, std::vector<std::string>> entries;
+  for (auto it = std::sregex_iterator(cfg.begin(), cfg.end(), add); it != std::sregex_iterator(); ++it) {
+    entries[(*it)[1]] = {(*it)[2], (*it)[3], (*it)[4], (*it)[5]};
+  }
+  const auto& keys = driveReconfigurableKeys();
+  EXPECT_EQ(entries.size(), keys.size());
+  const DriveNode defaults;
+  for (const std::string& k : keys) {
+    SCOPED_TRACE(k);
+    ASSERT_TRUE(entries.count(k)) << "not in cfg/Drive.cfg";
+    const auto all = driveNodeSchema().fields();  // with the defaults filled in
+    const auto it = std::find_if(all.begin(), all.end(), [&](const auto& x) { return x.key == k; });
+    ASSERT_NE(it, all.end());
+    const config::FieldInfo* f = &*it;
+    const auto& e = entries[k];
+    if (f->type == "bool") {
+      EXPECT_EQ(e[0], "bool_t");
+      EXPECT_EQ(e[1], f->default_text == "true" ? "True" : "False");
+      continue;
+    }
+    EXPECT_EQ(e[0], "double_t");
+    EXPECT_EQ(std::stod(e[2]), f->lo);
+    EXPECT_EQ(std::stod(e[3]), f->hi);
+    if (f->default_text.find_first_not_of("0123456789.-e+") == std::string::npos) {
+      EXPECT_EQ(std::stod(e[1]), std::stod(f->default_text));
+    }
+  }
+}
+
+// docs/ros.md's tables are the schemas' own (oddrive parameters NODE), so the page cannot drift.
+TEST(Settings, TheRosPageHasEachNodesTable) {
+  const std::string doc = readFile(std::string(ODD_SOURCE_DIR) + "/docs/ros.md");
+  const std::vector<std::pair<std::string, std::string>> tables = {
+      {"drive_node", driveNodeSchema().markdown()},
+      {"planner_node", plannerNodeSchema().markdown()},
+      {"markers_node", markersOwnParameters()},
+      {"physics_node", physicsNodeSchema().markdown()}};
+  for (const auto& [node, table] : tables) {
+    SCOPED_TRACE(node);
+    const std::string begin = "<!-- parameters of " + node + ": oddrive parameters " + node + " -->\n";
+    const std::string end = "<!-- end of " + node + "'s parameters -->";
+    const size_t a = doc.find(begin), b = doc.find(end);
+    ASSERT_NE(a, std::string::npos);
+    ASSERT_NE(b, std::string::npos);
+    EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), table)
+        << "docs/ros.md differs from oddrive parameters " << node;
+  }
+}
+
+TEST(Settings, TheDriveSettingsFollowTheParameterSet) {
+  const RobotParams robot = test::moby();
+  DriveNode n;
+  drive::DriveSettings d = driveSettings(n, robot);
+  EXPECT_EQ(d.wheel_speed_max, robot.wheel_speed_max);  // none given: the set's
+  EXPECT_EQ(d.odometry.spike_rate[2], 3.0 * robot.platform_speed_max);
+  n.wheel_speed_max = robot.wheel_speed_max + 1.0;
+  try {
+    driveSettings(n, robot);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'wheel_speed_max'"), std::string::npos) << e.what();
+  }
+  PlannerNode p;
+  p.v_max = robot.wheel_speed_max * robot.R * 1.01;
+  EXPECT_THROW(plannerSettings(p, robot), ConfigError);
+}
+
+}  // namespace
+}  // namespace odd::settings
