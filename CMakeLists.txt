@@ -290,6 +290,11 @@ if(CATKIN_ENABLE_TESTING)
   odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
   odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})
   odd_add_rostest(tests/ros/planner_b.test DEPENDENCIES test_planner_node ${ODD_STACK})
+  # diff_drive_controller's own rostests ported onto drive_node.
+  odd_add_rostest_gtest(test_diff_drive_port tests/ros/test_diff_drive_port.cpp)
+  target_compile_definitions(test_diff_drive_port PRIVATE
+    ODD_DEVEL_BIN="${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION}")
+  odd_add_rostest(tests/ros/diff_drive_port.test DEPENDENCIES test_diff_drive_port ${ODD_STACK})
   # Every node refusing bad parameters, as a user sets them (its own roscore and namespace).
   odd_add_rostest_gtest(test_node_params tests/ros/test_node_params.cpp)
   target_compile_definitions(test_node_params PRIVATE

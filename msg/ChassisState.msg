@@ -18,6 +18,14 @@ uint8 SOURCE_SETPOINT = 2
 
 int8 BRIDGE_NO_STATUS = -1  # no bridge_status_t received for 3 s; else bridge_status_t.STATE_*
 
+uint8 LIMIT_NONE = 0         # no limit held the command back
+uint8 LIMIT_AXIS_SPEED = 1   # a wheel's or the platform joint's speed limit
+uint8 LIMIT_BODY_SPEED = 2   # a limit of the body twist (forward, backward, lateral, turn rate)
+uint8 LIMIT_AXIS_ACCEL = 3
+uint8 LIMIT_BODY_ACCEL = 4
+uint8 LIMIT_AXIS_JERK = 5
+uint8 LIMIT_BODY_JERK = 6
+
 std_msgs/Header header       # frame_id base_link
 float64 phi                  # platform joint, measured [rad]
 float64 chassis_yaw          # chassis heading relative to the platform, theta_c - theta_p [rad]
@@ -40,6 +48,7 @@ geometry_msgs/Twist output   # after compensation and limits, as commanded
 float64 limit_scale          # output = limit_scale x input: < 1 held back by the speed or
                              # acceleration limits, > 1 while braking down to it (1: neither)
 bool direction_kept          # false while the acceleration limit turns towards a new direction
+uint8 limit                  # LIMIT_*: which limit decided the command in this period
 float64[3] axis_rates_commanded   # left wheel, right wheel, platform joint [rad/s]
 float64[3] axis_rates_measured    # from the PLC's encoders [rad/s]
 float64 tipover_margin       # static tip-over margin of the centre of mass [m] (< 0: tips)

@@ -1,10 +1,14 @@
 // drive_node's ROS-free logic: the command mux and its timeouts, the cmd_vel turn-rate
-// estimate, the direction-keeping acceleration limit, the odometry against closed forms
-// (straight, arc, strafe, platform spin, the caster's swing), reset and set without a jump,
-// spike and NaN rejection, and one period of the drive: eq. 25 on the measured heading.
+// estimate, the direction-keeping limits of acceleration and jerk, of the axes and of the body
+// twist (a property test over random commands), the odometry against closed forms (straight,
+// arc, strafe, platform spin, the caster's swing), its twist's window against a quantised
+// clock, its calibration and open loop, reset and set without a jump, spike and NaN rejection,
+// and one period of the drive: eq. 25 on the measured heading, the body's speed limits.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 #include "offset_diff_drive/drive/drive_core.h"
 #include "test_fixtures.h"
@@ -273,11 +277,74 @@ TEST_F(OdometryTest, AStrafeIsACircleAboutTheAxleWithTheHeadingHeld) {
   EXPECT_NEAR(odom.configuration().q[kY], pe.y(), kPositionTolerance);
   EXPECT_NEAR(odom.thetaP(), 0.0, kAngleTolerance);
   EXPECT_NEAR(odom.thetaC(), tc, kAngleTolerance);
-  // Its velocity is sideways in base_link at the start... and along e2 throughout.
+  // Its velocity is along e2 throughout: the twist, the mean over the window (10 periods),
+  // points along e2 of the window's middle, at the speed of the chord.
   const Vector3 tw = odom.twistBase();
-  const Vec2 e2 = unit(tc + kPi / 2);
-  EXPECT_NEAR(tw.x(), p.d1 * wc * e2.x(), 1e-3);  // the chord over one period
-  EXPECT_NEAR(tw.y(), p.d1 * wc * e2.y(), 1e-3);
+  const double window = settings.velocity_window * kPeriod;
+  const Vec2 e2 = unit(tc - 0.5 * wc * window + kPi / 2);
+  const double chord = p.d1 * wc * std::sin(0.5 * wc * window) / (0.5 * wc * window);
+  EXPECT_NEAR(tw.x(), chord * e2.x(), 1e-6);
+  EXPECT_NEAR(tw.y(), chord * e2.y(), 1e-6);
+}
+
+// Issue 16: the twist was one interval's position difference and spiked (0.52 to 1.32 m/s at a
+// steady 1 m/s) whenever the encoders and the PLC clock disagreed by a quantum: a PLC that
+// samples its encoders on a 1 ms grid but stamps the frame with its arrival. The mean over the
+// window divides that quantum by the window's length; the pose stays the exact arc.
+TEST_F(OdometryTest, TheWindowAveragesAQuantisedClockAndDelaysByHalfIt) {
+  const double w = 10.0;  // [rad/s] both wheels: R w = 1 m/s
+  OdometrySettings one = settings;
+  one.velocity_window = 1;
+  Odometry single(p, one);
+  single.update(0.0, 1, Vector3::Zero(), {});
+  std::mt19937 gen(4);
+  std::uniform_real_distribution<double> jitter(0.0, 0.001);
+  double worst_window = 0, worst_single = 0;
+  for (int k = 1; k <= 500; ++k) {
+    const double stamp = k * kPeriod + jitter(gen);         // when the frame arrived
+    const double sampled = std::floor(stamp * 1000) / 1000;  // the encoders' last 1 ms cycle
+    const Vector3 axes = Vector3(w, w, 0.0) * sampled;
+    ASSERT_NE(odom.update(stamp, 1, axes, {}), SampleResult::kSpike);
+    single.update(stamp, 1, axes, {});
+    if (k > 20) {
+      worst_window = std::max(worst_window, std::abs(odom.twistBase().x() - p.R * w));
+      worst_single = std::max(worst_single, std::abs(single.twistBase().x() - p.R * w));
+    }
+  }
+  std::printf("twist error with a 1 ms encoder grid: one interval %.3f m/s, window of 10 %.3f m/s\n",
+              worst_single, worst_window);
+  EXPECT_GT(worst_single, 0.2);                  // the spikes of the issue
+  EXPECT_LT(worst_window, 0.2 * worst_single);   // a tenth of them, about
+  // The pose is the encoders' exact arc whatever the window.
+  EXPECT_NEAR(odom.configuration().q[kX], single.configuration().q[kX], 1e-12);
+  // A step in speed reaches the twist over the window: half of it after half the window.
+  Odometry step(p, settings);
+  Encoders e{step};
+  step.update(0.0, 1, Vector3::Zero(), {});
+  e.run(Vector3(w, w, 0.0), 0.2);
+  e.run(Vector3(2 * w, 2 * w, 0.0), 0.5 * settings.velocity_window * kPeriod);
+  EXPECT_NEAR(step.twistBase().x(), 1.5 * p.R * w, 1e-9);
+  e.run(Vector3(2 * w, 2 * w, 0.0), 0.5 * settings.velocity_window * kPeriod);
+  EXPECT_NEAR(step.twistBase().x(), 2.0 * p.R * w, 1e-9);
+}
+
+// diff_drive's calibration: the odometry's wheel radius and separation are the set's times the
+// multipliers; nothing else uses them.
+TEST_F(OdometryTest, TheMultipliersCalibrateTheOdometryAlone) {
+  OdometrySettings cal = settings;
+  cal.wheel_radius_multiplier = 1.1;
+  cal.wheel_separation_multiplier = 1.25;
+  Odometry calibrated(p, cal);
+  Encoders c{calibrated};
+  calibrated.update(0.0, 1, Vector3::Zero(), {});
+  enc.run(Vector3(2.0, 4.0, 0.0), 1.0);
+  c.run(Vector3(2.0, 4.0, 0.0), 1.0);
+  // theta_c = R (alpha_R - alpha_L) / d2 (eq. 10): 1.1 / 1.25 of the uncalibrated one.
+  EXPECT_NEAR(calibrated.thetaC(), odom.thetaC() * 1.1 / 1.25, 1e-12);
+  EXPECT_NEAR(calibrated.twistBase().x() / odom.twistBase().x(), 1.1, 0.02);
+  OdometrySettings bad = settings;
+  bad.wheel_radius_multiplier = 0.0;
+  EXPECT_THROW(Odometry(p, bad), ConfigError);
 }
 
 TEST_F(OdometryTest, APurePlatformSpinTurnsInPlace) {
@@ -361,6 +428,76 @@ TEST_F(OdometryTest, ANewPlcSessionRebaselines) {
 // ------------------------------------------------------------------------------------------
 // One period of the drive
 
+// The limits of acceleration and jerk, of the axes and of the body twist, over random commands
+// and states: never exceeded (the jerk only where jerk_relaxed does not say so), and the axis
+// ratios of the command kept to 1e-9 whenever the factor could be used.
+TEST(RateLimiter, NoLimitIsEverExceededAndTheDirectionIsKept) {
+  std::mt19937 gen(11);
+  std::uniform_real_distribution<double> u(-20.0, 20.0), pick(0.0, 1.0);
+  const RobotParams p = test::otbot1();
+  int kept = 0, relaxed = 0, fallbacks = 0;
+  for (int run = 0; run < 300; ++run) {
+    RateLimits l = axisLimits(Vector3(20, 20, 10), Vector3(400, 400, 200));
+    const Matrix3 J = jacobian(p, u(gen));
+    for (int i = 0; i < 3; ++i) {
+      RateRow r;
+      r.c = J.row(i).transpose();
+      r.accel = i < 2 ? 1.0 : 2.0;
+      r.jerk = i < 2 ? 20.0 : 40.0;
+      r.accel_bound = Bound::kBodyAccel;
+      r.jerk_bound = Bound::kBodyJerk;
+      l.add(r);
+    }
+    Vector3 accel = Vector3::Zero(), prev = Vector3::Zero();
+    Vector3 desired(u(gen), u(gen), 0.3 * u(gen));
+    for (int k = 0; k < 400; ++k) {
+      if (pick(gen) < 0.02) desired = Vector3(u(gen), u(gen), 0.3 * u(gen));
+      if (pick(gen) < 0.01) desired = Vector3::Zero();
+      // Periods of different lengths, as drive_node steps on feedback and on each cmd_vel.
+      const double dt = pick(gen) < 0.3 ? 0.1 * kPeriod : kPeriod;
+      const AccelLimited r = limitRates(desired, prev, accel, l, dt);
+      for (int i = 0; i < l.count; ++i) {
+        const RateRow& row = l.rows[static_cast<std::size_t>(i)];
+        const double change = row.c.dot(r.rates - prev);
+        ASSERT_LE(std::abs(change), row.accel * dt * (1 + 1e-9) + 1e-12) << run << " " << k;
+        if (!r.jerk_relaxed) {
+          ASSERT_LE(std::abs(change - row.c.dot(accel) * dt), row.jerk * dt * dt * (1 + 1e-9) + 1e-12)
+              << run << " " << k;
+        }
+      }
+      if (r.limited && r.direction_kept && desired.norm() > 0 && r.rates.norm() > 0) {
+        ASSERT_LT(ratioError(r.rates, desired), kRatioTolerance) << run << " " << k;
+        ++kept;
+      }
+      relaxed += r.jerk_relaxed;
+      fallbacks += !r.direction_kept;
+      accel = (r.rates - prev) / dt;
+      prev = r.rates;
+    }
+  }
+  std::printf("rate limiter: %d limited periods with the direction kept, %d with the jerk "
+              "relaxed, %d turning\n", kept, relaxed, fallbacks);
+  EXPECT_GT(kept, 10000);
+}
+
+// diff_drive_controller's jerk test, on the axes: from rest towards a step the acceleration
+// rises at the jerk limit, the speed as J t^2 / 2, until the acceleration limit.
+TEST(RateLimiter, AJerkLimitRampsTheAccelerationUp) {
+  const RateLimits l = axisLimits(Vector3(20, 20, 10), Vector3(100, 100, 100));
+  Vector3 accel = Vector3::Zero(), prev = Vector3::Zero();
+  const Vector3 desired(10.0, 10.0, 0.0);
+  for (int k = 1; k <= 50; ++k) {
+    const AccelLimited r = limitRates(desired, prev, accel, l, kPeriod);
+    const double t = k * kPeriod;
+    if (t < 0.19) {  // 100 rad/s^3 reaches 20 rad/s^2 at 0.2 s
+      EXPECT_NEAR(r.rates[0], 100.0 * t * (t + kPeriod) / 2.0, 1e-9) << k;  // the discrete J t^2/2
+      EXPECT_EQ(r.acting, Bound::kAxisJerk) << k;
+    }
+    accel = (r.rates - prev) / kPeriod;
+    prev = r.rates;
+  }
+}
+
 struct DriveTest : ::testing::Test {
   RobotParams p = test::otbot1();
   DriveSettings s = DriveSettings::defaults(p);
@@ -420,6 +557,72 @@ TEST_F(DriveTest, SpeedLimitsScaleTheWholeTwist) {
   EXPECT_LT(d.speed_scale, 1.0);
   const Vector3 full = axesFromTwist(p, 0.0, Vector3(10.0, 0.0, 1.0));
   EXPECT_LT(ratioError(d.axis_rates, full), kRatioTolerance);
+}
+
+// The body's speed limits: forward and backward differ, the lateral and the turn rate have
+// their own, all by the one factor with the axes' limits (the most restrictive wins), and the
+// step says which acted.
+TEST_F(DriveTest, TheBodysSpeedLimitsScaleTheTwistAndSayWhichActed) {
+  s.compensation.enabled = false;  // the twist as commanded
+  s.body.forward_speed = 0.2;
+  s.body.backward_speed = 0.1;
+  s.body.lateral_speed = 0.05;
+  drive->reconfigure(s);
+  placeChassis(0.0);
+  drive->mux().setCmdVel(0.0, Vector3(0.4, 0.0, 0.0));
+  DriveStep d = drive->step(0.0);
+  EXPECT_NEAR(d.twist_out.x(), 0.2, 1e-9);
+  EXPECT_EQ(d.acting, Bound::kBodySpeed);
+  drive->mux().setCmdVel(0.004, Vector3(-0.4, 0.04, 0.0));
+  d = drive->step(0.004);
+  EXPECT_NEAR(d.twist_out.x(), -0.1, 1e-9);  // backwards: 0.1
+  EXPECT_NEAR(d.twist_out.y(), 0.01, 1e-9);  // the same factor on the whole twist
+  drive->mux().setCmdVel(0.008, Vector3(0.01, 0.1, 0.0));
+  d = drive->step(0.008);
+  EXPECT_NEAR(d.twist_out.y(), 0.05, 1e-9);
+  drive->mux().setCmdVel(0.012, Vector3(0.05, 0.0, 0.0));  // within all: none acts
+  EXPECT_EQ(drive->step(0.012).acting, Bound::kNone);
+  s.body.forward_speed = 100.0;  // the axes' own limit is the tighter one
+  drive->reconfigure(s);
+  drive->mux().setCmdVel(0.016, Vector3(10.0, 0.0, 0.0));
+  EXPECT_EQ(drive->step(0.016).acting, Bound::kAxisSpeed);
+  s.body.turn_rate = -1.0;
+  EXPECT_THROW(drive->reconfigure(s), ConfigError);
+}
+
+// A body acceleration limit: the body's linear.x rises at 0.5 m/s^2 however fast the axes may.
+TEST_F(DriveTest, TheBodysAccelerationLimitHoldsTheTwist) {
+  s.body.accel = 0.5;
+  drive->reconfigure(s);
+  placeChassis(0.0);
+  drive->mux().setCmdVel(0.0, Vector3(0.3, 0.0, 0.0));
+  double prev = 0.0, t = 0.0;
+  for (int k = 0; k < 200; ++k, t += kPeriod) {
+    drive->mux().setCmdVel(t, Vector3(0.3, 0.0, 0.0));
+    const DriveStep d = drive->step(t);
+    EXPECT_LE(d.twist_out.x() - prev, 0.5 * kPeriod + 1e-12) << k;
+    if (k < 100) EXPECT_EQ(d.acting, Bound::kBodyAccel) << k;
+    prev = d.twist_out.x();
+  }
+  EXPECT_NEAR(prev, 0.3, 1e-9);
+}
+
+// Open loop (diff_drive's open_loop): the pose follows the commanded axis rates, the encoders
+// are ignored for it.
+TEST_F(DriveTest, OpenLoopOdometryIntegratesTheCommand) {
+  DriveSettings open = s;
+  open.odometry.open_loop = true;
+  DriveCore d(p, open);
+  d.setEnabled(true);
+  d.mux().setCmdVel(0.0, Vector3(0.5, 0.0, 0.0));
+  double t = 0.0;
+  for (int k = 0; k <= 250; ++k, t += kPeriod) {
+    d.mux().setCmdVel(t, Vector3(0.5, 0.0, 0.0));
+    d.step(t);
+    d.odometry().update(t, 1, Vector3::Zero(), {});  // encoders that do not move
+  }
+  EXPECT_NEAR(d.odometry().configuration().q[kX], 0.5 * 250 * kPeriod, 1e-9);
+  EXPECT_NEAR(d.odometry().twistBase().x(), 0.5, 1e-9);
 }
 
 TEST_F(DriveTest, DisabledSendsZeroWithoutEnableAndResetGoesOutOnce) {

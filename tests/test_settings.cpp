@@ -100,9 +100,9 @@ int probeEveryKey(const config::Schema<T>& schema) {
 }
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {
-  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 17);
+  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 30);
   EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 11);
-  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 17 + 3);
+  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 30 + 3);
   EXPECT_EQ(probeEveryKey(physicsNodeSchema()), 20);
   EXPECT_EQ(probeEveryKey(compensationBandSchema()), 4);
   EXPECT_EQ(probeEveryKey(frictionPatchSchema()), 6);

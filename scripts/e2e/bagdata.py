@@ -30,9 +30,9 @@ class BagData:
                     gt.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
                                yaw_of(p.orientation), v.linear.x, v.linear.y, v.angular.z))
                 elif topic == "/odom":
-                    p = m.pose.pose
+                    p, v = m.pose.pose, m.twist.twist
                     od.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
-                               yaw_of(p.orientation)))
+                               yaw_of(p.orientation), v.linear.x, v.linear.y, v.angular.z))
                 elif topic == "/ground_truth/contacts":
                     # A lifted wheel has no friction to use (physics_node says inf): left out,
                     # and counted in lifted.
@@ -55,7 +55,7 @@ class BagData:
                  "limit_scale").split()
         self.cs = self._columns(cs, names)
         self.gt = self._columns(gt, "t x y theta_p vx vy wz".split())
-        self.odom = self._columns(od, "t x y theta_p".split())
+        self.odom = self._columns(od, "t x y theta_p vx vy wz".split())  # twist in base_link
         self.contacts = self._columns(ct, "t traction_use slip lifted".split())
         if len(self.cs["t"]) == 0 or len(self.gt["t"]) == 0:
             raise ValueError(f"{path}: no chassis_state or no ground truth recorded")

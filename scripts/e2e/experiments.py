@@ -284,6 +284,7 @@ def reversal(ctx, compensated):
     model_at = np.stack([np.interp(t_fb, tr["t"], tr["tau_l"]),
                          np.interp(t_fb, tr["t"], tr["tau_r"])], axis=1)
     rms = float(np.sqrt(np.mean((tau - model_at) ** 2)))
+    twist = odometry_twist_error(bag, t0 + T / 4 + 0.3, t0 + 3 * T / 4 - 0.3)
     s = scn.summary
     fig = {"t_left_pull_s": left, "runner_t_left_pull_s": s.get("t_left_pull_s"),
            "theta_c_final_deg": th_end, "runner_theta_c_final_deg": s.get("theta_c_final_deg"),
@@ -295,9 +296,20 @@ def reversal(ctx, compensated):
            "physics_node_summary": physics_summary(stack),
            "simulation_stalls": [{"t_s": w - t0, "ms_lost": ms} for _, w, ms in stalls],
            "torque_samples_excluded": excluded,
+           "odometry_twist_vs_ground_truth": twist,
            "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
+        # Issue 16: the twist was one feedback interval's position difference (spikes of 374
+        # mm/s at 1.2 m/s); the mean over velocity_rolling_window_size intervals, on the state's
+        # own clock, holds it within 1 % + 5 mm/s at p99 and 3 % at the worst.
+        v = twist["speed_m_per_s"]
+        checks.append(Check("the odometry's twist matches the ground truth at steady speed",
+                            twist["p99_mm_per_s"] <= 10 * v + 5 and twist["max_mm_per_s"] <= 30 * v,
+                            f"speed error at {v:.2f} m/s over {twist['samples']} samples: p50 "
+                            f"{twist['p50_mm_per_s']:.1f}, p99 {twist['p99_mm_per_s']:.1f}, max "
+                            f"{twist['max_mm_per_s']:.1f} mm/s (bounds {10 * v + 5:.0f} and "
+                            f"{30 * v:.0f})"))
         checks.append(Check("stays in pull", left is None and np.max(gam) < 10.0,
                             f"pull in {pull.mean():.1%} of the moving samples, gamma at most "
                             f"{np.max(gam):.2f} deg from pure pull (bound 10)"))
@@ -322,6 +334,23 @@ def reversal(ctx, compensated):
     plots = {"torque": (t_fb, tau, tr["t"], np.stack([tr["tau_l"], tr["tau_r"]], axis=1))}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, plots,
                   moments={"start": 0.3, "middle": T / 2, "end": T + 1.0})
+
+
+def odometry_twist_error(bag, t_from, t_to):
+    """The odometry's speed (its twist, in base_link) against the ground truth's at the odom
+    messages' stamps between t_from and t_to: p50, p99, max of the difference [mm/s]."""
+    od, g = bag.odom, bag.gt
+    sel = (od["t"] >= t_from) & (od["t"] <= t_to)
+    t = od["t"][sel]
+    if len(t) == 0:
+        return {"samples": 0, "speed_m_per_s": 0.0, "p50_mm_per_s": math.inf,
+                "p99_mm_per_s": math.inf, "max_mm_per_s": math.inf}
+    v_odom = np.hypot(od["vx"][sel], od["vy"][sel])
+    v_true = np.hypot(np.interp(t, g["t"], g["vx"]), np.interp(t, g["t"], g["vy"]))
+    e = 1e3 * np.abs(v_odom - v_true)
+    return {"samples": int(len(t)), "speed_m_per_s": float(np.median(v_true)),
+            "p50_mm_per_s": float(np.percentile(e, 50)), "p99_mm_per_s": float(np.percentile(e, 99)),
+            "max_mm_per_s": float(np.max(e))}
 
 
 # --------------------------------------------------------------------------------------------

@@ -187,8 +187,10 @@ int main(int argc, char** argv) {
                      c.session, c.sequence, c.flags, c.velocity[0], c.velocity[1], c.velocity[2]);
         std::fflush(rec);
       }
+      // Stamped with the time the encoders were integrated to (the frame's arrival), so that
+      // positions and PLC clock agree.
       odd::plc::FeedbackFrame fb =
-          plc->reply(now, static_cast<std::uint32_t>((now - program_start) / 1'000'000));
+          plc->reply(arrival, static_cast<std::uint32_t>((now - program_start) / 1'000'000));
       fb.position = position;
       fb.velocity = velocity;
       fb.torque = {};

@@ -7,6 +7,7 @@
 #include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <geometry_msgs/Twist.h>
+#include <geometry_msgs/TwistStamped.h>
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 #include <sensor_msgs/JointState.h>
@@ -56,6 +57,13 @@ static_assert(CS::COMPENSATION_APPLIED == static_cast<int>(odd::CompensationStat
               CS::COMPENSATION_STOPPED == static_cast<int>(odd::CompensationStatus::kStopped) &&
               CS::COMPENSATION_OUTSIDE_REGION ==
                   static_cast<int>(odd::CompensationStatus::kOutsideRegion));
+static_assert(CS::LIMIT_NONE == static_cast<int>(odd::drive::Bound::kNone) &&
+              CS::LIMIT_AXIS_SPEED == static_cast<int>(odd::drive::Bound::kAxisSpeed) &&
+              CS::LIMIT_BODY_SPEED == static_cast<int>(odd::drive::Bound::kBodySpeed) &&
+              CS::LIMIT_AXIS_ACCEL == static_cast<int>(odd::drive::Bound::kAxisAccel) &&
+              CS::LIMIT_BODY_ACCEL == static_cast<int>(odd::drive::Bound::kBodyAccel) &&
+              CS::LIMIT_AXIS_JERK == static_cast<int>(odd::drive::Bound::kAxisJerk) &&
+              CS::LIMIT_BODY_JERK == static_cast<int>(odd::drive::Bound::kBodyJerk));
 static_assert(CS::SOURCE_NONE == static_cast<int>(odd::drive::Source::kNone) &&
               CS::SOURCE_CMD_VEL == static_cast<int>(odd::drive::Source::kCmdVel) &&
               CS::SOURCE_SETPOINT == static_cast<int>(odd::drive::Source::kSetpoint));
@@ -129,6 +137,9 @@ class DriveNode {
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
     state_pub_ = nh.advertise<offset_diff_drive::ChassisState>("chassis_state", 10);
+    if (np_.node.publish_cmd) {
+      cmd_out_pub_ = nh.advertise<geometry_msgs::TwistStamped>("cmd_vel_out", 10);
+    }
     cmd_vel_sub_ = nh.subscribe("cmd_vel", 10, &DriveNode::onCmdVel, this,
                                 ros::TransportHints().tcpNoDelay());
     setpoint_sub_ = nh.subscribe("setpoint", 10, &DriveNode::onSetpoint, this,
@@ -179,7 +190,20 @@ class DriveNode {
     }
     cmd_vel_rate_.tick();
     const double t = monotonic();
-    core_.mux().setCmdVel(t, tw);
+    // Two or more publishers (a teleop beside a script) take turns command by command: with
+    // allow_multiple_cmd_vel_publishers false the drive brakes instead, and says so once.
+    const bool several = !np_.node.allow_multiple_cmd_vel_publishers &&
+                         cmd_vel_sub_.getNumPublishers() > 1;
+    if (several != several_publishers_) {
+      if (several) {
+        ROS_WARN("drive_node: %u nodes publish cmd_vel (allow_multiple_cmd_vel_publishers is "
+                 "false): braking until one is left", cmd_vel_sub_.getNumPublishers());
+      } else {
+        ROS_INFO("drive_node: one cmd_vel publisher again");
+      }
+      several_publishers_ = several;
+    }
+    core_.mux().setCmdVel(t, several ? Vector3::Zero() : tw);
     period(t);  // at once: the bridge then sends it with its next frame, not one period later
   }
 
@@ -268,7 +292,18 @@ class DriveNode {
     c.flags = (d.enable ? odd_lcm::axis_command_t::FLAG_ENABLE : 0) |
               (d.reset ? odd_lcm::axis_command_t::FLAG_RESET : 0);
     lcm_.publish(np_.node.channel_command, &c);
+    if (np_.node.publish_cmd) {  // the command as limited and compensated, in base_link
+      geometry_msgs::TwistStamped out;
+      out.header.stamp = ros::Time::now();
+      out.header.frame_id = np_.node.base_frame;
+      const Vec2 v = odd::rotate(Vec2(d.twist_out.x(), d.twist_out.y()), -core_.odometry().thetaP());
+      out.twist.linear.x = v.x();
+      out.twist.linear.y = v.y();
+      out.twist.angular.z = d.twist_out.z();
+      cmd_out_pub_.publish(out);
+    }
     ++periods_;
+    ++acting_[static_cast<int>(d.acting)];
     if (d.limited()) ++limited_periods_;
     if (d.comp.applied()) ++compensated_periods_;
     min_scale_ = std::min(min_scale_, d.limitScale());
@@ -377,6 +412,7 @@ class DriveNode {
     s.output.angular.z = d.twist_out.z();
     s.limit_scale = d.limitScale();
     s.direction_kept = d.accel.direction_kept;
+    s.limit = static_cast<std::uint8_t>(d.acting);
     for (int i = 0; i < 3; ++i) {
       s.axis_rates_commanded[i] = d.axis_rates[i];
       s.axis_rates_measured[i] = od.axisRates()[i];
@@ -516,10 +552,22 @@ class DriveNode {
     const double share = periods_ > 0 ? double(limited_periods_) / periods_ : 0.0;
     st.add("periods limited [%]", 100.0 * share);
     st.add("smallest scale", min_scale_);
+    std::string acting;
+    for (int b = 1; b < odd::drive::kBoundCount; ++b) {
+      const double p = periods_ > 0 ? 100.0 * acting_[b] / periods_ : 0.0;
+      st.add(std::string("limited by ") + odd::drive::toString(static_cast<odd::drive::Bound>(b)) +
+                 " [%]",
+             p);
+      if (acting_[b] > 0) {
+        acting += (acting.empty() ? "" : ", ") +
+                  std::string(odd::drive::toString(static_cast<odd::drive::Bound>(b)));
+      }
+    }
     st.summary(share > 0.5 ? Status::WARN : Status::OK,
-               share > 0.5 ? "saturating: the commands exceed the speed or acceleration limits"
-                           : "within limits");
+               share > 0.5 ? "saturating: the commands exceed the limits (" + acting + ")"
+                           : acting.empty() ? "within limits" : "acting: " + acting);
     periods_ = limited_periods_ = 0;
+    acting_.fill(0);
     min_scale_ = 1.0;
   }
   void diagCompensation(Status& st) {
@@ -551,7 +599,7 @@ class DriveNode {
   std::int64_t session_, sequence_ = 0;
   std::atomic<bool> running_{true};
   std::thread lcm_thread_;
-  ros::Publisher odom_pub_, joint_pub_, state_pub_;
+  ros::Publisher odom_pub_, joint_pub_, state_pub_, cmd_out_pub_;
   ros::Subscriber cmd_vel_sub_, setpoint_sub_;
   std::vector<ros::ServiceServer> services_;
   tf2_ros::TransformBroadcaster tf_;
@@ -564,10 +612,11 @@ class DriveNode {
   odd_lcm::bridge_status_t bridge_{};
   double bridge_seen_ = -1e9;
   int last_bridge_state_ = -100;
-  bool cmd_vel_timed_out_ = false, setpoint_timed_out_ = false;
+  bool cmd_vel_timed_out_ = false, setpoint_timed_out_ = false, several_publishers_ = false;
   RateCounter cmd_vel_rate_, setpoint_rate_, feedback_rate_, odom_rate_;
   std::int64_t cmd_vel_rejected_ = 0, setpoint_rejected_ = 0, spikes_seen_ = 0;
   std::int64_t periods_ = 0, limited_periods_ = 0, compensated_periods_ = 0;
+  std::array<std::int64_t, odd::drive::kBoundCount> acting_{};  // periods per limit
   double min_scale_ = 1.0, max_gamma_err_ = 0.0;
 };
 

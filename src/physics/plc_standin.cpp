@@ -42,8 +42,12 @@ std::array<double, 3> PlcStandin::encoders() const {
 std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* data,
                                    std::size_t n, bool from_peer, std::uint8_t* reply) {
   if (!plc_.onDatagram(arrival_ns, data, n, from_peer)) return 0;  // counted by the receiver
-  // The measurements of the latest cycle, the status after this frame.
+  // The measurements of the latest cycle, the status after this frame, stamped with the PLC
+  // clock of that cycle: the state's own time (cycles x step), not the frame's arrival, which
+  // falls anywhere in the cycle and made the odometry's intervals alias by a whole step.
   plc::FeedbackFrame fb = plc_.reply(arrival_ns, static_cast<std::uint32_t>(cycles_));
+  fb.timestamp_ns = static_cast<std::uint64_t>(cycles_) *
+                    static_cast<std::uint64_t>(std::llround(robot_.settings().step * 1e9));
   fb.position = encoders();
   const Vector8& qd = robot_.rates();
   fb.velocity = {qd[kAlphaL], qd[kAlphaR], qd[kPhi]};

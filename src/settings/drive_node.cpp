@@ -54,10 +54,46 @@ const config::Schema<DriveNode>& driveNodeSchema() {
         .doc("each drive wheel");
     s.number("platform_accel_max", &D::platform_accel_max).unit("rad/s^2").range(0.0, 1e4)
         .openLow().doc("the platform joint");
+    const auto noLimit = [&s](const char* key, std::optional<double> D::*m, const char* unit,
+                              double hi, const char* doc) {
+      s.optionalNumber(key, m).unit(unit).range(0.0, hi).openLow().defaultText("no limit")
+          .doc(doc);
+    };
+    noLimit("wheel_jerk_max", &D::wheel_jerk_max, "rad/s^3", 1e6, "each drive wheel's jerk");
+    noLimit("platform_jerk_max", &D::platform_jerk_max, "rad/s^3", 1e6, "the platform joint's jerk");
+    noLimit("body_forward_speed_max", &D::body_forward_speed_max, "m/s", 100.0,
+            "linear.x in base_link, forwards (diff_drive: linear/x/max_velocity)");
+    noLimit("body_backward_speed_max", &D::body_backward_speed_max, "m/s", 100.0,
+            "linear.x backwards, its magnitude (diff_drive: -linear/x/min_velocity)");
+    noLimit("body_lateral_speed_max", &D::body_lateral_speed_max, "m/s", 100.0,
+            "the magnitude of linear.y in base_link");
+    noLimit("body_turn_rate_max", &D::body_turn_rate_max, "rad/s", 100.0,
+            "the magnitude of angular.z (diff_drive: angular/z/max_velocity)");
+    noLimit("body_accel_max", &D::body_accel_max, "m/s^2", 1000.0,
+            "of linear.x and of linear.y (diff_drive: linear/x/max_acceleration)");
+    noLimit("body_angular_accel_max", &D::body_angular_accel_max, "rad/s^2", 1000.0,
+            "of angular.z (diff_drive: angular/z/max_acceleration)");
+    noLimit("body_jerk_max", &D::body_jerk_max, "m/s^3", 1e5,
+            "of linear.x and of linear.y (diff_drive: linear/x/max_jerk)");
+    noLimit("body_angular_jerk_max", &D::body_angular_jerk_max, "rad/s^3", 1e5,
+            "of angular.z (diff_drive: angular/z/max_jerk)");
     s.number("encoder_spike_factor", &D::encoder_spike_factor).range(1.0, 100.0).openLow()
         .doc("an encoder sample faster than this times the axis' speed limit is a spike");
     s.number("initial_caster_deg", &D::initial_caster_deg).unit("deg").range(-360.0, 360.0)
         .doc("the caster's assumed angle until it is measured or estimated");
+    s.integer<int>("velocity_rolling_window_size", &D::velocity_rolling_window_size)
+        .range(1, 1000)
+        .doc("feedback intervals the odometry's twist is the mean of (N at 4 ms: N x 2 ms late)");
+    s.boolean("open_loop", &D::open_loop)
+        .doc("odometry by integrating the command rather than the encoders");
+    s.number("wheel_radius_multiplier", &D::wheel_radius_multiplier).range(0.5, 2.0)
+        .doc("the odometry's wheel radius is the parameter set's R times this (calibration)");
+    s.number("wheel_separation_multiplier", &D::wheel_separation_multiplier).range(0.5, 2.0)
+        .doc("the odometry's wheel separation is the parameter set's d2 times this");
+    s.boolean("publish_cmd", &D::publish_cmd)
+        .doc("the limited, compensated command as TwistStamped on cmd_vel_out (base_link)");
+    s.boolean("allow_multiple_cmd_vel_publishers", &D::allow_multiple_cmd_vel_publishers)
+        .doc("false: brake, and warn, while more than one node publishes cmd_vel");
     s.boolean("start_enabled", &D::start_enabled)
         .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
     s.text("lcm_url", &D::lcm_url).nonEmpty().doc("LCM provider URL");
@@ -109,6 +145,21 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.platform_speed_max =
       atMostTheSets(n.platform_speed_max, robot.platform_speed_max, "platform_speed_max");
   d.accel_max = Vector3(n.wheel_accel_max, n.wheel_accel_max, n.platform_accel_max);
+  const double none = drive::kInfinity;
+  d.jerk_max = Vector3(n.wheel_jerk_max.value_or(none), n.wheel_jerk_max.value_or(none),
+                       n.platform_jerk_max.value_or(none));
+  d.body.forward_speed = n.body_forward_speed_max.value_or(none);
+  d.body.backward_speed = n.body_backward_speed_max.value_or(none);
+  d.body.lateral_speed = n.body_lateral_speed_max.value_or(none);
+  d.body.turn_rate = n.body_turn_rate_max.value_or(none);
+  d.body.accel = n.body_accel_max.value_or(none);
+  d.body.angular_accel = n.body_angular_accel_max.value_or(none);
+  d.body.jerk = n.body_jerk_max.value_or(none);
+  d.body.angular_jerk = n.body_angular_jerk_max.value_or(none);
+  d.odometry.velocity_window = n.velocity_rolling_window_size;
+  d.odometry.open_loop = n.open_loop;
+  d.odometry.wheel_radius_multiplier = n.wheel_radius_multiplier;
+  d.odometry.wheel_separation_multiplier = n.wheel_separation_multiplier;
   d.odometry.spike_rate = n.encoder_spike_factor *
                           Vector3(robot.wheel_speed_max, robot.wheel_speed_max,
                                   robot.platform_speed_max);

@@ -4,12 +4,34 @@
 // and the odometry it all relies on. ROS-free: drive_node feeds it and publishes what it says.
 #pragma once
 
+#include <limits>
+
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/drive/axis_limiter.h"
 #include "offset_diff_drive/drive/command_mux.h"
 #include "offset_diff_drive/drive/odometry.h"
 
 namespace odd::drive {
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+/// Limits of the body twist in base_link, beside the axes' own (diff_drive_controller's linear
+/// x and angular z, and the lateral speed an omnidirectional base has). Infinite: none.
+struct BodyLimits {
+  double forward_speed = kInfinity;   ///< [m/s] of linear.x > 0
+  double backward_speed = kInfinity;  ///< [m/s] of linear.x < 0, its magnitude
+  double lateral_speed = kInfinity;   ///< [m/s] of |linear.y|
+  double turn_rate = kInfinity;       ///< [rad/s] of |angular.z|
+  double accel = kInfinity;           ///< [m/s^2] of linear.x and of linear.y
+  double angular_accel = kInfinity;   ///< [rad/s^2] of angular.z
+  double jerk = kInfinity;            ///< [m/s^3] of linear.x and of linear.y
+  double angular_jerk = kInfinity;    ///< [rad/s^3] of angular.z
+  void validate() const;              ///< ConfigError naming the field: each > 0 (NaN fails)
+};
+
+/// The factor in (0, 1] that brings a twist within the body's speed limits: (vx, vy) in
+/// base_link [m/s] and angular.z [rad/s].
+double bodySpeedFactor(const BodyLimits& b, const Vector3& twist_base);
 
 struct DriveSettings {
   MuxSettings mux;
@@ -18,6 +40,8 @@ struct DriveSettings {
   /// unless lowered; raising them above it is refused).
   double wheel_speed_max = 0.0, platform_speed_max = 0.0;
   Vector3 accel_max{20.0, 20.0, 10.0};  ///< [rad/s^2] left, right, platform
+  Vector3 jerk_max = Vector3::Constant(kInfinity);  ///< [rad/s^3] left, right, platform
+  BodyLimits body;
   double period = 0.004;                ///< [s] nominal command period
   OdometrySettings odometry;
   /// Checks every value against the parameter set; ConfigError naming the field and value.
@@ -34,15 +58,16 @@ struct DriveStep {
   TaskCommand input;                ///< the selected command (odom frame), before compensation
   Compensated comp{};               ///< eq. 25's result (gamma of input and output, goal, error)
   Vector3 twist_out = Vector3::Zero();  ///< after compensation and limits: (vx, vy) odom, wp
-  double speed_scale = 1.0;         ///< of the speed limits (1: none)
-  AccelLimited accel;               ///< of the acceleration limit
+  double speed_scale = 1.0;         ///< of the speed limits, the body's and the axes' (1: none)
+  AccelLimited accel;               ///< of the acceleration and jerk limits
+  Bound acting = Bound::kNone;      ///< the limit that decided the command (kNone: none)
   Vector3 axis_rates = Vector3::Zero();  ///< commanded: left, right, platform [rad/s]
   bool enable = false;              ///< FLAG_ENABLE
   bool reset = false;               ///< FLAG_RESET (once per request)
   bool cmd_vel_timed_out = false, setpoint_timed_out = false;
   /// Both limits' factor: < 1 when they hold the command back, > 1 while braking down to it.
   double limitScale() const { return speed_scale * accel.scale; }
-  bool limited() const { return speed_scale < 1.0 || accel.limited; }
+  bool limited() const { return acting != Bound::kNone; }
 };
 
 class DriveCore {
@@ -79,6 +104,7 @@ class DriveCore {
   bool reset_pending_ = false;
   bool stepped_ = false;
   DriveStep last_;
+  Vector3 accel_ = Vector3::Zero();  // the axes' acceleration of the last period [rad/s^2]
 };
 
 }  // namespace odd::drive

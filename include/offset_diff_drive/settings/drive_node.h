@@ -29,8 +29,21 @@ struct DriveNode {
   std::optional<double> wheel_speed_max, platform_speed_max;  ///< [rad/s]; none: the set's
   double wheel_accel_max = 20.0;     ///< [rad/s^2]
   double platform_accel_max = 10.0;  ///< [rad/s^2]
+  std::optional<double> wheel_jerk_max, platform_jerk_max;  ///< [rad/s^3]; none: no limit
+  /// The body twist's limits in base_link; none: no limit (the axes' limits still hold).
+  std::optional<double> body_forward_speed_max, body_backward_speed_max;  ///< [m/s] linear.x
+  std::optional<double> body_lateral_speed_max;                           ///< [m/s] linear.y
+  std::optional<double> body_turn_rate_max;                               ///< [rad/s]
+  std::optional<double> body_accel_max, body_angular_accel_max;  ///< [m/s^2], [rad/s^2]
+  std::optional<double> body_jerk_max, body_angular_jerk_max;    ///< [m/s^3], [rad/s^3]
   double encoder_spike_factor = 3.0;  ///< a sample faster than this x the speed limit: a spike
   double initial_caster_deg = -90.0;  ///< [deg] the caster's assumed angle until measured
+  int velocity_rolling_window_size = 10;  ///< feedback intervals the odometry's twist averages
+  bool open_loop = false;                 ///< odometry from the command, not the encoders
+  double wheel_radius_multiplier = 1.0;       ///< the odometry's R is the set's times this
+  double wheel_separation_multiplier = 1.0;   ///< and its d2
+  bool publish_cmd = false;  ///< the limited, compensated command on cmd_vel_out
+  bool allow_multiple_cmd_vel_publishers = true;  ///< false: brake while two or more publish
   bool start_enabled = false;
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
   std::string channel_command = "ODD_AXIS_COMMAND", channel_feedback = "ODD_AXIS_FEEDBACK",
