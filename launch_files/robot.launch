@@ -1,6 +1,7 @@
 <launch>
   <!-- On the robot: plc_bridge to the real PLC and the ROS side. The drive comes up disabled:
-       call ~enable (rosservice call /drive_node/enable true) before it moves (DESIGN.md 5). -->
+       call ~enable (rosservice call /drive_node/enable true) before it moves
+       (docs/design.md#compensation-and-strategies). -->
   <arg name="params" default="$(find offset_diff_drive)/config/params/moby.yaml"/>
   <arg name="bridge_config" default="$(find offset_diff_drive)/config/bridge.yaml"/>
   <arg name="drive_config" default="$(find offset_diff_drive)/config/drive.yaml"/>

@@ -1,6 +1,7 @@
 # Why the robot does what it does, at one instant (drive_node, at ~publish_rate). Angles [rad]
-# (gamma from the chassis axis e1 to a velocity, DESIGN.md section 4), speeds [m/s], rates
-# [rad/s]; velocities in odom unless said otherwise. markers_node draws it (live or from a bag).
+# (gamma from the chassis axis e1 to a velocity, docs/design.md#model-conventions), speeds [m/s],
+# rates [rad/s]; velocities in odom unless said otherwise. markers_node draws it (live or from a
+# bag).
 
 int8 REGION_PULL = -1     # cos(gamma) < 0: wheels ahead of the platform axis (unstable)
 int8 REGION_NEUTRAL = 0   # cos(gamma) = 0, or not moving

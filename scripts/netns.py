@@ -1,4 +1,4 @@
-"""A private network namespace for the benchmark drivers (DESIGN.md section 10): the script
+"""A private network namespace for the benchmark drivers (docs/design.md#environment): the script
 re-executes itself under `unshare -n` (root), then brings up a multicast-capable loopback for
 LCM, so that no traffic leaves the machine."""
 import os

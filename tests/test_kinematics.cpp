@@ -110,7 +110,8 @@ TEST(Kinematics, MatchesThePapersPrintedJacobians) {
 }
 
 // Eq. 13 as printed: row 5 (alpha_c) agrees; row 4 (beta) has the opposite sign everywhere,
-// the erratum of DESIGN.md section 4 (the finite-difference tests above decide which is right).
+// the erratum of docs/design.md#the-papers-errata (the finite-difference tests above decide
+// which is right).
 TEST(Kinematics, CasterRowsAgainstPrintedEq13AndItsErratum) {
   const RobotParams p = test::otbot1();
   const double R = p.R, d1 = p.d1, d2 = p.d2, d3 = p.d3, d4 = p.d4, Rc = p.Rc;

@@ -1,6 +1,6 @@
-// The ROS-free logic behind planner_node, markers_node and the robot description: the URDF
-// parses with Debian's urdfdom and puts every joint where DESIGN.md section 4 says; the marker
-// shapes sit in the right half-planes with the right colours; the planner drives a kinematic
+// The ROS-free logic behind planner_node, markers_node and the robot description: the URDF parses
+// with Debian's urdfdom and puts every joint where docs/design.md#model-conventions says; the
+// marker shapes sit in the right half-planes with the right colours; the planner drives a kinematic
 // robot to goals with both strategies, turns the platform, and fails with a reason.
 #include <gtest/gtest.h>
 

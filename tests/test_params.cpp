@@ -51,7 +51,8 @@ TEST(Params, ShippedSetsLoadWithDesignValues) {
   EXPECT_DOUBLE_EQ(o.d2, 0.40);
   EXPECT_DOUBLE_EQ(o.m_b, 105.0);
   EXPECT_DOUBLE_EQ(o.I_p, 2.22223);
-  EXPECT_NEAR(o.totalMass(), 131.0, 2.5);  // [kg] DESIGN.md "about 131", the paper "around 130"
+  // [kg] docs/design.md#parameter-sets says "about 131", the paper "around 130".
+  EXPECT_NEAR(o.totalMass(), 131.0, 2.5);
   const RobotParams m = test::moby();
   EXPECT_DOUBLE_EQ(m.d1, 0.145);
   EXPECT_DOUBLE_EQ(m.m_b, o.m_b);

@@ -1,5 +1,5 @@
 # MOBY, the robot of the paper's experiments (section 7.2): d1 = 0.145 m. No other values
-# have been published, so the rest are otbot1's (DESIGN.md section 7). SI units.
+# have been published, so the rest are otbot1's (docs/design.md#parameter-sets). SI units.
 
 # Geometry [m]
 R: 0.10

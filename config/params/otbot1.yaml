@@ -1,4 +1,5 @@
-# Otbot mass properties used by the paper's simulations (its ref. 10), DESIGN.md section 7.
+# Otbot mass properties used by the paper's simulations (its ref. 10):
+# docs/design.md#parameter-sets.
 # SI units throughout. The caster geometry and inertias are assumed (the paper gives only the
 # caster masses).
 

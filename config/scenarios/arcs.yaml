@@ -1,4 +1,4 @@
-# Paper section 5, Figs. 10 and 11: strategy B, the axle-ICR arcs (DESIGN.md section 8).
+# Paper section 5, Figs. 10 and 11: strategy B, the axle-ICR arcs (docs/design.md#scenarios).
 name: arcs
 description: >-
   A 60 deg arc of radius 5 m (left), then a 90 deg arc of radius 8 m (right), then 5 m straight,

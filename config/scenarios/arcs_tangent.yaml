@@ -1,4 +1,4 @@
-# Paper section 5, rules 1 and 2: strategy A on the path of Fig. 10 (DESIGN.md section 8).
+# Paper section 5, rules 1 and 2: strategy A on the path of Fig. 10 (docs/design.md#scenarios).
 name: arcs_tangent
 description: >-
   The path of Fig. 10 (60 deg arc R 5 m left, 90 deg arc R 8 m right, 5 m straight) driven in

@@ -1,4 +1,4 @@
-# Paper section 8.1, Fig. 17: the caster leaves its unstable equilibrium (DESIGN.md section 8).
+# Paper section 8.1, Fig. 17: the caster leaves its unstable equilibrium (docs/design.md#scenarios).
 name: caster_exit
 description: >-
   Compensated pure pull along +x with the reversal's command (up to 1.2 m/s in T/4, hold,

@@ -1,4 +1,4 @@
-# Paper sections 7.2 and 7.4, Fig. 18 (right) (DESIGN.md section 8).
+# Paper sections 7.2 and 7.4, Fig. 18 (right) (docs/design.md#scenarios).
 name: experiment_compensated
 description: >-
   As experiment_uncompensated with the compensation on (whole pull region, k = 2) and hits

@@ -1,4 +1,4 @@
-# Paper sections 7.2 and 7.3, Fig. 18 (left) (DESIGN.md section 8).
+# Paper sections 7.2 and 7.3, Fig. 18 (left) (docs/design.md#scenarios).
 name: experiment_uncompensated
 description: >-
   MOBY: forward 2 m at 0.05 m/s (push, which aligns the chassis), then reverse (pure pull). At

@@ -1,4 +1,5 @@
-# Paper section 4.2, Fig. 9: a blow to the caster fork during compensated pull (DESIGN.md section 8).
+# Paper section 4.2, Fig. 9: a blow to the caster fork during compensated pull
+# (docs/design.md#scenarios).
 name: impact
 description: >-
   Compensated pure pull along +x with the reversal's command (up to 1.2 m/s, hold, stop;

@@ -1,4 +1,4 @@
-# Paper section 7.1, Figs. 7, 14 (right) and 16 (DESIGN.md section 8).
+# Paper section 7.1, Figs. 7, 14 (right) and 16 (docs/design.md#scenarios).
 name: reversal_compensated
 description: >-
   Chassis anti-parallel to +x (1 deg off, the perturbation that starts the drift), beta = 0,

@@ -1,4 +1,4 @@
-# Paper section 7.1, Figs. 6, 14 (left) and 15 (DESIGN.md section 8).
+# Paper section 7.1, Figs. 6, 14 (left) and 15 (docs/design.md#scenarios).
 name: reversal_uncompensated
 description: >-
   Chassis anti-parallel to +x (1 deg off, the perturbation that starts the drift), beta = 0,

@@ -1,5 +1,6 @@
 // Lagrangian dynamics with the caster (paper section 6), on the coordinates
-// q = (alpha_L, alpha_R, phi, x, y, theta_p, beta, alpha_c) and the bodies of DESIGN.md section 6.
+// q = (alpha_L, alpha_R, phi, x, y, theta_p, beta, alpha_c) and the bodies of
+// docs/design.md#dynamics.
 #pragma once
 
 #include <array>

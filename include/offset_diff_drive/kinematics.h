@@ -1,5 +1,6 @@
 // Kinematics of the offset-differential robot with its caster (paper section 3), under the
-// conventions of DESIGN.md section 4 (which correct the paper's sign errata in eqs. 3, 6, 13).
+// conventions of docs/design.md#model-conventions (which correct the paper's sign errata in
+// eqs. 3, 6 and 13: docs/design.md#the-papers-errata).
 #pragma once
 
 #include <Eigen/Core>
@@ -16,7 +17,7 @@ using Matrix3 = Eigen::Matrix3d;
 using Matrix53 = Eigen::Matrix<double, 5, 3>;
 using Matrix58 = Eigen::Matrix<double, 5, 8>;
 
-/// Indices of the generalised coordinates q (DESIGN.md section 6).
+/// Indices of the generalised coordinates q (docs/design.md#model-conventions).
 enum Coord : int { kAlphaL = 0, kAlphaR, kPhi, kX, kY, kThetaP, kBeta, kAlphaC };
 
 /// Generalised coordinates q = (alpha_L, alpha_R, phi, x, y, theta_p, beta, alpha_c)

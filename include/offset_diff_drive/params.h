@@ -1,4 +1,4 @@
-// Robot parameters: geometry, mass properties and limits (DESIGN.md section 7).
+// Robot parameters: geometry, mass properties and limits (docs/design.md#parameter-sets).
 #pragma once
 
 #include <string>
@@ -12,7 +12,7 @@ namespace odd {
 void requirePositive(double value, const char* where, const char* name);
 void requireNonNegative(double value, const char* where, const char* name);
 
-/// Every quantity in SI units. Frames and symbols follow DESIGN.md section 4.
+/// Every quantity in SI units. Frames and symbols follow docs/design.md#model-conventions.
 struct RobotParams {
   std::string name;  ///< set name (file stem), for reports
 

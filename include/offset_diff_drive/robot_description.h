@@ -22,9 +22,9 @@ constexpr const char* kCasterWheelJoint = "caster_wheel_joint";    ///< alpha_c
 /// "chassis" has its origin there too with x along e1 (from the wheel axle towards p).
 constexpr const char* kChassisFrame = "chassis";
 
-/// Dimensions the paper does not give, used only to draw the robot [m] (DESIGN.md: documented
-/// defaults): the widths of the wheels, the heights of the chassis box and the platform disc.
-/// The heights of the bodies are the parameter set's (h_chassis, h_platform, ...).
+/// Dimensions the paper does not give, used only to draw the robot [m]: the widths of the wheels,
+/// the heights of the chassis box and the platform disc. The heights of the bodies are the
+/// parameter set's (h_chassis, h_platform, ...).
 struct DrawingDefaults {
   double wheel_width = 0.05;
   double caster_wheel_width = 0.03;

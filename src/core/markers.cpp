@@ -53,7 +53,7 @@ std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion&
   std::vector<Shape> out;
   const double z = m.height, r = m.region_radius;
   // Regions around the platform axis in the chassis frame: push where cos(gamma) > 0 (towards
-  // +e1), pull behind; the neutral-steering line between them (DESIGN.md section 4).
+  // +e1), pull behind; the neutral-steering line between them (docs/design.md#model-conventions).
   out.push_back({"push_region", 0, kChassisFrame, Shape::Kind::kTriangles,
                  sector(-kPi / 2, kPi / 2, r, z), kPushColour});
   out.push_back({"pull_region", 0, kChassisFrame, Shape::Kind::kTriangles,

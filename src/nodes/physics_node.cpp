@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include "../common/udp.h"
 #include "offset_diff_drive/settings/other_nodes.h"
@@ -52,12 +53,13 @@ struct NodeParams {
   Configuration start;
 };
 
+// (Built in one piece: assigning into a default-made NodeParams trips GCC 12's
+// -Wmaybe-uninitialized on the moved-from vector of patches.)
 NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
-  NodeParams n;
-  n.node = odd::nodes::loadParameters(pnh, odd::settings::physicsNodeSchema());
-  n.robot = odd::nodes::robotParams(n.node.params_file);
-  n.start = n.node.start();
-  return n;
+  auto node = odd::nodes::loadParameters(pnh, odd::settings::physicsNodeSchema());
+  odd::RobotParams robot = odd::nodes::robotParams(node.params_file);
+  const Configuration start = node.start();
+  return NodeParams{std::move(node), std::move(robot), start};
 }
 
 geometry_msgs::Quaternion yawQuaternion(double yaw) {

@@ -1,7 +1,8 @@
-// drive_node's logic, one call per 4 ms period (DESIGN.md section 2): the command that drives
-// (CommandMux), compensation (eq. 25) on the measured chassis heading, the speed limits by one
-// factor (limitTwist), the acceleration limit that keeps the direction, the inverse kinematics,
-// and the odometry it all relies on. ROS-free: drive_node feeds it and publishes what it says.
+// drive_node's logic, one call per 4 ms period (docs/design.md#processes-and-data-flow): the
+// command that drives (CommandMux), compensation (eq. 25) on the measured chassis heading, the
+// speed limits by one factor (limitTwist), the acceleration limit that keeps the direction, the
+// inverse kinematics, and the odometry it all relies on. ROS-free: drive_node feeds it and
+// publishes what it says.
 #pragma once
 
 #include <limits>

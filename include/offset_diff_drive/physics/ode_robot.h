@@ -64,8 +64,8 @@ class OdeRobot {
   void addPatch(const FrictionPatch& f);
   const PhysicsSettings& settings() const { return s_; }
 
-  /// The planar configuration (DESIGN.md section 4): p from the platform joint, theta_c from
-  /// the chassis, the joint angles unwrapped. Its rates alike.
+  /// The planar configuration (docs/design.md#model-conventions): p from the platform joint,
+  /// theta_c from the chassis, the joint angles unwrapped. Its rates alike.
   const Configuration& configuration() const { return q_; }
   const Vector8& rates() const { return qd_; }
   const Contacts& contacts() const { return contacts_; }
