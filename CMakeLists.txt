@@ -24,7 +24,8 @@ if(NOT DEFINED CATKIN_DEVEL_PREFIX)
   file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/devel/lib/python3/dist-packages)
 endif()
 set(ODD_ROS_COMPONENTS roscpp std_msgs std_srvs geometry_msgs nav_msgs sensor_msgs
-  visualization_msgs diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2_ros rosbag)
+  visualization_msgs diagnostic_msgs diagnostic_updater dynamic_reconfigure tf2_ros rosbag
+  actionlib actionlib_msgs move_base_msgs tf2_geometry_msgs)
 find_package(catkin REQUIRED COMPONENTS ${ODD_ROS_COMPONENTS} message_generation)
 find_package(urdfdom REQUIRED)  # urdf::parseURDF in the tests (not catkin's urdf: ament-based here)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -226,16 +227,16 @@ endif()
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-  foreach(t params kinematics regions compensation stability dynamics planning scenarios
-            dynamic_scenarios drive nodes_logic plc_protocol plc_side bridge_core bridge_settings
-            cli physics plc_standin settings references)
+  foreach(t params kinematics regions compensation stability dynamics planning planner scenarios
+            dynamic_scenarios drive robot_description markers plc_protocol plc_side bridge_core
+            bridge_settings cli physics plc_standin settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
   endforeach()
   target_link_libraries(test_cli nlohmann_json::nlohmann_json)
-  target_include_directories(test_nodes_logic PRIVATE ${urdfdom_INCLUDE_DIRS})
-  target_link_libraries(test_nodes_logic ${urdfdom_LIBRARIES})
+  target_include_directories(test_robot_description PRIVATE ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
@@ -290,6 +291,9 @@ if(CATKIN_ENABLE_TESTING)
   odd_add_rostest_gtest(test_planner_node tests/ros/test_planner_node.cpp)
   odd_add_rostest(tests/ros/planner_a.test DEPENDENCIES test_planner_node ${ODD_STACK})
   odd_add_rostest(tests/ros/planner_b.test DEPENDENCIES test_planner_node ${ODD_STACK})
+  # planner_node's move_base action, driven by actionlib's SimpleActionClient.
+  odd_add_rostest_gtest(test_move_base tests/ros/test_move_base.cpp)
+  odd_add_rostest(tests/ros/move_base.test DEPENDENCIES test_move_base ${ODD_STACK})
   # diff_drive_controller's own rostests ported onto drive_node.
   odd_add_rostest_gtest(test_diff_drive_port tests/ros/test_diff_drive_port.cpp)
   target_compile_definitions(test_diff_drive_port PRIVATE

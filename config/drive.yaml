@@ -9,9 +9,11 @@ compensation_enabled: true     # eq. 25 in the compensation region
 compensation_gain: 2.0         # k: 1 stops the drift, 2 mirrors it (eqs. 23/24)
 # The compensation region: input directions, as offsets from pure pull relative to the chassis,
 # where eq. 25 applies, by speed band. A band around pure pull, not the whole pull region: the
-# correction turns the platform's path by up to k x the offset (README, "ROS interface").
+# correction turns the platform's path by up to k x the offset (docs/design.md#compensation-and-strategies).
 compensation_bands:
   - {speed_min: 0.0, offset_min_deg: -25.0, offset_max_deg: 25.0}
+compensation_hysteresis_deg: 10.0  # [0, 45]: once applied, kept this far outside the band, so
+                                   # an error growing past the edge does not drop the correction
 wheel_accel_max: 20.0          # each drive wheel
 platform_accel_max: 10.0       # the platform joint
 # wheel_speed_max, platform_speed_max: default to the parameter set's limits (at most those)

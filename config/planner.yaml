@@ -12,3 +12,6 @@ xy_tolerance: 0.1
 yaw_tolerance: 0.1
 platform_rate_max: 0.5
 odom_timeout: 0.25     # older odometry stops the robot
+gamma_offset_max_deg: 15  # arcs no tighter than keeps gamma_goal within this of pure pull:
+                          # inside drive_node's compensation band (+-25 deg), with margin
+feedback_rate: 10      # [Hz] move_base action feedback

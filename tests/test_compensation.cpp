@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/kinematics.h"
@@ -145,6 +146,33 @@ TEST(CompensationRegion, RejectsBadBands) {
   EXPECT_THROW(CompensationRegion({{0.0, 1.0, 1.0, -1.0}}), ConfigError);       // offset order
   EXPECT_THROW(CompensationRegion({{0.0, 1.0, -4.0, 1.0}}), ConfigError);       // beyond -pi
   EXPECT_THROW(CompensationRegion({{std::nan(""), 1.0, -1, 1}}), ConfigError);  // NaN
+}
+
+// The hysteresis: entering needs the band itself; once applied, the correction holds within the
+// hysteresis outside the band's edges and drops beyond them; without being applied before, the
+// widened edge does not count. Settings outside [0, 90] deg are refused.
+TEST(CompensationRegion, HysteresisHoldsTheCorrectionPastTheEdgeOnceApplied) {
+  CompensationSettings s = on();
+  s.region = CompensationRegion(
+      {{0.0, std::numeric_limits<double>::infinity(), -deg2rad(25.0), deg2rad(25.0)}});
+  s.hysteresis = deg2rad(10.0);
+  const double tc = 0.0;  // pure pull is along -x
+  auto at = [](double offset_deg) -> Vec2 { return -unit(deg2rad(offset_deg)); };  // from pull
+  EXPECT_TRUE(compensate(s, kD1, tc, at(20.0), 0.0, false).applied());
+  EXPECT_FALSE(compensate(s, kD1, tc, at(30.0), 0.0, false).applied());  // outside, not held
+  EXPECT_TRUE(compensate(s, kD1, tc, at(30.0), 0.0, true).applied());    // held past the edge
+  EXPECT_TRUE(compensate(s, kD1, tc, at(-34.9), 0.0, true).applied());   // on either side
+  const Compensated out = compensate(s, kD1, tc, at(35.1), 0.0, true);
+  EXPECT_EQ(out.status, CompensationStatus::kOutsideRegion);  // beyond the hysteresis
+  // The correction held past the edge is eq. 25 itself.
+  const Compensated held = compensate(s, kD1, tc, at(30.0), 0.0, true);
+  EXPECT_NEAR(wrapAngle(held.gamma_out - (held.gamma_in - 2.0 * held.gamma_err)), 0.0, 1e-12);
+  s.hysteresis = 0.0;
+  EXPECT_FALSE(compensate(s, kD1, tc, at(30.0), 0.0, true).applied());
+  for (const double bad : {-0.1, kPi / 2 + 0.01, std::nan("")}) {
+    s.hysteresis = bad;
+    EXPECT_THROW(s.validate(), ConfigError) << bad;
+  }
 }
 
 // Closed loop on the kinematic model: k = 0 diverges, k = 1 holds the error, k = 2 removes it.

@@ -90,6 +90,58 @@ TEST(Biarc, JoinsAnyTwoPosesG1) {
   EXPECT_GT(built, 450);
 }
 
+// Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the
+// radius asked for, ending at the point heading straight for it; never longer than the other
+// side's path (checked by mirroring the problem), and a point straight ahead is a line.
+TEST(TurnThenStraight, ReachesAnyPointG1OnTheShorterSide) {
+  test::RandomStates rnd(23);
+  for (int i = 0; i < 500; ++i) {
+    const Vec2 p0(rnd.uniform(-5, 5), rnd.uniform(-5, 5)),
+        p1(rnd.uniform(-5, 5), rnd.uniform(-5, 5));
+    const double h0 = rnd.uniform(-kPi, kPi), r = rnd.uniform(0.1, 2.0);
+    const std::optional<Path> path = turnThenStraight(p0, h0, r, p1);
+    ASSERT_TRUE(path) << i;
+    EXPECT_LT((path->at(0).position - p0).norm(), kG1Tolerance);
+    EXPECT_LT(std::abs(wrapAngle(path->at(0).heading - h0)), kG1Tolerance);
+    const PathPose end = path->at(path->length());
+    EXPECT_LT((end.position - p1).norm(), 1e-9) << i;
+    double gap_p, gap_h;
+    path->g1Gap(&gap_p, &gap_h);
+    EXPECT_LT(gap_p, kG1Tolerance);
+    EXPECT_LT(gap_h, kG1Tolerance);
+    EXPECT_GE(path->minRadius(), r * (1 - 1e-12));
+    ASSERT_LE(path->segments().size(), 2u);
+    EXPECT_EQ(path->segments().back().curvature, 0.0);  // it arrives straight
+    // The chord from the end of the arc points at p1, so the straight part is the last.
+    const Segment& arc = path->segments().front();
+    if (path->segments().size() == 2) {
+      EXPECT_NEAR(std::abs(arc.curvature), 1.0 / r, 1e-12);
+      // Each side, found by hand: the path is never longer than either feasible one.
+      for (const double side : {1.0, -1.0}) {
+        const Vec2 centre = p0 + side * r * perp(unit(h0));
+        const double dc = (p1 - centre).norm();
+        if (dc <= r) continue;
+        const double bearing = std::atan2(p1.y() - centre.y(), p1.x() - centre.x());
+        const double start = std::atan2(p0.y() - centre.y(), p0.x() - centre.x());
+        double sweep = side * (bearing - side * std::acos(r / dc) - start);
+        sweep = std::fmod(std::fmod(sweep, 2 * kPi) + 2 * kPi, 2 * kPi);
+        EXPECT_LE(path->length(), r * sweep + std::sqrt(dc * dc - r * r) + 1e-9);
+      }
+    }
+  }
+  const std::optional<Path> ahead = turnThenStraight(Vec2(1, 1), kPi / 2, 0.5, Vec2(1, 4));
+  ASSERT_TRUE(ahead);
+  ASSERT_EQ(ahead->segments().size(), 1u);
+  EXPECT_NEAR(ahead->length(), 3.0, 1e-12);
+  // Right behind: a U-turn of radius r, then straight back past the start.
+  const std::optional<Path> behind = turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(-3, 0));
+  ASSERT_TRUE(behind);
+  EXPECT_GT(behind->length(), 3.0);
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(0, 0)));
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.0, Vec2(1, 0)));
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), std::nan(""), 0.5, Vec2(1, 0)));
+}
+
 TEST(TrapezoidalProfile, RespectsLimitsAndEndsAtRest) {
   for (auto [len, v0] : {std::pair{10.0, 0.0}, {0.5, 0.0}, {10.0, 0.8}, {10.0, 1.6}}) {
     const TrapezoidalProfile p(len, v0, 1.0, 0.5);

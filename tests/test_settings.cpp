@@ -100,9 +100,9 @@ int probeEveryKey(const config::Schema<T>& schema) {
 }
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {
-  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 30);
-  EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 11);
-  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 30 + 3);
+  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 31);
+  EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 13);
+  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 31 + 3);
   EXPECT_EQ(probeEveryKey(physicsNodeSchema()), 20);
   EXPECT_EQ(probeEveryKey(compensationBandSchema()), 4);
   EXPECT_EQ(probeEveryKey(frictionPatchSchema()), 6);
@@ -279,6 +279,34 @@ TEST(Settings, DriveCfgHasTheSchemasRangesAndDefaults) {
       EXPECT_EQ(std::stod(e[1]), std::stod(f->default_text));
     }
   }
+}
+
+// The drive's defaults in code (DriveSettings::defaults, which the tests and the benchmarks use)
+// are the schema's: the settings drive_node makes from no parameters but the set.
+TEST(Settings, TheDrivesDefaultsInCodeAreTheSchemas) {
+  const RobotParams robot = test::moby();
+  DriveNode n;
+  n.params_file = "moby";
+  const drive::DriveSettings node = driveSettings(n, robot);
+  const drive::DriveSettings code = drive::DriveSettings::defaults(robot);
+  EXPECT_EQ(node.compensation.enabled, code.compensation.enabled);
+  EXPECT_EQ(node.compensation.gain, code.compensation.gain);
+  EXPECT_NEAR(node.compensation.hysteresis, code.compensation.hysteresis, 1e-15);
+  ASSERT_EQ(node.compensation.region.bands().size(), code.compensation.region.bands().size());
+  for (size_t i = 0; i < node.compensation.region.bands().size(); ++i) {
+    const CompensationBand &a = node.compensation.region.bands()[i],
+                           &b = code.compensation.region.bands()[i];
+    EXPECT_NEAR(a.offset_min, b.offset_min, 1e-15);
+    EXPECT_NEAR(a.offset_max, b.offset_max, 1e-15);
+    EXPECT_EQ(a.speed_min, b.speed_min);
+    EXPECT_EQ(a.speed_max, b.speed_max);
+  }
+  EXPECT_EQ(node.wheel_speed_max, code.wheel_speed_max);
+  EXPECT_EQ(node.platform_speed_max, code.platform_speed_max);
+  EXPECT_EQ(node.accel_max, code.accel_max);
+  EXPECT_EQ(node.mux.cmd_vel_timeout, code.mux.cmd_vel_timeout);
+  EXPECT_EQ(node.mux.setpoint_timeout, code.mux.setpoint_timeout);
+  EXPECT_EQ(node.odometry.velocity_window, code.odometry.velocity_window);
 }
 
 // docs/ros.md's tables are the schemas' own (oddrive parameters NODE), so the page cannot drift.

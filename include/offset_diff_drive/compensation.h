@@ -56,8 +56,9 @@ class CompensationRegion {
   /// [-pi, pi] or offset_min > offset_max (NaN fails every check).
   explicit CompensationRegion(std::vector<CompensationBand> bands);
 
-  /// gamma [rad] of the input velocity relative to the chassis, c its speed [m/s].
-  bool contains(double gamma, double c) const;
+  /// gamma [rad] of the input velocity relative to the chassis, c its speed [m/s]; `widen`
+  /// [rad] >= 0 moves every band's offset edges outwards by that much (the hysteresis).
+  bool contains(double gamma, double c, double widen = 0.0) const;
 
   const std::vector<CompensationBand>& bands() const { return bands_; }
 
@@ -70,8 +71,13 @@ struct CompensationSettings {
   double gain = 2.0;        ///< k of eq. 25: 0 none, 1 stops the drift, 2 mirrors (eqs. 23/24)
   double min_speed = 1e-6;  ///< [m/s] below this the input passes unchanged (gamma undefined)
   CompensationRegion region;
+  /// [rad] Once applied, the correction stays on while the input lies within this much outside
+  /// a band's edges, so that an error growing past the edge does not switch it off exactly when
+  /// it is needed most; entering still needs the band itself. 0: the bands' edges alone.
+  double hysteresis = 0.0;
 
-  /// Throws ConfigError for a non-finite or negative gain or min_speed.
+  /// Throws ConfigError for a non-finite or negative gain or min_speed, or a hysteresis outside
+  /// [0, pi/2].
   void validate() const;
 };
 
@@ -101,9 +107,10 @@ struct Compensated {
 };
 
 /// Eq. 25: v_corrected = Rot(-k gamma_err) v_in when the input's direction lies in the
-/// compensation region; otherwise v_in unchanged. theta_c [rad] chassis heading, v_in [m/s]
-/// world frame, omega [rad/s] the path's turn rate. Non-finite input throws std::invalid_argument.
+/// compensation region (widened by the hysteresis when `was_applied`, the last period's
+/// applied()); otherwise v_in unchanged. theta_c [rad] chassis heading, v_in [m/s] world frame,
+/// omega [rad/s] the path's turn rate. Non-finite input throws std::invalid_argument.
 Compensated compensate(const CompensationSettings& s, double d1, double theta_c, const Vec2& v_in,
-                       double omega);
+                       double omega, bool was_applied = false);
 
 }  // namespace odd

@@ -81,4 +81,11 @@ class Path {
 std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, const Vec2& p1,
                                                  double h1);
 
+/// The shortest path from (p0, h0) to the point p1 that turns on a circle of `radius` [m] > 0
+/// (to the left or to the right) until it points at p1, then runs straight to it (a Dubins "CS"
+/// path; the heading at p1 is free). A side whose circle holds p1 is skipped; the two circles
+/// touch only at p0, so some side always serves. Empty when p1 is within 1e-9 m of p0 or the
+/// input is not finite. The arc is left out when p1 lies straight ahead.
+std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1);
+
 }  // namespace odd

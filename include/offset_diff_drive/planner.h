@@ -1,7 +1,11 @@
 // planner_node's logic: from a goal pose (RViz's 2D Nav Goal) or a reference path to a stream of
 // task-space setpoints with strategy A (tangent arcs, replanned on the odometry) or B (axle
 // ICR), the platform turned towards the goal's orientation on the way, and a status that says
-// why when it fails. ROS-free; the node feeds it odometry and publishes its setpoints.
+// why when it fails. A goal is reached in the configured drive direction from any start: the
+// reference leaves along the chassis' drive direction, turns no tighter than keeps gamma_goal
+// within gamma_offset_max of pure pull, and runs straight to the goal
+// (docs/ros.md#how-planner_node-reaches-a-goal). ROS-free; the node feeds it odometry and
+// publishes its setpoints.
 #pragma once
 
 #include <array>
@@ -25,20 +29,37 @@ struct PlannerSettings {
   double yaw_tolerance = 0.1;  ///< [rad] and with the platform within this of its heading
   double platform_rate_max = 0.5;  ///< [rad/s] turning the platform towards the goal's heading
   double odom_timeout = 0.25;      ///< [s] older odometry stops the robot
+  /// [rad] in (0, pi/2): the largest offset of gamma_goal from pure pull (or push) a plan asks
+  /// for; arcs are no tighter than d1 / sin(gamma_offset_max). Below drive_node's compensation
+  /// band, with margin, so that a turn keeps the chassis inside it.
+  double gamma_offset_max = 0.2617993877991494;  // 15 deg
+  /// [m/s] moving slower than this, a sample does not count for the drive fraction.
+  double moving_speed = 0.02;
   void validate() const;           ///< ConfigError naming the field
+  /// The smallest arc radius [m] a plan uses for a robot with this d1 [m]: the radius rule's
+  /// radius_margin d1, or d1 / sin(gamma_offset_max) if larger.
+  double minRadius(double d1) const;
 };
 
 const char* toString(PlannerSettings::Strategy s);
 
 struct PlannerStatus {
-  enum class State { kIdle = 0, kDriving = 1, kArrived = 2, kFailed = 3 };
+  enum class State { kIdle = 0, kDriving = 1, kArrived = 2, kFailed = 3, kCancelled = 4 };
   State state = State::kIdle;
   std::string reason = "no goal yet";
   double distance_to_goal = 0;  ///< [m]
   double path_error = 0;        ///< [m] from the reference
   double yaw_error = 0;         ///< [rad]
   int replans = 0;
+  /// Of the samples moving faster than moving_speed since the goal, the fraction whose gamma
+  /// lay in the drive direction's region (pull: cos gamma < 0); 1 before any moved.
+  double drive_fraction = 1.0;
+  /// How often the chassis left the drive direction's region while moving, since the goal.
+  int drive_exits = 0;
+  bool in_drive_region = true;  ///< at the last moving sample
 };
+
+const char* toString(PlannerStatus::State s);
 
 /// A pose in odom: x, y [m], yaw [rad].
 using Pose2 = std::array<double, 3>;
@@ -58,6 +79,11 @@ class Planner {
   bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses);
   /// Stops (zero setpoints) with this reason; the status says failed.
   void abort(const std::string& why);
+  /// A goal refused before the planner saw it (no transform, no odometry): failed, this reason.
+  void refuse(const std::string& why) { fail(why); }
+  /// Stops a goal being driven (zero setpoints: drive_node brakes at its limits); the status
+  /// says cancelled. False when nothing was being driven.
+  bool cancel(const std::string& why = "cancelled: braking to a stop");
 
   /// The setpoint for the period [t, t + dt) from the odometry q that arrived at odom_t [s] and
   /// the platform axis' velocity v [m/s]. Zero when idle, arrived or failed.
@@ -72,18 +98,22 @@ class Planner {
  private:
   bool start(double t, const Configuration& q, Path reference, bool has_yaw, double yaw);
   void fail(const std::string& why);
+  void startStatus(const std::string& reason);  // driving, counts reset
+  void observeRegion(const Configuration& q, const Vec2& v);
 
   RobotParams p_;
   PlannerSettings s_;
   std::unique_ptr<CommandSource> source_;
   TangentArcStrategy* tangent_ = nullptr;  // source_ when strategy A
   Path reference_;
+  std::vector<Vec2> track_;  // strategy B's driven track, for plannedPath
   Vec2 goal_ = Vec2::Zero();
   bool has_yaw_ = false;
   double goal_yaw_ = 0;
   double t0_ = 0;
   int last_replans_ = 0;
   bool plan_changed_ = false;
+  int moving_samples_ = 0, drive_samples_ = 0;  // since the goal, for drive_fraction
   PlannerStatus status_;
 };
 

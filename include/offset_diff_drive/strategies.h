@@ -107,6 +107,12 @@ class AxleIcrStrategy : public CommandSource {
   /// The commanded curvature [1/m] at arc length s [m] (with the ramps).
   double curvature(double s) const;
   const Path& reference() const { return reference_; }
+  /// The track p follows when the robot follows the commands exactly from p0 [m] with the
+  /// chassis heading theta_c0 [rad]: the chassis turns with the commanded curvature kappa(s)
+  /// and p moves at gamma_goal(kappa(s)) from it, so the track leaves the reference wherever
+  /// kappa is not that of a pure pull (push) line, by up to asin(d1 kappa) in direction. Points
+  /// every `step` [m] of arc length (midpoint rule) and the end.
+  std::vector<Vec2> drivenTrack(const Vec2& p0, double theta_c0, double step) const;
 
  private:
   double d1_;

@@ -43,10 +43,11 @@ CompensationRegion::CompensationRegion(std::vector<CompensationBand> bands)
   }
 }
 
-bool CompensationRegion::contains(double gamma, double c) const {
+bool CompensationRegion::contains(double gamma, double c, double widen) const {
   const double offset = wrapAngle(gamma - kPi);
   for (const CompensationBand& b : bands_) {
-    if (c >= b.speed_min && c < b.speed_max && offset >= b.offset_min && offset <= b.offset_max) {
+    if (c >= b.speed_min && c < b.speed_max && offset >= b.offset_min - widen &&
+        offset <= b.offset_max + widen) {
       return true;
     }
   }
@@ -60,6 +61,10 @@ void CompensationSettings::validate() const {
   if (!(min_speed >= 0.0 && std::isfinite(min_speed))) {
     throw ConfigError("compensation min_speed must be finite and >= 0, got " +
                       std::to_string(min_speed));
+  }
+  if (!(hysteresis >= 0.0 && hysteresis <= kPi / 2.0)) {
+    throw ConfigError("compensation hysteresis must be in [0, 90] deg, got " +
+                      std::to_string(rad2deg(hysteresis)) + " deg");
   }
 }
 
@@ -80,7 +85,7 @@ const char* toString(CompensationStatus s) {
 }
 
 Compensated compensate(const CompensationSettings& s, double d1, double theta_c, const Vec2& v_in,
-                       double omega) {
+                       double omega, bool was_applied) {
   if (!v_in.allFinite() || !std::isfinite(theta_c) || !std::isfinite(omega)) {
     throw std::invalid_argument("compensate: non-finite input");
   }
@@ -93,7 +98,7 @@ Compensated compensate(const CompensationSettings& s, double d1, double theta_c,
   const double err = wrapAngle(*gamma - goal.value);
   Compensated out{v_in, *gamma, goal.value, err, *gamma, CompensationStatus::kDisabled};
   if (!s.enabled) return out;
-  if (!s.region.contains(*gamma, c)) {
+  if (!s.region.contains(*gamma, c, was_applied ? s.hysteresis : 0.0)) {
     out.status = CompensationStatus::kOutsideRegion;
     return out;
   }

@@ -175,4 +175,40 @@ std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, cons
   return std::make_pair(*a, *b);
 }
 
+std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1) {
+  if (!(p0.allFinite() && p1.allFinite() && std::isfinite(h0) && radius > 0.0 &&
+        std::isfinite(radius)) ||
+      (p1 - p0).norm() < 1e-9) {
+    return std::nullopt;
+  }
+  const Vec2 d = p1 - p0;
+  const Vec2 ahead = unit(h0);
+  if (std::abs(cross(ahead, d)) < 1e-9 * d.norm() && ahead.dot(d) > 0.0) {
+    Path straight(p0, h0);
+    straight.append(0.0, d.norm());
+    return straight;
+  }
+  std::optional<Path> best;
+  for (const double side : {1.0, -1.0}) {  // left (CCW), right (CW)
+    const Vec2 centre = p0 + side * radius * perp(ahead);
+    const Vec2 to_goal = p1 - centre;
+    const double dc = to_goal.norm();
+    if (dc < radius * (1.0 + 1e-9)) continue;  // p1 inside this circle: no tangent from it
+    // The tangent point T seen from the centre lies acos(r / dc) before the goal's bearing on
+    // the side of the turn: behind it for a left turn, ahead of it for a right turn.
+    const double bearing = std::atan2(to_goal.y(), to_goal.x());
+    const double at_start = std::atan2(p0.y() - centre.y(), p0.x() - centre.x());
+    const double at_tangent = bearing - side * std::acos(radius / dc);
+    double sweep = side * (at_tangent - at_start);  // the angle turned, in [0, 2 pi)
+    sweep = std::fmod(std::fmod(sweep, 2.0 * kPi) + 2.0 * kPi, 2.0 * kPi);
+    Path path(p0, h0);
+    if (sweep * radius > 1e-9) path.append(side / radius, sweep * radius);
+    const double straight = std::sqrt(dc * dc - radius * radius);
+    if (straight > 1e-9) path.append(0.0, straight);
+    if (path.empty()) continue;
+    if (!best || path.length() < best->length()) best = std::move(path);
+  }
+  return best;
+}
+
 }  // namespace odd

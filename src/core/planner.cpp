@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
+
+#include "offset_diff_drive/regions.h"
 
 namespace odd {
 namespace {
@@ -12,6 +15,13 @@ std::string metres(double d) {
   os.precision(3);
   os << d << " m";
   return os.str();
+}
+
+// Strategy B's curvature ramps, fitted into the shortest segment (the short arc of a goal
+// nearly ahead).
+double rampFor(const Path& reference, double ramp_length) {
+  for (const Segment& seg : reference.segments()) ramp_length = std::min(ramp_length, seg.length);
+  return ramp_length;
 }
 
 }  // namespace
@@ -27,15 +37,43 @@ void PlannerSettings::validate() const {
     requirePositive(v, "planner", name);
   }
   requireNonNegative(ramp_length, "planner", "ramp_length");
+  requireNonNegative(moving_speed, "planner", "moving_speed");
+  if (!(gamma_offset_max > 0.0 && gamma_offset_max < kPi / 2.0)) {
+    throw ConfigError("planner: 'gamma_offset_max' must be in (0, 90) deg, got " +
+                      std::to_string(rad2deg(gamma_offset_max)) + " deg");
+  }
+}
+
+double PlannerSettings::minRadius(double d1) const {
+  return d1 * std::max(limits.radius_margin, 1.0 / std::sin(gamma_offset_max));
 }
 
 const char* toString(PlannerSettings::Strategy s) {
   return s == PlannerSettings::Strategy::kA ? "A" : "B";
 }
 
+const char* toString(PlannerStatus::State s) {
+  switch (s) {
+    case PlannerStatus::State::kIdle:
+      return "idle";
+    case PlannerStatus::State::kDriving:
+      return "driving";
+    case PlannerStatus::State::kArrived:
+      return "arrived";
+    case PlannerStatus::State::kFailed:
+      return "failed";
+    case PlannerStatus::State::kCancelled:
+      return "cancelled";
+  }
+  return "?";
+}
+
 Planner::Planner(const RobotParams& p, const PlannerSettings& s) : p_(p), s_(s) {
   p_.validate();
   s_.validate();
+  // One radius for every arc a strategy plans or checks (the merges of A, the reference of B):
+  // the radius rule with gamma_offset_max folded in.
+  s_.limits.radius_margin = s_.minRadius(p_.d1) / p_.d1;
 }
 
 void Planner::fail(const std::string& why) {
@@ -49,6 +87,27 @@ void Planner::abort(const std::string& why) {
   if (status_.state == PlannerStatus::State::kDriving) fail(why);
 }
 
+bool Planner::cancel(const std::string& why) {
+  if (status_.state != PlannerStatus::State::kDriving) return false;
+  source_.reset();
+  tangent_ = nullptr;
+  status_.state = PlannerStatus::State::kCancelled;
+  status_.reason = why;
+  return true;
+}
+
+void Planner::observeRegion(const Configuration& q, const Vec2& v) {
+  if (!(v.norm() > s_.moving_speed)) return;
+  const std::optional<double> gamma = velocityAngle(q.thetaC(), v, s_.moving_speed);
+  if (!gamma) return;
+  const bool in = s_.drive == Drive::kPull ? std::cos(*gamma) < 0.0 : std::cos(*gamma) > 0.0;
+  ++moving_samples_;
+  if (in) ++drive_samples_;
+  if (status_.in_drive_region && !in) ++status_.drive_exits;
+  status_.in_drive_region = in;
+  status_.drive_fraction = static_cast<double>(drive_samples_) / moving_samples_;
+}
+
 bool Planner::start(double t, const Configuration& q, Path reference, bool has_yaw, double yaw) {
   const double start_heading = driveHeading(q.thetaC(), s_.drive);
   try {
@@ -56,6 +115,7 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       auto a = std::make_unique<TangentArcStrategy>(p_.d1, reference, s_.limits, s_.replan_period,
                                                     s_.lookahead, s_.drive);
       tangent_ = a.get();
+      track_.clear();
       source_ = std::move(a);
     } else {
       // B cannot close on position: its reference must start at the robot, tangent to the
@@ -72,8 +132,10 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       for (const Segment& seg : reference.segments()) from_robot.appendSegment(seg);
       reference = from_robot;
       tangent_ = nullptr;
-      source_ = std::make_unique<AxleIcrStrategy>(p_.d1, reference, s_.ramp_length, s_.limits,
-                                                  s_.drive);
+      auto b = std::make_unique<AxleIcrStrategy>(p_.d1, reference, rampFor(reference, s_.ramp_length),
+                                                 s_.limits, s_.drive);
+      track_ = b->drivenTrack(q.p(), q.thetaC(), 0.05);
+      source_ = std::move(b);
     }
     // Strategy A plans its first merge now, so that a goal it cannot reach fails at once.
     source_->next(0.0, q, Vec2::Zero());
@@ -87,10 +149,15 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
   t0_ = t;
   last_replans_ = 0;
   plan_changed_ = true;
+  startStatus(std::string("driving with strategy ") + toString(s_.strategy));
+  return true;
+}
+
+void Planner::startStatus(const std::string& reason) {
   status_ = PlannerStatus{};
   status_.state = PlannerStatus::State::kDriving;
-  status_.reason = std::string("driving with strategy ") + toString(s_.strategy);
-  return true;
+  status_.reason = reason;
+  moving_samples_ = drive_samples_ = 0;
 }
 
 bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
@@ -107,30 +174,39 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
     reference_ = Path();
     has_yaw_ = true;
     goal_yaw_ = goal[2];
-    status_ = PlannerStatus{};
-    status_.state = PlannerStatus::State::kDriving;
-    status_.reason = "at the goal: turning the platform";
+    startStatus("at the goal: turning the platform");
     plan_changed_ = true;
     return true;
   }
-  const double direction = std::atan2(d.y(), d.x());
-  Path reference(q.p(), direction);
-  if (s_.strategy == PlannerSettings::Strategy::kA) {
-    reference.append(0.0, d.norm());  // A merges into the straight line from its pull direction
-  } else {
-    // B follows its reference open loop from the robot: a biarc from the chassis' pull (push)
-    // direction to the goal, arriving along the straight direction to it.
-    const double heading = driveHeading(q.thetaC(), s_.drive);
-    const auto arcs = biarc(q.p(), heading, goal_, direction);
-    if (!arcs) {
-      fail("no path: no biarc from the chassis' direction of motion to the goal");
-      return false;
+  // Both strategies start along the chassis' drive direction (rule 1), turn on the tightest
+  // circle that keeps gamma_goal within gamma_offset_max until they face the goal, and run
+  // straight to it: defined for every goal, so no start is in the wrong region for it.
+  const double heading = driveHeading(q.thetaC(), s_.drive);
+  const double radius = s_.limits.radius_margin * p_.d1 * (1.0 + 1e-9);  // not below the rule
+  std::optional<Path> reference = turnThenStraight(q.p(), heading, radius, goal_);
+  if (reference && s_.strategy == PlannerSettings::Strategy::kB) {
+    // B drives open loop and leaves its reference wherever it turns (its track starts
+    // asin(d1 kappa) off the tangent): aim the reference so that the track ends at the goal.
+    double best = std::numeric_limits<double>::infinity();
+    Vec2 aim = goal_;
+    for (int i = 0; i < 12 && best > 1e-3; ++i) {
+      const std::optional<Path> candidate = turnThenStraight(q.p(), heading, radius, aim);
+      if (!candidate) break;
+      const AxleIcrStrategy b(p_.d1, *candidate, rampFor(*candidate, s_.ramp_length), s_.limits,
+                              s_.drive);
+      const Vec2 miss = goal_ - b.drivenTrack(q.p(), q.thetaC(), 0.005).back();
+      if (miss.norm() < best) {
+        best = miss.norm();
+        reference = candidate;
+      }
+      aim += miss;
     }
-    reference = Path(q.p(), heading);
-    reference.appendSegment(arcs->first);
-    reference.appendSegment(arcs->second);
   }
-  return start(t, q, reference, true, goal[2]);
+  if (!reference) {
+    fail("no path from the robot to the goal");
+    return false;
+  }
+  return start(t, q, *reference, true, goal[2]);
 }
 
 bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses) {
@@ -172,6 +248,7 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
 
 std::vector<Vec2> Planner::plannedPath() const {
   if (tangent_ && !tangent_->currentPlan().empty()) return tangent_->currentPlan().polyline(0.05);
+  if (source_ && !track_.empty()) return track_;  // strategy B: where it will drive
   if (!reference_.empty()) return reference_.polyline(0.05);
   return {};
 }
@@ -189,6 +266,7 @@ Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Ve
     fail("odometry stale for " + std::to_string(t - odom_t) + " s: stopped");
     return sp;
   }
+  observeRegion(q, v);
   const double tau = t - t0_;
   status_.distance_to_goal = (goal_ - q.p()).norm();
   status_.yaw_error = has_yaw_ ? wrapAngle(goal_yaw_ - q.q[kThetaP]) : 0.0;

@@ -130,10 +130,12 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
 CompensationSettings loadCompensation(const YAML::Node& n) {
   CompensationSettings s;
   if (!n) return s;
-  rejectUnknownKeys(n, {"enabled", "gain", "min_speed", "region"}, "compensation");
+  rejectUnknownKeys(n, {"enabled", "gain", "min_speed", "hysteresis_deg", "region"},
+                    "compensation");
   s.enabled = yaml::asBool(require(n, "enabled", "compensation"), "enabled");
   s.gain = optional(n, "gain", s.gain);
   s.min_speed = optional(n, "min_speed", s.min_speed);
+  s.hysteresis = deg2rad(optional(n, "hysteresis_deg", 0.0));
   if (const YAML::Node r = n["region"]) {  // the bands as drive_node reads them
     s.region = compensationRegion(
         config::loadItems(compensationBandSchema(), r, "scenario", "compensation.region", "", 1),

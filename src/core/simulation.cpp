@@ -24,8 +24,9 @@ struct Command {
   LimitedTwist lim;
 };
 
+// was_applied: the last period's compensation was applied (for its hysteresis).
 Command command(const Scenario& sc, const RobotParams& p, CommandSource& source, double t,
-                const Configuration& c, const Vec2& v_last) {
+                const Configuration& c, const Vec2& v_last, bool was_applied) {
   Command out;
   out.cmd = source.next(t, c, v_last);
   for (const Hit& h : sc.hits) {
@@ -35,7 +36,7 @@ Command command(const Scenario& sc, const RobotParams& p, CommandSource& source,
     throw SimulationError("non-finite command at " + at(t));
   }
   const double tc = c.thetaC();
-  out.comp = compensate(sc.compensation, p.d1, tc, out.cmd.v, out.cmd.omega);
+  out.comp = compensate(sc.compensation, p.d1, tc, out.cmd.v, out.cmd.omega, was_applied);
   out.lim = limitTwist(p, tc, Vector3(out.comp.v.x(), out.comp.v.y(), out.cmd.wp));
   return out;
 }
@@ -93,6 +94,7 @@ std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, Comma
   samples.reserve(static_cast<size_t>(std::ceil(source.duration() / dt)) + 2);
   Vec2 v_last = Vec2::Zero();
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
+  bool applied = false;
   for (long k = 0;; ++k) {
     const double t = k * dt;
     const bool running = t < source.duration() - 1e-9 && t < t_max;
@@ -100,7 +102,8 @@ std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, Comma
     s.t = t;
     s.q = c;
     if (running) {
-      const Command cmd = command(sc, p, source, t, c, v_last);
+      const Command cmd = command(sc, p, source, t, c, v_last, applied);
+      applied = cmd.comp.applied();
       recordCommand(s, cmd);
       s.qd = ratesFromAxes(p, c, cmd.lim.axis_rates);
       // The speed limits scale uniformly, so v keeps the direction compensation gave it.
@@ -190,6 +193,7 @@ std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSo
   samples.reserve(static_cast<size_t>(std::ceil(commandDuration(sc, source) / h)) + 2);
   AxisLoops loops;
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
+  bool applied = false;
   // The fields of a row that come from the actual state.
   auto observe = [&](double t) {
     Sample s;
@@ -219,7 +223,8 @@ std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSo
     }
     const Configuration c = plant.configuration();
     const Vector8 qd = plant.rates();
-    const Command cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]));
+    const Command cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]), applied);
+    applied = cmd.comp.applied();
     gamma_goal = cmd.comp.gamma_goal;
     for (int j = 0; j < sub; ++j) {
       Sample s = observe(t_cmd + j * h);

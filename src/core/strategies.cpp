@@ -173,6 +173,25 @@ Setpoint AxleIcrStrategy::next(double t, const Configuration& c, const Vec2&) {
   return sp;
 }
 
+std::vector<Vec2> AxleIcrStrategy::drivenTrack(const Vec2& p0, double theta_c0,
+                                               double step) const {
+  const double length = reference_.length();
+  const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
+  const double ds = length / n;
+  std::vector<Vec2> track{p0};
+  track.reserve(n + 1);
+  Vec2 p = p0;
+  double theta_c = theta_c0;
+  for (int i = 0; i < n; ++i) {
+    const double kappa = curvature((i + 0.5) * ds);
+    const double mid = theta_c + 0.5 * ds * kappa;  // the chassis at the step's middle
+    p += ds * unit(mid + gammaForCurvature(d1_, kappa, drive_));
+    theta_c += ds * kappa;
+    track.push_back(p);
+  }
+  return track;
+}
+
 double AxleIcrStrategy::referenceError(double, const Vec2& p) const {
   double d;
   reference_.closest(p, &d);

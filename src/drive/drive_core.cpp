@@ -70,6 +70,7 @@ DriveSettings DriveSettings::defaults(const RobotParams& p) {
   band.offset_min = -deg2rad(25.0);
   band.offset_max = deg2rad(25.0);
   s.compensation.region = CompensationRegion({band});
+  s.compensation.hysteresis = deg2rad(10.0);
   s.odometry.spike_rate = Vector3(3 * p.wheel_speed_max, 3 * p.wheel_speed_max,
                                   3 * p.platform_speed_max);
   return s;
@@ -103,7 +104,8 @@ DriveStep DriveCore::step(double t) {
   d.input = sel.command;
   d.cmd_vel_timed_out = sel.cmd_vel_timed_out;
   d.setpoint_timed_out = sel.setpoint_timed_out;
-  d.comp = compensate(s_.compensation, p_.d1, theta_c, d.input.v, d.input.omega);  // eq. 25
+  d.comp = compensate(s_.compensation, p_.d1, theta_c, d.input.v, d.input.omega,  // eq. 25
+                      stepped_ && last_.comp.applied());
   // The speed limits by one factor, the body's and the axes': the most restrictive wins.
   const Vector3 twist(d.comp.v.x(), d.comp.v.y(), d.input.wp);  // odom
   const Vec2 v_base = rotate(d.comp.v, -theta_p);

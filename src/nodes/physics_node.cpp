@@ -53,13 +53,12 @@ struct NodeParams {
   Configuration start;
 };
 
-// (Built in one piece: assigning into a default-made NodeParams trips GCC 12's
-// -Wmaybe-uninitialized on the moved-from vector of patches.)
 NodeParams loadNodeParams(const ros::NodeHandle& pnh) {
-  auto node = odd::nodes::loadParameters(pnh, odd::settings::physicsNodeSchema());
-  odd::RobotParams robot = odd::nodes::robotParams(node.params_file);
-  const Configuration start = node.start();
-  return NodeParams{std::move(node), std::move(robot), start};
+  NodeParams n;
+  n.node = odd::nodes::loadParameters(pnh, odd::settings::physicsNodeSchema());
+  n.robot = odd::nodes::robotParams(n.node.params_file);
+  n.start = n.node.start();
+  return n;
 }
 
 geometry_msgs::Quaternion yawQuaternion(double yaw) {

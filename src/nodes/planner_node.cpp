@@ -1,14 +1,25 @@
-// planner_node: a 2D Nav Goal (move_base_simple/goal) or a reference path (path) and odometry in;
-// a setpoint every 4 ms out to drive_node, the planned path (latched) and a status. The logic
-// is odd::Planner (ROS-free, tested with gtest); this is glue.
+// planner_node: goals (the move_base action, RViz's 2D Nav Goal on move_base_simple/goal) or a
+// reference path (path), in any frame tf turns into odom, and odometry in; a setpoint every 4 ms
+// out to drive_node, the planned path (latched) and a status. As in move_base, a goal on
+// move_base_simple/goal goes through the action server, so it preempts an action goal and
+// move_base/cancel stops it; ~cancel (std_msgs/Empty) stops whatever is driven. The logic is
+// odd::Planner (ROS-free, tested with gtest); this is glue.
+#include <actionlib/client/simple_action_client.h>
+#include <actionlib/server/simple_action_server.h>
 #include <geometry_msgs/PoseStamped.h>
+#include <move_base_msgs/MoveBaseAction.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
+#include <std_msgs/Empty.h>
+#include <tf2_geometry_msgs/tf2_geometry_msgs.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_listener.h>
 
 #include <cmath>
 #include <cstdio>
 #include <mutex>
+#include <optional>
 
 #include "../common/clock.h"
 #include "offset_diff_drive/ChassisState.h"
@@ -19,6 +30,9 @@
 #include "ros_params.h"
 
 namespace {
+
+using MoveBase = move_base_msgs::MoveBaseAction;
+using State = odd::PlannerStatus::State;
 
 double monotonic() {
   return odd::clocks::monotonicNs() * 1e-9;
@@ -35,25 +49,38 @@ class PlannerNode {
         robot_(odd::nodes::robotParams(node_.params_file)),
         settings_(odd::settings::plannerSettings(node_, robot_)),
         planner_(robot_, settings_),
-        odom_frame_(node_.odom_frame) {
+        odom_frame_(node_.odom_frame),
+        tf_listener_(tf_buffer_),
+        server_(nh, "move_base", false),
+        self_(nh, "move_base", false) {
     setpoint_pub_ = nh.advertise<offset_diff_drive::Setpoint>("setpoint", 10);
     path_pub_ = nh.advertise<nav_msgs::Path>("planned_path", 1, /*latch=*/true);
     status_pub_ = pnh.advertise<offset_diff_drive::PlannerStatus>("status", 10, /*latch=*/true);
     odom_sub_ = nh.subscribe("odom", 10, &PlannerNode::onOdom, this,
                              ros::TransportHints().tcpNoDelay());
     state_sub_ = nh.subscribe("chassis_state", 10, &PlannerNode::onChassisState, this);
-    goal_sub_ = nh.subscribe("move_base_simple/goal", 1, &PlannerNode::onGoal, this);
+    goal_sub_ = nh.subscribe("move_base_simple/goal", 1, &PlannerNode::onSimpleGoal, this);
     path_sub_ = nh.subscribe("path", 1, &PlannerNode::onPath, this);
+    cancel_sub_ = pnh.subscribe("cancel", 1, &PlannerNode::onCancel, this);
+    server_.registerGoalCallback([this] { onActionGoal(); });
+    server_.registerPreemptCallback([this] { onActionPreempt(); });
+    server_.start();
     timer_ = nh.createTimer(ros::Duration(settings_.limits.dt), &PlannerNode::onTimer, this);
     status_timer_ = nh.createTimer(ros::Duration(0.5), [this](const ros::TimerEvent&) {
       std::lock_guard<std::mutex> lock(mutex_);
       publishStatus();
     });
+    feedback_timer_ = nh.createTimer(ros::Duration(1.0 / node_.feedback_rate),
+                                     &PlannerNode::onFeedbackTimer, this);
     publishStatus();
-    ROS_INFO("planner_node: strategy %s, %s, v_max %.2f m/s, a_max %.2f m/s^2",
+    publishPath();
+    ROS_INFO("planner_node: strategy %s, %s, v_max %.2f m/s, a_max %.2f m/s^2, arcs of radius "
+             ">= %.2f m (gamma_goal within %.0f deg); goals on move_base (action) and "
+             "move_base_simple/goal in any frame tf turns into '%s'",
              odd::toString(settings_.strategy),
              settings_.drive == odd::Drive::kPull ? "pull" : "push", settings_.limits.v_max,
-             settings_.limits.a_max);
+             settings_.limits.a_max, settings_.minRadius(robot_.d1),
+             odd::rad2deg(settings_.gamma_offset_max), odom_frame_.c_str());
   }
 
  private:
@@ -76,53 +103,143 @@ class PlannerNode {
     have_phi_ = true;
   }
 
-  bool ready(const char* what) {
-    if (have_odom_ && have_phi_ && monotonic() - odom_t_ <= settings_.odom_timeout) return true;
-    ROS_WARN("planner_node: %s refused: no fresh odometry on 'odom' and 'chassis_state'", what);
-    return false;
+  // Why a goal cannot start now, or nothing.
+  std::optional<std::string> notReady() const {
+    if (!have_odom_ || !have_phi_) return "no odometry yet on 'odom' and 'chassis_state'";
+    if (monotonic() - odom_t_ > settings_.odom_timeout) return "the odometry on 'odom' is stale";
+    return std::nullopt;
   }
 
-  void onGoal(const geometry_msgs::PoseStamped::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!m->header.frame_id.empty() && m->header.frame_id != odom_frame_) {
-      ROS_WARN("planner_node: goal refused: frame '%s' is not '%s'", m->header.frame_id.c_str(),
-               odom_frame_.c_str());
-      return;
+  // A pose in odom_frame, or why not: a goal in another frame is turned by tf's latest
+  // transform, without waiting (the 4 ms setpoints run on this thread; the listener fills the
+  // buffer on its own), so a frame tf has not heard of is refused at once.
+  std::optional<odd::Pose2> inOdom(const geometry_msgs::PoseStamped& in, std::string* why) {
+    geometry_msgs::PoseStamped out = in;
+    if (!in.header.frame_id.empty() && in.header.frame_id != odom_frame_) {
+      try {
+        const geometry_msgs::TransformStamped tf =
+            tf_buffer_.lookupTransform(odom_frame_, in.header.frame_id, ros::Time(0));
+        tf2::doTransform(in, out, tf);
+      } catch (const tf2::TransformException& e) {
+        *why = "no transform from '" + in.header.frame_id + "' to '" + odom_frame_ + "': " +
+               e.what();
+        return std::nullopt;
+      }
     }
-    if (!ready("goal")) return;
-    const odd::Pose2 goal{m->pose.position.x, m->pose.position.y, yawOf(m->pose.orientation)};
-    if (planner_.setGoal(monotonic(), q_, goal)) {
-      ROS_INFO("planner_node: goal (%.2f, %.2f, %.0f deg): %s", goal[0], goal[1],
-               odd::rad2deg(goal[2]), planner_.status().reason.c_str());
+    return odd::Pose2{out.pose.position.x, out.pose.position.y, yawOf(out.pose.orientation)};
+  }
+
+  // Starts driving to a goal; false (and the reason in the status) when it cannot.
+  bool startGoal(const geometry_msgs::PoseStamped& goal, const char* from) {
+    std::string why;
+    std::optional<odd::Pose2> g;
+    if (const auto not_ready = notReady()) {
+      why = *not_ready;
+    } else {
+      g = inOdom(goal, &why);
+    }
+    if (!g) {
+      planner_.cancel();  // a refused goal still ends the last one
+      failNow("goal refused: " + why);
+      return false;
+    }
+    const bool ok = planner_.setGoal(monotonic(), q_, *g);
+    if (ok) {
+      ROS_INFO("planner_node: goal (%.2f, %.2f, %.0f deg) in '%s' from %s: %s", (*g)[0], (*g)[1],
+               odd::rad2deg((*g)[2]), odom_frame_.c_str(), from,
+               planner_.status().reason.c_str());
     } else {
       ROS_WARN("planner_node: goal refused: %s", planner_.status().reason.c_str());
     }
     publishStatus();
+    publishPath();
+    return ok;
+  }
+
+  // The planner fails with this reason now (a goal it never took), for the status and the log.
+  void failNow(const std::string& why) {
+    planner_.refuse(why);
+    ROS_WARN("planner_node: %s", why.c_str());
+    publishStatus();
+    publishPath();
+  }
+
+  // move_base_simple/goal goes through the action server, as in move_base: it preempts an
+  // action goal, and move_base/cancel stops it.
+  void onSimpleGoal(const geometry_msgs::PoseStamped::ConstPtr& m) {
+    if (!self_.isServerConnected()) {  // the first moments after start: straight to the planner
+      std::lock_guard<std::mutex> lock(mutex_);
+      startGoal(*m, "move_base_simple/goal");
+      return;
+    }
+    move_base_msgs::MoveBaseGoal goal;
+    goal.target_pose = *m;
+    simple_pending_ = true;
+    self_.sendGoal(goal);
+  }
+
+  void onActionGoal() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const geometry_msgs::PoseStamped target = server_.acceptNewGoal()->target_pose;
+    const char* from = simple_pending_ ? "move_base_simple/goal" : "the move_base action";
+    simple_pending_ = false;
+    if (!startGoal(target, from)) {
+      server_.setAborted(result(), planner_.status().reason);
+    }
+  }
+
+  // A cancel of the goal being driven (a new goal preempting it is taken by onActionGoal).
+  void onActionPreempt() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (server_.isNewGoalAvailable()) return;
+    cancel("cancelled on move_base/cancel: braking to a stop");
+    if (server_.isActive()) server_.setPreempted(result(), planner_.status().reason);
+  }
+
+  void onCancel(const std_msgs::Empty::ConstPtr&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    cancel("cancelled on ~cancel: braking to a stop");
+    if (server_.isActive()) server_.setPreempted(result(), planner_.status().reason);
+  }
+
+  void cancel(const std::string& why) {
+    if (planner_.cancel(why)) {
+      ROS_INFO("planner_node: %s", why.c_str());
+      publishStatus();
+      publishPath();
+    }
   }
 
   void onPath(const nav_msgs::Path::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!m->header.frame_id.empty() && m->header.frame_id != odom_frame_) {
-      ROS_WARN("planner_node: path refused: frame '%s' is not '%s'", m->header.frame_id.c_str(),
-               odom_frame_.c_str());
-      return;
-    }
-    if (!ready("path")) return;
     std::vector<odd::Pose2> poses;
+    std::string why;
+    if (const auto not_ready = notReady()) why = *not_ready;
     for (const auto& p : m->poses) {
-      poses.push_back({p.pose.position.x, p.pose.position.y, yawOf(p.pose.orientation)});
+      if (!why.empty()) break;
+      geometry_msgs::PoseStamped ps = p;
+      if (ps.header.frame_id.empty()) ps.header.frame_id = m->header.frame_id;
+      const std::optional<odd::Pose2> pose = inOdom(ps, &why);
+      if (!pose) break;
+      poses.push_back(*pose);
     }
-    if (!planner_.setPath(monotonic(), q_, poses)) {
+    if (!why.empty()) {
+      planner_.cancel();
+      failNow("path refused: " + why);
+    } else if (!planner_.setPath(monotonic(), q_, poses)) {
       ROS_WARN("planner_node: path refused: %s", planner_.status().reason.c_str());
     }
+    // A path replaces an action goal, as a new goal would.
+    if (server_.isActive()) server_.setPreempted(result(), "preempted by a path on 'path'");
     publishStatus();
+    publishPath();
   }
 
   void onTimer(const ros::TimerEvent&) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const auto before = planner_.status().state;
+    const odd::PlannerStatus before = planner_.status();
     const odd::Setpoint sp = planner_.next(monotonic(), q_, odom_t_, v_);
-    if (before == odd::PlannerStatus::State::kDriving || sp.v.norm() > 0 || sp.wp != 0) {
+    if (before.state == State::kDriving || sp.v.norm() > 0 || sp.wp != 0) {
       offset_diff_drive::Setpoint m;
       m.header.stamp = ros::Time::now();
       m.header.frame_id = odom_frame_;
@@ -132,29 +249,60 @@ class PlannerNode {
       m.omega = sp.omega;
       setpoint_pub_.publish(m);
     }
-    if (planner_.status().state != before) {
-      const auto& st = planner_.status();
-      if (st.state == odd::PlannerStatus::State::kFailed) {
+    const odd::PlannerStatus& st = planner_.status();
+    if (st.drive_exits > before.drive_exits) {
+      ROS_WARN("planner_node: the chassis left the %s region (%.0f %% of the motion in it so "
+               "far)", settings_.drive == odd::Drive::kPull ? "pull" : "push",
+               100 * st.drive_fraction);
+    } else if (st.in_drive_region && !before.in_drive_region && st.state == State::kDriving) {
+      ROS_INFO("planner_node: back in the %s region",
+               settings_.drive == odd::Drive::kPull ? "pull" : "push");
+    }
+    if (st.state != before.state) {
+      if (st.state == State::kFailed) {
         ROS_WARN("planner_node: %s", st.reason.c_str());
+        if (server_.isActive()) server_.setAborted(result(), st.reason);
       } else {
         ROS_INFO("planner_node: %s", st.reason.c_str());
+        if (st.state == State::kArrived && server_.isActive()) {
+          server_.setSucceeded(result(), st.reason);
+        }
       }
       publishStatus();
+      publishPath();  // cleared: nothing is driven now
     }
     if (planner_.takePlanChanged()) publishPath();
   }
 
+  void onFeedbackTimer(const ros::TimerEvent&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!server_.isActive()) return;
+    move_base_msgs::MoveBaseFeedback f;
+    f.base_position.header.stamp = ros::Time::now();
+    f.base_position.header.frame_id = odom_frame_;
+    f.base_position.pose.position.x = q_.q[odd::kX];
+    f.base_position.pose.position.y = q_.q[odd::kY];
+    f.base_position.pose.orientation.z = std::sin(q_.q[odd::kThetaP] / 2);
+    f.base_position.pose.orientation.w = std::cos(q_.q[odd::kThetaP] / 2);
+    server_.publishFeedback(f);
+  }
+
+  static move_base_msgs::MoveBaseResult result() { return {}; }
+
+  // The path being driven; an empty one once nothing is (so RViz clears it).
   void publishPath() {
     nav_msgs::Path path;
     path.header.stamp = ros::Time::now();
     path.header.frame_id = odom_frame_;
-    for (const odd::Vec2& p : planner_.plannedPath()) {
-      geometry_msgs::PoseStamped ps;
-      ps.header = path.header;
-      ps.pose.position.x = p.x();
-      ps.pose.position.y = p.y();
-      ps.pose.orientation.w = 1.0;
-      path.poses.push_back(ps);
+    if (planner_.status().state == State::kDriving) {
+      for (const odd::Vec2& p : planner_.plannedPath()) {
+        geometry_msgs::PoseStamped ps;
+        ps.header = path.header;
+        ps.pose.position.x = p.x();
+        ps.pose.position.y = p.y();
+        ps.pose.orientation.w = 1.0;
+        path.poses.push_back(ps);
+      }
     }
     path_pub_.publish(path);
   }
@@ -170,6 +318,9 @@ class PlannerNode {
     m.path_error = st.path_error;
     m.yaw_error = st.yaw_error;
     m.replans = st.replans;
+    m.drive_fraction = st.drive_fraction;
+    m.drive_exits = st.drive_exits;
+    m.in_drive_region = st.in_drive_region;
     status_pub_.publish(m);
   }
 
@@ -179,13 +330,18 @@ class PlannerNode {
   std::mutex mutex_;
   odd::Planner planner_;
   std::string odom_frame_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  actionlib::SimpleActionServer<MoveBase> server_;
+  actionlib::SimpleActionClient<MoveBase> self_;  // move_base_simple/goal into server_
+  bool simple_pending_ = false;
   odd::Configuration q_;
   odd::Vec2 v_ = odd::Vec2::Zero();
   double odom_t_ = -1e9;
   bool have_odom_ = false, have_phi_ = false;
   ros::Publisher setpoint_pub_, path_pub_, status_pub_;
-  ros::Subscriber odom_sub_, state_sub_, goal_sub_, path_sub_;
-  ros::Timer timer_, status_timer_;
+  ros::Subscriber odom_sub_, state_sub_, goal_sub_, path_sub_, cancel_sub_;
+  ros::Timer timer_, status_timer_, feedback_timer_;
 };
 
 }  // namespace

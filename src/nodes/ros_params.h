@@ -102,11 +102,12 @@ inline void leaves(const YAML::Node& v, const std::string& path, std::vector<std
   }
 }
 
-/// T from the node's private parameters, starting from `start` (T's defaults): each value
-/// converted and range-checked by the schema, the required ones present, the rules held.
-/// Throws ConfigError naming the parameter; warns once about each unknown one.
+/// T from the node's private parameters, starting from T's defaults: each value converted and
+/// range-checked by the schema, the required ones present, the rules held. Throws ConfigError
+/// naming the parameter; warns once about each unknown one.
 template <typename T>
-T loadParameters(const ros::NodeHandle& pnh, const config::Schema<T>& schema, T start = T{}) {
+T loadParameters(const ros::NodeHandle& pnh, const config::Schema<T>& schema) {
+  T start{};  // (made here, not as a default argument: GCC 12 then warns of its vectors)
   const YAML::Node doc = privateParameters(pnh);
   const std::string origin = "parameters of " + pnh.getNamespace();
   std::vector<std::string> unknown;

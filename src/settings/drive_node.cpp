@@ -41,6 +41,9 @@ const config::Schema<DriveNode>& driveNodeSchema() {
         .doc("k of eq. 25: 1 stops the drift, 2 mirrors it");
     s.number("compensation_min_speed", &D::compensation_min_speed).unit("m/s").range(0.0, 1.0)
         .doc("below this speed the input passes unchanged");
+    s.number("compensation_hysteresis_deg", &D::compensation_hysteresis_deg).unit("deg")
+        .range(0.0, 45.0)
+        .doc("once applied, eq. 25 stays on this far outside a band's edges");
     s.list<CompensationBand>("compensation_bands", &D::compensation_bands,
                              compensationBandSchema(), 1)
         .defaultText("[{offset_min_deg: -25, offset_max_deg: 25}]")
@@ -132,6 +135,7 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.compensation.enabled = n.compensation_enabled;
   d.compensation.gain = n.compensation_gain;
   d.compensation.min_speed = n.compensation_min_speed;
+  d.compensation.hysteresis = deg2rad(n.compensation_hysteresis_deg);
   d.compensation.region = compensationRegion(n.compensation_bands, "drive_node: 'compensation_bands'");
   auto atMostTheSets = [&](const std::optional<double>& v, double set, const char* key) {
     if (v && !(*v <= set)) {

@@ -56,7 +56,14 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
         .doc("turning the platform towards the goal's heading, at most the joint's limit");
     s.number("odom_timeout", &P::odom_timeout).unit("s").range(1e-3, 60.0)
         .doc("older odometry stops the robot");
-    s.text("odom_frame", &P::odom_frame).check(frame).doc("the frame goals are planned in");
+    s.number("gamma_offset_max_deg", &P::gamma_offset_max_deg).unit("deg").range(1.0, 80.0)
+        .doc("arcs no tighter than keeps gamma_goal this close to pure pull (push); keep it "
+             "inside drive_node's compensation band, with margin");
+    s.number("feedback_rate", &P::feedback_rate).unit("Hz").range(0.1, 250.0)
+        .doc("of the move_base action's feedback");
+    s.text("odom_frame", &P::odom_frame).check(frame)
+        .doc("the frame goals are planned in; goals in others are turned into it by tf's "
+             "latest transform");
     return s;
   }();
   return schema;
@@ -89,6 +96,7 @@ PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot) 
   s.yaw_tolerance = n.yaw_tolerance;
   s.platform_rate_max = n.platform_rate_max;
   s.odom_timeout = n.odom_timeout;
+  s.gamma_offset_max = deg2rad(n.gamma_offset_max_deg);
   s.validate();
   return s;
 }

@@ -8,6 +8,7 @@
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
 
+#include <algorithm>
 #include <cmath>
 #include <mutex>
 
@@ -40,7 +41,7 @@ TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
   });
   auto s3 = nh.subscribe<nav_msgs::Path>("planned_path", 1, [&](const nav_msgs::Path::ConstPtr& p) {
     std::lock_guard<std::mutex> l(m);
-    path_poses = p->poses.size();
+    path_poses = std::max(path_poses, p->poses.size());  // cleared again on arrival
   });
   std::string bridge;  // drive_node's view of the link, for a failure's message
   auto s4 = nh.subscribe<diagnostic_msgs::DiagnosticArray>(

@@ -25,6 +25,7 @@ struct DriveNode {
   bool compensation_enabled = true;
   double compensation_gain = 2.0;   ///< k of eq. 25
   double compensation_min_speed = 1e-3;  ///< [m/s]
+  double compensation_hysteresis_deg = 10.0;  ///< [deg]
   std::vector<CompensationBand> compensation_bands = defaultCompensationBands();
   std::optional<double> wheel_speed_max, platform_speed_max;  ///< [rad/s]; none: the set's
   double wheel_accel_max = 20.0;     ///< [rad/s^2]

@@ -31,6 +31,8 @@ struct PlannerNode {
   double yaw_tolerance = 0.1;       ///< [rad]
   double platform_rate_max = 0.5;   ///< [rad/s]
   double odom_timeout = 0.25;       ///< [s]
+  double gamma_offset_max_deg = 15.0;  ///< [deg] the plans' largest gamma_goal offset
+  double feedback_rate = 10.0;      ///< [Hz] of the move_base action's feedback
   std::string odom_frame = "odom";
 };
 const config::Schema<PlannerNode>& plannerNodeSchema();

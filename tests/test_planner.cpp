@@ -1,0 +1,238 @@
+// The planner (planner.h) closed on a kinematic robot through drive_node's own logic with its
+// default settings (DriveCore: compensation in the +-25 deg band with its hysteresis, the
+// acceleration limits, the odometry from the axes): every goal around the robot reached in the
+// drive direction, whatever the chassis faces; reference paths followed to their end within the
+// tolerance; the plans' gamma_goal within gamma_offset_max; cancel brakes; failures say why.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <vector>
+
+#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/planner.h"
+#include "offset_diff_drive/regions.h"
+#include "test_fixtures.h"
+
+namespace odd {
+namespace {
+
+constexpr double kDt = 0.004;        // [s] the bridge's period
+constexpr double kMoving = 0.02;     // [m/s] slower than this a sample is not moving
+
+// planner -> drive_node's logic -> the robot (exact steps of the commanded axis rates) -> the
+// odometry from its axes, every 4 ms; what a user would watch is recorded on the way.
+struct DriveLoop {
+  RobotParams p = test::moby();
+  drive::DriveCore core{p, drive::DriveSettings::defaults(p)};
+  Configuration robot;
+  double t = 0;
+  // Of the moving samples (the robot's true velocity): how many, how many in pull, and the
+  // largest |gamma_err| of the drive's compensation while it was applied.
+  int moving = 0, pulling = 0;
+  double gamma_err_max = 0;
+  double goal_offset_max = 0;  // the largest |gamma_goal - pi| the drive was asked for
+  bool compensation_dropped = false;  // it stopped while moving in pull
+
+  explicit DriveLoop(double theta_c) {
+    robot = Configuration::fromPose(0, 0, 0, theta_c, -kPi / 2);
+    core.setEnabled(true);
+    core.odometry().update(0.0, 1, robot.q.head<3>(), robot.q[kBeta]);
+  }
+  const Configuration& odom() const { return core.odometry().configuration(); }
+  double speed() const { return core.odometry().velocity().norm(); }
+
+  void step(Planner& planner) {
+    const Setpoint sp = planner.next(t, odom(), t, core.odometry().velocity());
+    if (planner.status().state == PlannerStatus::State::kDriving || sp.v.norm() > 0) {
+      core.mux().setSetpoint(t, {sp.v, sp.wp, sp.omega}, true);
+    }
+    const drive::DriveStep d = core.step(t);
+    const Configuration before = robot;
+    robot = stepAxes(p, robot, d.axis_rates, kDt);
+    t += kDt;
+    core.odometry().update(t, 1, robot.q.head<3>(), robot.q[kBeta]);
+    const Vec2 v = (robot.p() - before.p()) / kDt;
+    if (v.norm() > kMoving) {
+      ++moving;
+      if (const auto g = velocityAngle(before.thetaC(), v)) pulling += std::cos(*g) < 0.0;
+      if (d.comp.applied()) gamma_err_max = std::max(gamma_err_max, std::abs(d.comp.gamma_err));
+      goal_offset_max = std::max(goal_offset_max, std::abs(wrapAngle(d.comp.gamma_goal - kPi)));
+      if (d.comp.status == CompensationStatus::kOutsideRegion) compensation_dropped = true;
+    }
+  }
+  /// Runs until the planner leaves driving or `seconds` pass; returns the final state.
+  PlannerStatus::State run(Planner& planner, double seconds) {
+    for (int i = 0; i < static_cast<int>(seconds / kDt); ++i) {
+      step(planner);
+      if (planner.status().state != PlannerStatus::State::kDriving) break;
+    }
+    return planner.status().state;
+  }
+  double pullFraction() const { return moving ? static_cast<double>(pulling) / moving : 1.0; }
+};
+
+PlannerSettings settings(PlannerSettings::Strategy s = PlannerSettings::Strategy::kA) {
+  PlannerSettings ps;
+  ps.strategy = s;
+  ps.limits.v_max = 0.3;  // planner_node's defaults (config/planner.yaml)
+  ps.limits.a_max = 0.3;
+  return ps;
+}
+
+// The ring of issue 19: 8 goals 2 m away at every 45 deg of bearing, from a reset pose whose
+// chassis faces +x (pulling is along -x, so half the goals lie "behind" the drive direction).
+class Ring : public ::testing::TestWithParam<PlannerSettings::Strategy> {};
+
+TEST_P(Ring, EveryGoalAroundTheRobotIsReachedInPull) {
+  for (int k = 0; k < 8; ++k) {
+    SCOPED_TRACE("bearing " + std::to_string(45 * k) + " deg");
+    DriveLoop loop(0.0);
+    Planner planner(loop.p, settings(GetParam()));
+    const double bearing = deg2rad(45.0 * k);
+    const Pose2 goal{2 * std::cos(bearing), 2 * std::sin(bearing), bearing};
+    ASSERT_TRUE(planner.setGoal(0, loop.odom(), goal)) << planner.status().reason;
+    EXPECT_EQ(loop.run(planner, 120), PlannerStatus::State::kArrived) << planner.status().reason;
+    EXPECT_LT((loop.robot.p() - Vec2(goal[0], goal[1])).norm(), 0.1);
+    EXPECT_LT(std::abs(wrapAngle(loop.robot.q[kThetaP] - goal[2])), 0.1);
+    EXPECT_GE(loop.pullFraction(), 0.9);
+    EXPECT_GE(planner.status().drive_fraction, 0.9);  // the planner's own count agrees
+    EXPECT_EQ(planner.status().drive_exits, 0);
+    EXPECT_FALSE(loop.compensation_dropped);
+    EXPECT_LT(loop.gamma_err_max, deg2rad(25.0));
+    EXPECT_LE(loop.goal_offset_max, settings().gamma_offset_max + 1e-9);
+    std::printf("  %s goal at %3d deg: %5.1f s, %5.1f %% in pull, |gamma_err| <= %4.1f deg, "
+                "%.3f m off\n",
+                toString(GetParam()), 45 * k, loop.t, 100 * loop.pullFraction(), rad2deg(loop.gamma_err_max),
+                (loop.robot.p() - Vec2(goal[0], goal[1])).norm());
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Planner, Ring,
+                         ::testing::Values(PlannerSettings::Strategy::kA,
+                                           PlannerSettings::Strategy::kB),
+                         [](const auto& info) { return std::string(toString(info.param)); });
+
+TEST(Planner, ThePlansKeepGammaGoalWithinTheOffsetAsked) {
+  const RobotParams p = test::moby();
+  PlannerSettings s = settings();
+  // d1 / sin(15 deg) is larger than 1.5 d1: it decides.
+  EXPECT_NEAR(s.minRadius(p.d1), p.d1 / std::sin(s.gamma_offset_max), 1e-12);
+  s.gamma_offset_max = deg2rad(60.0);
+  EXPECT_NEAR(s.minRadius(p.d1), 1.5 * p.d1, 1e-12);
+  s = settings();
+  for (const double bearing : {0.0, 1.0, 2.0, 3.0, -2.5}) {
+    Planner planner(p, s);
+    const Configuration q = Configuration::fromPose(0, 0, 0, 0.3, -kPi / 2);
+    ASSERT_TRUE(planner.setGoal(0, q, {2 * std::cos(bearing), 2 * std::sin(bearing), 0}));
+    std::vector<Vec2> pts = planner.plannedPath();
+    ASSERT_GT(pts.size(), 2u);
+    // The plan leaves along the pull direction (theta_c + pi): its first chord (0.05 m) lies
+    // half its arc's angle off it.
+    const Vec2 d = pts[1] - pts[0];
+    EXPECT_LE(std::abs(wrapAngle(std::atan2(d.y(), d.x()) - (0.3 + kPi))),
+              0.5 * 0.05 / s.minRadius(p.d1) * (1 + 1e-9));
+  }
+}
+
+TEST(Planner, AStraightReferencePathEndsWithinTheTolerance) {
+  DriveLoop loop(0.0);
+  Planner planner(loop.p, settings());
+  // Three poses along the pull direction (-x), as a user publishes them on 'path'.
+  ASSERT_TRUE(planner.setPath(0, loop.odom(), {{0, 0, kPi}, {-1, 0, kPi}, {-2, 0, kPi}}))
+      << planner.status().reason;
+  EXPECT_EQ(loop.run(planner, 60), PlannerStatus::State::kArrived) << planner.status().reason;
+  EXPECT_LT((loop.robot.p() - Vec2(-2, 0)).norm(), 0.1);
+  EXPECT_GE(loop.pullFraction(), 0.9);
+}
+
+TEST(Planner, ACurvedReferencePathEndsWithinTheTolerance) {
+  DriveLoop loop(kPi);  // pulling along +x
+  Planner planner(loop.p, settings());
+  ASSERT_TRUE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {4, 1, 0.5}}))
+      << planner.status().reason;
+  EXPECT_EQ(loop.run(planner, 60), PlannerStatus::State::kArrived) << planner.status().reason;
+  EXPECT_LT((loop.robot.p() - Vec2(4, 1)).norm(), 0.1);
+  EXPECT_GE(loop.pullFraction(), 0.9);
+}
+
+TEST(Planner, CancelBrakesAndEndsTheGoal) {
+  DriveLoop loop(0.0);
+  Planner planner(loop.p, settings());
+  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-4.0, 0.0, 0.0}));
+  loop.run(planner, 4.0);
+  ASSERT_EQ(planner.status().state, PlannerStatus::State::kDriving);
+  const double cruising = loop.speed();
+  EXPECT_GT(cruising, 0.2);
+  EXPECT_TRUE(planner.cancel());
+  EXPECT_EQ(planner.status().state, PlannerStatus::State::kCancelled);
+  EXPECT_NE(planner.status().reason.find("cancelled"), std::string::npos);
+  EXPECT_FALSE(planner.cancel());  // nothing left to cancel
+  for (int i = 0; i < 250; ++i) loop.step(planner);  // 1 s
+  EXPECT_LT(loop.speed(), 1e-6);
+  EXPECT_EQ(planner.next(loop.t, loop.odom(), loop.t, Vec2::Zero()).v, Vec2::Zero());
+}
+
+TEST(Planner, LeavingTheDriveDirectionIsCounted) {
+  Planner planner(test::moby(), settings());
+  Configuration q = Configuration::fromPose(0, 0, 0, 0.0, -kPi / 2);
+  ASSERT_TRUE(planner.setGoal(0, q, {-3.0, 0.0, 0.0}));
+  planner.next(0.004, q, 0.004, Vec2(-0.2, 0));  // pulling (against e1 = +x)
+  EXPECT_TRUE(planner.status().in_drive_region);
+  planner.next(0.008, q, 0.008, Vec2(0.2, 0));  // pushing
+  planner.next(0.012, q, 0.012, Vec2(0.2, 0));
+  planner.next(0.016, q, 0.016, Vec2(0.001, 0));  // too slow to count
+  EXPECT_FALSE(planner.status().in_drive_region);
+  EXPECT_EQ(planner.status().drive_exits, 1);
+  EXPECT_NEAR(planner.status().drive_fraction, 1.0 / 3.0, 1e-12);
+}
+
+TEST(Planner, FailsWithAReasonAndStops) {
+  DriveLoop loop(0.0);
+  Planner planner(loop.p, settings());
+  EXPECT_FALSE(planner.setGoal(0, loop.odom(), {std::nan(""), 0.0, 0.0}));
+  EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
+  EXPECT_NE(planner.status().reason.find("not finite"), std::string::npos);
+  EXPECT_FALSE(planner.setPath(0, loop.odom(), {{1, 1, 0}}));
+  EXPECT_NE(planner.status().reason.find("fewer than two"), std::string::npos);
+  // Stale odometry stops a drive.
+  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-3.0, 0.0, 0.0}));
+  EXPECT_GT(planner.next(0.1, loop.odom(), 0.1, Vec2::Zero()).v.norm(), 0.0);
+  EXPECT_EQ(planner.next(1.0, loop.odom(), 0.1, Vec2::Zero()).v, Vec2::Zero());
+  EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
+  EXPECT_NE(planner.status().reason.find("odometry stale"), std::string::npos);
+  // A new goal preempts a failed or driving one.
+  EXPECT_TRUE(planner.setGoal(1.0, loop.odom(), {2.0, 0.0, 0.0}));
+  EXPECT_EQ(planner.status().state, PlannerStatus::State::kDriving);
+}
+
+TEST(Planner, AtTheGoalOnlyThePlatformTurns) {
+  DriveLoop loop(0.0);
+  Planner planner(loop.p, settings());
+  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {0.05, 0.0, 1.0}));
+  EXPECT_EQ(loop.run(planner, 20), PlannerStatus::State::kArrived) << planner.status().reason;
+  EXPECT_LT(loop.robot.p().norm(), 0.1);
+  EXPECT_LT(std::abs(wrapAngle(loop.robot.q[kThetaP] - 1.0)), 0.1);
+}
+
+TEST(Planner, BadSettingsAreRefusedByName) {
+  for (const auto& [edit, name] :
+       std::vector<std::pair<std::function<void(PlannerSettings&)>, std::string>>{
+           {[](PlannerSettings& s) { s.xy_tolerance = -1; }, "xy_tolerance"},
+           {[](PlannerSettings& s) { s.gamma_offset_max = 0; }, "gamma_offset_max"},
+           {[](PlannerSettings& s) { s.gamma_offset_max = kPi / 2; }, "gamma_offset_max"},
+           {[](PlannerSettings& s) { s.moving_speed = std::nan(""); }, "moving_speed"}}) {
+    PlannerSettings s;
+    edit(s);
+    try {
+      Planner(test::moby(), s);
+      ADD_FAILURE() << name;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace odd
