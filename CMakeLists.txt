@@ -93,6 +93,10 @@ target_include_directories(${PROJECT_NAME}_core PUBLIC
 target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen ${PROJECT_NAME}_config
   PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# A scenario names its parameter set ("params: otbot1"): the package's own sets are found
+# wherever the scenario file is.
+set_source_files_properties(src/core/scenario.cpp PROPERTIES
+  COMPILE_DEFINITIONS ODD_PARAMS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config/params")
 
 # The link library: the PLC protocol's codec, the bridge's state machine and real-time loop,
 # its settings, the lock-free hand-overs and the timing statistics. No sockets, threads, ROS or

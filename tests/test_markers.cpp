@@ -94,5 +94,61 @@ TEST(Markers, TheSupportTriangleTurnsRedWhenTheRobotWouldTip) {
   EXPECT_LT(shape(tips, "support_triangle").colour.g, 0.2f);
 }
 
+// Issue 19: the robot model was hidden under the region disc. The regions lie on the floor
+// below the model's lowest body; the diagrams lie above its highest point (robotTop), with a
+// payload too.
+TEST(Markers, TheRegionsLieUnderTheRobotAndTheDiagramsAboveIt) {
+  RobotParams p = test::moby();
+  for (const double payload : {0.0, 5.0}) {
+    p.payload_mass = payload;
+    const double top = robotTop(p);
+    EXPECT_GE(top, p.h_platform);
+    if (payload > 0) {
+      EXPECT_GT(top, p.h_payload);
+    }
+    for (const viz::Shape& s : viz::chassisShapes(p, CompensationRegion(), viz::ChassisView{})) {
+      const bool floor = s.ns == "push_region" || s.ns == "pull_region" ||
+                         s.ns == "neutral_line" || s.ns == "compensation_region";
+      for (const viz::Point& q : s.points) {
+        if (floor) {
+          EXPECT_LT(q.z, 0.01) << s.ns;  // below the wheels' hubs and the chassis box
+        } else {
+          EXPECT_GT(q.z, top) << s.ns;
+        }
+      }
+    }
+  }
+}
+
+// Issue 19: RViz needed the README beside it. The text says the region, gamma_err, the
+// compensation status, the acting limit and the bridge, and that the drive is disabled.
+TEST(Markers, TheTextSaysWhatTheDriveIsDoing) {
+  viz::ChassisView v;
+  v.region_measured = Region::kPull;
+  v.gamma_err = deg2rad(-3.14);
+  v.compensation = CompensationStatus::kApplied;
+  v.limit = "axis acceleration";
+  v.bridge = "running";
+  EXPECT_EQ(viz::statusText(v),
+            "PULL  gamma_err -3.1 deg\ncompensation applied\nlimit axis acceleration\n"
+            "bridge running");
+  v.enabled = false;
+  v.region_measured = Region::kNeutral;
+  v.bridge = "";
+  v.compensation = CompensationStatus::kOutsideRegion;
+  const std::string t = viz::statusText(v);
+  EXPECT_EQ(t.rfind("DISABLED\n", 0), 0u) << t;
+  EXPECT_NE(t.find("at rest"), std::string::npos) << t;
+  EXPECT_NE(t.find("bridge silent"), std::string::npos) << t;
+  EXPECT_NE(t.find(toString(CompensationStatus::kOutsideRegion)), std::string::npos) << t;
+  const auto shapes = viz::chassisShapes(test::moby(), CompensationRegion(), v);
+  const viz::Shape& text = shape(shapes, "status_text");
+  EXPECT_EQ(text.kind, viz::Shape::Kind::kText);
+  EXPECT_EQ(text.text, t);
+  EXPECT_EQ(text.frame, "base_link");
+  ASSERT_EQ(text.points.size(), 1u);
+  EXPECT_LT(text.points[0].y, -viz::MarkerSettings{}.region_radius);  // beside the disc
+}
+
 }  // namespace
 }  // namespace odd

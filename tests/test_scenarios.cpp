@@ -150,6 +150,31 @@ TEST_F(BadScenario, BadCompensationIsRejected) {
   EXPECT_NE(error("enabled: true", "enabled: maybe").find("'enabled'"), std::string::npos);
 }
 
+// Issue 19: a scenario copied elsewhere resolved "params: otbot1" next to the copy and failed.
+// A set's name finds the package's own sets wherever the file is; an unknown name says where it
+// looked.
+TEST(Scenarios, ACopyElsewhereStillFindsItsParameterSet) {
+  const std::string copy =
+      test::editedCopy("config/scenarios/reversal_compensated.yaml", "dt: 0.001", "dt: 0.001",
+                       "odd_copied_scenario.yaml");
+  const Scenario sc = loadScenario(copy);
+  EXPECT_EQ(std::filesystem::path(sc.params_path),
+            std::filesystem::path(test::sourcePath("config/params/otbot1.yaml")).lexically_normal());
+  EXPECT_NO_THROW(loadParams(sc.params_path));
+  const std::string bad = test::editedCopy("config/scenarios/reversal_compensated.yaml",
+                                           "params: otbot1", "params: otbot9",
+                                           "odd_copied_scenario_bad.yaml");
+  try {
+    loadScenario(bad);
+    ADD_FAILURE() << "params: otbot9 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("no parameter set of that name"), std::string::npos)
+        << e.what();
+  }
+  std::remove(copy.c_str());
+  std::remove(bad.c_str());
+}
+
 TEST_F(BadScenario, TheFileIsNamed) {
   const std::string e = error("dt: 0.001", "dt: -0.001");
   EXPECT_NE(e.find("odd_bad_scenario.yaml"), std::string::npos) << e;

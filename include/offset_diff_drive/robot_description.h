@@ -32,6 +32,10 @@ struct DrawingDefaults {
   double platform_thickness = 0.04;
 };
 
+/// The height [m] of the drawn model's highest point (the platform disc's top, or the payload's),
+/// so that what is drawn over the robot can lie above it.
+double robotTop(const RobotParams& p, const DrawingDefaults& d = {});
+
 /// A plain URDF: base_link (the platform, and the payload when there is one), the chassis on
 /// the platform joint, both wheels, the caster fork and the caster wheel, at the parameter set's
 /// dimensions with its masses and inertias (yaw inertias as given; the other two axes of a flat

@@ -15,7 +15,7 @@ class BagData:
     def __init__(self, path):
         cs, gt, od, ct = [], [], [], []
         self.diagnostics = []  # (t, name, level, message, {key: value})
-        self.planned_paths = []  # (t, array N x 2)
+        self.planned_paths = []  # (t, array N x 2); empty when planner_node cleared it
         self.cmd_vel = []  # (receipt t, vx, vy, wz): Twist has no stamp
         with rosbag.Bag(path) as bag:
             for topic, m, t in bag.read_messages():
@@ -76,6 +76,10 @@ class BagData:
             if n == name:
                 out.append((t, level, values.get(key) if key else msg))
         return out
+
+    def plans(self):
+        """The planned paths published, without the empty ones that cleared the last."""
+        return [(t, p) for t, p in self.planned_paths if len(p) >= 2]
 
     def truth_at(self, t):
         """Ground truth (x, y, theta_p) interpolated at time t."""

@@ -551,7 +551,7 @@ def strategy_a_goal(ctx):
     dev = path_deviation(bag, t0, T)
     fig = {"arrived_after_s": T, "goal_error_m": err,
            "goal_yaw_error_rad": abs(math.remainder(th - goal_yaw, 2 * math.pi)),
-           "max_distance_from_planned_path_m": dev, "replans": len(bag.planned_paths),
+           "max_distance_from_planned_path_m": dev, "replans": len(bag.plans()),
            "link": link_summary(log, t0, t0 + T)}
     checks = [Check("arrives at the goal", err < 0.1,
                     f"{100 * err:.1f} cm from it by ground truth (planner tolerance 10 cm; "
@@ -687,7 +687,7 @@ def path_deviation(bag, t0, T):
     """The largest distance of the ground truth from the plan in force at each instant."""
     g = bag.gt
     worst = 0.0
-    plans = [(t, p) for t, p in bag.planned_paths if len(p) >= 2]
+    plans = bag.plans()
     for i, (tp, pts) in enumerate(plans):
         t_next = plans[i + 1][0] if i + 1 < len(plans) else t0 + T
         sel = (g["t"] >= max(tp, t0)) & (g["t"] < t_next)

@@ -18,7 +18,7 @@ def run_plot(bag, t0, T, name, out_dir, extra):
     a = ax[0]
     a.plot(gt["x"], gt["y"], "k-", lw=1.5, label="ground truth")
     a.plot(od["x"], od["y"], "C1--", lw=1, label="odometry (drive_node)")
-    for _, pts in bag.planned_paths[-1:]:
+    for _, pts in bag.plans()[-1:]:
         a.plot(pts[:, 0], pts[:, 1], "C2:", lw=1, label="planned path")
     a.set_aspect("equal", adjustable="datalim")
     a.set_xlabel("x [m]")

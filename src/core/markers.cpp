@@ -1,6 +1,7 @@
 #include "offset_diff_drive/markers.h"
 
 #include <cmath>
+#include <cstdio>
 
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/robot_description.h"
@@ -43,6 +44,20 @@ Colour marginColour(double margin, double margin_ok) {
   return {0.1f, 0.75f, 0.2f, 0.9f};
 }
 
+std::string statusText(const ChassisView& s) {
+  const char* region = s.region_measured == Region::kPull   ? "PULL"
+                       : s.region_measured == Region::kPush ? "PUSH"
+                                                            : "at rest";
+  char first[80];
+  std::snprintf(first, sizeof first, "%s  gamma_err %+.1f deg", region, rad2deg(s.gamma_err));
+  std::string text = s.enabled ? "" : "DISABLED\n";
+  text += first;
+  text += std::string("\ncompensation ") + toString(s.compensation);
+  text += "\nlimit " + s.limit;
+  text += "\nbridge " + (s.bridge.empty() ? std::string("silent") : s.bridge);
+  return text;
+}
+
 bool casterTrails(double beta, double gamma_measured) {
   // Fork direction f from the joint to the contact, in the chassis frame: (sin b, -cos b).
   return casterFork(0.0, beta).dot(unit(gamma_measured)) < 0.0;
@@ -51,7 +66,9 @@ bool casterTrails(double beta, double gamma_measured) {
 std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion& region,
                                  const ChassisView& s, const MarkerSettings& m) {
   std::vector<Shape> out;
-  const double z = m.height, r = m.region_radius;
+  // The regions on the floor, under the robot model; the diagrams above it, so that neither
+  // hides the other from above.
+  const double z = m.height, r = m.region_radius, top = robotTop(p) + 0.02;
   // Regions around the platform axis in the chassis frame: push where cos(gamma) > 0 (towards
   // +e1), pull behind; the neutral-steering line between them (docs/design.md#model-conventions).
   out.push_back({"push_region", 0, kChassisFrame, Shape::Kind::kTriangles,
@@ -74,23 +91,23 @@ std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion&
     comp.colour.a = 0.0f;
   }
   out.push_back(comp);
-  // Velocities: input (blue), output (white), measured (green), and gamma_goal (dashed: a line).
+  // Velocities: input (blue), output (white), measured (green), and gamma_goal (a line).
   out.push_back(arrow("velocity_input", s.gamma_in, m.arrow_scale * s.speed_in,
-                      {0.2f, 0.45f, 1.0f, 1.0f}, z + 0.01, 0.03));
+                      {0.2f, 0.45f, 1.0f, 1.0f}, top + 0.01, 0.03));
   out.push_back(arrow("velocity_output", s.gamma_out, m.arrow_scale * s.speed_out,
-                      {1.0f, 1.0f, 1.0f, 1.0f}, z + 0.015, 0.03));
+                      {1.0f, 1.0f, 1.0f, 1.0f}, top + 0.015, 0.03));
   out.push_back(arrow("velocity_measured", s.gamma_measured, m.arrow_scale * s.speed_measured,
-                      {0.1f, 0.9f, 0.4f, 1.0f}, z + 0.02, 0.02));
+                      {0.1f, 0.9f, 0.4f, 1.0f}, top + 0.02, 0.02));
   out.push_back({"gamma_goal", 0, kChassisFrame, Shape::Kind::kLines,
-                 {{0, 0, z + 0.01}, at(r * unit(s.gamma_goal), z + 0.01)},
+                 {{0, 0, top + 0.01}, at(r * unit(s.gamma_goal), top + 0.01)},
                  {1.0f, 0.85f, 0.1f, 1.0f}, 0.015});
   // The caster: fork from C to K, and the wheel at K, green trailing, red leading.
   const Vec2 c(p.d4, 0.0);
   const Vec2 k = c + p.d3 * casterFork(0.0, s.beta);
   const Colour caster = casterTrails(s.beta, s.gamma_measured) ? kTrailing : kLeading;
   out.push_back({"caster_fork", 0, kChassisFrame, Shape::Kind::kLines,
-                 {at(c, z + 0.03), at(k, z + 0.03)}, caster, 0.02});
-  out.push_back({"caster_wheel", 0, kChassisFrame, Shape::Kind::kSpheres, {at(k, z + 0.03)},
+                 {at(c, top + 0.03), at(k, top + 0.03)}, caster, 0.02});
+  out.push_back({"caster_wheel", 0, kChassisFrame, Shape::Kind::kSpheres, {at(k, top + 0.03)},
                  caster, 2 * p.Rc});
   // The support triangle and the centre of mass, in base_link (the payload turns with it).
   const Configuration q = Configuration::fromPose(0, 0, 0, s.chassis_yaw, s.beta);
@@ -98,12 +115,17 @@ std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion&
   const Colour mc = marginColour(sup.tipoverMargin(), m.margin_ok);
   Shape tri{"support_triangle", 0, "base_link", Shape::Kind::kLines, {}, mc, 0.015};
   for (int i = 0; i < 3; ++i) {
-    tri.points.push_back(at(sup.triangle[i], 0.005));
-    tri.points.push_back(at(sup.triangle[(i + 1) % 3], 0.005));
+    tri.points.push_back(at(sup.triangle[i], top + 0.005));
+    tri.points.push_back(at(sup.triangle[(i + 1) % 3], top + 0.005));
   }
   out.push_back(tri);
-  out.push_back({"centre_of_mass", 0, "base_link", Shape::Kind::kSpheres, {at(sup.com, 0.01)}, mc,
-                 0.06});
+  out.push_back({"centre_of_mass", 0, "base_link", Shape::Kind::kSpheres, {at(sup.com, top + 0.01)},
+                 mc, 0.06});
+  // The text, beside the region disc (towards -y of base_link), above everything.
+  Shape text{"status_text", 0, "base_link", Shape::Kind::kText, {{0.0, -(r + 0.3), top + 0.1}},
+             {1.0f, 1.0f, 1.0f, 1.0f}, 0.09};
+  text.text = statusText(s);
+  out.push_back(text);
   return out;
 }
 

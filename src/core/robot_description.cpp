@@ -7,6 +7,8 @@
 namespace odd {
 namespace {
 
+constexpr double kPayloadRadius = 0.05;  // [m] the payload's sphere as drawn
+
 struct Xml {
   std::ostringstream os;
   Xml() { os << std::setprecision(9); }
@@ -64,7 +66,7 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
   }
   // The platform: base_link, on the floor under the axis, with its body (the disc above the
   // chassis) on a fixed joint, since KDL (robot_state_publisher) refuses a root with inertia.
-  const double top = p.h_platform;
+  const double top = p.h_platform;  // the disc's centre
   const double disc = std::max(p.d1, p.d4);
   os << "  <link name=\"base_link\"/>\n  <link name=\"platform\">\n";
   x.inertial(p.m_p, 0, 0, 0, p.I_p / 2, p.I_p / 2, p.I_p);
@@ -74,7 +76,8 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
   if (p.payload_mass > 0) {
     os << "  <link name=\"payload\">\n";
     x.inertial(p.payload_mass, 0, 0, 0, 1e-4, 1e-4, 1e-4);
-    x.visual("<sphere radius=\"0.05\"/>", 0, 0, 0, 0, 0, "payload");
+    x.visual("<sphere radius=\"" + std::to_string(kPayloadRadius) + "\"/>", 0, 0, 0, 0, 0,
+             "payload");
     os << "  </link>\n";
     x.joint("payload_joint", "fixed", "base_link", "payload", p.payload_x, p.payload_y,
             p.h_payload, nullptr);
@@ -112,6 +115,11 @@ std::string robotDescription(const RobotParams& p, const DrawingDefaults& d) {
           p.Rc - swivel, "1 0 0");
   os << "</robot>\n";
   return x.os.str();
+}
+
+double robotTop(const RobotParams& p, const DrawingDefaults& d) {
+  const double disc = p.h_platform + d.platform_thickness / 2;
+  return p.payload_mass > 0 ? std::max(disc, p.h_payload + kPayloadRadius) : disc;
 }
 
 }  // namespace odd

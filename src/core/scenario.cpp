@@ -254,9 +254,23 @@ Scenario loadScenario(const std::string& file) {
     const std::string params = yaml::asString(require(root, "params", "scenario"), "params");
     const fs::path dir = fs::path(file).parent_path();
     const bool is_file = fs::path(params).extension() == ".yaml";
-    sc.params_path = (is_file ? dir / params : dir / ".." / "params" / (params + ".yaml"))
-                         .lexically_normal()
-                         .string();
+    if (is_file) {
+      sc.params_path = (dir / params).lexically_normal().string();
+    } else {
+      // A set's name: the params folder beside the scenario's folder (config/params for the
+      // built-in scenarios), else the package's own sets, so that a scenario copied anywhere
+      // still finds "otbot1".
+      const fs::path beside = (dir / ".." / "params" / (params + ".yaml")).lexically_normal();
+      const fs::path builtin = fs::path(ODD_PARAMS_DIR) / (params + ".yaml");
+      if (fs::exists(beside)) {
+        sc.params_path = beside.string();
+      } else if (fs::exists(builtin)) {
+        sc.params_path = builtin.string();
+      } else {
+        throw ConfigError("'params' = " + params + ": no parameter set of that name in " +
+                          beside.parent_path().string() + " or " + ODD_PARAMS_DIR);
+      }
+    }
     if (root["model"]) sc.model = parseModel(yaml::asString(root["model"], "model"));
     sc.dt = positive(root, "dt", "scenario");
     if (root["dynamics_dt"]) sc.dynamics_dt = positive(root, "dynamics_dt", "scenario");

@@ -251,9 +251,9 @@ class DriveNode {
       const char* state = odd::bridge::toString(static_cast<odd::bridge::State>(m->state));
       if (m->state == odd_lcm::bridge_status_t::STATE_FAULT ||
           m->state == odd_lcm::bridge_status_t::STATE_PLC_FAULT) {
-        ROS_ERROR("drive_node: plc_bridge is %s: %s", state, m->reason.c_str());
+        ROS_ERROR("drive_node: plc_bridge in state '%s': %s", state, m->reason.c_str());
       } else {
-        ROS_INFO("drive_node: plc_bridge is %s: %s", state, m->reason.c_str());
+        ROS_INFO("drive_node: plc_bridge in state '%s': %s", state, m->reason.c_str());
       }
       last_bridge_state_ = m->state;
     }
@@ -446,6 +446,29 @@ class DriveNode {
   }
   bool onEnable(std_srvs::SetBool::Request& req, std_srvs::SetBool::Response& res) {
     std::lock_guard<std::mutex> lock(mutex_);
+    // Enabling needs a link that can drive: a live plc_bridge with a PLC answering and no
+    // fault. Refused, the drive stays as it was: a robot must not start moving later, when a
+    // PLC turns up, because of a request made without one. Disabling always succeeds.
+    if (req.data) {
+      using odd_lcm::bridge_status_t;
+      std::string why;
+      if (monotonic() - bridge_seen_ > 3.0) {
+        why = "no status from plc_bridge for 3 s (is it running, on this LCM URL?)";
+      } else if (bridge_.plc_session == 0) {
+        why = "plc_bridge has no answer from the PLC yet (" + bridge_.reason + ")";
+      } else if (bridge_.state == bridge_status_t::STATE_FAULT ||
+                 bridge_.state == bridge_status_t::STATE_PLC_FAULT) {
+        why = std::string("plc_bridge is in state '") +
+              odd::bridge::toString(static_cast<odd::bridge::State>(bridge_.state)) + "' (" +
+              bridge_.reason + "): call ~reset_fault first";
+      }
+      if (!why.empty()) {
+        res.success = false;
+        res.message = "not enabled: " + why;
+        ROS_WARN("drive_node: %s", res.message.c_str());
+        return true;
+      }
+    }
     core_.setEnabled(req.data);
     res.success = true;
     res.message = req.data ? "enabled" : "disabled: ramping to zero";
@@ -545,7 +568,9 @@ class DriveNode {
     } else if (!core_.enabled()) {
       st.summary(Status::WARN, "disabled (call ~enable)");
     } else {
-      st.summary(Status::OK, std::string("driving from ") + odd::drive::toString(d.source));
+      st.summary(Status::OK, d.source == Source::kNone
+                                 ? std::string("idle: no fresh cmd_vel or setpoint, commanding zero")
+                                 : std::string("driving from ") + odd::drive::toString(d.source));
     }
   }
   void diagLimits(Status& st) {

@@ -11,6 +11,8 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include "offset_diff_drive/ChassisState.h"
+#include "offset_diff_drive/drive/axis_limiter.h"
+#include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/markers.h"
 #include "offset_diff_drive/settings/other_nodes.h"
 #include "ros_params.h"
@@ -50,6 +52,16 @@ visualization_msgs::Marker toMarker(const odd::viz::Shape& s, const ros::Time& s
       m.type = Marker::SPHERE_LIST;
       m.scale.x = m.scale.y = m.scale.z = s.width;
       break;
+    case odd::viz::Shape::Kind::kText:
+      m.type = Marker::TEXT_VIEW_FACING;
+      m.scale.z = s.width;  // the height of a capital
+      m.text = s.text;
+      if (!s.points.empty()) {
+        m.pose.position.x = s.points[0].x;
+        m.pose.position.y = s.points[0].y;
+        m.pose.position.z = s.points[0].z;
+      }
+      return m;
   }
   for (const odd::viz::Point& p : s.points) {
     geometry_msgs::Point g;
@@ -97,6 +109,18 @@ class MarkersNode {
     v.speed_measured = m->speed_measured;
     v.compensation_enabled =
         m->compensation != offset_diff_drive::ChassisState::COMPENSATION_DISABLED;
+    v.region_measured = static_cast<odd::Region>(m->region_measured);
+    v.gamma_err = m->gamma_err;
+    if (m->compensation <= offset_diff_drive::ChassisState::COMPENSATION_OUTSIDE_REGION) {
+      v.compensation = static_cast<odd::CompensationStatus>(m->compensation);
+    }
+    v.limit = m->limit < odd::drive::kBoundCount
+                  ? odd::drive::toString(static_cast<odd::drive::Bound>(m->limit))
+                  : "?";
+    v.bridge = m->bridge_state == offset_diff_drive::ChassisState::BRIDGE_NO_STATUS
+                   ? ""
+                   : odd::bridge::toString(static_cast<odd::bridge::State>(m->bridge_state));
+    v.enabled = m->enabled;
     visualization_msgs::MarkerArray out;
     for (const odd::viz::Shape& shape : odd::viz::chassisShapes(robot_, region_, v, settings_)) {
       out.markers.push_back(toMarker(shape, m->header.stamp));

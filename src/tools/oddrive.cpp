@@ -5,6 +5,7 @@
 //   oddrive parameters <node>        a node's parameters: type, unit, range, default (Markdown)
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -65,8 +66,14 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
         "m\n",
         m.peak_torque[0].value, m.peak_torque[0].t, m.peak_torque[1].value, m.peak_torque[1].t,
         m.peak_torque[2].value);
-    std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %.2f of mu N\n",
-                m.peak_friction_demand.value, m.peak_friction_demand.t, m.peak_traction_use.value);
+    // A contact that loses its load (a wheel lifting) has no traction budget left: its use
+    // is unbounded, and says so in words rather than as "inf".
+    char use[64] = "unbounded (a contact lost its load)";
+    if (std::isfinite(m.peak_traction_use.value)) {
+      std::snprintf(use, sizeof use, "%.2f of mu N", m.peak_traction_use.value);
+    }
+    std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %s\n",
+                m.peak_friction_demand.value, m.peak_friction_demand.t, use);
   }
   std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", out.c_str());
   return 0;

@@ -7,6 +7,7 @@
 // tests/ros/netns_run.sh with a roscore of its own.
 #include <gtest/gtest.h>
 #include <ros/ros.h>
+#include <std_srvs/SetBool.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -130,6 +131,30 @@ TEST(NodeParams, AnInRangeValueIsKeptAndUnknownKeysAreWarnedAbout) {
             std::string::npos)
       << o.output;
   EXPECT_NE(o.output.find("/good_drive/linear/x/max_velocity"), std::string::npos) << o.output;
+}
+
+// Issue 19: ~enable answered success with no PLC anywhere. Without a plc_bridge (no status on
+// LCM) enabling is refused, saying why, and the drive stays disabled; disabling succeeds.
+TEST(NodeParams, EnablingWithoutALinkIsRefusedSayingWhy) {
+  const std::string name = "lonely_drive";
+  ros::param::del("/" + name);
+  ros::param::set("/" + name + "/params_file", kParams);
+  ros::param::set("/" + name + "/start_enabled", false);
+  Process p({std::string(ODD_DEVEL_BIN) + "/drive_node", "__name:=" + name}, log(name));
+  ASSERT_TRUE(ros::service::waitForService("/" + name + "/enable", ros::Duration(15)))
+      << p.output();
+  std_srvs::SetBool on;
+  on.request.data = true;
+  ASSERT_TRUE(ros::service::call("/" + name + "/enable", on));
+  EXPECT_FALSE(on.response.success);
+  EXPECT_NE(on.response.message.find("not enabled: no status from plc_bridge"), std::string::npos)
+      << on.response.message;
+  std_srvs::SetBool off;
+  off.request.data = false;
+  ASSERT_TRUE(ros::service::call("/" + name + "/enable", off));
+  EXPECT_TRUE(off.response.success) << off.response.message;
+  p.signal(SIGINT, true);
+  EXPECT_EQ(p.wait(10.0), 0) << p.output();
 }
 
 }  // namespace
