@@ -246,6 +246,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
   target_link_libraries(test_bridge_settings ${PROJECT_NAME}_link)
   target_link_libraries(test_settings ${PROJECT_NAME}_settings)
+  # GCC 12 warns of std::vector's pointers "may be used uninitialized" in a value-initialised
+  # PhysicsNode (`T t{}`) once inlined: a false positive of its middle end, not of this code.
+  target_compile_options(test_settings PRIVATE -Wno-maybe-uninitialized)
   target_link_libraries(test_physics ${PROJECT_NAME}_physics)
   target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
 

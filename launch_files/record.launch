@@ -11,11 +11,12 @@
   <arg name="bag_path"
        value="$(eval ('' if bag[:1] == '/' else env('PWD') + '/') + bag)"/>
   <arg name="markers" default="false"/>
-  <arg name="markers_topic" value="$(eval '/markers' if str(markers).lower() in ('true', '1') else '')"/>
+  <arg name="markers_topic"
+       value="$(eval '/markers' if str(markers).lower() in ('true', '1') else '')"/>
   <arg name="extra_topics" default=""/>
   <node pkg="rosbag" type="record" name="record" output="screen"
-        args="-O $(arg bag_path) /odom /joint_states /chassis_state $(arg markers_topic) /cmd_vel /setpoint
-              /planned_path /planner_node/status /move_base_simple/goal /path /diagnostics
+        args="-O $(arg bag_path) /odom /joint_states /chassis_state $(arg markers_topic)
+              /cmd_vel /setpoint /planned_path /planner_node/status /move_base_simple/goal /path /diagnostics
               /move_base/goal /move_base/result /move_base/cancel
               /ground_truth/odom /tf_static $(arg extra_topics)"/>
 </launch>

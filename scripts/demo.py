@@ -43,8 +43,9 @@ def headline(s: dict) -> str:
         parts.append(f"peak wheel torque {peak['value']:.2f} N m ({side}, t = {peak['t_s']:.2f} s)")
         parts.append(f"peak friction demand {s['peak_friction_demand_n']['value']:.1f} N")
         use = s["peak_traction_use"]["value"]  # null in the JSON when a contact lost its load
-        parts.append(f"peak traction use {use:.2f} of mu N" if use is not None
-                     and math.isfinite(use) else "peak traction use unbounded (a contact lost its load)")
+        finite = use is not None and math.isfinite(use)
+        parts.append(f"peak traction use {use:.2f} of mu N" if finite
+                     else "peak traction use unbounded (a contact lost its load)")
     parts.append(f"max path error {s['max_path_error_m']:.3f} m")
     return "; ".join(parts)
 

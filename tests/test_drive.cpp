@@ -601,7 +601,9 @@ TEST_F(DriveTest, TheBodysAccelerationLimitHoldsTheTwist) {
     drive->mux().setCmdVel(t, Vector3(0.3, 0.0, 0.0));
     const DriveStep d = drive->step(t);
     EXPECT_LE(d.twist_out.x() - prev, 0.5 * kPeriod + 1e-12) << k;
-    if (k < 100) EXPECT_EQ(d.acting, Bound::kBodyAccel) << k;
+    if (k < 100) {
+      EXPECT_EQ(d.acting, Bound::kBodyAccel) << k;
+    }
     prev = d.twist_out.x();
   }
   EXPECT_NEAR(prev, 0.3, 1e-9);

@@ -104,7 +104,8 @@ TEST_P(Ring, EveryGoalAroundTheRobotIsReachedInPull) {
     EXPECT_LE(loop.goal_offset_max, settings().gamma_offset_max + 1e-9);
     std::printf("  %s goal at %3d deg: %5.1f s, %5.1f %% in pull, |gamma_err| <= %4.1f deg, "
                 "%.3f m off\n",
-                toString(GetParam()), 45 * k, loop.t, 100 * loop.pullFraction(), rad2deg(loop.gamma_err_max),
+                toString(GetParam()), 45 * k, loop.t, 100 * loop.pullFraction(),
+                rad2deg(loop.gamma_err_max),
                 (loop.robot.p() - Vec2(goal[0], goal[1])).norm());
   }
 }

@@ -140,7 +140,8 @@ void writeFile(const fs::path& p, const std::string& text) {
 
 TEST(References, AnchorsAreMadeAsMarkdownRenderersMakeThem) {
   EXPECT_EQ(anchorOf("The paper's errata"), "the-papers-errata");
-  EXPECT_EQ(anchorOf("Command frame (robot -> PLC), 68 bytes"), "command-frame-robot---plc-68-bytes");
+  EXPECT_EQ(anchorOf("Command frame (robot -> PLC), 68 bytes"),
+            "command-frame-robot---plc-68-bytes");
   EXPECT_EQ(anchorOf("Regions, eqs. 17-21"), "regions-eqs-17-21");
 }
 

@@ -159,7 +159,8 @@ TEST(Scenarios, ACopyElsewhereStillFindsItsParameterSet) {
                        "odd_copied_scenario.yaml");
   const Scenario sc = loadScenario(copy);
   EXPECT_EQ(std::filesystem::path(sc.params_path),
-            std::filesystem::path(test::sourcePath("config/params/otbot1.yaml")).lexically_normal());
+            std::filesystem::path(test::sourcePath("config/params/otbot1.yaml"))
+                .lexically_normal());
   EXPECT_NO_THROW(loadParams(sc.params_path));
   const std::string bad = test::editedCopy("config/scenarios/reversal_compensated.yaml",
                                            "params: otbot1", "params: otbot9",

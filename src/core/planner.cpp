@@ -132,8 +132,8 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       for (const Segment& seg : reference.segments()) from_robot.appendSegment(seg);
       reference = from_robot;
       tangent_ = nullptr;
-      auto b = std::make_unique<AxleIcrStrategy>(p_.d1, reference, rampFor(reference, s_.ramp_length),
-                                                 s_.limits, s_.drive);
+      auto b = std::make_unique<AxleIcrStrategy>(
+          p_.d1, reference, rampFor(reference, s_.ramp_length), s_.limits, s_.drive);
       track_ = b->drivenTrack(q.p(), q.thetaC(), 0.05);
       source_ = std::move(b);
     }

@@ -568,9 +568,10 @@ class DriveNode {
     } else if (!core_.enabled()) {
       st.summary(Status::WARN, "disabled (call ~enable)");
     } else {
-      st.summary(Status::OK, d.source == Source::kNone
-                                 ? std::string("idle: no fresh cmd_vel or setpoint, commanding zero")
-                                 : std::string("driving from ") + odd::drive::toString(d.source));
+      st.summary(Status::OK,
+                 d.source == Source::kNone
+                     ? std::string("idle: no fresh cmd_vel or setpoint, commanding zero")
+                     : std::string("driving from ") + odd::drive::toString(d.source));
     }
   }
   void diagLimits(Status& st) {

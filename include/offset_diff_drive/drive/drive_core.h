@@ -48,8 +48,9 @@ struct DriveSettings {
   /// Checks every value against the parameter set; ConfigError naming the field and value.
   void validate(const RobotParams& p) const;
   /// The defaults for a parameter set: its speed limits, compensation on in a band of
-  /// +-25 deg around pure pull with 10 deg of hysteresis (docs/design.md#compensation-and-strategies:
-  /// why not the whole pull region). drive_node's schema has the same (tests/test_settings.cpp).
+  /// +-25 deg around pure pull with 10 deg of hysteresis (why not the whole pull region:
+  /// docs/design.md#compensation-and-strategies). drive_node's schema has the same
+  /// (tests/test_settings.cpp).
   static DriveSettings defaults(const RobotParams& p);
 };
 
