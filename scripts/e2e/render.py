@@ -86,6 +86,18 @@ class Display:
         stop_group(self.proc)
 
 
+def replay_stopped(replay, bag_time, t0, tail):
+    """Why the replay stopped short: roslaunch's exit, or how far the bag's clock got, with the
+    last line roslaunch printed."""
+    code = replay.poll()
+    where = ("the bag's clock never showed" if bag_time is None
+             else f"the bag's clock stopped {bag_time - t0:.1f} s into the run")
+    lines = [l for l in tail.decode(errors="replace").splitlines() if l.strip()]
+    last = lines[-1].strip()[-200:] if lines else "nothing"
+    ended = "timed out" if code is None else f"roslaunch exited with {code}"
+    return f"{ended}, {where}; its last line: {last}"
+
+
 def render_bag(summary, out_dir, port, display):
     """Screenshots of one run's bag at its moments; returns {moment: (path, ok, why)}."""
     bag_path = summary["bag"]
@@ -131,8 +143,11 @@ def render_bag(summary, out_dir, port, display):
                     path = os.path.join(out_dir, f"{summary['name']}.{name}.png")
                     display.screenshot(path)
                     out[name] = (path,) + check_picture(path)
-            for name, _ in pending:
-                out[name] = (None, False, "the replay did not reach this moment")
+            if pending:
+                why = replay_stopped(replay, bag_time, t0, buf)
+            for name, at in pending:
+                out[name] = (None, False, f"the replay did not reach this moment ({at:.1f} s "
+                             f"into the run): {why}")
         finally:
             stop_group(replay)
     finally:
