@@ -14,7 +14,7 @@ import rosbag
 from PIL import Image
 
 from experiments import Check
-from stack import CONFIG, stop_group
+from stack import CONFIG, start_roscore, stop_group
 
 DISPLAY = ":97"
 RVIZ_DELAY = 12.0  # [s] rosbag play waits for RViz to come up under Xvfb (software GL)
@@ -112,13 +112,15 @@ def render_bag(summary, out_dir, port, display):
     os.makedirs(home, exist_ok=True)  # RViz aborts if it cannot make HOME/.rviz
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", DISPLAY=DISPLAY,
                LIBGL_ALWAYS_SOFTWARE="1", HOME=home)
-    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL, start_new_session=True)
     params = summary.get("params", "moby")
     log = open(os.path.join(out_dir, f"{summary['name']}.render.log"), "wb")
+    try:
+        core = start_roscore(port, log, env)
+    except RuntimeError as e:
+        log.close()
+        return {name: (None, False, str(e)) for name, _ in moments}
     out = {}
     try:
-        time.sleep(3.0)
         replay = subprocess.Popen(
             ["roslaunch", "offset_diff_drive", "replay.launch", f"bag:={bag_path}",
              f"params:={os.path.join(CONFIG, 'params', params + '.yaml')}",

@@ -87,18 +87,32 @@ class Master:
         os.environ.update(ROS_MASTER_URI=self.uri, ROS_HOSTNAME="localhost",
                           PYENV_VERSION="system")
         self.log = open(os.path.join(log_dir, "roscore.log"), "w")
-        self.proc = subprocess.Popen(["roscore", "-p", str(port)], stdout=self.log,
-                                     stderr=subprocess.STDOUT, start_new_session=True)
-        deadline = time.monotonic() + 30
-        while subprocess.run(["rosparam", "get", "/rosdistro"], capture_output=True).returncode:
-            if time.monotonic() > deadline or self.proc.poll() is not None:
-                self.stop()
-                raise RuntimeError(f"roscore did not come up on port {port}")
-            time.sleep(0.3)
+        try:
+            self.proc = start_roscore(port, self.log)
+        except RuntimeError:
+            self.log.close()
+            raise
 
     def stop(self):
         stop_group(self.proc)
         self.log.close()
+
+
+def start_roscore(port, log, env=None):
+    """roscore on port, returned once it answers (its parameter server holds /run_id). A
+    roslaunch started earlier would find no master, declare a run_id of its own and then refuse
+    the one roscore sets ('run_id on parameter server does not match')."""
+    proc = subprocess.Popen(["roscore", "-p", str(port)], stdout=log, stderr=subprocess.STDOUT,
+                            env=env, start_new_session=True)
+    check_env = dict(env or os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
+    deadline = time.monotonic() + 30
+    while subprocess.run(["rosparam", "get", "/run_id"], capture_output=True,
+                         env=check_env).returncode:
+        if time.monotonic() > deadline or proc.poll() is not None:
+            stop_group(proc)
+            raise RuntimeError(f"roscore did not come up on port {port} in 30 s")
+        time.sleep(0.3)
+    return proc
 
 
 def write_config(base, overrides, path):
