@@ -43,7 +43,7 @@ struct Shape {
   std::vector<Point> points;
   Colour colour;
   double width = 0.01;  ///< [m] line width, arrow shaft diameter, sphere diameter, text height
-  std::string text;     ///< kText: the lines to show
+  std::string text{};   ///< kText: the lines to show
 };
 
 /// The fields of a ChassisState that the markers need (angles [rad], speeds [m/s]).
