@@ -46,10 +46,16 @@ class Process {
     posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
   }
+  /// Stops it if it still runs: SIGINT to its group first, then SIGKILL after 5 s. roslaunch
+  /// (roscore among them) starts every node in a session of its own, which only its SIGINT
+  /// handling reaches: a group kill alone would leave rosmaster running.
   ~Process() {
     if (pid_ > 0) {
-      ::kill(-pid_, SIGKILL);
-      ::waitpid(pid_, nullptr, 0);
+      ::kill(-pid_, SIGINT);
+      if (wait(5.0) < 0) {
+        ::kill(-pid_, SIGKILL);
+        ::waitpid(pid_, nullptr, 0);
+      }
     }
   }
   Process(const Process&) = delete;

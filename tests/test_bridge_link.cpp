@@ -393,8 +393,10 @@ TEST_F(BridgeLink, DroppedRepliesAreSequenceGapsAndMissedPeriods) {
   std::printf("%.0f frames: %.0f sequence gaps, %.0f missed periods (1 in 25 dropped)\n", frames,
               gaps, missed);
   EXPECT_NEAR(gaps, frames / 25, 2);
-  EXPECT_GE(missed, gaps - 2);           // each lost reply leaves its period without feedback
-  EXPECT_LE(missed, 1.5 * gaps + 10);    // and a late reply (VM jitter) adds one now and then
+  // Each lost reply leaves its period without feedback. A late reply adds one more now and then
+  // (the emulator is not real-time; on a noisy VM as many as the drops): no upper bound here,
+  // test_bridge_core counts both exactly on a fake clock.
+  EXPECT_GE(missed, gaps - 2);
   EXPECT_EQ(s.state, kRunning);
 }
 
@@ -441,6 +443,7 @@ TEST_F(BridgeLink, SigtermRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   ASSERT_GT(first_stop, 0u);
   EXPECT_EQ(rec[first_stop - 1].v, v0);  // moving until the signal
   int ramp = 0, zeros = 0;
+  std::vector<double> steps;  // the fastest axis' drop from frame to frame while ramping
   for (size_t i = first_stop; i + 1 < rec.size(); ++i) {
     EXPECT_TRUE(rec[i].flags & kFlagEnable) << i;
     if (rec[i].zero()) {
@@ -449,10 +452,18 @@ TEST_F(BridgeLink, SigtermRampsKeepingTheDirectionThenZeroFramesThenADisable) {
       ++ramp;
       EXPECT_EQ(zeros, 0) << "moving again after zero";
       EXPECT_LT(ratioError(rec[i].v, v0), kRatioTolerance) << i;
+      steps.push_back(rec[i - 1].v[0] - rec[i].v[0]);
     }
   }
-  EXPECT_EQ(zeros, 10);              // stop_periods zero frames, the ramp's last the first
-  EXPECT_NEAR(ramp, 50, 2);          // 4 rad/s at 20 rad/s^2 = 0.2 s
+  EXPECT_EQ(zeros, 10);  // stop_periods zero frames, the ramp's last the first
+  // 4 rad/s at 20 rad/s^2: 0.2 s, 50 periods. The ramp follows the bridge's clock, so a period
+  // its loop missed (a VM stall) is one frame fewer with a double step: the median step is the
+  // deceleration's, and the frames are about 50.
+  ASSERT_GE(steps.size(), 25u);
+  std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+  EXPECT_NEAR(steps[steps.size() / 2], 20.0 * kPeriodMs * 1e-3, 0.1 * 20.0 * kPeriodMs * 1e-3);
+  EXPECT_LE(ramp, 52);
+  EXPECT_GE(ramp, 40);
   EXPECT_NE(l.bridge->output().find("stopped"), std::string::npos);
 }
 
@@ -484,7 +495,6 @@ TEST_F(BridgeLink, APlcRestartResynchronisesWithoutAFault) {
   EXPECT_EQ(s.plc_sessions, 2);
   EXPECT_EQ(s.state, kRunning);
   EXPECT_EQ(s.feedback_out_of_order + s.feedback_old_session + s.feedback_duplicate, 0);
-  EXPECT_LE(s.feedback_missed_periods, 5);
   for (int st : client.states_seen) EXPECT_TRUE(st == kRunning || st == kStarting) << st;
   // The feedback after the restart comes from the new session and moves again.
   ASSERT_FALSE(client.feedback.empty());
@@ -497,13 +507,26 @@ TEST_F(BridgeLink, APlcRestartResynchronisesWithoutAFault) {
   const auto first_new = std::find_if(client.feedback.begin(), client.feedback.end(),
                                       [&](const auto& f) { return f.plc_session == s.plc_session; });
   ASSERT_NE(first_new, client.feedback.end());
-  double previous = 0.0, largest = 0.0;
+  ASSERT_NE(first_new, client.feedback.begin());
+  // "Within a few periods", counted in frames rather than time (the emulator is not real-time,
+  // and a VM's stall of either process is missed periods that say nothing of the rules): the new
+  // session's first reply is accepted, and it answers the frame after the last one the old
+  // session answered.
+  EXPECT_EQ(first_new->plc_sequence, 1);
+  EXPECT_LE(first_new->echo_sequence - std::prev(first_new)->echo_sequence, 2)
+      << "frames answered by neither session";
+  // Each rise at most the ramp's over the time between the two receipts, plus two periods: a
+  // late reply arrives together with the next one, and a stalled tick's step covers its dt.
+  double previous = 0.0, excess = -1.0;
+  std::int64_t previous_ns = std::prev(first_new)->monotonic_ns;
   for (auto it = first_new; it != client.feedback.end(); ++it) {
-    largest = std::max(largest, it->velocity[0] - previous);
+    const double dt = (it->monotonic_ns - previous_ns) * 1e-9 + 2 * kPeriodMs * 1e-3;
+    excess = std::max(excess, it->velocity[0] - previous - 20.0 * dt);
     previous = it->velocity[0];
+    previous_ns = it->monotonic_ns;
   }
   EXPECT_LT(first_new->velocity[0], 0.2) << "the restarted PLC followed the old command";
-  EXPECT_LE(largest, 2 * 20.0 * kPeriodMs * 1e-3 + 1e-9);  // a late frame may carry two steps
+  EXPECT_LE(excess, 1e-9) << "a rise faster than the resume ramp (20 rad/s^2)";
 }
 
 // Finding 2 of version 2: when two valid feedback frames arrived in one period both were

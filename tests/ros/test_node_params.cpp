@@ -164,7 +164,8 @@ int main(int argc, char** argv) {
   setenv("ROS_MASTER_URI", "http://localhost:11321", 1);
   Process roscore({"roscore", "-p", "11321"}, log("roscore"));
   ros::init(argc, argv, "test_node_params", ros::init_options::NoSigintHandler);
-  for (int i = 0; i < 100 && !ros::master::check(); ++i) ros::WallDuration(0.1).sleep();
+  // Up to 30 s: on a cold, noisy VM rosmaster has taken more than 10 to answer.
+  for (int i = 0; i < 300 && !ros::master::check(); ++i) ros::WallDuration(0.1).sleep();
   if (!ros::master::check()) {
     std::fprintf(stderr, "test_node_params: roscore did not start:\n%s\n",
                  odd::test::readFile(log("roscore")).c_str());

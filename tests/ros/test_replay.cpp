@@ -172,7 +172,8 @@ int main(int argc, char** argv) {
   Process roscore({"roscore", "-p", "11311"}, log("roscore"));
   ros::WallDuration(0.5).sleep();
   ros::init(argc, argv, "test_replay", ros::init_options::NoSigintHandler);
-  for (int i = 0; i < 100 && !ros::master::check(); ++i) ros::WallDuration(0.1).sleep();
+  // Up to 30 s: on a cold, noisy VM rosmaster has taken more than 10 to answer.
+  for (int i = 0; i < 300 && !ros::master::check(); ++i) ros::WallDuration(0.1).sleep();
   if (!ros::master::check()) {
     std::fprintf(stderr, "test_replay: roscore did not start:\n%s\n",
                  odd::test::readFile(log("roscore")).c_str());
