@@ -10,6 +10,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 # make sanitize: every target with AddressSanitizer and UndefinedBehaviorSanitizer.
 option(ODD_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(ODD_GTESTS_ONLY "Register only the gtests, not the ROS nodes' tests" OFF)
 # UBSan's vptr check is off: it breaks LCM 1.3.1's header-only C++ wrapper (its message callback
 # fails even in a minimal subscriber that works without the check; ASan alone is fine).
 if(ODD_SANITIZE)
@@ -50,6 +51,12 @@ catkin_package(
     ${PROJECT_NAME}_settings
   CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
+
+# The tree whose files the programs and tests read at run time (config/, docs/), links resolved:
+# the Makefile's catkin and colcon workspaces build from folders of links to it, and a path that
+# is the same in both lets ccache's entries of one serve the other.
+get_filename_component(ODD_TREE ${CMAKE_CURRENT_SOURCE_DIR}/package.xml REALPATH)
+get_filename_component(ODD_TREE ${ODD_TREE} DIRECTORY)
 
 # ---------------------------------------------------------------------------------------------
 # The configuration schema (src/config): each key's type, unit, range and default, and the one
@@ -96,7 +103,7 @@ set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE 
 # A scenario names its parameter set ("params: otbot1"): the package's own sets are found
 # wherever the scenario file is.
 set_source_files_properties(src/core/scenario.cpp PROPERTIES
-  COMPILE_DEFINITIONS ODD_PARAMS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/config/params")
+  COMPILE_DEFINITIONS ODD_PARAMS_DIR="${ODD_TREE}/config/params")
 
 # The link library: the PLC protocol's codec, the bridge's state machine and real-time loop,
 # its settings, the lock-free hand-overs and the timing statistics. No sockets, threads, ROS or
@@ -223,14 +230,14 @@ find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(bench_core tests/benchmarks/bench_core.cpp)
   target_link_libraries(bench_core ${PROJECT_NAME}_core ${PROJECT_NAME}_physics benchmark::benchmark)
-  target_compile_definitions(bench_core PRIVATE ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(bench_core PRIVATE ODD_SOURCE_DIR="${ODD_TREE}")
   set_target_properties(bench_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
 
 # ---------------------------------------------------------------------------------------------
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
-  set(ODD_TEST_DEFS ODD_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  set(ODD_TEST_DEFS ODD_SOURCE_DIR="${ODD_TREE}")
   foreach(t params kinematics regions compensation stability dynamics planning planner scenarios
             dynamic_scenarios drive robot_description markers plc_protocol plc_side bridge_core
             bridge_settings cli physics plc_standin settings references)
@@ -257,10 +264,17 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_bridge_link gtest ${PROJECT_NAME}_link odd_lcm Threads::Threads)
   target_compile_definitions(test_bridge_link PRIVATE
     PLC_BRIDGE_BIN="$<TARGET_FILE:plc_bridge>" PLC_EMULATOR_BIN="$<TARGET_FILE:plc_emulator>"
-    BRIDGE_CONFIG="${CMAKE_CURRENT_SOURCE_DIR}/config/bridge.yaml")
+    BRIDGE_CONFIG="${ODD_TREE}/config/bridge.yaml")
   add_dependencies(test_bridge_link plc_bridge plc_emulator)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
+
+  # With ODD_GTESTS_ONLY (CI's sanitizer build, `make sanitize SANITIZE_SCOPE=gtests`) the
+  # tests stop here: the unit tests, the link's cross-process test and oddrive's. What follows
+  # drives the ROS nodes, glue whose logic the tests above cover.
+  if(ODD_GTESTS_ONLY)
+    return()
+  endif()
 
   # rostests (tests/ros/): each in its own private network namespace (tests/ros/netns_run.sh),
   # registered like rostest's add_rostest() so that catkin_make run_tests and colcon test run
@@ -329,8 +343,8 @@ if(CATKIN_ENABLE_TESTING)
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
       DEPENDENCIES ${ODD_STACK})
     # After the other tests, not beside them (should run_tests run with -j2): the closed loop
-    # and RViz load both cores, and the timing-bound tests would pay for it. run_tests runs catkin's hidden
-    # (underscore) targets, run_tests_<package> the others: both are ordered.
+    # and RViz load both cores, and the timing-bound tests would pay for it. run_tests runs
+    # catkin's hidden (underscore) targets, run_tests_<package> the others: both are ordered.
     foreach(_hidden "" "_")
       add_dependencies(${_hidden}run_tests_${PROJECT_NAME}_e2e_e2e_short
         ${_hidden}run_tests_${PROJECT_NAME}_gtest ${_hidden}run_tests_${PROJECT_NAME}_rostest)

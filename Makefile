@@ -28,6 +28,13 @@ E2E_ARGS   ?=
 # matplotlib's font cache into the home folder.
 export PYTHONPYCACHEPREFIX := $(BUILD)/.cache/python
 export MPLCONFIGDIR := $(BUILD)/.cache/matplotlib
+# The compiler runs through ccache, its cache in BUILD unless CCACHE_DIR names another (CI's fresh
+# clone shares the first build's). Paths under this folder are hashed relative to the compiler's
+# working folder (CCACHE_BASEDIR): the catkin and colcon workspaces and another clone, laid out
+# alike, then hit the same entries. Only the speed of a rebuild changes.
+export CCACHE_DIR ?= $(BUILD)/.cache/ccache
+export CCACHE_BASEDIR := $(CURDIR)
+CMAKE_ARGS += -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache
 
 .PHONY: all deps build test demo demo-ros bench bench-bridge bench-ros bench-physics bench-stack colcon-test sanitize fuzz format clean
 
@@ -66,25 +73,34 @@ test: build
 	  || { tail -n 60 run_tests.log; echo "run_tests failed: log in $(WS)/run_tests.log"; exit 1; }
 	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
 
-# The unit tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree.
+# The tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree: all but
+# the closed loop's (e2e), or with SANITIZE_SCOPE=gtests (CI's) the gtests only: the unit tests,
+# the link's cross-process test with plc_bridge and plc_emulator sanitized, and oddrive's.
+SANITIZE_SCOPE ?= all
 SAN := $(BUILD)/.sanitize_ws
-SAN_ARGS := $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON
+SAN_ARGS = $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON \
+  -DODD_GTESTS_ONLY=$(if $(filter gtests,$(SANITIZE_SCOPE)),ON,OFF)
+SAN_TARGETS = $(if $(filter gtests,$(SANITIZE_SCOPE)),tests,all tests)
 sanitize: deps
+	@case "$(SANITIZE_SCOPE)" in all|gtests) ;; *) echo "sanitize: SANITIZE_SCOPE is all or gtests, not '$(SANITIZE_SCOPE)'"; exit 2;; esac
 	@mkdir -p $(SAN)/src $(SAN)/devel/lib/python3/dist-packages
 	$(call link_package,$(SAN)/src/offset_diff_drive)
 	@rm -rf $(SAN)/build/test_results
-	@cd $(SAN) && { catkin_make all tests $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
+	@cd $(SAN) && { catkin_make $(SAN_TARGETS) $(SAN_ARGS) -j$(JOBS) && catkin_make run_tests $(SAN_ARGS) -j1; } \
 	  > run_tests.log 2>&1 || { tail -n 60 run_tests.log; exit 1; }
 	@$(PY) scripts/test_summary.py $(SAN)/build/test_results $(SAN)/run_tests.log
 
 # Builds and tests once more through colcon (the other way users build).
+# It builds from a folder of links like catkin's (at the same depth), so that ccache's entries
+# of the catkin build serve it too.
 colcon-test: deps
-	@mkdir -p $(COLCON)
-	@colcon --log-base $(COLCON)/log build --base-paths . --build-base $(COLCON)/build \
+	@mkdir -p $(COLCON)/src
+	$(call link_package,$(COLCON)/src/offset_diff_drive)
+	@colcon --log-base $(COLCON)/log build --base-paths $(COLCON)/src --build-base $(COLCON)/build \
 	  --install-base $(COLCON)/install --cmake-args $(CMAKE_ARGS) > $(COLCON)/build.log 2>&1 \
 	  || { tail -n 60 $(COLCON)/build.log; exit 1; }
 	@rm -rf $(COLCON)/build/offset_diff_drive/test_results
-	@colcon --log-base $(COLCON)/log test --base-paths . --build-base $(COLCON)/build \
+	@colcon --log-base $(COLCON)/log test --base-paths $(COLCON)/src --build-base $(COLCON)/build \
 	  --install-base $(COLCON)/install --event-handlers console_direct- > $(COLCON)/test.log 2>&1 || true
 	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
 	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log

@@ -17,6 +17,9 @@ touch "$marker"
 sleep 1  # find -newer compares whole seconds on some file systems
 
 fail() { echo "fresh_clone_demo: FAILED: $*" >&2; exit 1; }
+# The compiler's results of this checkout's build serve the clone's (the Makefile's ccache); the
+# paths the clone's build hands around are its own either way.
+export CCACHE_DIR=${CCACHE_DIR:-$src/build/.cache/ccache}
 cd "$clone"
 make demo BUILD=out E2E_ARGS="${E2E_ARGS:---short}" || fail "make demo exited $?"
 
@@ -33,7 +36,7 @@ done
 stray=$(git status --porcelain --ignored | grep -vE '^(!!|\?\?) out/$' || true)
 [[ -z $stray ]] || fail "files written in the tree outside out/: $stray"
 # ... nor in the home folder but ROS's logs (the harness keeps even those in out/e2e/ros_home).
-outside=$(find "$HOME" \( -path "$HOME/.ros/log" -o -path "$tmp" \) -prune \
+outside=$(find "$HOME" \( -path "$HOME/.ros/log" -o -path "$tmp" -o -path "$CCACHE_DIR" \) -prune \
   -o -type f -newer "$marker" -print 2>/dev/null | head -n 20)
 [[ -z $outside ]] || fail "files written outside the build folder: $(echo $outside)"
 echo "fresh_clone_demo: make demo in a fresh clone with BUILD=out passed; results in out/"
