@@ -269,9 +269,9 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
 
-  # With ODD_GTESTS_ONLY (CI's sanitizer build, `make sanitize SANITIZE_SCOPE=gtests`) the
-  # tests stop here: the unit tests, the link's cross-process test and oddrive's. What follows
-  # drives the ROS nodes, glue whose logic the tests above cover.
+  # With ODD_GTESTS_ONLY (`make sanitize SANITIZE_SCOPE=gtests`) the tests stop here: the unit
+  # tests, the link's cross-process test and oddrive's. What follows drives the ROS nodes, glue
+  # whose logic the tests above cover.
   if(ODD_GTESTS_ONLY)
     return()
   endif()

@@ -74,8 +74,8 @@ test: build
 	@$(PY) scripts/test_summary.py $(WS)/build/test_results $(WS)/run_tests.log
 
 # The tests again with AddressSanitizer and UndefinedBehaviorSanitizer, in their own tree: all but
-# the closed loop's (e2e), or with SANITIZE_SCOPE=gtests (CI's) the gtests only: the unit tests,
-# the link's cross-process test with plc_bridge and plc_emulator sanitized, and oddrive's.
+# the closed loop's (e2e), or with SANITIZE_SCOPE=gtests the gtests only: the unit tests, the
+# link's cross-process test with plc_bridge and plc_emulator sanitized, and oddrive's.
 SANITIZE_SCOPE ?= all
 SAN := $(BUILD)/.sanitize_ws
 SAN_ARGS = $(CMAKE_ARGS) -DCMAKE_BUILD_TYPE=RelWithDebInfo -DODD_SANITIZE=ON \
