@@ -70,11 +70,21 @@ def check_picture(path_or_array, min_pixels=400):
                   f"view with {near} region pixels around it; {counts}")
 
 
+def session_home(out_dir):
+    """The HOME of Xvfb, roscore and RViz: RViz keeps its settings in HOME/.rviz and Mesa, for
+    Xvfb's GLX and RViz alike, its shader cache in HOME/.cache; a home of the session's own
+    keeps them in the output folder."""
+    home = os.path.join(out_dir, "rviz_home")
+    os.makedirs(home, exist_ok=True)  # RViz aborts if it cannot make HOME/.rviz
+    return dict(HOME=home, XDG_CACHE_HOME=os.path.join(home, ".cache"))
+
+
 class Display:
-    def __init__(self):
+    def __init__(self, out_dir):
         self.proc = subprocess.Popen(["Xvfb", DISPLAY, "-screen", "0", f"{SIZE[0]}x{SIZE[1]}x24",
                                       "-nolisten", "tcp"], stdout=subprocess.DEVNULL,
-                                     stderr=subprocess.DEVNULL, start_new_session=True)
+                                     stderr=subprocess.DEVNULL, start_new_session=True,
+                                     env=dict(os.environ, **session_home(out_dir)))
         time.sleep(1.0)
 
     def screenshot(self, path):
@@ -106,12 +116,8 @@ def render_bag(summary, out_dir, port, display):
     t0 = summary["t0_wall"]
     moments = sorted(summary["moments_s"].items(), key=lambda kv: kv[1])
     start = max(0.0, t0 + moments[0][1] - bag_start - 3.0)
-    # RViz keeps its settings in HOME/.rviz and Mesa its shader cache in HOME/.cache: a HOME of
-    # the session's own, so that nothing is written outside the output folder.
-    home = os.path.join(out_dir, "rviz_home")
-    os.makedirs(home, exist_ok=True)  # RViz aborts if it cannot make HOME/.rviz
     env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", DISPLAY=DISPLAY,
-               LIBGL_ALWAYS_SOFTWARE="1", HOME=home)
+               LIBGL_ALWAYS_SOFTWARE="1", **session_home(out_dir))
     params = summary.get("params", "moby")
     log = open(os.path.join(out_dir, f"{summary['name']}.render.log"), "wb")
     try:
@@ -161,7 +167,7 @@ def render_bag(summary, out_dir, port, display):
 def render_all(results, out_dir, port, only=None):
     """Pictures of every run that has a bag (of those named in only, if given); adds their
     checks to each run's summary."""
-    display = Display()
+    display = Display(out_dir)
     try:
         # The check must be able to fail: a black and a blank picture are refused.
         black = np.zeros((SIZE[1], SIZE[0], 3), np.uint8)
