@@ -8,10 +8,13 @@ import re
 import select
 import subprocess
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import rosbag
+import rospy
 from PIL import Image
+from std_srvs.srv import SetBool
 
 from experiments import Check
 from stack import CONFIG, start_roscore, stop_group
@@ -19,6 +22,7 @@ from stack import CONFIG, start_roscore, stop_group
 DISPLAY = ":97"
 RVIZ_DELAY = 12.0  # [s] rosbag play waits for RViz to come up under Xvfb (software GL)
 SIZE = (1280, 800)
+SETTLE = 10.0  # [s] at most, paused at a moment, for RViz to draw what it has received
 
 
 def classify(rgb):
@@ -108,6 +112,48 @@ def replay_stopped(replay, bag_time, t0, tail):
     return f"{ended}, {where}; its last line: {last}"
 
 
+@contextmanager
+def master(port):
+    """This process's ROS calls go to the render's master (rospy reads ROS_MASTER_URI per call)."""
+    old = os.environ.get("ROS_MASTER_URI")
+    os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["ROS_MASTER_URI"]
+        else:
+            os.environ["ROS_MASTER_URI"] = old
+
+
+def set_paused(port, paused):
+    """rosbag play's own pause (its ~pause_playback service); None, or why it failed."""
+    try:
+        with master(port):
+            rospy.ServiceProxy("/play/pause_playback", SetBool)(paused)
+        return None
+    except (rospy.ServiceException, OSError) as e:
+        return f"pause_playback failed: {e}"
+
+
+def settled_picture(display, path, port):
+    """The screenshot at a moment: the replay paused there, RViz given up to SETTLE s to draw
+    the markers it has received (software GL under Xvfb on a busy machine lags the bag), then
+    the playback resumed. Returns (ok, why) of the last screenshot taken."""
+    failed = set_paused(port, True)
+    t_end = time.monotonic() + SETTLE
+    try:
+        while True:
+            display.screenshot(path)
+            ok, why = check_picture(path)
+            if ok or failed or time.monotonic() >= t_end:
+                return ok, why + (f" ({failed})" if failed else "")
+            time.sleep(0.5)
+    finally:
+        if not failed:
+            set_paused(port, False)
+
+
 def render_bag(summary, out_dir, port, display):
     """Screenshots of one run's bag at its moments; returns {moment: (path, ok, why)}."""
     bag_path = summary["bag"]
@@ -136,7 +182,8 @@ def render_bag(summary, out_dir, port, display):
             buf = b""
             bag_time = None
             pending = list(moments)
-            deadline = time.monotonic() + 60 + RVIZ_DELAY + moments[-1][1] - moments[0][1]
+            deadline = (time.monotonic() + 60 + RVIZ_DELAY + moments[-1][1] - moments[0][1]
+                        + SETTLE * len(moments))
             while pending and time.monotonic() < deadline and replay.poll() is None:
                 ready, _, _ = select.select([replay.stdout], [], [], 0.05)
                 if ready:
@@ -149,8 +196,7 @@ def render_bag(summary, out_dir, port, display):
                 while pending and bag_time is not None and bag_time >= t0 + pending[0][1]:
                     name, _ = pending.pop(0)
                     path = os.path.join(out_dir, f"{summary['name']}.{name}.png")
-                    display.screenshot(path)
-                    out[name] = (path,) + check_picture(path)
+                    out[name] = (path,) + settled_picture(display, path, port)
             if pending:
                 why = replay_stopped(replay, bag_time, t0, buf)
             for name, at in pending:
