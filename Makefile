@@ -92,7 +92,9 @@ sanitize: deps
 
 # Builds and tests once more through colcon (the other way users build).
 # It builds from a folder of links like catkin's (at the same depth), so that ccache's entries
-# of the catkin build serve it too.
+# of the catkin build serve it too. COLCON_CTEST_ARGS goes to ctest: CI gives `-E e2e`, since
+# make test and the fresh clone's make demo run the same closed-loop set already.
+COLCON_CTEST_ARGS ?=
 colcon-test: deps
 	@mkdir -p $(COLCON)/src
 	$(call link_package,$(COLCON)/src/offset_diff_drive)
@@ -101,7 +103,8 @@ colcon-test: deps
 	  || { tail -n 60 $(COLCON)/build.log; exit 1; }
 	@rm -rf $(COLCON)/build/offset_diff_drive/test_results
 	@colcon --log-base $(COLCON)/log test --base-paths $(COLCON)/src --build-base $(COLCON)/build \
-	  --install-base $(COLCON)/install --event-handlers console_direct- > $(COLCON)/test.log 2>&1 || true
+	  --install-base $(COLCON)/install --event-handlers console_direct- \
+	  $(if $(strip $(COLCON_CTEST_ARGS)),--ctest-args $(COLCON_CTEST_ARGS)) > $(COLCON)/test.log 2>&1 || true
 	@colcon --log-base $(COLCON)/log test-result --test-result-base $(COLCON)/build --verbose
 	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log
 
