@@ -238,9 +238,9 @@ endif()
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${ODD_TREE}")
-  foreach(t params kinematics regions compensation stability dynamics planning planner scenarios
-            dynamic_scenarios drive robot_description markers plc_protocol plc_side bridge_core
-            bridge_settings cli physics plc_standin settings references)
+  foreach(t params kinematics regions compensation stability dynamics path speed_profile strategies
+            planner scenarios dynamic_scenarios drive robot_description markers plc_protocol
+            plc_side bridge_core bridge_settings cli physics plc_standin settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})

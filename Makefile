@@ -96,6 +96,10 @@ sanitize: deps
 colcon-test: deps
 	@mkdir -p $(COLCON)/src
 	$(call link_package,$(COLCON)/src/offset_diff_drive)
+	@cache=$(COLCON)/build/offset_diff_drive/CMakeCache.txt; \
+	if [ -f $$cache ] && ! grep -qx "CMAKE_HOME_DIRECTORY:INTERNAL=$(COLCON)/src/offset_diff_drive" $$cache; then \
+	  echo "colcon-test: $(COLCON)/build was made from another source folder: building anew"; \
+	  rm -rf $(COLCON)/build $(COLCON)/install; fi
 	@colcon --log-base $(COLCON)/log build --base-paths $(COLCON)/src --build-base $(COLCON)/build \
 	  --install-base $(COLCON)/install --cmake-args $(CMAKE_ARGS) > $(COLCON)/build.log 2>&1 \
 	  || { tail -n 60 $(COLCON)/build.log; exit 1; }

@@ -3,9 +3,9 @@
 # and the flags are checked alike: a value outside its range (below, in brackets) stops the
 # bridge with exit 2 naming it. The protocol and the meaning of each state and timeout:
 # docs/plc_protocol.md (its "Configuration of the bridge" has the table: plc_bridge --print-schema).
-plc_address: 127.0.0.1       # the PLC (or plc_emulator / physics_node) [an IPv4 address]
+plc_address: 127.0.0.1       # the PLC (or plc_emulator / physics_node) [an IPv4 address a.b.c.d]
 plc_port: 30001              # the PLC listens here and answers from here [1, 65535]
-local_address: 127.0.0.1     # the bridge's own socket [an IPv4 address]
+local_address: 127.0.0.1     # the bridge's own socket [an IPv4 address a.b.c.d]
 local_port: 30002            # the PLC answers to this port [1, 65535]
 lcm_url: "udpm://239.255.76.67:7667?ttl=0"  # [non-empty]
 period_ms: 4.0               # command period [0.5, 100] ms
@@ -23,6 +23,6 @@ priority: 80                 # SCHED_FIFO priority of the loop [1, 99]
 cpu: -1                      # pin the loop to this CPU of the machine (-1: none) [-1, 1023]
 cpu_dma_latency_us: 0        # PM QoS request, as cyclictest makes (-1: none) [-1, 100000] us
 realtime: best_effort        # [one of required, best_effort]: refuse to run without, or warn
-channel_command: ODD_AXIS_COMMAND    # [1 to 63 printable characters; the three differ]
-channel_feedback: ODD_AXIS_FEEDBACK
-channel_status: ODD_BRIDGE_STATUS
+channel_command: ODD_AXIS_COMMAND    # [1 to 63 printable characters, no spaces]; the three differ
+channel_feedback: ODD_AXIS_FEEDBACK  # [1 to 63 printable characters, no spaces]
+channel_status: ODD_BRIDGE_STATUS    # [1 to 63 printable characters, no spaces]

@@ -115,9 +115,10 @@ TEST(BridgeSettings, StringsTheirChoicesAddressesAndChannels) {
   }
   EXPECT_NO_THROW(loadSettings("", {{"plc_address", {"10.0.0.255"}}}));
   EXPECT_NO_THROW(loadSettings("", {{"channel_feedback", {std::string(63, 'X')}}}));
-  EXPECT_EQ(checkIpv4("192.168.1.1"), "");
-  EXPECT_NE(checkIpv4("1.2.3.4.5"), "");
-  EXPECT_NE(checkIpv4("1..3.4"), "");
+  const config::TextRule ipv4 = config::rules::ipv4();
+  EXPECT_EQ(ipv4.check("192.168.1.1"), "");
+  EXPECT_NE(ipv4.check("1.2.3.4.5"), "");
+  EXPECT_NE(ipv4.check("1..3.4"), "");
 }
 
 TEST(BridgeSettings, TheRulesAcrossKeys) {
@@ -156,7 +157,7 @@ TEST(BridgeSettings, TheFileThenTheFlagsAndUnknownKeys) {
 }
 
 // The document's table is the schema's own (plc_bridge --print-schema), and config/bridge.yaml
-// states every numeric key's range beside it.
+// states every key's range beside it (a string's rule too).
 TEST(BridgeSettings, TheDocumentAndTheYamlStateTheSchemasRanges) {
   const std::string doc = readFile(ODD_SOURCE_DIR "/docs/plc_protocol.md");
   const std::string begin = "<!-- the bridge's settings: plc_bridge --print-schema -->\n";
@@ -180,7 +181,7 @@ TEST(BridgeSettings, TheDocumentAndTheYamlStateTheSchemasRanges) {
   }
   for (const config::FieldInfo& f : settingsSchema().fields()) {
     ASSERT_TRUE(lines.count(f.key)) << f.key << " is not in config/bridge.yaml";
-    if (f.type == "string" || f.type == "bool") continue;
+    if (f.rangeText().empty()) continue;  // a bool
     EXPECT_NE(lines[f.key].find(f.rangeText()), std::string::npos)
         << "config/bridge.yaml does not give " << f.key << "'s range " << f.rangeText();
   }

@@ -11,6 +11,7 @@
 
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/params.h"
+#include "offset_diff_drive/path.h"
 
 namespace odd::test {
 
@@ -18,6 +19,7 @@ constexpr double kRounding = 1e-12;          // [-] relative, rounding-level agr
 constexpr double kFdRelTolerance = 1e-7;     // [-] finite differences vs analytic
 constexpr double kAngleTolerance = 1e-9;     // [rad]
 constexpr double kPositionTolerance = 1e-9;  // [m]
+constexpr double kG1Tolerance = 1e-9;        // [m] and [rad], gaps of a G1 path
 
 inline std::string sourcePath(const std::string& rel) {
   return std::string(ODD_SOURCE_DIR) + "/" + rel;
@@ -45,6 +47,15 @@ inline RobotParams otbot1() {
 }
 inline RobotParams moby() {
   return loadParams(sourcePath("config/params/moby.yaml"));
+}
+
+// The paper's Fig. 10 path: a left arc, a right arc, a line; radii 5 and 8 m times scale.
+inline Path fig10Path(double scale = 1.0) {
+  Path path(Vec2::Zero(), 0.0);
+  path.append(1.0 / (5.0 * scale), 5.0 * scale * deg2rad(60));
+  path.append(-1.0 / (8.0 * scale), 8.0 * scale * deg2rad(90));
+  path.append(0.0, 5.0);
+  return path;
 }
 
 /// Random configurations with angles over full turns, fixed seed for reproducibility.

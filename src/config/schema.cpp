@@ -10,6 +10,7 @@
 namespace odd::config {
 
 std::string FieldInfo::rangeText() const {
+  if (!rule.empty()) return rule;
   if (!choices.empty()) {
     std::string s = "one of ";
     for (size_t i = 0; i < choices.size(); ++i) s += (i ? ", " : "") + choices[i];
@@ -33,6 +34,52 @@ bool FieldInfo::inRange(double x) const {
   const bool below = hi_open ? x < hi : x <= hi;
   return above && below;
 }
+
+namespace rules {
+
+TextRule ipv4() {
+  return {"an IPv4 address a.b.c.d", [](const std::string& text) -> std::string {
+            int parts = 0;
+            std::size_t i = 0;
+            while (i <= text.size()) {
+              std::size_t j = i;
+              while (j < text.size() && text[j] >= '0' && text[j] <= '9') ++j;
+              if (j == i || j - i > 3 || std::stoi(text.substr(i, j - i)) > 255) break;
+              ++parts;
+              if (j == text.size()) return parts == 4 ? "" : "must be an IPv4 address a.b.c.d";
+              if (text[j] != '.') break;
+              i = j + 1;
+            }
+            return "must be an IPv4 address a.b.c.d (each 0..255)";
+          }};
+}
+
+TextRule lcmChannel() {
+  return {"1 to 63 printable characters, no spaces", [](const std::string& s) -> std::string {
+            if (s.empty() || s.size() > 63) return "must be 1 to 63 characters (an LCM channel)";
+            for (char c : s) {
+              if (c <= ' ' || c > '~') return "must be printable characters without spaces";
+            }
+            return "";
+          }};
+}
+
+TextRule frameName() {
+  return {"a frame name, no spaces", [](const std::string& s) -> std::string {
+            if (s.empty() || s.find(' ') != std::string::npos) {
+              return "must be a frame name without spaces";
+            }
+            return "";
+          }};
+}
+
+TextRule orEmpty(TextRule r) {
+  return {"\"\" (none) or " + r.rule, [c = std::move(r.check)](const std::string& s) {
+            return s.empty() ? std::string() : c(s);
+          }};
+}
+
+}  // namespace rules
 
 namespace detail {
 

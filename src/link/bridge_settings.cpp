@@ -4,47 +4,16 @@
 
 namespace odd::bridge {
 
-std::string checkIpv4(const std::string& text) {
-  int parts = 0;
-  std::size_t i = 0;
-  while (i <= text.size()) {
-    std::size_t j = i;
-    while (j < text.size() && text[j] >= '0' && text[j] <= '9') ++j;
-    if (j == i || j - i > 3 || std::stoi(text.substr(i, j - i)) > 255) break;
-    ++parts;
-    if (j == text.size()) return parts == 4 ? "" : "must be an IPv4 address a.b.c.d";
-    if (text[j] != '.') break;
-    i = j + 1;
-  }
-  return "must be an IPv4 address a.b.c.d (each 0..255)";
-}
-
-namespace {
-
-std::string ipv4(const YAML::Node& v) {
-  return checkIpv4(v.IsScalar() ? v.Scalar() : "");
-}
-
-// LCM channel names: 1..63 printable characters without spaces (lcm's limit).
-std::string channel(const YAML::Node& v) {
-  const std::string s = v.IsScalar() ? v.Scalar() : "";
-  if (s.empty() || s.size() > 63) return "must be 1 to 63 characters";
-  for (char c : s) {
-    if (c <= ' ' || c > '~') return "must be printable characters without spaces";
-  }
-  return "";
-}
-
-}  // namespace
+namespace rules = config::rules;
 
 const config::Schema<Settings>& settingsSchema() {
   static const config::Schema<Settings> schema = [] {
     config::Schema<Settings> s("plc_bridge");
-    s.text("plc_address", &Settings::plc_address).check(ipv4)
+    s.text("plc_address", &Settings::plc_address).check(rules::ipv4())
         .doc("the PLC's IPv4 address (or plc_emulator's, physics_node's)");
     s.integer<int>("plc_port", &Settings::plc_port).range(1, 65535)
         .doc("the PLC's UDP port; it answers from this port");
-    s.text("local_address", &Settings::local_address).check(ipv4)
+    s.text("local_address", &Settings::local_address).check(rules::ipv4())
         .doc("the bridge's own IPv4 address to bind");
     s.integer<int>("local_port", &Settings::local_port).range(1, 65535)
         .doc("the bridge's own UDP port; the PLC answers to it");
@@ -58,11 +27,11 @@ const config::Schema<Settings>& settingsSchema() {
         .range(-1, 100000).doc("PM QoS request on /dev/cpu_dma_latency, as cyclictest makes (-1: none)");
     s.text("realtime", &Settings::realtime).choices({"required", "best_effort"})
         .doc("required: refuse to run without SCHED_FIFO and mlockall; best_effort: warn and run");
-    s.text("channel_command", &Settings::channel_command).check(channel)
+    s.text("channel_command", &Settings::channel_command).check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (in)");
-    s.text("channel_feedback", &Settings::channel_feedback).check(channel)
+    s.text("channel_feedback", &Settings::channel_feedback).check(rules::lcmChannel())
         .doc("LCM channel of axis_feedback_t (out)");
-    s.text("channel_status", &Settings::channel_status).check(channel)
+    s.text("channel_status", &Settings::channel_status).check(rules::lcmChannel())
         .doc("LCM channel of bridge_status_t (out)");
     s.rule([](const Settings& t) -> std::string {
       const int cpus = static_cast<int>(std::thread::hardware_concurrency());

@@ -1,23 +1,8 @@
 #include "offset_diff_drive/settings/drive_node.h"
 
-
 namespace odd::settings {
 
-namespace {
-
-std::string channel(const YAML::Node& v) {
-  const std::string s = v.IsScalar() ? v.Scalar() : "";
-  if (s.empty() || s.size() > 63) return "must be 1 to 63 characters (an LCM channel)";
-  return "";
-}
-
-std::string frame(const YAML::Node& v) {
-  const std::string s = v.IsScalar() ? v.Scalar() : "";
-  if (s.empty() || s.find(' ') != std::string::npos) return "must be a frame name without spaces";
-  return "";
-}
-
-}  // namespace
+namespace rules = config::rules;
 
 const config::Schema<DriveNode>& driveNodeSchema() {
   static const config::Schema<DriveNode> schema = [] {
@@ -100,19 +85,19 @@ const config::Schema<DriveNode>& driveNodeSchema() {
     s.boolean("start_enabled", &D::start_enabled)
         .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
     s.text("lcm_url", &D::lcm_url).nonEmpty().doc("LCM provider URL");
-    s.text("channel_command", &D::channel_command).check(channel)
+    s.text("channel_command", &D::channel_command).check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (out)");
-    s.text("channel_feedback", &D::channel_feedback).check(channel)
+    s.text("channel_feedback", &D::channel_feedback).check(rules::lcmChannel())
         .doc("LCM channel of axis_feedback_t (in)");
-    s.text("channel_status", &D::channel_status).check(channel)
+    s.text("channel_status", &D::channel_status).check(rules::lcmChannel())
         .doc("LCM channel of bridge_status_t (in)");
     s.number("publish_rate", &D::publish_rate).unit("Hz").range(1.0, 250.0)
         .doc("odom, tf, joint_states, chassis_state");
     s.number("diagnostic_period", &D::diagnostic_period).unit("s").range(0.01, 60.0)
         .doc("of /diagnostics (diagnostic_updater's own parameter)");
     s.boolean("enable_odom_tf", &D::enable_odom_tf).doc("publish odom -> base_link");
-    s.text("odom_frame", &D::odom_frame).check(frame).doc("the odometry's frame");
-    s.text("base_frame", &D::base_frame).check(frame).doc("the platform's frame");
+    s.text("odom_frame", &D::odom_frame).check(rules::frameName()).doc("the odometry's frame");
+    s.text("base_frame", &D::base_frame).check(rules::frameName()).doc("the platform's frame");
     s.numbers<6>("pose_covariance_diagonal", &D::pose_covariance_diagonal).range(0.0, 1e9)
         .doc("odom's pose covariance: x, y, z, roll, pitch, yaw");
     s.numbers<6>("twist_covariance_diagonal", &D::twist_covariance_diagonal).range(0.0, 1e9)

@@ -1,30 +1,8 @@
 #include "offset_diff_drive/settings/other_nodes.h"
 
-#include "offset_diff_drive/link/bridge_settings.h"
-
 namespace odd::settings {
 
-namespace {
-
-std::string frame(const YAML::Node& v) {
-  const std::string s = v.IsScalar() ? v.Scalar() : "";
-  if (s.empty() || s.find(' ') != std::string::npos) return "must be a frame name without spaces";
-  return "";
-}
-
-std::string frameOrNone(const YAML::Node& v) {
-  return v.IsScalar() && v.Scalar().empty() ? "" : frame(v);
-}
-
-std::string ipv4(const YAML::Node& v) {
-  return bridge::checkIpv4(v.IsScalar() ? v.Scalar() : "");
-}
-
-std::string ipv4OrNone(const YAML::Node& v) {
-  return v.IsScalar() && v.Scalar().empty() ? "" : ipv4(v);
-}
-
-}  // namespace
+namespace rules = config::rules;
 
 const config::Schema<PlannerNode>& plannerNodeSchema() {
   static const config::Schema<PlannerNode> schema = [] {
@@ -61,7 +39,7 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
              "inside drive_node's compensation band, with margin");
     s.number("feedback_rate", &P::feedback_rate).unit("Hz").range(0.1, 250.0)
         .doc("of the move_base action's feedback");
-    s.text("odom_frame", &P::odom_frame).check(frame)
+    s.text("odom_frame", &P::odom_frame).check(rules::frameName())
         .doc("the frame goals are planned in; goals in others are turned into it by tf's "
              "latest transform");
     return s;
@@ -174,9 +152,9 @@ const config::Schema<PhysicsNode>& physicsNodeSchema() {
         .doc("the chassis heading theta_c");
     s.number("initial_caster_deg", &P::initial_caster_deg).unit("deg").range(-360.0, 360.0)
         .doc("beta: -90 trails the chassis when it pushes (as drive_node assumes)");
-    s.text("address", &P::address).check(ipv4).doc("the PLC's socket");
+    s.text("address", &P::address).check(rules::ipv4()).doc("the PLC's socket");
     s.integer<int>("port", &P::port).range(1, 65535).doc("the PLC's UDP port");
-    s.text("bridge_address", &P::bridge_address).check(ipv4OrNone)
+    s.text("bridge_address", &P::bridge_address).check(rules::orEmpty(rules::ipv4()))
         .doc("accept commands from this address only; \"\": from anywhere");
     s.integer<int>("bridge_port", &P::bridge_port).range(0, 65535)
         .doc("... and from this port only; 0: any");
@@ -189,9 +167,11 @@ const config::Schema<PhysicsNode>& physicsNodeSchema() {
     s.number("diagnostic_period", &P::diagnostic_period).unit("s").range(0.01, 60.0)
         .doc("of /diagnostics (diagnostic_updater's own parameter)");
     s.boolean("publish_tf", &P::publish_tf).doc("world -> ground_truth/base_link");
-    s.text("world_frame", &P::world_frame).check(frame).doc("the ground truth's frame");
-    s.text("base_frame", &P::base_frame).check(frame).doc("the ground truth's platform frame");
-    s.text("odom_frame", &P::odom_frame).check(frameOrNone)
+    s.text("world_frame", &P::world_frame).check(rules::frameName())
+        .doc("the ground truth's frame");
+    s.text("base_frame", &P::base_frame).check(rules::frameName())
+        .doc("the ground truth's platform frame");
+    s.text("odom_frame", &P::odom_frame).check(rules::orEmpty(rules::frameName()))
         .doc("a static world -> odom at the start pose; \"\": none");
     s.rule([](const P& p) -> std::string {
       if (!(p.max_lag >= p.physics.step)) {

@@ -47,12 +47,27 @@ struct FieldInfo {
   bool required = false;             ///< must be given: no default
   std::string default_text;          ///< the default as written ("" when required)
   std::string doc;
+  std::string rule;                  ///< a string's TextRule, as the range column states it
 
-  /// The range as written: "[1, 65535]", "(0, 10]", ">= 0", "one of A, B", "non-empty", "".
+  /// The range as written: "[1, 65535]", "(0, 10]", ">= 0", "one of A, B", "non-empty", a
+  /// string's rule ("an IPv4 address a.b.c.d"), "" for a bool.
   std::string rangeText() const;
   /// x lies in the range (open ends excluded; NaN never does).
   bool inRange(double x) const;
 };
+
+/// What a string key allows beyond its type: `rule` as the documents' range column says it,
+/// `check` what is wrong with a value ("" when fine). The common ones are below.
+struct TextRule {
+  std::string rule;
+  std::function<std::string(const std::string&)> check;
+};
+namespace rules {
+TextRule ipv4();                 ///< a dotted quad, each part 0..255
+TextRule lcmChannel();           ///< 1 to 63 printable characters without spaces (LCM's limit)
+TextRule frameName();            ///< a tf frame: non-empty, without spaces
+TextRule orEmpty(TextRule rule);  ///< "" (none), or what rule allows
+}  // namespace rules
 
 namespace detail {
 
@@ -119,8 +134,14 @@ class Schema {
     Field& scale(double s) { scale_ = s; return *this; }
     /// The default when the struct's initialiser does not say it ("the parameter set's limit").
     Field& defaultText(const std::string& d) { default_override_ = d; return *this; }
-    /// One more check of the value as written: "" when fine, else what is wrong with it.
-    Field& check(std::function<std::string(const YAML::Node&)> c) { extra_ = std::move(c); return *this; }
+    /// A string's rule beyond its type (config::rules), stated in the range column.
+    Field& check(TextRule r) {
+      info_.rule = r.rule;
+      extra_ = [c = std::move(r.check)](const YAML::Node& v) {
+        return c(v.IsScalar() ? v.Scalar() : "");
+      };
+      return *this;
+    }
     const FieldInfo& info() const { return info_; }
 
    private:

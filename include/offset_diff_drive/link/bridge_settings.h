@@ -40,7 +40,4 @@ using FlagValues = std::vector<std::pair<std::string, std::vector<std::string>>>
 /// then the rules across keys. Throws ConfigError naming the key, the value and its origin.
 Settings loadSettings(const std::string& file, const FlagValues& flags);
 
-/// "" for a dotted-quad IPv4 address, else what is wrong with it.
-std::string checkIpv4(const std::string& text);
-
 }  // namespace odd::bridge

@@ -1,0 +1,135 @@
+// Paths (arcs and lines, closest points, tails), biarcs and the turn-then-straight path that
+// reaches a goal in the drive direction (path.h).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "offset_diff_drive/path.h"
+#include "test_fixtures.h"
+
+namespace odd {
+namespace {
+
+using test::fig10Path;
+using test::kAngleTolerance;
+using test::kG1Tolerance;
+using test::kPositionTolerance;
+
+TEST(Path, ArcsAndLinesLandWhereGeometrySays) {
+  Path path(Vec2(1, 1), 0.0);
+  path.append(0.5, kPi);  // quarter circle of radius 2, left
+  path.append(0.0, 3.0);
+  const PathPose q = path.at(kPi);
+  EXPECT_NEAR(q.position.x(), 3.0, kPositionTolerance);
+  EXPECT_NEAR(q.position.y(), 3.0, kPositionTolerance);
+  EXPECT_NEAR(q.heading, kPi / 2, kAngleTolerance);
+  const PathPose e = path.at(path.length());
+  EXPECT_NEAR(e.position.y(), 6.0, kPositionTolerance);
+  double gp, gh;
+  path.g1Gap(&gp, &gh);
+  EXPECT_LT(gp, kG1Tolerance);
+  EXPECT_LT(gh, kG1Tolerance);
+  EXPECT_NEAR(path.minRadius(), 2.0, 1e-12);
+}
+
+TEST(Path, ClosestPointOnArcsLinesAndBeyondTheEnds) {
+  const Path path = fig10Path();
+  test::RandomStates rnd(4);
+  for (int i = 0; i < 50; ++i) {
+    const double s = rnd.uniform(0, path.length());
+    const PathPose q = path.at(s);
+    const double off = rnd.uniform(-0.5, 0.5);  // along the normal: closer than any radius
+    double d;
+    const double found = path.closest(q.position + off * unit(q.heading + kPi / 2), &d);
+    EXPECT_NEAR(d, std::abs(off), 1e-9);
+    EXPECT_NEAR(found, s, 1e-9);
+  }
+  double d;
+  EXPECT_NEAR(path.closest(Vec2(-1, 0), &d), 0.0, 1e-12);
+  EXPECT_NEAR(d, 1.0, 1e-12);
+}
+
+TEST(Path, TailKeepsTheGeometry) {
+  const Path path = fig10Path();
+  const Path t = path.tail(7.3);
+  EXPECT_NEAR(t.length(), path.length() - 7.3, 1e-12);
+  for (double s : {0.0, 1.0, 6.0, t.length()}) {
+    EXPECT_LT((t.at(s).position - path.at(7.3 + s).position).norm(), kPositionTolerance);
+  }
+}
+
+TEST(Biarc, JoinsAnyTwoPosesG1) {
+  test::RandomStates rnd(17);
+  int built = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Vec2 p0(rnd.uniform(-5, 5), rnd.uniform(-5, 5)),
+        p1(rnd.uniform(-5, 5), rnd.uniform(-5, 5));
+    const double h0 = rnd.uniform(-kPi, kPi), h1 = rnd.uniform(-kPi, kPi);
+    const auto b = biarc(p0, h0, p1, h1);
+    if (!b) continue;
+    ++built;
+    const PathPose e1 = b->first.end(), e2 = b->second.end();
+    EXPECT_LT((b->first.start - p0).norm(), kG1Tolerance);
+    EXPECT_LT(std::abs(wrapAngle(b->first.heading - h0)), kG1Tolerance);
+    EXPECT_LT((e1.position - b->second.start).norm(), kG1Tolerance);
+    EXPECT_LT(std::abs(wrapAngle(e1.heading - b->second.heading)), kG1Tolerance);
+    EXPECT_LT((e2.position - p1).norm(), kG1Tolerance);
+    EXPECT_LT(std::abs(wrapAngle(e2.heading - h1)), kG1Tolerance);
+  }
+  EXPECT_GT(built, 450);
+}
+
+// Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the
+// radius asked for, ending at the point heading straight for it; never longer than the other
+// side's path (checked by mirroring the problem), and a point straight ahead is a line.
+TEST(TurnThenStraight, ReachesAnyPointG1OnTheShorterSide) {
+  test::RandomStates rnd(23);
+  for (int i = 0; i < 500; ++i) {
+    const Vec2 p0(rnd.uniform(-5, 5), rnd.uniform(-5, 5)),
+        p1(rnd.uniform(-5, 5), rnd.uniform(-5, 5));
+    const double h0 = rnd.uniform(-kPi, kPi), r = rnd.uniform(0.1, 2.0);
+    const std::optional<Path> path = turnThenStraight(p0, h0, r, p1);
+    ASSERT_TRUE(path) << i;
+    EXPECT_LT((path->at(0).position - p0).norm(), kG1Tolerance);
+    EXPECT_LT(std::abs(wrapAngle(path->at(0).heading - h0)), kG1Tolerance);
+    const PathPose end = path->at(path->length());
+    EXPECT_LT((end.position - p1).norm(), 1e-9) << i;
+    double gap_p, gap_h;
+    path->g1Gap(&gap_p, &gap_h);
+    EXPECT_LT(gap_p, kG1Tolerance);
+    EXPECT_LT(gap_h, kG1Tolerance);
+    EXPECT_GE(path->minRadius(), r * (1 - 1e-12));
+    ASSERT_LE(path->segments().size(), 2u);
+    EXPECT_EQ(path->segments().back().curvature, 0.0);  // it arrives straight
+    // The chord from the end of the arc points at p1, so the straight part is the last.
+    const Segment& arc = path->segments().front();
+    if (path->segments().size() == 2) {
+      EXPECT_NEAR(std::abs(arc.curvature), 1.0 / r, 1e-12);
+      // Each side, found by hand: the path is never longer than either feasible one.
+      for (const double side : {1.0, -1.0}) {
+        const Vec2 centre = p0 + side * r * perp(unit(h0));
+        const double dc = (p1 - centre).norm();
+        if (dc <= r) continue;
+        const double bearing = std::atan2(p1.y() - centre.y(), p1.x() - centre.x());
+        const double start = std::atan2(p0.y() - centre.y(), p0.x() - centre.x());
+        double sweep = side * (bearing - side * std::acos(r / dc) - start);
+        sweep = std::fmod(std::fmod(sweep, 2 * kPi) + 2 * kPi, 2 * kPi);
+        EXPECT_LE(path->length(), r * sweep + std::sqrt(dc * dc - r * r) + 1e-9);
+      }
+    }
+  }
+  const std::optional<Path> ahead = turnThenStraight(Vec2(1, 1), kPi / 2, 0.5, Vec2(1, 4));
+  ASSERT_TRUE(ahead);
+  ASSERT_EQ(ahead->segments().size(), 1u);
+  EXPECT_NEAR(ahead->length(), 3.0, 1e-12);
+  // Right behind: a U-turn of radius r, then straight back past the start.
+  const std::optional<Path> behind = turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(-3, 0));
+  ASSERT_TRUE(behind);
+  EXPECT_GT(behind->length(), 3.0);
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(0, 0)));
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.0, Vec2(1, 0)));
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), std::nan(""), 0.5, Vec2(1, 0)));
+}
+
+}  // namespace
+}  // namespace odd
