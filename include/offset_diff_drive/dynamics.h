@@ -12,8 +12,6 @@ namespace odd {
 
 using Matrix8 = Eigen::Matrix<double, 8, 8>;
 
-constexpr double kGravity = 9.81;  ///< [m/s^2]
-
 /// M(q) from the kinetic energy of chassis, wheels, platform (and payload), caster fork and
 /// caster wheel. Symmetric positive definite for valid parameters.
 Matrix8 massMatrix(const RobotParams& p, const Configuration& c);
@@ -85,22 +83,24 @@ Vector3 axisAccelerations(const RobotParams& p, const Configuration& c, const Ve
 /// Static normal loads [N] on the left wheel, right wheel and caster from the centre of mass
 /// over the support triangle; a negative load means the robot would tip.
 std::array<double, 3> staticNormalLoads(const RobotParams& p, const Configuration& c);
-/// The same from an already computed support.
+/// The normal loads of a support: the weight shared as its zero-moment point lies in the
+/// triangle (static for support(), with the load transfer of the accelerations for
+/// dynamicSupport()).
 std::array<double, 3> normalLoads(const RobotParams& p, const Support& s);
 
 /// Horizontal contact forces of the ground on the robot and what they ask of friction.
 struct ContactForces {
   Vec2 left, right, caster;            ///< world frame [N]
-  std::array<double, 3> normal;        ///< static normal loads [N] (left, right, caster)
+  std::array<double, 3> normal;        ///< the support's normal loads [N] (left, right, caster)
   std::array<double, 3> traction_use;  ///< |F| / (mu N) [-]; +inf where N <= 0
   double friction_demand;              ///< |F_left| + |F_right| + |F_caster| [N]
   double traction_use_max;             ///< largest of traction_use [-]
 };
 
-/// Contact forces from the multipliers. The axle's lateral force is shared between the wheels in
-/// proportion to their normal loads.
+/// Contact forces from the multipliers, against the static normal loads. The axle's lateral
+/// force is shared between the wheels in proportion to their normal loads.
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda);
-/// The same with the support already computed.
+/// The same against a support's normal loads (dynamicSupport(): with the load transfer).
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda,
                             const Support& sup);
 

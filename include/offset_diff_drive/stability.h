@@ -1,4 +1,5 @@
-// Static lateral (tip-over) stability, paper section 6.1.
+// Lateral (tip-over) stability: statically, paper section 6.1; in motion, the zero-moment point
+// of gravity and the bodies' inertial forces (docs/model.md#load-transfer-and-the-zero-moment-point).
 #pragma once
 
 #include <array>
@@ -7,23 +8,64 @@
 
 namespace odd {
 
-/// The support triangle and the ground projection of the centre of mass, world frame [m].
+constexpr double kGravity = 9.81;  ///< [m/s^2]
+
+/// The support triangle and the point the ground's resultant normal force passes through,
+/// world frame [m].
 struct Support {
   std::array<Vec2, 3> triangle;  ///< left wheel, right wheel and caster contacts
-  Vec2 com;                      ///< centre of mass
+  Vec2 com;                      ///< ground projection of the centre of mass
+  /// Zero-moment point: where gravity and the inertial forces together meet the floor. It is
+  /// the centre of mass at rest and at constant velocity (support()); dynamicSupport() moves it.
+  Vec2 zmp;
 
-  /// Signed distance from the centre of mass to the nearest edge [m]; positive inside,
-  /// negative when the robot would tip over.
+  /// Signed distance from the zero-moment point to the nearest edge [m]; positive inside,
+  /// negative when the robot would tip over (statically: the centre of mass').
   double tipoverMargin() const;
-  /// Share of the weight each contact carries statically [-] (barycentric coordinates of the
-  /// centre of mass; they sum to 1, and one is negative when the robot would tip).
+  /// Share of the weight each contact carries [-] (barycentric coordinates of the zero-moment
+  /// point; they sum to 1, and one is negative when the robot would tip).
   std::array<double, 3> loadShares() const;
 };
 
-/// The support of configuration c. The centre of mass weighs the chassis at p + x_g e1, the wheels
-/// at their centres, the platform on its axis, the caster fork at C + (d3/2) f, the caster wheel
-/// at K, and the payload at (payload_x, payload_y) in the platform frame, which turns with theta_p.
+/// The bodies as point masses: the chassis at p + x_g e1, the wheels at their centres, the
+/// platform on its axis, the caster fork halfway from its swivel C to the caster wheel at K, and
+/// the payload at (payload_x, payload_y) in the platform frame, which turns with theta_p.
+enum MassBody : int {
+  kChassisBody = 0,
+  kLeftWheelBody,
+  kRightWheelBody,
+  kPlatformBody,
+  kCasterForkBody,
+  kCasterWheelBody,
+  kPayloadBody,
+  kMassBodyCount
+};
+
+struct MassPoint {
+  Vec2 at;        ///< ground projection, world frame [m]
+  double height;  ///< above the floor [m] (the parameter set's h_*, R and Rc)
+  double mass;    ///< [kg]
+};
+using MassPoints = std::array<MassPoint, kMassBodyCount>;
+using MassAccelerations = std::array<Vec2, kMassBodyCount>;
+
+MassPoints massPoints(const RobotParams& p, const Configuration& c);
+
+/// The horizontal accelerations [m/s^2] of the mass points for the rates qd and accelerations
+/// qdd of the coordinates (d/dt of J q_dot: J q_ddot plus the centripetal terms).
+MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c,
+                                    const Vector8& qd, const Vector8& qdd);
+
+/// The support of configuration c at rest: the zero-moment point is the centre of mass.
 Support support(const RobotParams& p, const Configuration& c);
+
+/// The support in motion: zmp = sum_i m_i (g x_i - h_i a_i) / (g sum_i m_i), the moment balance
+/// about the floor of gravity and the bodies' inertial forces -m_i a_i at their heights. It
+/// leaves out the vertical accelerations and the change of the bodies' angular momentum about
+/// horizontal axes (the wheels' spin turned by the chassis' yaw), as a planar model must. With
+/// qd = qdd = 0 it is support(p, c).
+Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                       const Vector8& qdd);
 
 /// Ground projection of the centre of mass [m] (support(p, c).com).
 Vec2 centreOfMass(const RobotParams& p, const Configuration& c);

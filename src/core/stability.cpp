@@ -4,15 +4,77 @@
 #include <limits>
 
 namespace odd {
+namespace {
+
+// The acceleration of a vector of fixed length turning at rate w with angular acceleration a.
+Vec2 turning(const Vec2& v, double w, double a) {
+  return a * perp(v) - w * w * v;
+}
+
+Vec2 weightedMean(const MassPoints& m) {
+  Vec2 sum = Vec2::Zero();
+  double mass = 0.0;
+  for (const MassPoint& b : m) {
+    sum += b.mass * b.at;
+    mass += b.mass;
+  }
+  return sum / mass;
+}
+
+}  // namespace
+
+MassPoints massPoints(const RobotParams& p, const Configuration& c) {
+  const BodyPoints b = bodyPoints(p, c);
+  MassPoints m;
+  m[kChassisBody] = {b.p + (p.x_g / p.d1) * (b.p - b.axle), p.h_chassis, p.m_b};  // p + x_g e1
+  m[kLeftWheelBody] = {b.wheel_l, p.R, p.m_w};
+  m[kRightWheelBody] = {b.wheel_r, p.R, p.m_w};
+  m[kPlatformBody] = {b.p, p.h_platform, p.m_p};
+  m[kCasterForkBody] = {0.5 * (b.caster_joint + b.caster_contact),
+                        0.5 * (p.h_caster_swivel + p.Rc), p.m_cf};
+  m[kCasterWheelBody] = {b.caster_contact, p.Rc, p.m_cw};
+  m[kPayloadBody] = {b.p + rotate(Vec2(p.payload_x, p.payload_y), c.q[kThetaP]), p.h_payload,
+                     p.payload_mass};
+  return m;
+}
+
+MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c,
+                                    const Vector8& qd, const Vector8& qdd) {
+  const MassPoints m = massPoints(p, c);
+  const BodyPoints b = bodyPoints(p, c);
+  // Every point is p plus vectors turning with the chassis (theta_c = theta_p - phi), with the
+  // caster fork (theta_c + beta) or with the platform (theta_p).
+  const double wc = qd[kThetaP] - qd[kPhi], ac = qdd[kThetaP] - qdd[kPhi];
+  const double wf = wc + qd[kBeta], af = ac + qdd[kBeta];
+  const double wp = qd[kThetaP], ap = qdd[kThetaP];
+  const Vec2 a_p(qdd[kX], qdd[kY]);
+  const Vec2 a_joint = a_p + turning(b.caster_joint - b.p, wc, ac);
+  MassAccelerations a;
+  for (int i : {kChassisBody, kLeftWheelBody, kRightWheelBody}) {
+    a[i] = a_p + turning(m[i].at - b.p, wc, ac);
+  }
+  a[kPlatformBody] = a_p;
+  a[kCasterForkBody] = a_joint + turning(m[kCasterForkBody].at - b.caster_joint, wf, af);
+  a[kCasterWheelBody] = a_joint + turning(b.caster_contact - b.caster_joint, wf, af);
+  a[kPayloadBody] = a_p + turning(m[kPayloadBody].at - b.p, wp, ap);
+  return a;
+}
 
 Support support(const RobotParams& p, const Configuration& c) {
   const BodyPoints b = bodyPoints(p, c);
-  const Vec2 chassis = b.p + (p.x_g / p.d1) * (b.p - b.axle);   // p + x_g e1
-  const Vec2 fork = 0.5 * (b.caster_joint + b.caster_contact);  // C + (d3/2) f
-  const Vec2 payload = b.p + rotate(Vec2(p.payload_x, p.payload_y), c.q[kThetaP]);
-  const Vec2 weighted = p.m_b * chassis + p.m_w * (b.wheel_l + b.wheel_r) + p.m_p * b.p +
-                        p.m_cf * fork + p.m_cw * b.caster_contact + p.payload_mass * payload;
-  return {{b.wheel_l, b.wheel_r, b.caster_contact}, weighted / p.totalMass()};
+  const Vec2 com = weightedMean(massPoints(p, c));
+  return {{b.wheel_l, b.wheel_r, b.caster_contact}, com, com};
+}
+
+Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                       const Vector8& qdd) {
+  Support s = support(p, c);
+  const MassPoints m = massPoints(p, c);
+  const MassAccelerations a = massAccelerations(p, c, qd, qdd);
+  Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
+  for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
+  s.zmp = s.com - moment / (kGravity * p.totalMass());
+  return s;
 }
 
 double Support::tipoverMargin() const {
@@ -22,7 +84,7 @@ double Support::tipoverMargin() const {
   double margin = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
     const Vec2 a = triangle[i], e = triangle[(i + 1) % 3] - a;
-    margin = std::min(margin, orient * cross(e, com - a) / e.norm());
+    margin = std::min(margin, orient * cross(e, zmp - a) / e.norm());
   }
   return margin;
 }
@@ -30,8 +92,8 @@ double Support::tipoverMargin() const {
 std::array<double, 3> Support::loadShares() const {
   const std::array<Vec2, 3>& t = triangle;
   const double area = cross(t[1] - t[0], t[2] - t[0]);
-  return {cross(t[1] - com, t[2] - com) / area, cross(t[2] - com, t[0] - com) / area,
-          cross(t[0] - com, t[1] - com) / area};
+  return {cross(t[1] - zmp, t[2] - zmp) / area, cross(t[2] - zmp, t[0] - zmp) / area,
+          cross(t[0] - zmp, t[1] - zmp) / area};
 }
 
 Vec2 centreOfMass(const RobotParams& p, const Configuration& c) {
