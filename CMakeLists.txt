@@ -41,7 +41,8 @@ find_program(JAVAC javac REQUIRED)
 find_program(JAR jar REQUIRED)
 
 add_message_files(FILES ChassisState.msg Setpoint.msg PlannerStatus.msg WheelContact.msg Contacts.msg)
-add_service_files(FILES SetOdometry.srv ApplyForce.srv ResetPose.srv AddFrictionPatch.srv)
+add_service_files(FILES SetOdometry.srv ApplyForce.srv ResetPose.srv AddFrictionPatch.srv
+  SetPayload.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 
@@ -92,6 +93,7 @@ add_library(${PROJECT_NAME}_core
   src/core/planner.cpp
   src/drive/command_mux.cpp
   src/drive/axis_limiter.cpp
+  src/drive/dynamic_limiter.cpp
   src/drive/odometry.cpp
   src/drive/drive_core.cpp
 )
@@ -239,7 +241,8 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${ODD_TREE}")
   foreach(t params kinematics regions compensation stability dynamics path speed_profile strategies
-            planner scenarios dynamic_scenarios drive robot_description markers plc_protocol
+            planner scenarios dynamic_scenarios drive dynamic_limiter robot_description markers
+            plc_protocol
             plc_side bridge_core bridge_settings cli physics plc_standin settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)

@@ -17,6 +17,13 @@ compensation_hysteresis_deg: 10.0  # [0, 45]: once applied, kept this far outsid
 wheel_accel_max: 20.0          # each drive wheel
 platform_accel_max: 10.0       # the platform joint
 # wheel_speed_max, platform_speed_max: default to the parameter set's limits (at most those)
+# The dynamic limiter: the command's accelerations scaled by one factor so that the predicted
+# motor torques, each contact's traction use and the dynamic tip-over margin keep these bounds
+# (docs/model.md#the-dynamic-limiter). chassis_state reports the prediction either way.
+dynamic_limits: false
+dynamic_torque_fraction: 0.9   # (0, 1] of the parameter set's wheel_torque_max, platform_torque_max
+dynamic_traction_use_max: 0.8  # (0, 1] of mu times each contact's normal load
+dynamic_margin_min: 0.02       # [m] [0, 0.5] kept (less only where the robot has less at rest)
 publish_rate: 50.0             # odom, tf, joint_states, chassis_state
 enable_odom_tf: true           # odom -> base_link
 odom_frame: odom

@@ -26,6 +26,9 @@ uint8 LIMIT_AXIS_ACCEL = 3
 uint8 LIMIT_BODY_ACCEL = 4
 uint8 LIMIT_AXIS_JERK = 5
 uint8 LIMIT_BODY_JERK = 6
+uint8 LIMIT_TORQUE = 7       # the dynamic limiter (~dynamic_limits): a motor's predicted torque
+uint8 LIMIT_TRACTION = 8     # a contact's predicted traction use
+uint8 LIMIT_TIPOVER = 9      # the predicted dynamic tip-over margin
 
 std_msgs/Header header       # frame_id base_link
 float64 phi                  # platform joint, measured [rad]
@@ -53,5 +56,15 @@ uint8 limit                  # LIMIT_*: which limit decided the command in this 
 float64[3] axis_rates_commanded   # left wheel, right wheel, platform joint [rad/s]
 float64[3] axis_rates_measured    # from the PLC's encoders [rad/s]
 float64 tipover_margin       # static tip-over margin of the centre of mass [m] (< 0: tips)
+# What the command asks of the robot, by the inverse dynamics at the odometry's configuration
+# (docs/model.md#the-dynamic-limiter), whether or not the dynamic limiter is on:
+bool dynamic_limits          # the dynamic limiter is on
+bool dynamic_slowing         # holding the speed alone would cross a bound: slowing down
+float64[3] torque_predicted  # left wheel, right wheel, platform [N m]
+float64[3] traction_use_predicted  # |F| / (mu N): left wheel, right wheel, caster [-] (inf: N <= 0)
+float64 tipover_margin_dynamic     # of the zero-moment point [m] (< 0: a wheel lifts)
+geometry_msgs/Point zmp      # the zero-moment point in base_link [m] (z = 0)
+float64 payload_mass         # the payload the drive assumes [kg] (~set_payload)
+geometry_msgs/Point payload  # its centre of mass in base_link [m] (z: its height above the floor)
 bool enabled                 # the drive is enabled (~enable)
 int8 bridge_state            # BRIDGE_NO_STATUS or bridge_status_t.STATE_*

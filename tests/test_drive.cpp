@@ -639,6 +639,48 @@ TEST_F(DriveTest, DisabledSendsZeroWithoutEnableAndResetGoesOutOnce) {
   EXPECT_FALSE(drive->step(0.008).reset);
 }
 
+// Off, the step's demand is reported; on, a start far beyond the motors is held to their bound,
+// along the command's direction, and the robot still reaches the commanded speed.
+TEST_F(DriveTest, TheDynamicLimiterHoldsAStartWithinTheTorqueBound) {
+  placeChassis(0.0);
+  drive->mux().setCmdVel(0.0, Vector3(0.5, 0.0, 0.2));
+  const DriveStep off = drive->step(0.0);  // 0 to 5 rad/s in one period: 1250 rad/s^2
+  EXPECT_GT(off.dynamics.demand.torque.head<2>().cwiseAbs().maxCoeff(), p.wheel_torque_max);
+  EXPECT_FALSE(off.dynamics.limited);
+
+  s.dynamics.enabled = true;
+  auto on = std::make_unique<DriveCore>(p, s);
+  on->setEnabled(true);
+  on->odometry().update(0.0, 1, Vector3::Zero(), {});
+  on->mux().setCmdVel(0.0, Vector3(0.5, 0.0, 0.2));
+  const DriveStep d = on->step(0.0);
+  EXPECT_TRUE(d.dynamics.limited);
+  EXPECT_TRUE(d.acting == Bound::kTorque || d.acting == Bound::kTraction) << toString(d.acting);
+  EXPECT_LE(d.dynamics.demand.torque.head<2>().cwiseAbs().maxCoeff(),
+            s.dynamics.torque_fraction * p.wheel_torque_max * (1 + 1e-9));
+  EXPECT_LE(d.dynamics.demand.traction_use_max, s.dynamics.traction_use + 1e-9);
+  EXPECT_LT(ratioError(d.axis_rates, off.axis_rates), kRatioTolerance);
+  double t = 0.0;
+  for (; t < 2.0; t += kPeriod) {
+    on->mux().setCmdVel(t, Vector3(0.5, 0.0, 0.2));
+    on->step(t);  // no feedback: the configuration estimate stays at the start
+  }
+  EXPECT_LT((on->last().axis_rates - off.axis_rates).norm(), 1e-6) << "the speed is reached";
+  EXPECT_FALSE(on->last().dynamics.limited);
+}
+
+TEST_F(DriveTest, APayloadAtRunTimeIsCheckedAndTheDemandFollowsIt) {
+  placeChassis(0.0);
+  EXPECT_THROW(drive->setPayload(-1.0, 0.0, 0.0, 0.4), ConfigError);
+  EXPECT_EQ(drive->params().payload_mass, p.payload_mass);  // unchanged
+  drive->setPayload(80.0, 0.15, 0.0, 0.6);
+  EXPECT_EQ(drive->params().payload_mass, 80.0);
+  const DriveStep d = drive->step(0.0);
+  EXPECT_NEAR(d.dynamics.demand.margin,
+              tipoverMargin(drive->params(), drive->odometry().configuration()), 1e-9);
+  EXPECT_LT(d.dynamics.demand.margin, tipoverMargin(p, drive->odometry().configuration()));
+}
+
 TEST_F(DriveTest, BadSettingsAreRefusedNamingTheField) {
   DriveSettings bad = s;
   bad.wheel_speed_max = p.wheel_speed_max + 1.0;

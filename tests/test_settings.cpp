@@ -100,9 +100,9 @@ int probeEveryKey(const config::Schema<T>& schema) {
 }
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {
-  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 31);
+  EXPECT_EQ(probeEveryKey(driveNodeSchema()), 34);
   EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 13);
-  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 31 + 3);
+  EXPECT_EQ(probeEveryKey(markersNodeSchema()), 34 + 3);
   EXPECT_EQ(probeEveryKey(physicsNodeSchema()), 20);
   EXPECT_EQ(probeEveryKey(compensationBandSchema()), 4);
   EXPECT_EQ(probeEveryKey(frictionPatchSchema()), 6);
@@ -307,6 +307,10 @@ TEST(Settings, TheDrivesDefaultsInCodeAreTheSchemas) {
   EXPECT_EQ(node.mux.cmd_vel_timeout, code.mux.cmd_vel_timeout);
   EXPECT_EQ(node.mux.setpoint_timeout, code.mux.setpoint_timeout);
   EXPECT_EQ(node.odometry.velocity_window, code.odometry.velocity_window);
+  EXPECT_EQ(node.dynamics.enabled, code.dynamics.enabled);
+  EXPECT_EQ(node.dynamics.torque_fraction, code.dynamics.torque_fraction);
+  EXPECT_EQ(node.dynamics.traction_use, code.dynamics.traction_use);
+  EXPECT_EQ(node.dynamics.margin, code.dynamics.margin);
 }
 
 // docs/ros.md's tables are the schemas' own (oddrive parameters NODE), so the page cannot drift.

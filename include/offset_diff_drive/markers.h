@@ -60,6 +60,11 @@ struct ChassisView {
   CompensationStatus compensation = CompensationStatus::kDisabled;
   std::string limit = "none", bridge = "";
   bool enabled = true;
+  /// The zero-moment point in base_link [m] and its margin, when the drive predicts them
+  /// (chassis_state); unknown: drawn at the centre of mass.
+  bool zmp_known = false;
+  Vec2 zmp = Vec2::Zero();
+  double margin_dynamic = 0.0;
 };
 
 struct MarkerSettings {

@@ -19,8 +19,11 @@ struct Support {
   /// the centre of mass at rest and at constant velocity (support()); dynamicSupport() moves it.
   Vec2 zmp;
 
-  /// Signed distance from the zero-moment point to the nearest edge [m]; positive inside,
-  /// negative when the robot would tip over (statically: the centre of mass').
+  /// Signed distances from the zero-moment point to the edges [m] (wheel to wheel, right wheel
+  /// to caster, caster to left wheel); positive inside.
+  std::array<double, 3> edgeDistances() const;
+  /// The nearest edge's: negative when the robot would tip over (statically: the centre of
+  /// mass').
   double tipoverMargin() const;
   /// Share of the weight each contact carries [-] (barycentric coordinates of the zero-moment
   /// point; they sum to 1, and one is negative when the robot would tip).

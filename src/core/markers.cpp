@@ -121,6 +121,17 @@ std::vector<Shape> chassisShapes(const RobotParams& p, const CompensationRegion&
   out.push_back(tri);
   out.push_back({"centre_of_mass", 0, "base_link", Shape::Kind::kSpheres, {at(sup.com, top + 0.01)},
                  mc, 0.06});
+  // Beside it the zero-moment point (docs/model.md#load-transfer-and-the-zero-moment-point), a
+  // ring in the colour of the dynamic margin: where the weight and the inertial forces meet.
+  const Vec2 zmp = s.zmp_known ? s.zmp : sup.com;
+  const Colour zc = marginColour(s.zmp_known ? s.margin_dynamic : sup.tipoverMargin(), m.margin_ok);
+  Shape ring{"zero_moment_point", 0, "base_link", Shape::Kind::kLines, {}, zc, 0.012};
+  constexpr int kSides = 16;
+  for (int i = 0; i < kSides; ++i) {
+    ring.points.push_back(at(zmp + 0.06 * unit(2 * kPi * i / kSides), top + 0.012));
+    ring.points.push_back(at(zmp + 0.06 * unit(2 * kPi * (i + 1) / kSides), top + 0.012));
+  }
+  out.push_back(ring);
   // The text, beside the region disc (towards -y of base_link), above everything.
   Shape text{"status_text", 0, "base_link", Shape::Kind::kText, {{0.0, -(r + 0.3), top + 0.1}},
              {1.0f, 1.0f, 1.0f, 1.0f}, 0.09};

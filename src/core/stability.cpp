@@ -1,7 +1,6 @@
 #include "offset_diff_drive/stability.h"
 
 #include <algorithm>
-#include <limits>
 
 namespace odd {
 namespace {
@@ -77,16 +76,21 @@ Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vecto
   return s;
 }
 
-double Support::tipoverMargin() const {
+std::array<double, 3> Support::edgeDistances() const {
   // Orientation of the triangle, so that "inside" is positive whatever the vertex order.
   const double orient =
       cross(triangle[1] - triangle[0], triangle[2] - triangle[0]) > 0.0 ? 1.0 : -1.0;
-  double margin = std::numeric_limits<double>::infinity();
+  std::array<double, 3> d;
   for (int i = 0; i < 3; ++i) {
     const Vec2 a = triangle[i], e = triangle[(i + 1) % 3] - a;
-    margin = std::min(margin, orient * cross(e, zmp - a) / e.norm());
+    d[i] = orient * cross(e, zmp - a) / e.norm();
   }
-  return margin;
+  return d;
+}
+
+double Support::tipoverMargin() const {
+  const std::array<double, 3> d = edgeDistances();
+  return std::min({d[0], d[1], d[2]});
 }
 
 std::array<double, 3> Support::loadShares() const {

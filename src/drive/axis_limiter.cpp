@@ -22,6 +22,12 @@ const char* toString(Bound b) {
       return "axis jerk";
     case Bound::kBodyJerk:
       return "body jerk";
+    case Bound::kTorque:
+      return "torque";
+    case Bound::kTraction:
+      return "traction";
+    case Bound::kTipover:
+      return "tip-over";
   }
   return "unknown";
 }

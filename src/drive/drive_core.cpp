@@ -38,6 +38,7 @@ void DriveSettings::validate(const RobotParams& p) const {
   mux.validate();
   compensation.validate();
   odometry.validate();
+  dynamics.validate();
   auto within = [](double v, double hi, const char* name) {
     if (!(v > 0.0 && v <= hi)) {
       std::ostringstream os;
@@ -83,6 +84,20 @@ DriveCore::DriveCore(const RobotParams& p, const DriveSettings& s)
   limited_ = p_;
   limited_.wheel_speed_max = s_.wheel_speed_max;
   limited_.platform_speed_max = s_.platform_speed_max;
+}
+
+void DriveCore::setPayload(double mass, double x, double y, double height) {
+  RobotParams p = p_;
+  p.payload_mass = mass;
+  p.payload_x = x;
+  p.payload_y = y;
+  p.h_payload = height;
+  p.validate();
+  p_ = p;
+  limited_.payload_mass = mass;
+  limited_.payload_x = x;
+  limited_.payload_y = y;
+  limited_.h_payload = height;
 }
 
 void DriveCore::reconfigure(const DriveSettings& s) {
@@ -141,6 +156,20 @@ DriveStep DriveCore::step(double t) {
   d.accel = limitRates(desired, last_.axis_rates, accel_, rates, dt);
   if (d.accel.limited) d.acting = d.accel.acting;  // what bound the command this period
   d.axis_rates = d.accel.rates;
+  // What the step asks of the motors, friction and the support, at the odometry's estimate of
+  // the configuration; the dynamic limiter scales it back where it would cross a bound.
+  const Configuration& q = odometry_.configuration();
+  if (s_.dynamics.enabled) {
+    d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt,
+                               s_.dynamics);
+    if (d.dynamics.limited) {
+      d.acting = d.dynamics.acting;
+      d.axis_rates = d.dynamics.rates;
+    }
+  } else {
+    d.dynamics.rates = d.axis_rates;
+    d.dynamics.demand = predictDemand(p_, q, last_.axis_rates, (d.axis_rates - last_.axis_rates) / dt);
+  }
   if (!d.axis_rates.allFinite()) throw std::runtime_error("drive: non-finite axis rates");
   d.twist_out = jacobian(p_, theta_c) * d.axis_rates;
   d.enable = enabled_;

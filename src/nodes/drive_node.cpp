@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <lcm/lcm-cpp.hpp>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <random>
@@ -33,6 +34,7 @@
 #include "offset_diff_drive/ChassisState.h"
 #include "offset_diff_drive/DriveConfig.h"
 #include "offset_diff_drive/SetOdometry.h"
+#include "offset_diff_drive/SetPayload.h"
 #include "offset_diff_drive/Setpoint.h"
 #include "offset_diff_drive/drive/drive_core.h"
 #include "offset_diff_drive/link/bridge.h"
@@ -63,7 +65,10 @@ static_assert(CS::LIMIT_NONE == static_cast<int>(odd::drive::Bound::kNone) &&
               CS::LIMIT_AXIS_ACCEL == static_cast<int>(odd::drive::Bound::kAxisAccel) &&
               CS::LIMIT_BODY_ACCEL == static_cast<int>(odd::drive::Bound::kBodyAccel) &&
               CS::LIMIT_AXIS_JERK == static_cast<int>(odd::drive::Bound::kAxisJerk) &&
-              CS::LIMIT_BODY_JERK == static_cast<int>(odd::drive::Bound::kBodyJerk));
+              CS::LIMIT_BODY_JERK == static_cast<int>(odd::drive::Bound::kBodyJerk) &&
+              CS::LIMIT_TORQUE == static_cast<int>(odd::drive::Bound::kTorque) &&
+              CS::LIMIT_TRACTION == static_cast<int>(odd::drive::Bound::kTraction) &&
+              CS::LIMIT_TIPOVER == static_cast<int>(odd::drive::Bound::kTipover));
 static_assert(CS::SOURCE_NONE == static_cast<int>(odd::drive::Source::kNone) &&
               CS::SOURCE_CMD_VEL == static_cast<int>(odd::drive::Source::kCmdVel) &&
               CS::SOURCE_SETPOINT == static_cast<int>(odd::drive::Source::kSetpoint));
@@ -148,12 +153,14 @@ class DriveNode {
     services_.push_back(pnh.advertiseService("set_odometry", &DriveNode::onSetOdometry, this));
     services_.push_back(pnh.advertiseService("enable", &DriveNode::onEnable, this));
     services_.push_back(pnh.advertiseService("reset_fault", &DriveNode::onResetFault, this));
+    services_.push_back(pnh.advertiseService("set_payload", &DriveNode::onSetPayload, this));
 
     updater_.setHardwareID("offset_diff_drive:" + np_.robot.name);
     updater_.add("rates", this, &DriveNode::diagRates);
     updater_.add("bridge", this, &DriveNode::diagBridge);
     updater_.add("command", this, &DriveNode::diagCommand);
     updater_.add("limits", this, &DriveNode::diagLimits);
+    updater_.add("dynamics", this, &DriveNode::diagDynamics);
     updater_.add("compensation", this, &DriveNode::diagCompensation);
     updater_.add("odometry", this, &DriveNode::diagOdometry);
 
@@ -308,6 +315,32 @@ class DriveNode {
     if (d.comp.applied()) ++compensated_periods_;
     min_scale_ = std::min(min_scale_, d.limitScale());
     max_gamma_err_ = std::max(max_gamma_err_, d.comp.applied() ? std::abs(d.comp.gamma_err) : 0.0);
+    noteDynamics(d);
+  }
+
+  // The predicted demand's extremes for the diagnostics; the dynamic limiter's edges (acting,
+  // no longer acting) in the log, at most one line a second.
+  void noteDynamics(const DriveStep& d) {
+    const odd::drive::DynamicDemand& dd = d.dynamics.demand;
+    const odd::RobotParams& p = core_.params();
+    const Vector3 limit(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
+    torque_share_max_ = std::max(torque_share_max_, dd.torque.cwiseAbs().cwiseQuotient(limit).maxCoeff());
+    traction_use_max_ = std::max(traction_use_max_, dd.traction_use_max);
+    margin_min_ = std::min(margin_min_, dd.margin);
+    if (d.dynamics.slowing) ++slowing_periods_;
+    const bool acting = d.dynamics.limited;
+    if (acting != dynamic_acting_) {
+      dynamic_acting_ = acting;
+      if (acting) {
+        ROS_INFO_THROTTLE(1.0, "drive_node: the dynamic limiter acts (%s%s): predicted torques "
+                          "%.1f %.1f %.1f N m, traction use %.2f, margin %.3f m",
+                          odd::drive::toString(d.dynamics.acting),
+                          d.dynamics.slowing ? ", slowing down" : "", dd.torque[0], dd.torque[1],
+                          dd.torque[2], dd.traction_use_max, dd.margin);
+      } else {
+        ROS_INFO_THROTTLE(1.0, "drive_node: the dynamic limiter no longer acts");
+      }
+    }
   }
 
   // The LCM thread: feedback paces the periods; while none comes (the bridge or the PLC is
@@ -417,7 +450,23 @@ class DriveNode {
       s.axis_rates_commanded[i] = d.axis_rates[i];
       s.axis_rates_measured[i] = od.axisRates()[i];
     }
-    s.tipover_margin = odd::tipoverMargin(np_.robot, q);
+    const odd::RobotParams& robot = core_.params();  // with the payload of ~set_payload
+    s.tipover_margin = odd::tipoverMargin(robot, q);
+    const odd::drive::DynamicDemand& dd = d.dynamics.demand;
+    s.dynamic_limits = core_.settings().dynamics.enabled;
+    s.dynamic_slowing = d.dynamics.slowing;
+    for (int i = 0; i < 3; ++i) {
+      s.torque_predicted[i] = dd.torque[i];
+      s.traction_use_predicted[i] = dd.traction_use[i];
+    }
+    s.tipover_margin_dynamic = dd.margin;
+    const Vec2 zmp = odd::rotate(dd.zmp - q.p(), -q.q[odd::kThetaP]);
+    s.zmp.x = zmp.x();
+    s.zmp.y = zmp.y();
+    s.payload_mass = robot.payload_mass;
+    s.payload.x = robot.payload_x;
+    s.payload.y = robot.payload_y;
+    s.payload.z = robot.h_payload;
     s.enabled = core_.enabled();
     s.bridge_state =
         monotonic() - bridge_seen_ < 3.0 ? bridge_.state : std::int8_t{ChassisState::BRIDGE_NO_STATUS};
@@ -473,6 +522,25 @@ class DriveNode {
     res.success = true;
     res.message = req.data ? "enabled" : "disabled: ramping to zero";
     ROS_INFO("drive_node: %s", res.message.c_str());
+    return true;
+  }
+  bool onSetPayload(offset_diff_drive::SetPayload::Request& req,
+                    offset_diff_drive::SetPayload::Response& res) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      core_.setPayload(req.mass, req.x, req.y, req.height);
+    } catch (const odd::ConfigError& e) {
+      res.success = false;
+      res.message = std::string("payload refused: ") + e.what();
+      ROS_WARN("drive_node: %s", res.message.c_str());
+      return true;
+    }
+    res.success = true;
+    char text[160];
+    std::snprintf(text, sizeof text, "payload %.3g kg at (%.3g, %.3g) m, %.3g m high", req.mass,
+                  req.x, req.y, req.height);
+    res.message = text;
+    ROS_INFO("drive_node: %s", text);
     return true;
   }
   bool onResetFault(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
@@ -596,6 +664,32 @@ class DriveNode {
     acting_.fill(0);
     min_scale_ = 1.0;
   }
+  void diagDynamics(Status& st) {
+    const odd::drive::DynamicBounds& b = core_.settings().dynamics;
+    st.add("dynamic limiter", b.enabled ? "on" : "off");
+    st.add("largest predicted torque [% of the limit]", 100.0 * torque_share_max_);
+    st.add("largest predicted traction use", traction_use_max_);
+    st.add("smallest predicted dynamic margin [m]", margin_min_);
+    st.add("periods slowing down", slowing_periods_);
+    std::string beyond;
+    auto note = [&](bool crossed, const char* what) {
+      if (crossed) beyond += (beyond.empty() ? "" : ", ") + std::string(what);
+    };
+    note(torque_share_max_ > b.torque_fraction, "torque");
+    note(traction_use_max_ > b.traction_use, "traction");
+    note(margin_min_ < b.margin, "tip-over margin");
+    if (beyond.empty()) {
+      st.summary(Status::OK, "the commands' predicted demand is within the bounds");
+    } else if (b.enabled) {
+      st.summary(Status::OK, "limiting: " + beyond);
+    } else {
+      st.summary(Status::WARN, "the commands ask beyond the bounds (" + beyond +
+                                   "); ~dynamic_limits is off");
+    }
+    torque_share_max_ = traction_use_max_ = 0.0;
+    margin_min_ = std::numeric_limits<double>::infinity();
+    slowing_periods_ = 0;
+  }
   void diagCompensation(Status& st) {
     st.add("enabled", core_.settings().compensation.enabled ? "yes" : "no");
     st.add("gain", core_.settings().compensation.gain);
@@ -644,6 +738,11 @@ class DriveNode {
   std::int64_t periods_ = 0, limited_periods_ = 0, compensated_periods_ = 0;
   std::array<std::int64_t, odd::drive::kBoundCount> acting_{};  // periods per limit
   double min_scale_ = 1.0, max_gamma_err_ = 0.0;
+  // The predicted demand since the last diagnostics (torque as a share of its limit).
+  double torque_share_max_ = 0.0, traction_use_max_ = 0.0;
+  double margin_min_ = std::numeric_limits<double>::infinity();
+  std::int64_t slowing_periods_ = 0;
+  bool dynamic_acting_ = false;
 };
 
 }  // namespace

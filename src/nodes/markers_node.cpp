@@ -6,6 +6,7 @@
 #include <nav_msgs/Odometry.h>
 #include <ros/ros.h>
 
+#include <cmath>
 #include <cstdio>
 #include <tf2_ros/transform_broadcaster.h>
 #include <visualization_msgs/MarkerArray.h>
@@ -121,6 +122,15 @@ class MarkersNode {
                    ? ""
                    : odd::bridge::toString(static_cast<odd::bridge::State>(m->bridge_state));
     v.enabled = m->enabled;
+    v.zmp_known = std::isfinite(m->tipover_margin_dynamic);
+    v.zmp = odd::Vec2(m->zmp.x, m->zmp.y);
+    v.margin_dynamic = m->tipover_margin_dynamic;
+    // The payload the drive assumes (~set_payload), so that the centre of mass and the support's
+    // colour follow it, live and from a bag.
+    robot_.payload_mass = m->payload_mass;
+    robot_.payload_x = m->payload.x;
+    robot_.payload_y = m->payload.y;
+    if (m->payload.z > 0) robot_.h_payload = m->payload.z;
     visualization_msgs::MarkerArray out;
     for (const odd::viz::Shape& shape : odd::viz::chassisShapes(robot_, region_, v, settings_)) {
       out.markers.push_back(toMarker(shape, m->header.stamp));

@@ -1,7 +1,7 @@
 // drive_node in the stack of sim.launch (plc_emulator + plc_bridge), driven as a user would:
 // cmd_vel motions that end where odometry says and where the emulator's axes put the robot,
 // eq. 25 on the LCM command, the timeout's brake, NaN input dropped and counted, the odometry
-// services, a dynamic_reconfigure change, and a bad parameter refused by name. Runs under
+// services, ~set_payload, a dynamic_reconfigure change, and a bad parameter refused by name. Runs under
 // rostest (tests/ros/drive.test) inside a private network namespace.
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/Twist.h>
@@ -22,6 +22,7 @@
 #include "offset_diff_drive/ChassisState.h"
 #include "offset_diff_drive/DriveConfig.h"
 #include "offset_diff_drive/SetOdometry.h"
+#include "offset_diff_drive/SetPayload.h"
 #include "offset_diff_drive/kinematics.h"
 #include "process.h"
 #include "ros/stack_probe.h"
@@ -311,6 +312,55 @@ TEST_F(DriveNodeTest, TheOdometryServicesMoveThePoseWithoutAJump) {
   p = s.odomPose();
   EXPECT_EQ(p.x, 0.0);
   EXPECT_EQ(p.theta, 0.0);
+}
+
+// ~set_payload: a value the parameter set refuses is refused by name, the old payload kept; a
+// good one reaches chassis_state at once, with the margins it makes and the demand predicted.
+TEST_F(DriveNodeTest, SetPayloadIsCheckedAndChassisStateFollowsIt) {
+  ASSERT_TRUE(s.waitFor(5, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.state.header.stamp.toSec() > 0;
+  }));
+  const double margin_before = [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    EXPECT_EQ(s.state.payload_mass, s.robot.payload_mass);
+    EXPECT_FALSE(s.state.dynamic_limits);  // config/drive.yaml: off
+    EXPECT_TRUE(std::isfinite(s.state.tipover_margin_dynamic));
+    return s.state.tipover_margin;
+  }();
+  offset_diff_drive::SetPayload bad;
+  bad.request.mass = -5.0;
+  bad.request.height = 0.5;
+  ASSERT_TRUE(ros::service::call("drive_node/set_payload", bad));
+  EXPECT_FALSE(bad.response.success);
+  EXPECT_NE(bad.response.message.find("payload_mass"), std::string::npos) << bad.response.message;
+
+  offset_diff_drive::SetPayload good;
+  good.request.mass = 100.0;
+  good.request.x = 0.12;
+  good.request.height = 0.5;
+  ASSERT_TRUE(ros::service::call("drive_node/set_payload", good));
+  EXPECT_TRUE(good.response.success) << good.response.message;
+  EXPECT_TRUE(s.waitFor(2, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.state.payload_mass == 100.0 && s.state.payload.x == 0.12 && s.state.payload.z == 0.5;
+  }));
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    EXPECT_NE(s.state.tipover_margin, margin_before);
+    EXPECT_NEAR(s.state.tipover_margin_dynamic, s.state.tipover_margin, 1e-6) << "at rest";
+  }
+  EXPECT_TRUE(s.waitFor(2.5, [&] {  // the diagnostics come once a second
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.diagnostic("drive_node: dynamics/dynamic limiter") == "off";
+  }));
+  offset_diff_drive::SetPayload back;  // the parameter set's, for the other cases
+  back.request.mass = s.robot.payload_mass;
+  back.request.x = s.robot.payload_x;
+  back.request.y = s.robot.payload_y;
+  back.request.height = s.robot.h_payload;
+  ASSERT_TRUE(ros::service::call("drive_node/set_payload", back));
+  EXPECT_TRUE(back.response.success) << back.response.message;
 }
 
 // dynamic_reconfigure through its service, as dynparam and rqt use it (dynamic_reconfigure's

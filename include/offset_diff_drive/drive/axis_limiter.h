@@ -20,8 +20,11 @@ enum class Bound : std::uint8_t {
   kBodyAccel = 4,
   kAxisJerk = 5,
   kBodyJerk = 6,
+  kTorque = 7,    ///< a motor's predicted torque (dynamic_limiter.h)
+  kTraction = 8,  ///< a contact's predicted traction use
+  kTipover = 9,   ///< the predicted dynamic tip-over margin
 };
-constexpr int kBoundCount = 7;
+constexpr int kBoundCount = 10;
 const char* toString(Bound b);
 
 /// A quantity that is linear in the axis rates (an axis itself, or a component of the body

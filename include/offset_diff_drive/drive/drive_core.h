@@ -10,6 +10,7 @@
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/drive/axis_limiter.h"
 #include "offset_diff_drive/drive/command_mux.h"
+#include "offset_diff_drive/drive/dynamic_limiter.h"
 #include "offset_diff_drive/drive/odometry.h"
 
 namespace odd::drive {
@@ -43,6 +44,7 @@ struct DriveSettings {
   Vector3 accel_max{20.0, 20.0, 10.0};  ///< [rad/s^2] left, right, platform
   Vector3 jerk_max = Vector3::Constant(kInfinity);  ///< [rad/s^3] left, right, platform
   BodyLimits body;
+  DynamicBounds dynamics;               ///< torque, traction and tip-over (off by default)
   double period = 0.004;                ///< [s] nominal command period
   OdometrySettings odometry;
   /// Checks every value against the parameter set; ConfigError naming the field and value.
@@ -63,6 +65,9 @@ struct DriveStep {
   Vector3 twist_out = Vector3::Zero();  ///< after compensation and limits: (vx, vy) odom, wp
   double speed_scale = 1.0;         ///< of the speed limits, the body's and the axes' (1: none)
   AccelLimited accel;               ///< of the acceleration and jerk limits
+  /// Of the dynamic limiter: its scale and bound when it is on; the predicted demand of the
+  /// command either way.
+  DynamicLimited dynamics;
   Bound acting = Bound::kNone;      ///< the limit that decided the command (kNone: none)
   Vector3 axis_rates = Vector3::Zero();  ///< commanded: left, right, platform [rad/s]
   bool enable = false;              ///< FLAG_ENABLE
@@ -91,6 +96,13 @@ class DriveCore {
   bool enabled() const { return enabled_; }
   /// The next step's command carries FLAG_RESET once.
   void requestReset() { reset_pending_ = true; }
+
+  /// A payload on the platform from now on: mass [kg], centre of mass (x, y) in the platform
+  /// frame and height above the floor [m]; the dynamic limits and the reported margins follow at
+  /// once. Throws ConfigError naming the value (and changes nothing) if the parameter set
+  /// refuses it.
+  void setPayload(double mass, double x, double y, double height);
+  const RobotParams& params() const { return p_; }
 
   /// One period at time t [s]. Non-finite intermediate values throw std::runtime_error (never
   /// sent).

@@ -37,6 +37,10 @@ struct DriveNode {
   std::optional<double> body_turn_rate_max;                               ///< [rad/s]
   std::optional<double> body_accel_max, body_angular_accel_max;  ///< [m/s^2], [rad/s^2]
   std::optional<double> body_jerk_max, body_angular_jerk_max;    ///< [m/s^3], [rad/s^3]
+  bool dynamic_limits = false;           ///< the dynamic limiter (drive/dynamic_limiter.h)
+  double dynamic_torque_fraction = 0.9;  ///< of each motor's torque limit
+  double dynamic_traction_use_max = 0.8;  ///< of each contact's mu N
+  double dynamic_margin_min = 0.02;       ///< [m] dynamic tip-over margin kept
   double encoder_spike_factor = 3.0;  ///< a sample faster than this x the speed limit: a spike
   double initial_caster_deg = -90.0;  ///< [deg] the caster's assumed angle until measured
   int velocity_rolling_window_size = 10;  ///< feedback intervals the odometry's twist averages

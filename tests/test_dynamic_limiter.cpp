@@ -1,0 +1,182 @@
+// The dynamic limiter (drive/dynamic_limiter.h): the identity far from the bounds; on random
+// states and commands the demand after limiting, predicted anew, keeps every bound, the step's
+// direction is kept to 1e-9 and the scale is the largest that keeps them; the speed as the cause
+// (slowing); a robot loaded beyond the margin at rest; refused settings and input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "offset_diff_drive/config/error.h"
+#include "offset_diff_drive/drive/dynamic_limiter.h"
+#include "test_fixtures.h"
+
+namespace odd::drive {
+namespace {
+
+using test::RandomStates;
+
+constexpr double kDt = 0.004;  // [s]
+
+RobotParams loaded() {
+  RobotParams p = test::otbot1();
+  p.payload_mass = 60.0;  // [kg]
+  p.payload_x = 0.15;     // [m]
+  p.payload_y = 0.05;
+  p.h_payload = 0.7;
+  return p;
+}
+
+DynamicBounds on() {
+  DynamicBounds b;
+  b.enabled = true;
+  return b;
+}
+
+// Which bounds a demand crosses, with a tolerance for rounding.
+::testing::AssertionResult keeps(const RobotParams& p, const Configuration& c,
+                                 const DynamicDemand& d, const DynamicBounds& b) {
+  const double margin = std::min(b.margin, tipoverMargin(p, c) - 1e-6);
+  const Vector3 t_max = b.torque_fraction * Vector3(p.wheel_torque_max, p.wheel_torque_max,
+                                                    p.platform_torque_max);
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(d.torque[i]) > t_max[i] * (1 + 1e-9)) {
+      return ::testing::AssertionFailure() << "torque " << i << ": " << d.torque[i];
+    }
+  }
+  if (d.traction_use_max > b.traction_use + 1e-9) {
+    return ::testing::AssertionFailure() << "traction use " << d.traction_use_max;
+  }
+  if (d.margin < margin - 1e-9) return ::testing::AssertionFailure() << "margin " << d.margin;
+  return ::testing::AssertionSuccess();
+}
+
+TEST(DynamicLimiter, IsTheIdentityFarFromTheBounds) {
+  const RobotParams p = test::otbot1();
+  const Configuration c = Configuration::fromPose(1, 2, 0.3, 0.3, -kPi / 2);
+  const Vector3 previous(3.0, 3.2, 0.1), limited(3.02, 3.22, 0.1);  // 5 rad/s^2
+  const DynamicLimited d = limitDynamics(p, c, previous, limited, Vector3(20, 20, 10), kDt, on());
+  EXPECT_FALSE(d.limited);
+  EXPECT_FALSE(d.slowing);
+  EXPECT_EQ(d.acting, Bound::kNone);
+  EXPECT_EQ(d.scale, 1.0);
+  EXPECT_EQ(d.rates, limited);  // the same numbers
+  EXPECT_TRUE(keeps(p, c, d.demand, on()));
+}
+
+TEST(DynamicLimiter, AtRestTheDemandIsTheStaticOne) {
+  const RobotParams p = loaded();
+  const Configuration c = Configuration::fromPose(0, 0, 0.7, 0.2, -kPi / 2);
+  const DynamicDemand d = predictDemand(p, c, Vector3::Zero(), Vector3::Zero());
+  EXPECT_LT(d.torque.norm(), 1e-9);
+  EXPECT_LT(d.traction_use_max, 1e-9);
+  const std::array<double, 3> n = staticNormalLoads(p, c);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(d.normal[i], n[i], 1e-9);
+  EXPECT_NEAR(d.margin, tipoverMargin(p, c), 1e-12);
+}
+
+TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
+  const RobotParams p = loaded();
+  const DynamicBounds b = on();
+  RandomStates rnd(11);
+  int limited = 0, slowing = 0, tight = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const Configuration c = rnd.configuration();
+    // Along one direction, as the kinematic limiter hands them over: previous and the step's
+    // target are multiples of the same desired rates.
+    const Vector3 dir = rnd.vector3(1.0).normalized();
+    const double speed = rnd.uniform(0.0, 15.0);
+    const Vector3 previous = speed * dir;
+    const Vector3 target = (speed + rnd.uniform(-3.0, 3.0)) * dir;  // up to 750 rad/s^2
+    const DynamicLimited d = limitDynamics(p, c, previous, target, Vector3(20, 20, 10), kDt, b);
+    const double along = d.rates.dot(dir);
+    EXPECT_LT((d.rates - along * dir).norm(), 1e-9 * (1.0 + d.rates.norm())) << n;
+    if (!d.limited) {
+      EXPECT_EQ(d.rates, target);
+      continue;
+    }
+    ++limited;
+    if (d.slowing) {
+      ++slowing;
+      EXPECT_LT(std::abs(along), speed + 1e-12) << n;
+      continue;
+    }
+    // The demand predicted anew from the rates returned.
+    const DynamicDemand again = predictDemand(p, c, previous, (d.rates - previous) / kDt);
+    EXPECT_TRUE(keeps(p, c, again, b)) << n << ": acting " << toString(d.acting);
+    EXPECT_NEAR(again.margin, d.demand.margin, 1e-9);
+    EXPECT_GE(d.scale, 0.0);
+    EXPECT_LT(d.scale, 1.0);
+    // The largest such scale: a little more crosses a bound.
+    const Vector3 more = previous + (d.scale + 1e-5) * (target - previous);
+    if (!keeps(p, c, predictDemand(p, c, previous, (more - previous) / kDt), b)) ++tight;
+  }
+  EXPECT_GT(limited, 200) << "the states must reach the bounds often";
+  EXPECT_GT(slowing, 5) << "and sometimes beyond them at speed alone";
+  EXPECT_EQ(tight, limited - slowing) << "each scale is the largest that keeps the bounds";
+}
+
+TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
+  RobotParams p = loaded();
+  p.wheel_torque_max = p.platform_torque_max = 1000.0;  // [N m]: the support decides
+  const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
+  // The platform spinning fast with the payload high and off its axis: its centripetal force
+  // alone moves the zero-moment point outside the support.
+  const Vector3 previous(0.0, 0.0, 8.0);
+  const DynamicDemand hold = predictDemand(p, c, previous, Vector3::Zero());
+  ASSERT_LT(hold.margin, 0.02);
+  const DynamicLimited d =
+      limitDynamics(p, c, previous, previous, Vector3(20, 20, 10), kDt, on());
+  EXPECT_TRUE(d.limited);
+  EXPECT_TRUE(d.slowing);
+  EXPECT_EQ(d.acting, Bound::kTipover);
+  EXPECT_NEAR(d.rates[2], 8.0 - 10.0 * kDt, 1e-12);  // down at the platform's 10 rad/s^2
+  EXPECT_NEAR(d.rates[0], 0.0, 1e-12);
+}
+
+TEST(DynamicLimiter, ARobotLoadedBeyondTheMarginAtRestMayMoveWhereThatDoesNotLessenIt) {
+  RobotParams p = test::otbot1();
+  p.payload_mass = 80.0;
+  p.payload_x = 0.0;
+  p.payload_y = 0.0;
+  const Configuration c = Configuration::fromPose(0, 0, 0, 0, -kPi / 2);
+  DynamicBounds b = on();
+  b.margin = tipoverMargin(p, c) + 0.05;  // beyond what the robot has at rest
+  const Vector3 zero = Vector3::Zero();
+  const DynamicLimited d = limitDynamics(p, c, zero, Vector3(0.0, 0.0, 0.01), Vector3(20, 20, 10),
+                                         kDt, b);
+  EXPECT_FALSE(d.slowing);
+  EXPECT_FALSE(d.limited) << "a slow platform turn does not move the zero-moment point: "
+                          << toString(d.acting) << ", margin " << d.demand.margin << " for "
+                          << tipoverMargin(p, c) << ", traction use " << d.demand.traction_use_max
+                          << ", torques " << d.demand.torque.transpose();
+  EXPECT_GT(d.rates[2], 0.0);
+}
+
+TEST(DynamicLimiter, RefusesBadBoundsAndInput) {
+  DynamicBounds b = on();
+  EXPECT_NO_THROW(b.validate());
+  b.torque_fraction = 0.0;
+  EXPECT_THROW(b.validate(), ConfigError);
+  b = on();
+  b.traction_use = 1.01;
+  EXPECT_THROW(b.validate(), ConfigError);
+  b = on();
+  b.margin = -0.001;
+  EXPECT_THROW(b.validate(), ConfigError);
+  b.margin = std::nan("");
+  try {
+    b.validate();
+    ADD_FAILURE() << "NaN accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("'dynamic_margin_min'"), std::string::npos) << e.what();
+  }
+  const RobotParams p = test::otbot1();
+  const Configuration c;
+  const Vector3 z = Vector3::Zero();
+  EXPECT_THROW(limitDynamics(p, c, z, Vector3(std::nan(""), 0, 0), z, kDt, on()),
+               std::invalid_argument);
+  EXPECT_THROW(limitDynamics(p, c, z, z, z, 0.0, on()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace odd::drive
