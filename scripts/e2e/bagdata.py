@@ -24,7 +24,9 @@ class BagData:
                                m.region, m.region_measured, m.compensation, m.bridge_state,
                                m.speed_measured, m.gamma_measured, m.gamma_err,
                                m.tipover_margin, float(m.enabled), *m.axis_rates_commanded,
-                               *m.axis_rates_measured, m.limit_scale))
+                               *m.axis_rates_measured, m.limit_scale, m.limit,
+                               float(m.dynamic_slowing), *m.torque_predicted,
+                               max(m.traction_use_predicted), m.tipover_margin_dynamic))
                 elif topic == "/ground_truth/odom":
                     p, v = m.pose.pose, m.twist.twist
                     gt.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
@@ -52,7 +54,8 @@ class BagData:
         names = ("t theta_c chassis_yaw phi beta region region_measured compensation "
                  "bridge_state speed_measured gamma_measured gamma_err tipover_margin enabled "
                  "cmd_left cmd_right cmd_platform meas_left meas_right meas_platform "
-                 "limit_scale").split()
+                 "limit_scale limit dynamic_slowing torque_left torque_right torque_platform "
+                 "traction_use_predicted tipover_margin_dynamic").split()
         self.cs = self._columns(cs, names)
         self.gt = self._columns(gt, "t x y theta_p vx vy wz".split())
         self.odom = self._columns(od, "t x y theta_p vx vy wz".split())  # twist in base_link
@@ -86,6 +89,12 @@ class BagData:
         g = self.gt
         return (float(np.interp(t, g["t"], g["x"])), float(np.interp(t, g["t"], g["y"])),
                 float(np.interp(t, g["t"], np.unwrap(g["theta_p"]))))
+
+    def odom_at(self, t):
+        """The odometry's (x, y, theta_p) interpolated at time t."""
+        o = self.odom
+        return (float(np.interp(t, o["t"], o["x"])), float(np.interp(t, o["t"], o["y"])),
+                float(np.interp(t, o["t"], np.unwrap(o["theta_p"]))))
 
     def distance_travelled(self, t0, t1):
         g = self.gt

@@ -246,19 +246,24 @@ def lcm_log_check(log, bag):
 # --------------------------------------------------------------------------------------------
 # Reversal (paper 7.1), with and without compensation.
 
-def play_scenario(ctx, name):
-    """The scenario's command closed loop from its initial state, with its compensation:
-    (scenario, stack, t0 [wall clock of the command's start], bag, LCM log)."""
+def play_scenario(ctx, name, run=None, drive=None):
+    """The scenario's command closed loop from its initial state, with its compensation (and
+    drive_node's parameters `drive` besides), recorded as run (default: name): (scenario, stack,
+    t0 [wall clock of the command's start], bag, LCM log)."""
     scn = Scenario(name, ctx.oddrive, ctx.out)
-    stack = Stack(name, ctx.out, params=scn.spec["params"], physics=scn.physics_overrides(),
-                  drive=scn.drive_overrides())
+    stack = Stack(run or name, ctx.out, params=scn.spec["params"],
+                  physics=scn.physics_overrides(), drive=dict(scn.drive_overrides(), **(drive or {})))
     t0 = run_stack(ctx, name, stack, lambda: drive_scenario(ctx, name, scn))
     return scn, stack, t0, BagData(stack.bag), lcmlog.read(stack.lcm_log)
 
 
-def reversal(ctx, compensated):
+def reversal(ctx, compensated, dynamic=False):
+    """The reversal; dynamic: the uncompensated one with drive_node's dynamic limiter on."""
     name = "reversal_compensated" if compensated else "reversal_uncompensated"
-    scn, stack, t0, bag, log = play_scenario(ctx, name)
+    run = name + ("_dynamic" if dynamic else "")
+    scn, stack, t0, bag, log = play_scenario(ctx, name, run,
+                                             {"dynamic_limits": True} if dynamic else None)
+    name = run
     cs = bag.cs
     T = scn.duration
     moving = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["speed_measured"] > 0.1)
@@ -285,6 +290,11 @@ def reversal(ctx, compensated):
                          np.interp(t_fb, tr["t"], tr["tau_r"])], axis=1)
     rms = float(np.sqrt(np.mean((tau - model_at) ** 2)))
     twist = odometry_twist_error(bag, t0 + T / 4 + 0.3, t0 + 3 * T / 4 - 0.3)
+    t_end = t0 + T + 1.0  # at rest again
+    truth, odo = bag.truth_at(t_end), bag.odom_at(t_end)
+    odom_off = float(math.hypot(truth[0] - odo[0], truth[1] - odo[1]))
+    ct = bag.contacts
+    during = (ct["t"] >= t0) & (ct["t"] <= t0 + T)
     s = scn.summary
     fig = {"t_left_pull_s": left, "runner_t_left_pull_s": s.get("t_left_pull_s"),
            "theta_c_final_deg": th_end, "runner_theta_c_final_deg": s.get("theta_c_final_deg"),
@@ -297,6 +307,11 @@ def reversal(ctx, compensated):
            "simulation_stalls": [{"t_s": w - t0, "ms_lost": ms} for _, w, ms in stalls],
            "torque_samples_excluded": excluded,
            "odometry_twist_vs_ground_truth": twist,
+           "odometry_off_ground_truth_at_the_end_m": odom_off,
+           "peak_traction_use_ground_truth": float(np.max(ct["traction_use"][during])),
+           "lifted_samples": int(np.sum(ct["lifted"][during] > 0)),
+           "distance_travelled_m": bag.distance_travelled(t0, t0 + T),
+           "dynamic_limiter": dynamic_summary(bag, t0, T),
            "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
@@ -320,6 +335,29 @@ def reversal(ctx, compensated):
                             f"{p99_model:.2f} N m (bound 25 %); peaks {peak_fb:.2f} and "
                             f"{peak_model:.2f} N m; {excluded} samples after {len(stalls)} "
                             "simulation stalls left out (at most 20 %)"))
+    elif dynamic:
+        # Issue 17: without the limiter the flip asks 40 N m (the motors' limit), the wheels
+        # slide (traction use 1.6) and the odometry ends about 0.58 m off. With it, drive_node's
+        # own prediction must keep the bounds wherever it does not slow down, and the odometry
+        # end nearer the truth. (Issue 17 asks for 5 cm and no sliding; what is left: the note.)
+        d = fig["dynamic_limiter"]
+        cs = bag.cs
+        sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["dynamic_slowing"] == 0)
+        tq = np.max(np.abs(np.concatenate([cs["torque_left"][sel], cs["torque_right"][sel]])))
+        tu = float(np.max(cs["traction_use_predicted"][sel]))
+        checks.append(Check("the dynamic limiter acts and its prediction keeps the bounds",
+                            sum(d["limited_samples"].values()) > 0 and tq <= 0.9 * 40.0 * 1.001
+                            and tu <= 0.8 * 1.001,
+                            f"limited in {d['limited_samples']} of {d['samples']} chassis_state "
+                            f"samples, slowing down in {d['slowing_samples']}; elsewhere the "
+                            f"predicted wheel torque at most {tq:.2f} N m (bound 36.0) and "
+                            f"traction use {tu:.3f} (bound 0.8)"))
+        checks.append(Check("the odometry ends nearer the truth than without the limiter",
+                            odom_off <= 0.40,
+                            f"{odom_off * 1000:.0f} mm from ground truth at rest (bound 400; "
+                            f"without the limiter about 580); the ground truth's traction use "
+                            f"up to {fig['peak_traction_use_ground_truth']:.2f}, the feedback's "
+                            f"wheel torque p99 {p99_fb:.1f} N m"))
     else:
         checks.append(Check("switches to push", left is not None and abs(wrap_deg(th_end)) < 30,
                             f"left pull at {left} s (runner {s.get('t_left_pull_s')}), theta_c "
@@ -334,6 +372,25 @@ def reversal(ctx, compensated):
     plots = {"torque": (t_fb, tau, tr["t"], np.stack([tr["tau_l"], tr["tau_r"]], axis=1))}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, plots,
                   moments={"start": 0.3, "middle": T / 2, "end": T + 1.0})
+
+
+def dynamic_summary(bag, t0, T):
+    """What drive_node predicted and limited (chassis_state) during the run: the samples each
+    dynamic bound decided, those slowing down, the largest predicted wheel torque and traction
+    use (a lifted wheel's is infinite), the smallest predicted dynamic margin."""
+    cs = bag.cs
+    sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T)
+    if not np.any(sel):
+        return None
+    limit = cs["limit"][sel]
+    torque = np.abs(np.concatenate([cs["torque_left"][sel], cs["torque_right"][sel]]))
+    return {"samples": int(np.sum(sel)),
+            "limited_samples": {n: int(np.sum(limit == k))
+                                for k, n in ((7, "torque"), (8, "traction"), (9, "tip-over"))},
+            "slowing_samples": int(np.sum(cs["dynamic_slowing"][sel] > 0)),
+            "peak_predicted_wheel_torque_nm": float(np.max(torque)),
+            "peak_predicted_traction_use": float(np.max(cs["traction_use_predicted"][sel])),
+            "min_predicted_margin_m": float(np.min(cs["tipover_margin_dynamic"][sel]))}
 
 
 def odometry_twist_error(bag, t_from, t_to):
@@ -718,6 +775,7 @@ def finish(ctx, name, stack, bag, t0, T, figures, checks, plots, moments):
 EXPERIMENTS = {
     "reversal_uncompensated": lambda ctx: reversal(ctx, False),
     "reversal_compensated": lambda ctx: reversal(ctx, True),
+    "reversal_uncompensated_dynamic": lambda ctx: reversal(ctx, False, dynamic=True),
     "experiment_uncompensated": lambda ctx: experiment(ctx, False),
     "experiment_compensated": lambda ctx: experiment(ctx, True),
     "impact": impact,
