@@ -22,8 +22,9 @@ Vec2 weightedMean(const MassPoints& m) {
 
 }  // namespace
 
-MassPoints massPoints(const RobotParams& p, const Configuration& c) {
-  const BodyPoints b = bodyPoints(p, c);
+namespace {
+
+MassPoints massPoints(const RobotParams& p, const Configuration& c, const BodyPoints& b) {
   MassPoints m;
   m[kChassisBody] = {b.p + (p.x_g / p.d1) * (b.p - b.axle), p.h_chassis, p.m_b};  // p + x_g e1
   m[kLeftWheelBody] = {b.wheel_l, p.R, p.m_w};
@@ -37,10 +38,8 @@ MassPoints massPoints(const RobotParams& p, const Configuration& c) {
   return m;
 }
 
-MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c,
-                                    const Vector8& qd, const Vector8& qdd) {
-  const MassPoints m = massPoints(p, c);
-  const BodyPoints b = bodyPoints(p, c);
+MassAccelerations massAccelerations(const MassPoints& m, const BodyPoints& b, const Vector8& qd,
+                                    const Vector8& qdd) {
   // Every point is p plus vectors turning with the chassis (theta_c = theta_p - phi), with the
   // caster fork (theta_c + beta) or with the platform (theta_p).
   const double wc = qd[kThetaP] - qd[kPhi], ac = qdd[kThetaP] - qdd[kPhi];
@@ -59,21 +58,35 @@ MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c
   return a;
 }
 
+}  // namespace
+
+MassPoints massPoints(const RobotParams& p, const Configuration& c) {
+  return massPoints(p, c, bodyPoints(p, c));
+}
+
+MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c,
+                                    const Vector8& qd, const Vector8& qdd) {
+  const BodyPoints b = bodyPoints(p, c);
+  return massAccelerations(massPoints(p, c, b), b, qd, qdd);
+}
+
 Support support(const RobotParams& p, const Configuration& c) {
   const BodyPoints b = bodyPoints(p, c);
-  const Vec2 com = weightedMean(massPoints(p, c));
+  const Vec2 com = weightedMean(massPoints(p, c, b));
   return {{b.wheel_l, b.wheel_r, b.caster_contact}, com, com};
 }
 
 Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
                        const Vector8& qdd) {
-  Support s = support(p, c);
-  const MassPoints m = massPoints(p, c);
-  const MassAccelerations a = massAccelerations(p, c, qd, qdd);
+  const BodyPoints b = bodyPoints(p, c);
+  const MassPoints m = massPoints(p, c, b);
+  const MassAccelerations a = massAccelerations(m, b, qd, qdd);
   Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
   for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
-  s.zmp = s.com - moment / (kGravity * p.totalMass());
-  return s;
+  const Vec2 com = weightedMean(m);
+  return {{b.wheel_l, b.wheel_r, b.caster_contact},
+          com,
+          com - moment / (kGravity * p.totalMass())};
 }
 
 std::array<double, 3> Support::edgeDistances() const {

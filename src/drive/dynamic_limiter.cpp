@@ -87,24 +87,33 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   const Vector3 torque_max = b.torque_fraction * Vector3(p.wheel_torque_max, p.wheel_torque_max,
                                                          p.platform_torque_max);
   // A robot loaded beyond the margin at rest may still move where that does not lessen it (by
-  // more than a micrometre: rounding).
-  const double margin = std::min(b.margin, tipoverMargin(p, c) - 1e-6);
-  const Vector8 qd = ratesFromAxes(p, c, previous);
-  const Prediction hold = predict(p, c, qd, Vector3::Zero());
-  const Prediction step = predict(p, c, qd, (limited - previous) / dt);
+  // more than a micrometre: rounding). The static margin is only needed below the bound.
+  double margin = b.margin;
+  bool margin_known = false;
+  auto marginBound = [&] {
+    if (!margin_known) {
+      margin = std::min(b.margin, tipoverMargin(p, c) - 1e-6);
+      margin_known = true;
+    }
+    return margin;
+  };
   // Which bound a demand crosses (kNone: none).
   auto crossed = [&](const DynamicDemand& d) {
     if ((d.torque.cwiseAbs() - torque_max).maxCoeff() > 0.0) return Bound::kTorque;
-    if (d.margin < margin) return Bound::kTipover;  // before traction: a lifting wheel has none
+    // Before traction: a lifting wheel has none.
+    if (d.margin < b.margin && d.margin < marginBound()) return Bound::kTipover;
     if (d.traction_use_max > b.traction_use) return Bound::kTraction;
     return Bound::kNone;
   };
 
+  const Vector8 qd = ratesFromAxes(p, c, previous);
+  const Prediction step = predict(p, c, qd, (limited - previous) / dt);
   DynamicLimited out;
   out.rates = limited;
   out.demand = demandOf(p, c, step);
   if (crossed(out.demand) == Bound::kNone) return out;  // the identity: nothing acts
   out.limited = true;
+  const Prediction hold = predict(p, c, qd, Vector3::Zero());
   const DynamicDemand at_hold = demandOf(p, c, hold);
   const Bound hold_crossed = crossed(at_hold);
   if (hold_crossed != Bound::kNone) {
@@ -137,7 +146,7 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
            Bound::kTorque);
   }
   const std::array<double, 3> e0 = hold.support.edgeDistances(), e1 = step.support.edgeDistances();
-  for (int k = 0; k < 3; ++k) narrow(upTo(-e0[k], -e1[k], -margin, 1.0), Bound::kTipover);
+  for (int k = 0; k < 3; ++k) narrow(upTo(-e0[k], -e1[k], -marginBound(), 1.0), Bound::kTipover);
   Prediction best = blend(hold, step, hi);
   if (demandOf(p, c, best).traction_use_max > b.traction_use) {
     double lo = 0.0;  // keeps the bound (hold does)

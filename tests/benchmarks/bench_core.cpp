@@ -169,11 +169,33 @@ void BM_ReversalScenarioOde(benchmark::State& state) {
 }
 BENCHMARK(BM_ReversalScenarioOde)->Unit(benchmark::kMillisecond);
 
+// The dynamic limiter alone: a step within the bounds (the identity: two inverse dynamics and
+// the check), and one it scales back (the closed forms, and the bisection for traction).
+void BM_DynamicLimiter(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0.3, 2.9, -1.2);
+  const odd::Vector3 previous(-8.0, -9.0, 0.5);
+  const double accel = state.range(0) ? 400.0 : 5.0;  // [rad/s^2]
+  const odd::Vector3 limited = previous + accel * 0.004 * previous.normalized();
+  odd::drive::DynamicBounds b;
+  b.enabled = true;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        odd::drive::limitDynamics(p, c, previous, limited, odd::Vector3(20, 20, 10), 0.004, b));
+  }
+  state.SetLabel(state.range(0) ? "limiting" : "within the bounds");
+}
+BENCHMARK(BM_DynamicLimiter)->Arg(0)->Arg(1);
+
 // drive_node's work per 4 ms period: one feedback sample into the odometry (exact arc and
-// the caster's RK4), then a step: the mux, compensation, the speed and acceleration limits, IK.
+// the caster's RK4), then a step: the mux, compensation, the speed and acceleration limits, IK,
+// the predicted demand, and with Arg 1 the dynamic limiter.
 void BM_DrivePeriod(benchmark::State& state) {
   const odd::RobotParams p = odd::loadParams(source("config/params/moby.yaml"));
-  odd::drive::DriveCore core(p, odd::drive::DriveSettings::defaults(p));
+  odd::drive::DriveSettings settings = odd::drive::DriveSettings::defaults(p);
+  settings.dynamics.enabled = state.range(0) != 0;
+  state.SetLabel(settings.dynamics.enabled ? "dynamic limiter on" : "dynamic limiter off");
+  odd::drive::DriveCore core(p, settings);
   core.setEnabled(true);
   double t = 0;
   odd::Vector3 axes = odd::Vector3::Zero();
@@ -186,7 +208,7 @@ void BM_DrivePeriod(benchmark::State& state) {
     benchmark::DoNotOptimize(core.step(t));
   }
 }
-BENCHMARK(BM_DrivePeriod);
+BENCHMARK(BM_DrivePeriod)->Arg(0)->Arg(1);
 
 }  // namespace
 
