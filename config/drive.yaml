@@ -17,8 +17,9 @@ compensation_hysteresis_deg: 10.0  # [0, 45]: once applied, kept this far outsid
 wheel_accel_max: 20.0          # each drive wheel
 platform_accel_max: 10.0       # the platform joint
 # wheel_speed_max, platform_speed_max: default to the parameter set's limits (at most those)
-# The dynamic limiter: the command's accelerations scaled by one factor so that the predicted
-# motor torques, each contact's traction use and the dynamic tip-over margin keep these bounds
+# The dynamic limiter: the command's step scaled by one factor so that the predicted motor
+# torques, each contact's traction use and the tip-over margins (dynamic, and at rest after
+# braking) keep these bounds, slowing down where the speed alone crosses them
 # (docs/model.md#the-dynamic-limiter). chassis_state reports the prediction either way.
 dynamic_limits: false
 dynamic_torque_fraction: 0.9   # (0, 1] of the parameter set's wheel_torque_max, platform_torque_max

@@ -673,6 +673,13 @@ TEST_F(DriveTest, APayloadAtRunTimeIsCheckedAndTheDemandFollowsIt) {
   placeChassis(0.0);
   EXPECT_THROW(drive->setPayload(-1.0, 0.0, 0.0, 0.4), ConfigError);
   EXPECT_EQ(drive->params().payload_mass, p.payload_mass);  // unchanged
+  try {  // 300 kg a metre out to the side: the robot would tip where it stands
+    drive->setPayload(300.0, 0.0, 1.0, 0.4);
+    ADD_FAILURE() << "a tipping payload accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("tips the robot"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(drive->params().payload_mass, p.payload_mass);
   drive->setPayload(80.0, 0.15, 0.0, 0.6);
   EXPECT_EQ(drive->params().payload_mass, 80.0);
   const DriveStep d = drive->step(0.0);

@@ -4,6 +4,7 @@
 // (slowing); a robot loaded beyond the margin at rest; refused settings and input.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>  // cross
 #include <cmath>
 
 #include "offset_diff_drive/config/error.h"
@@ -32,10 +33,29 @@ DynamicBounds on() {
   return b;
 }
 
-// Which bounds a demand crosses, with a tolerance for rounding.
+const Vector3 kAccel(20, 20, 10);  // [rad/s^2] the axes' accelerations
+
+// The static margin where the robot comes to rest holding `rates` for a period, then braking
+// along the ramp that keeps the direction at `braking`: it lasts the slowest axis' time, the
+// coordinates moving at half their rates meanwhile.
+double stopMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                  const Vector3& braking) {
+  const double t = rates.cwiseAbs().cwiseQuotient(braking).maxCoeff();
+  Configuration end = c;
+  end.q += (kDt + 0.5 * t) * ratesFromAxes(p, c, rates);
+  return tipoverMargin(p, end);
+}
+
+// Which bounds a demand crosses, with a tolerance for rounding; with rates, also the margin
+// where braking from them ends.
 ::testing::AssertionResult keeps(const RobotParams& p, const Configuration& c,
-                                 const DynamicDemand& d, const DynamicBounds& b) {
-  const double margin = std::min(b.margin, tipoverMargin(p, c) - 1e-6);
+                                 const DynamicDemand& d, const DynamicBounds& b,
+                                 const Vector3* rates = nullptr, const Vector3* braking = nullptr) {
+  const double margin = std::min(b.margin, tipoverMargin(p, c) - 1e-9);
+  if (rates && stopMargin(p, c, *rates, *braking) < margin - 1e-9) {
+    return ::testing::AssertionFailure() << "margin at rest "
+                                         << stopMargin(p, c, *rates, *braking);
+  }
   const Vector3 t_max = b.torque_fraction * Vector3(p.wheel_torque_max, p.wheel_torque_max,
                                                     p.platform_torque_max);
   for (int i = 0; i < 3; ++i) {
@@ -102,17 +122,45 @@ TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
     }
     // The demand predicted anew from the rates returned.
     const DynamicDemand again = predictDemand(p, c, previous, (d.rates - previous) / kDt);
-    EXPECT_TRUE(keeps(p, c, again, b)) << n << ": acting " << toString(d.acting);
+    const Vector3 braking = brakingDeceleration(p, c, target, kAccel, b);
+    EXPECT_TRUE(keeps(p, c, again, b, &d.rates, &braking)) << n << ": " << toString(d.acting);
+    EXPECT_NEAR(d.stop_margin, stopMargin(p, c, d.rates, braking), 1e-12);
     EXPECT_NEAR(again.margin, d.demand.margin, 1e-9);
     EXPECT_GE(d.scale, 0.0);
     EXPECT_LT(d.scale, 1.0);
     // The largest such scale: a little more crosses a bound.
     const Vector3 more = previous + (d.scale + 1e-5) * (target - previous);
-    if (!keeps(p, c, predictDemand(p, c, previous, (more - previous) / kDt), b)) ++tight;
+    if (!keeps(p, c, predictDemand(p, c, previous, (more - previous) / kDt), b, &more, &braking)) {
+      ++tight;
+    }
   }
   EXPECT_GT(limited, 200) << "the states must reach the bounds often";
   EXPECT_GT(slowing, 5) << "and sometimes beyond them at speed alone";
   EXPECT_EQ(tight, limited - slowing) << "each scale is the largest that keeps the bounds";
+}
+
+// While the kinematic limiter turns towards a new direction, previous and limited are not on one
+// ray: the step between them is scaled, never turned, and the bounds are kept.
+TEST(DynamicLimiter, AStepBetweenTwoDirectionsIsScaledNotTurned) {
+  const RobotParams p = loaded();
+  const DynamicBounds b = on();
+  RandomStates rnd(12);
+  int limited = 0;
+  for (int n = 0; n < 1000; ++n) {
+    const Configuration c = rnd.configuration();
+    const Vector3 previous = rnd.vector3(12.0);
+    const Vector3 target = previous + rnd.vector3(3.0);  // any direction, up to 750 rad/s^2
+    const DynamicLimited d = limitDynamics(p, c, previous, target, kAccel, kDt, b);
+    if (!d.limited || d.slowing) continue;
+    ++limited;
+    const Vector3 step = target - previous, taken = d.rates - previous;
+    EXPECT_LT((taken - d.scale * step).norm(), 1e-9 * (1.0 + step.norm())) << n;
+    EXPECT_LT(taken.cross(step).norm(), 1e-9 * (1.0 + step.squaredNorm())) << n;
+    const Vector3 braking = brakingDeceleration(p, c, target, kAccel, b);
+    EXPECT_TRUE(keeps(p, c, predictDemand(p, c, previous, taken / kDt), b, &d.rates, &braking))
+        << n;
+  }
+  EXPECT_GT(limited, 100);
 }
 
 TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
@@ -152,6 +200,52 @@ TEST(DynamicLimiter, ARobotLoadedBeyondTheMarginAtRestMayMoveWhereThatDoesNotLes
   EXPECT_GT(d.rates[2], 0.0);
 }
 
+// A heavy payload far off the platform's axis, the platform commanded to turn on and on: the
+// payload swings towards an edge of the support. Without the limiter the margin goes negative
+// (a wheel lifts); with it, braking is started in time and the platform stops with the margin
+// kept, and stays stopped while the command still asks to turn.
+TEST(DynamicLimiter, APayloadTurnedTowardsAnEdgeStopsBeforeTheMargin) {
+  RobotParams p = test::otbot1();
+  p.payload_mass = 120.0;  // [kg]
+  p.payload_x = 0.45;      // [m]
+  p.payload_y = 0.0;
+  p.h_payload = 0.45;
+  // Start where the margin is largest, turning towards where it is smallest.
+  double best = -1e9, worst = 1e9, phi_best = 0, phi_worst = 0;
+  for (int k = 0; k < 360; ++k) {
+    const double phi = deg2rad(k);
+    const double m = tipoverMargin(p, Configuration::fromPose(0, 0, phi, 0.0, -kPi / 2));
+    if (m > best) best = m, phi_best = phi;
+    if (m < worst) worst = m, phi_worst = phi;
+  }
+  ASSERT_LT(worst, 0.0) << "the payload must be able to tip the robot";
+  ASSERT_GT(best, 0.05);
+  const double turn = std::remainder(phi_worst - phi_best, 2 * kPi) > 0 ? 1.0 : -1.0;
+  const Vector3 desired(0.0, 0.0, 2.0 * turn), accel(20, 20, 10);
+  auto run = [&](bool limiter, double* min_margin, Vector3* last) {
+    Configuration c = Configuration::fromPose(0, 0, phi_best, 0.0, -kPi / 2);
+    Vector3 rates = Vector3::Zero();
+    DynamicBounds b = on();
+    *min_margin = tipoverMargin(p, c);
+    for (int n = 0; n < 1500; ++n) {  // 6 s
+      const Vector3 kin = limitAxisAcceleration(desired, rates, accel, kDt).rates;
+      const Vector3 next = limiter ? limitDynamics(p, c, rates, kin, accel, kDt, b).rates : kin;
+      c.q += kDt * ratesFromAxes(p, c, 0.5 * (rates + next));
+      rates = next;
+      *min_margin = std::min(*min_margin, tipoverMargin(p, c));
+    }
+    *last = rates;
+  };
+  double off_margin, on_margin;
+  Vector3 off_rates, on_rates;
+  run(false, &off_margin, &off_rates);
+  run(true, &on_margin, &on_rates);
+  EXPECT_LT(off_margin, 0.0) << "without the limiter the payload tips the robot";
+  EXPECT_GE(on_margin, 0.02 - 2e-3) << "with it the margin is kept (to the ramp's discreteness)";
+  // Stopped, to the nanometre of margin a period that rounding is allowed (about 1e-6 rad/s).
+  EXPECT_LT(on_rates.norm(), 1e-5) << "and the platform has stopped";
+}
+
 TEST(DynamicLimiter, RefusesBadBoundsAndInput) {
   DynamicBounds b = on();
   EXPECT_NO_THROW(b.validate());
@@ -173,9 +267,10 @@ TEST(DynamicLimiter, RefusesBadBoundsAndInput) {
   const RobotParams p = test::otbot1();
   const Configuration c;
   const Vector3 z = Vector3::Zero();
-  EXPECT_THROW(limitDynamics(p, c, z, Vector3(std::nan(""), 0, 0), z, kDt, on()),
+  EXPECT_THROW(limitDynamics(p, c, z, Vector3(std::nan(""), 0, 0), Vector3(20, 20, 10), kDt, on()),
                std::invalid_argument);
-  EXPECT_THROW(limitDynamics(p, c, z, z, z, 0.0, on()), std::invalid_argument);
+  EXPECT_THROW(limitDynamics(p, c, z, z, Vector3(20, 20, 10), 0.0, on()), std::invalid_argument);
+  EXPECT_THROW(limitDynamics(p, c, z, z, z, kDt, on()), std::invalid_argument);  // accel_max 0
 }
 
 }  // namespace

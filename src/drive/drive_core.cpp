@@ -81,7 +81,12 @@ DriveCore::DriveCore(const RobotParams& p, const DriveSettings& s)
     : p_(p), s_(s), mux_(s.mux), odometry_(p, s.odometry) {
   p_.validate();
   s_.validate(p_);
-  limited_ = p_;
+  setParams(p_);
+}
+
+void DriveCore::setParams(const RobotParams& p) {
+  p_ = p;
+  limited_ = p;
   limited_.wheel_speed_max = s_.wheel_speed_max;
   limited_.platform_speed_max = s_.platform_speed_max;
 }
@@ -93,19 +98,23 @@ void DriveCore::setPayload(double mass, double x, double y, double height) {
   p.payload_y = y;
   p.h_payload = height;
   p.validate();
-  p_ = p;
-  limited_.payload_mass = mass;
-  limited_.payload_x = x;
-  limited_.payload_y = y;
-  limited_.h_payload = height;
+  // Where the robot stands it must not tip with it: a wheel already lifted has no traction to
+  // limit, and no command could be judged against it.
+  const double margin = tipoverMargin(p, odometry_.configuration());
+  if (!(margin > 0.0)) {
+    std::ostringstream os;
+    os << "drive: a payload of " << mass << " kg at (" << x << ", " << y
+       << ") m tips the robot where it stands (static tip-over margin " << margin << " m)";
+    throw ConfigError(os.str());
+  }
+  setParams(p);
 }
 
 void DriveCore::reconfigure(const DriveSettings& s) {
   s.validate(p_);
   s_ = s;
   mux_.setSettings(s.mux);
-  limited_.wheel_speed_max = s_.wheel_speed_max;
-  limited_.platform_speed_max = s_.platform_speed_max;
+  setParams(p_);
 }
 
 DriveStep DriveCore::step(double t) {
@@ -164,11 +173,16 @@ DriveStep DriveCore::step(double t) {
                                s_.dynamics);
     if (d.dynamics.limited) {
       d.acting = d.dynamics.acting;
+      const double n2 = d.axis_rates.squaredNorm();
+      d.dynamic_factor = n2 > 0.0 ? d.dynamics.rates.dot(d.axis_rates) / n2 : 1.0;
       d.axis_rates = d.dynamics.rates;
     }
   } else {
     d.dynamics.rates = d.axis_rates;
     d.dynamics.demand = predictDemand(p_, q, last_.axis_rates, (d.axis_rates - last_.axis_rates) / dt);
+    d.dynamics.stop_margin = stoppingMargin(
+        p_, q, d.axis_rates,
+        brakingDeceleration(p_, q, d.axis_rates, s_.accel_max, s_.dynamics), dt);
   }
   if (!d.axis_rates.allFinite()) throw std::runtime_error("drive: non-finite axis rates");
   d.twist_out = jacobian(p_, theta_c) * d.axis_rates;

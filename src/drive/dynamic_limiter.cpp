@@ -23,6 +23,18 @@ void DynamicBounds::validate() const {
   in(margin, 0.0, 0.5, false, "dynamic_margin_min");
 }
 
+Vector3 motorTorqueLimits(const RobotParams& p) {
+  return Vector3(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
+}
+
+Vector3 DynamicBounds::torqueMax(const RobotParams& p) const {
+  return torque_fraction * motorTorqueLimits(p);
+}
+
+double DynamicBounds::marginBound(const RobotParams& p, const Configuration& c) const {
+  return std::min(margin, tipoverMargin(p, c) - 1e-9);
+}
+
 namespace {
 
 // The inverse dynamics of one acceleration: torques, multipliers and the zero-moment point,
@@ -49,6 +61,7 @@ DynamicDemand demandOf(const RobotParams& p, const Configuration& c, const Predi
   d.traction_use_max = f.traction_use_max;
   d.margin = x.support.tipoverMargin();
   d.zmp = x.support.zmp;
+  d.zmp_base = rotate(d.zmp - c.p(), -c.q[kThetaP]);
   return d;
 }
 
@@ -77,22 +90,55 @@ DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const 
   return demandOf(p, c, predict(p, c, ratesFromAxes(p, c, nu), axis_accel));
 }
 
+double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                      const Vector3& accel_max, double dt) {
+  // The rates hold for the period; then the direction-keeping ramp lasts the slowest axis' time,
+  // over which the coordinates move by their rates times half of it. (Without the period, a
+  // creep slow enough to stop at once would never be seen to lessen the margin.)
+  double t = 0.0;
+  for (int i = 0; i < 3; ++i) t = std::max(t, std::abs(rates[i]) / accel_max[i]);
+  if (t == 0.0) return tipoverMargin(p, c);
+  Configuration at_rest = c;
+  at_rest.q += (dt + 0.5 * t) * ratesFromAxes(p, c, rates);
+  return tipoverMargin(p, at_rest);
+}
+
+Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                            const Vector3& accel_max, const DynamicBounds& b) {
+  double t = 0.0;  // the ramp at the axes' deceleration: all axes reach zero together
+  for (int i = 0; i < 3; ++i) t = std::max(t, std::abs(rates[i]) / accel_max[i]);
+  if (t == 0.0) return accel_max;
+  const Vector8 qd = ratesFromAxes(p, c, rates);
+  const Vector3 hold = predict(p, c, qd, Vector3::Zero()).u;
+  const Vector3 full = predict(p, c, qd, -rates / t).u;
+  // The torques are affine in the share s of that deceleration: the largest s within the bound
+  // (at least 5 %: a motor already beyond its bound at constant speed still brakes).
+  const Vector3 torque_max = b.torqueMax(p);
+  double s = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(hold[i]) < torque_max[i]) {
+      s = std::min({s, upTo(hold[i], full[i], torque_max[i], 1.0),
+                    upTo(-hold[i], -full[i], torque_max[i], 1.0)});
+    }
+  }
+  return std::max(s, 0.05) * accel_max;
+}
+
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
                              const DynamicBounds& b) {
   if (!c.q.allFinite() || !previous.allFinite() || !limited.allFinite() ||
-      !accel_max.allFinite() || !(dt > 0.0) || !std::isfinite(dt)) {
-    throw std::invalid_argument("limitDynamics: non-finite input or dt <= 0");
+      !accel_max.allFinite() || !(accel_max.minCoeff() > 0.0) || !(dt > 0.0) ||
+      !std::isfinite(dt)) {
+    throw std::invalid_argument("limitDynamics: non-finite input, accel_max <= 0 or dt <= 0");
   }
-  const Vector3 torque_max = b.torque_fraction * Vector3(p.wheel_torque_max, p.wheel_torque_max,
-                                                         p.platform_torque_max);
-  // A robot loaded beyond the margin at rest may still move where that does not lessen it (by
-  // more than a micrometre: rounding). The static margin is only needed below the bound.
+  const Vector3 torque_max = b.torqueMax(p);
+  // The margin bound needs the static margin only below `margin`: computed once, when needed.
   double margin = b.margin;
   bool margin_known = false;
   auto marginBound = [&] {
     if (!margin_known) {
-      margin = std::min(b.margin, tipoverMargin(p, c) - 1e-6);
+      margin = b.marginBound(p, c);
       margin_known = true;
     }
     return margin;
@@ -100,10 +146,23 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   // Which bound a demand crosses (kNone: none).
   auto crossed = [&](const DynamicDemand& d) {
     if ((d.torque.cwiseAbs() - torque_max).maxCoeff() > 0.0) return Bound::kTorque;
-    // Before traction: a lifting wheel has none.
     if (d.margin < b.margin && d.margin < marginBound()) return Bound::kTipover;
-    if (d.traction_use_max > b.traction_use) return Bound::kTraction;
+    // A lifted wheel (normal load <= 0: infinite traction use) has no friction to keep; the
+    // margin, by its bound, says whether the robot may be there.
+    if (std::isfinite(d.traction_use_max) && d.traction_use_max > b.traction_use) {
+      return Bound::kTraction;
+    }
     return Bound::kNone;
+  };
+
+  // A platform turning a payload towards an edge, or a turn into one, is stopped before the
+  // margin would be crossed, not after.
+  // How fast it can brake: the axes' deceleration, as far as the motors' torque bound allows
+  // it (a heavy payload on the platform brakes at a fraction of platform_accel_max).
+  const Vector3 braking =
+      brakingDeceleration(p, c, limited.isZero() ? previous : limited, accel_max, b);
+  auto stopMargin = [&](const Vector3& rates) {
+    return stoppingMargin(p, c, rates, braking, dt);
   };
 
   const Vector8 qd = ratesFromAxes(p, c, previous);
@@ -111,13 +170,24 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   DynamicLimited out;
   out.rates = limited;
   out.demand = demandOf(p, c, step);
-  if (crossed(out.demand) == Bound::kNone) return out;  // the identity: nothing acts
+  out.stop_margin = stopMargin(limited);
+  if (crossed(out.demand) == Bound::kNone &&
+      !(out.stop_margin < b.margin && out.stop_margin < marginBound())) {
+    return out;  // the identity: nothing acts
+  }
   out.limited = true;
   const Prediction hold = predict(p, c, qd, Vector3::Zero());
   const DynamicDemand at_hold = demandOf(p, c, hold);
-  const Bound hold_crossed = crossed(at_hold);
+  Bound hold_crossed = crossed(at_hold);
+  if (hold_crossed == Bound::kNone && stopMargin(previous) < marginBound()) {
+    hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
+  }
   if (hold_crossed != Bound::kNone) {
     // The speed is the cause: down along the rates' own direction at the axes' deceleration.
+    // The braking is not limited in turn: it adds its own inertial forces, but holding on keeps
+    // the robot where the bound is crossed (in the uncompensated reversal, braking as gently as
+    // crosses the bounds least left the odometry 0.93 m off the truth, braking at the axes'
+    // deceleration 0.25 m; docs/model.md#the-dynamic-limiter).
     out.slowing = true;
     out.acting = hold_crossed;
     double k = 1.0;
@@ -127,11 +197,13 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     out.rates = (1.0 - k) * previous;
     out.scale = 0.0;  // the step is replaced
     out.demand = demandOf(p, c, predict(p, c, qd, (out.rates - previous) / dt));
+    out.stop_margin = stopMargin(out.rates);
     return out;
   }
   // The torques and the edges' distances are affine in the scale s of the step: their bounds
-  // give s in closed form. Traction use is not (its normal load moves with s too) but is
-  // convex in s: bisection below that.
+  // give s in closed form. Traction use is not (the normal loads move with s, and the axle's
+  // lateral force is shared in their proportion): bisection from holding, which keeps it, finds
+  // a scale that keeps it too (the largest where it is quasi-convex in s, as the caster's is).
   double hi = 1.0;
   Bound acting = Bound::kNone;
   auto narrow = [&](double s, Bound bound) {
@@ -148,20 +220,37 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   const std::array<double, 3> e0 = hold.support.edgeDistances(), e1 = step.support.edgeDistances();
   for (int k = 0; k < 3; ++k) narrow(upTo(-e0[k], -e1[k], -marginBound(), 1.0), Bound::kTipover);
   Prediction best = blend(hold, step, hi);
-  if (demandOf(p, c, best).traction_use_max > b.traction_use) {
+  auto slides = [&](const Prediction& x) {
+    const double use = demandOf(p, c, x).traction_use_max;
+    return std::isfinite(use) && use > b.traction_use;
+  };
+  if (slides(best)) {
     double lo = 0.0;  // keeps the bound (hold does)
     while (hi - lo > 1e-6) {
       const double mid = 0.5 * (lo + hi);
-      (demandOf(p, c, blend(hold, step, mid)).traction_use_max > b.traction_use ? hi : lo) = mid;
+      (slides(blend(hold, step, mid)) ? hi : lo) = mid;
     }
     hi = lo;
     acting = Bound::kTraction;
     best = blend(hold, step, hi);
   }
+  // The margin at rest after braking: by bisection too (holding keeps it, as checked above).
+  auto rates = [&](double s) { return (previous + s * (limited - previous)).eval(); };
+  if (stopMargin(rates(hi)) < marginBound()) {
+    double lo = 0.0;
+    while (hi - lo > 1e-6) {
+      const double mid = 0.5 * (lo + hi);
+      (stopMargin(rates(mid)) < marginBound() ? hi : lo) = mid;
+    }
+    hi = lo;
+    acting = Bound::kTipover;
+    best = blend(hold, step, hi);
+  }
   out.scale = hi;
   out.acting = acting;
-  out.rates = previous + hi * (limited - previous);
+  out.rates = rates(hi);
   out.demand = demandOf(p, c, best);
+  out.stop_margin = stopMargin(out.rates);
   return out;
 }
 

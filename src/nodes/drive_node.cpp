@@ -16,6 +16,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -319,26 +320,36 @@ class DriveNode {
   }
 
   // The predicted demand's extremes for the diagnostics; the dynamic limiter's edges (acting,
-  // no longer acting) in the log, at most one line a second.
+  // no longer acting) in the log: at most one line a second, and the state at the end of a
+  // quieter second always told, so the last line is never stale.
   void noteDynamics(const DriveStep& d) {
     const odd::drive::DynamicDemand& dd = d.dynamics.demand;
     const odd::RobotParams& p = core_.params();
-    const Vector3 limit(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
-    torque_share_max_ = std::max(torque_share_max_, dd.torque.cwiseAbs().cwiseQuotient(limit).maxCoeff());
-    traction_use_max_ = std::max(traction_use_max_, dd.traction_use_max);
+    const odd::drive::DynamicBounds& b = core_.settings().dynamics;
+    torque_share_max_ = std::max(
+        torque_share_max_, dd.torque.cwiseAbs().cwiseQuotient(odd::drive::motorTorqueLimits(p)).maxCoeff());
+    if (std::isfinite(dd.traction_use_max)) {
+      traction_use_max_ = std::max(traction_use_max_, dd.traction_use_max);
+    }
+    // Against the bound the limiter keeps (less than dynamic_margin_min where the robot has less
+    // at rest), the dynamic margin and the one at rest after braking.
+    const double bound = b.marginBound(p, core_.odometry().configuration());
+    margin_excess_min_ = std::min({margin_excess_min_, dd.margin - bound,
+                                   d.dynamics.stop_margin - bound});
     margin_min_ = std::min(margin_min_, dd.margin);
     if (d.dynamics.slowing) ++slowing_periods_;
     const bool acting = d.dynamics.limited;
-    if (acting != dynamic_acting_) {
-      dynamic_acting_ = acting;
+    const double now = monotonic();
+    if (acting != logged_acting_ && now - logged_at_ >= 1.0) {
+      logged_acting_ = acting;
+      logged_at_ = now;
       if (acting) {
-        ROS_INFO_THROTTLE(1.0, "drive_node: the dynamic limiter acts (%s%s): predicted torques "
-                          "%.1f %.1f %.1f N m, traction use %.2f, margin %.3f m",
-                          odd::drive::toString(d.dynamics.acting),
-                          d.dynamics.slowing ? ", slowing down" : "", dd.torque[0], dd.torque[1],
-                          dd.torque[2], dd.traction_use_max, dd.margin);
+        ROS_INFO("drive_node: the dynamic limiter acts (%s%s): predicted torques %.1f %.1f %.1f "
+                 "N m, traction use %.2f, margin %.3f m", odd::drive::toString(d.dynamics.acting),
+                 d.dynamics.slowing ? ", slowing down" : "", dd.torque[0], dd.torque[1],
+                 dd.torque[2], dd.traction_use_max, dd.margin);
       } else {
-        ROS_INFO_THROTTLE(1.0, "drive_node: the dynamic limiter no longer acts");
+        ROS_INFO("drive_node: the dynamic limiter no longer acts");
       }
     }
   }
@@ -460,9 +471,9 @@ class DriveNode {
       s.traction_use_predicted[i] = dd.traction_use[i];
     }
     s.tipover_margin_dynamic = dd.margin;
-    const Vec2 zmp = odd::rotate(dd.zmp - q.p(), -q.q[odd::kThetaP]);
-    s.zmp.x = zmp.x();
-    s.zmp.y = zmp.y();
+    s.tipover_margin_at_stop = d.dynamics.stop_margin;
+    s.zmp.x = dd.zmp_base.x();  // in base_link at the step's configuration
+    s.zmp.y = dd.zmp_base.y();
     s.payload_mass = robot.payload_mass;
     s.payload.x = robot.payload_x;
     s.payload.y = robot.payload_y;
@@ -677,7 +688,7 @@ class DriveNode {
     };
     note(torque_share_max_ > b.torque_fraction, "torque");
     note(traction_use_max_ > b.traction_use, "traction");
-    note(margin_min_ < b.margin, "tip-over margin");
+    note(margin_excess_min_ < 0.0, "tip-over margin");
     if (beyond.empty()) {
       st.summary(Status::OK, "the commands' predicted demand is within the bounds");
     } else if (b.enabled) {
@@ -687,7 +698,7 @@ class DriveNode {
                                    "); ~dynamic_limits is off");
     }
     torque_share_max_ = traction_use_max_ = 0.0;
-    margin_min_ = std::numeric_limits<double>::infinity();
+    margin_min_ = margin_excess_min_ = std::numeric_limits<double>::infinity();
     slowing_periods_ = 0;
   }
   void diagCompensation(Status& st) {
@@ -741,8 +752,10 @@ class DriveNode {
   // The predicted demand since the last diagnostics (torque as a share of its limit).
   double torque_share_max_ = 0.0, traction_use_max_ = 0.0;
   double margin_min_ = std::numeric_limits<double>::infinity();
+  double margin_excess_min_ = std::numeric_limits<double>::infinity();  // margin - its bound
   std::int64_t slowing_periods_ = 0;
-  bool dynamic_acting_ = false;
+  bool logged_acting_ = false;  // the limiter's state as the log last said it
+  double logged_at_ = -1e9;     // [s] monotonic
 };
 
 }  // namespace

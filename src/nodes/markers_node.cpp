@@ -126,11 +126,21 @@ class MarkersNode {
     v.zmp = odd::Vec2(m->zmp.x, m->zmp.y);
     v.margin_dynamic = m->tipover_margin_dynamic;
     // The payload the drive assumes (~set_payload), so that the centre of mass and the support's
-    // colour follow it, live and from a bag.
-    robot_.payload_mass = m->payload_mass;
-    robot_.payload_x = m->payload.x;
-    robot_.payload_y = m->payload.y;
-    if (m->payload.z > 0) robot_.h_payload = m->payload.z;
+    // colour follow it, live and from a bag; one the parameter set's checks refuse is not drawn.
+    if (m->payload_mass != robot_.payload_mass || m->payload.x != robot_.payload_x ||
+        m->payload.y != robot_.payload_y || m->payload.z != robot_.h_payload) {
+      odd::RobotParams p = robot_;
+      p.payload_mass = m->payload_mass;
+      p.payload_x = m->payload.x;
+      p.payload_y = m->payload.y;
+      p.h_payload = m->payload.z;
+      try {
+        p.validate();
+        robot_ = p;
+      } catch (const odd::ConfigError& e) {
+        ROS_WARN_THROTTLE(10.0, "markers_node: chassis_state's payload ignored: %s", e.what());
+      }
+    }
     visualization_msgs::MarkerArray out;
     for (const odd::viz::Shape& shape : odd::viz::chassisShapes(robot_, region_, v, settings_)) {
       out.markers.push_back(toMarker(shape, m->header.stamp));

@@ -66,8 +66,9 @@ const config::Schema<DriveNode>& driveNodeSchema() {
     noLimit("body_angular_jerk_max", &D::body_angular_jerk_max, "rad/s^3", 1e5,
             "of angular.z (diff_drive: angular/z/max_jerk)");
     s.boolean("dynamic_limits", &D::dynamic_limits)
-        .doc("scale the command's accelerations so that the predicted torques, traction and "
-             "tip-over margin keep the bounds below (docs/model.md#the-dynamic-limiter)");
+        .doc("scale the command's step so that the predicted torques, traction and tip-over "
+             "margins keep the bounds below; slow down where the speed alone crosses them "
+             "(docs/model.md#the-dynamic-limiter)");
     s.number("dynamic_torque_fraction", &D::dynamic_torque_fraction).range(0.0, 1.0).openLow()
         .doc("of the parameter set's wheel_torque_max and platform_torque_max");
     s.number("dynamic_traction_use_max", &D::dynamic_traction_use_max).range(0.0, 1.0)

@@ -73,8 +73,11 @@ struct DriveStep {
   bool enable = false;              ///< FLAG_ENABLE
   bool reset = false;               ///< FLAG_RESET (once per request)
   bool cmd_vel_timed_out = false, setpoint_timed_out = false;
-  /// Both limits' factor: < 1 when they hold the command back, > 1 while braking down to it.
-  double limitScale() const { return speed_scale * accel.scale; }
+  /// The dynamic limiter's share of the factor: the commanded rates' projection on the
+  /// kinematic limiter's (1 when it did not act).
+  double dynamic_factor = 1.0;
+  /// All limits' factor: < 1 when they hold the command back, > 1 while braking down to it.
+  double limitScale() const { return speed_scale * accel.scale * dynamic_factor; }
   bool limited() const { return acting != Bound::kNone; }
 };
 
@@ -110,6 +113,7 @@ class DriveCore {
   const DriveStep& last() const { return last_; }
 
  private:
+  void setParams(const RobotParams& p);  // p_, and limited_ from it with the speed limits
   RobotParams p_;
   RobotParams limited_;  // p_ with the settings' speed limits
   DriveSettings s_;

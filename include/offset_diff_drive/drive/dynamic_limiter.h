@@ -1,11 +1,13 @@
 // The dynamic limiter, after the kinematic one (axis_limiter.h): each period it predicts with the
 // inverse dynamics what the step from the previous axis rates to the limited ones asks of the
 // motors, of friction and of the support (normal loads and tip-over margin with the load transfer
-// of the accelerations), and scales the step by one factor where a bound would be crossed, so the
-// direction of motion is kept (docs/model.md#the-dynamic-limiter).
+// of the accelerations), and scales the step by one factor where a bound would be crossed: the
+// direction of motion is kept wherever the kinematic limiter keeps it (both rates on one ray),
+// and a turn towards a new direction is slowed (docs/model.md#the-dynamic-limiter).
 #pragma once
 
 #include <array>
+#include <limits>
 
 #include "offset_diff_drive/drive/axis_limiter.h"
 #include "offset_diff_drive/dynamics.h"
@@ -19,7 +21,18 @@ struct DynamicBounds {
   double traction_use = 0.8;     ///< [-] of each contact's mu N, (0, 1]
   double margin = 0.02;          ///< [m] dynamic tip-over margin kept, [0, 0.5]
   void validate() const;         ///< ConfigError naming drive_node's key
+
+  /// The torque bound of each motor [N m]: torque_fraction of motorTorqueLimits(p).
+  Vector3 torqueMax(const RobotParams& p) const;
+  /// The margin kept at configuration c [m]: `margin`, or the static margin less a nanometre
+  /// (rounding) where that is smaller: a robot loaded beyond the bound at rest may still move
+  /// where that does not lessen its margin. (A micrometre let it creep towards the edge: each
+  /// period's look-ahead lessened the margin by less than that.)
+  double marginBound(const RobotParams& p, const Configuration& c) const;
 };
+
+/// The motors' torque limits [N m]: left wheel, right wheel, platform (the parameter set's).
+Vector3 motorTorqueLimits(const RobotParams& p);
 
 /// What a motion asks of the robot at one instant (rigid contacts, docs/model.md).
 struct DynamicDemand {
@@ -27,14 +40,29 @@ struct DynamicDemand {
   std::array<double, 3> normal{};        ///< [N] left, right, caster, with the load transfer
   std::array<double, 3> traction_use{};  ///< [-] |F| / (mu N) per contact (+inf where N <= 0)
   double traction_use_max = 0.0;         ///< [-]
-  double margin = 0.0;                   ///< [m] dynamic tip-over margin (of the zero-moment point)
-  Vec2 zmp = Vec2::Zero();               ///< [m] zero-moment point, world frame
+  /// [m] dynamic tip-over margin (of the zero-moment point); NaN until predicted
+  double margin = std::numeric_limits<double>::quiet_NaN();
+  /// [m] zero-moment point, in the frame of c (odom) and in the platform's (base_link)
+  Vec2 zmp = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+  Vec2 zmp_base = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 /// The demand of the axis accelerations [rad/s^2] from the axis rates nu [rad/s] at c, with the
 /// parameter set's joint friction. Throws std::invalid_argument on non-finite input.
 DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
                             const Vector3& axis_accel);
+
+/// The deceleration [rad/s^2] per axis the robot can brake from the axis rates [rad/s] with,
+/// along their direction: accel_max, scaled down by the share the motors' torque bound allows
+/// (by the inverse dynamics at c; at least 5 % of it).
+Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                            const Vector3& accel_max, const DynamicBounds& b);
+
+/// The static tip-over margin [m] where the robot would come to rest holding the axis rates
+/// [rad/s] for a period dt [s], then braking at `braking` [rad/s^2] per axis along their
+/// direction (the ramp of the slowest axis; the coordinates moved at half their rates meanwhile).
+double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                      const Vector3& braking, double dt);
 
 struct DynamicLimited {
   Vector3 rates = Vector3::Zero();  ///< the axis rates to command [rad/s]
@@ -47,14 +75,21 @@ struct DynamicLimited {
   /// terms in a turn, a payload high up): the rates come down at the axes' deceleration.
   bool slowing = false;
   DynamicDemand demand;  ///< of the rates returned
+  /// [m] the static tip-over margin where the robot would come to rest, braking from the rates
+  /// returned at the axes' deceleration (kept at the margin bound too); NaN until predicted
+  double stop_margin = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Limits the step from `previous` to `limited` axis rates [rad/s] over dt [s] at configuration
-/// c (the odometry's estimate) so that the predicted demand keeps the bounds: the largest scale
-/// in [0, 1] of the step that does (to 1e-6), the step unchanged (scale 1, the same numbers) when
-/// it keeps them already. When even scale 0 does not, the rates are brought down along their
-/// own direction at accel_max [rad/s^2] per axis (slowing). Throws std::invalid_argument on
-/// non-finite input or dt <= 0.
+/// c (the odometry's estimate) so that the predicted demand keeps the bounds, and so that
+/// braking from the new rates (brakingDeceleration of accel_max [rad/s^2]) would end with the
+/// static margin kept
+/// (looking ahead: a payload turned towards an edge stops in time): a scale in [0, 1] of the step
+/// that does (the largest for the torques and the margins, to 1e-6 for the margin at rest; for
+/// traction one that keeps it, found by bisection), the step unchanged (scale 1, the same
+/// numbers) when it keeps them already. When even scale 0 does not, the rates are brought down
+/// along their own direction at accel_max per axis (slowing; the braking itself is not limited).
+/// Throws std::invalid_argument on non-finite input, accel_max <= 0 or dt <= 0.
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
                              const DynamicBounds& b);
