@@ -335,14 +335,15 @@ if(CATKIN_ENABLE_TESTING)
   catkin_run_tests_target("gtest" "test_replay" "gtest-test_replay.xml"
     COMMAND "${PROJECT_SOURCE_DIR}/tests/ros/netns_run.sh $<TARGET_FILE:test_replay> --gtest_output=xml:${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/gtest-test_replay.xml"
     DEPENDENCIES test_replay ${ODD_STACK})
-  # The whole stack end to end (scripts/e2e.py --short: the reversal both ways closed loop, a
-  # fault drill, RViz pictures of a bag; it enters its own network namespace). Left out of the
+  # The whole stack end to end (tests/e2e/run.py --short: the reversal both ways closed loop, a
+  # fault drill; it enters its own network namespace). The RViz pictures are make demo's (the
+  # same short set renders there, and in CI's fresh clone), test_replay covers the replay. Left out of the
   # sanitizer build: its figures are of the closed loop's timing, which ASan's slowdown is not.
   # It runs in the build folder with its output folder given relative, as a user may give it: the
   # nodes run elsewhere (ROS_HOME), so a path the harness did not resolve would not reach them.
   if(NOT ODD_SANITIZE)
     catkin_run_tests_target("e2e" "e2e_short" "e2e-short.xml"
-      COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/e2e.py --short --render --oddrive $<TARGET_FILE:oddrive> --out e2e_short --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/e2e-short.xml"
+      COMMAND "${PYTHON_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/e2e/run.py --short --oddrive $<TARGET_FILE:oddrive> --out e2e_short --junit ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/e2e-short.xml"
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
       DEPENDENCIES ${ODD_STACK})
     # After the other tests, not beside them (should run_tests run with -j2): the closed loop

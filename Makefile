@@ -92,8 +92,8 @@ sanitize: deps
 
 # Builds and tests once more through colcon (the other way users build).
 # It builds from a folder of links like catkin's (at the same depth), so that ccache's entries
-# of the catkin build serve it too. COLCON_CTEST_ARGS goes to ctest: CI gives `-E e2e`, since
-# make test and the fresh clone's make demo run the same closed-loop set already.
+# of the catkin build serve it too. COLCON_CTEST_ARGS goes to ctest (.ci/run leaves out three
+# long runs that make test has just made: see there).
 COLCON_CTEST_ARGS ?=
 colcon-test: deps
 	@mkdir -p $(COLCON)/src
@@ -113,7 +113,7 @@ colcon-test: deps
 	@$(PY) scripts/test_summary.py $(COLCON)/build/offset_diff_drive/test_results $(COLCON)/test.log
 
 # The scenarios through the runner, then the whole stack closed loop (demo-ros). E2E_ARGS goes to
-# scripts/e2e.py: `make demo E2E_ARGS=--short` is CI's shorter set (docs/e2e.md).
+# tests/e2e/run.py: `make demo E2E_ARGS=--short` is CI's shorter set (docs/e2e.md).
 demo: build
 	@$(PY) scripts/demo.py --oddrive $(DEVEL)/oddrive --scenarios config/scenarios \
 	  --out $(DEMO_OUT) || { echo "$(DEMO_FAILED) 1 of 2, $(DEMO_STEP1)"; exit 1; }
@@ -122,12 +122,12 @@ demo: build
 	@echo "make demo: the closed loop in $(E2E_OUT) (summary: $(E2E_OUT)/summary.json)"
 DEMO_FAILED := make demo: failed in step
 DEMO_STEP1 := the scenarios through oddrive (scripts/demo.py, its messages above)
-DEMO_STEP2 = the stack closed loop (scripts/e2e.py, each run's logs in $(E2E_OUT))
+DEMO_STEP2 = the stack closed loop (tests/e2e/run.py, each run's logs in $(E2E_OUT))
 
 # The paper's experiments and the fault drills through sim.launch plc:=physics in a private
 # network namespace (root), with bags, LCM logs, plots and RViz pictures in $(E2E_OUT).
 demo-ros: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/e2e.py --render \
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/e2e/run.py --render \
 	  --oddrive $(DEVEL)/oddrive --out $(E2E_OUT) $(E2E_ARGS)'
 
 bench: build
@@ -136,21 +136,21 @@ bench: build
 # cmd_vel -> UDP frame latency and drive_node's CPU use, sim.launch in a private namespace (root).
 BENCH_ROS_SECONDS ?= 60
 bench-ros: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_ros.py --seconds $(BENCH_ROS_SECONDS)'
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/benchmarks/bench_ros.py --seconds $(BENCH_ROS_SECONDS)'
 
 # physics_node paced at 1 kHz beside plc_bridge (sim.launch plc:=physics, private namespace, root).
 bench-physics: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_physics.py --seconds $(BENCH_ROS_SECONDS)'
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/benchmarks/bench_physics.py --seconds $(BENCH_ROS_SECONDS)'
 
 # The whole stack's timing (sim.launch plc:=physics, private namespace, root): the bridge against
 # cyclictest beside it, physics_node's steps, cmd_vel -> UDP frame, every process's CPU.
 bench-stack: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) scripts/bench_stack.py --seconds $(BENCH_ROS_SECONDS)'
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/benchmarks/bench_stack.py --seconds $(BENCH_ROS_SECONDS)'
 
 # Timing of the bridge's loop against cyclictest, idle and under stress-ng (needs root).
 BENCH_SECONDS ?= 15
 bench-bridge: build
-	@$(PY) scripts/bridge_timing.py --bridge $(DEVEL)/plc_bridge --emulator $(DEVEL)/plc_emulator \
+	@$(PY) tests/benchmarks/bridge_timing.py --bridge $(DEVEL)/plc_bridge --emulator $(DEVEL)/plc_emulator \
 	  --config config/bridge.yaml --seconds $(BENCH_SECONDS)
 
 # libFuzzer over the PLC frame decoders and the link's rules with clang (FUZZ_SECONDS, default 60).

@@ -16,7 +16,7 @@
   <arg name="rate" default="1.0"/>
   <arg name="start" default="0.0"/>
   <arg name="rviz" default="true"/>
-  <!-- [s] before playing: time for RViz to come up (scripts/e2e's pictures wait longer) -->
+  <!-- [s] before playing: time for RViz to come up (tests/e2e's pictures wait longer) -->
   <arg name="delay" default="1"/>
 
   <param name="use_sim_time" value="true"/>

@@ -32,7 +32,7 @@
        plc_bridge prints them (its print-config flag) with these arguments. -->
   <arg name="bridge_args" default="--plc-timeout 0.25 --feedback-timeout 0.25"/>
   <arg name="rviz" default="false"/>
-  <!-- The fault drills (scripts/e2e) kill the PLC stand-in or the bridge and watch the rest:
+  <!-- The fault drills (tests/e2e) kill the PLC stand-in or the bridge and watch the rest:
        with these false, the launch outlives them. -->
   <arg name="physics_required" default="true"/>
   <arg name="drive_required" default="true"/>

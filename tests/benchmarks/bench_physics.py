@@ -17,11 +17,13 @@ import subprocess
 import sys
 import time
 
-import netns
+# The private network namespace's helper lives with the e2e harness (tests/e2e).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "e2e"))
+import netns  # noqa: E402
 from bench_common import cpu_seconds
 
 LOG = "/tmp/odd_bench_physics.log"
-SOURCE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def run(seconds, priority, env):

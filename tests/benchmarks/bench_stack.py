@@ -21,7 +21,7 @@ import threading
 import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "e2e"))
+sys.path.insert(0, os.path.join(HERE, os.pardir, "e2e"))  # netns, with the e2e harness
 
 import bench_physics  # noqa: E402
 import bridge_timing  # noqa: E402

@@ -16,7 +16,9 @@ import subprocess
 import sys
 import time
 
-import netns
+# The private network namespace's helper lives with the e2e harness (tests/e2e).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "e2e"))
+import netns  # noqa: E402
 
 
 def percentiles_from_histogram(hist: dict, overflow_max: float):

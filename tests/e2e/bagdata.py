@@ -26,7 +26,8 @@ class BagData:
                                m.tipover_margin, float(m.enabled), *m.axis_rates_commanded,
                                *m.axis_rates_measured, m.limit_scale, m.limit,
                                float(m.dynamic_slowing), *m.torque_predicted,
-                               max(m.traction_use_predicted), m.tipover_margin_dynamic))
+                               max(m.traction_use_predicted), m.tipover_margin_dynamic,
+                               m.tipover_margin_at_stop))
                 elif topic == "/ground_truth/odom":
                     p, v = m.pose.pose, m.twist.twist
                     gt.append((m.header.stamp.to_sec(), p.position.x, p.position.y,
@@ -55,7 +56,7 @@ class BagData:
                  "bridge_state speed_measured gamma_measured gamma_err tipover_margin enabled "
                  "cmd_left cmd_right cmd_platform meas_left meas_right meas_platform "
                  "limit_scale limit dynamic_slowing torque_left torque_right torque_platform "
-                 "traction_use_predicted tipover_margin_dynamic").split()
+                 "traction_use_predicted tipover_margin_dynamic tipover_margin_at_stop").split()
         self.cs = self._columns(cs, names)
         self.gt = self._columns(gt, "t x y theta_p vx vy wz".split())
         self.odom = self._columns(od, "t x y theta_p vx vy wz".split())  # twist in base_link
@@ -84,17 +85,18 @@ class BagData:
         """The planned paths published, without the empty ones that cleared the last."""
         return [(t, p) for t, p in self.planned_paths if len(p) >= 2]
 
+    @staticmethod
+    def _pose_at(cols, t):
+        return (float(np.interp(t, cols["t"], cols["x"])), float(np.interp(t, cols["t"], cols["y"])),
+                float(np.interp(t, cols["t"], np.unwrap(cols["theta_p"]))))
+
     def truth_at(self, t):
         """Ground truth (x, y, theta_p) interpolated at time t."""
-        g = self.gt
-        return (float(np.interp(t, g["t"], g["x"])), float(np.interp(t, g["t"], g["y"])),
-                float(np.interp(t, g["t"], np.unwrap(g["theta_p"]))))
+        return self._pose_at(self.gt, t)
 
     def odom_at(self, t):
         """The odometry's (x, y, theta_p) interpolated at time t."""
-        o = self.odom
-        return (float(np.interp(t, o["t"], o["x"])), float(np.interp(t, o["t"], o["y"])),
-                float(np.interp(t, o["t"], np.unwrap(o["theta_p"]))))
+        return self._pose_at(self.odom, t)
 
     def distance_travelled(self, t0, t1):
         g = self.gt

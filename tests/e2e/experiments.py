@@ -341,17 +341,20 @@ def reversal(ctx, compensated, dynamic=False):
         # own prediction must keep the bounds wherever it does not slow down, and the odometry
         # end nearer the truth. (Issue 17 asks for 5 cm and no sliding; what is left: the note.)
         d = fig["dynamic_limiter"]
+        bounds = dynamic_bounds(scn.spec["params"])
         cs = bag.cs
         sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["dynamic_slowing"] == 0)
         tq = np.max(np.abs(np.concatenate([cs["torque_left"][sel], cs["torque_right"][sel]])))
         tu = float(np.max(cs["traction_use_predicted"][sel]))
         checks.append(Check("the dynamic limiter acts and its prediction keeps the bounds",
-                            sum(d["limited_samples"].values()) > 0 and tq <= 0.9 * 40.0 * 1.001
-                            and tu <= 0.8 * 1.001,
+                            sum(d["limited_samples"].values()) > 0
+                            and tq <= bounds["wheel_torque_nm"] * 1.001
+                            and tu <= bounds["traction_use"] * 1.001,
                             f"limited in {d['limited_samples']} of {d['samples']} chassis_state "
                             f"samples, slowing down in {d['slowing_samples']}; elsewhere the "
-                            f"predicted wheel torque at most {tq:.2f} N m (bound 36.0) and "
-                            f"traction use {tu:.3f} (bound 0.8)"))
+                            f"predicted wheel torque at most {tq:.2f} N m (bound "
+                            f"{bounds['wheel_torque_nm']:.1f}) and traction use {tu:.3f} (bound "
+                            f"{bounds['traction_use']})"))
         checks.append(Check("the odometry ends nearer the truth than without the limiter",
                             odom_off <= 0.40,
                             f"{odom_off * 1000:.0f} mm from ground truth at rest (bound 400; "
@@ -372,6 +375,18 @@ def reversal(ctx, compensated, dynamic=False):
     plots = {"torque": (t_fb, tau, tr["t"], np.stack([tr["tau_l"], tr["tau_r"]], axis=1))}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, plots,
                   moments={"start": 0.3, "middle": T / 2, "end": T + 1.0})
+
+
+def dynamic_bounds(params):
+    """The dynamic limiter's bounds as drive_node has them: config/drive.yaml's dynamic_* keys,
+    the torque's as a share of the parameter set's wheel_torque_max."""
+    with open(os.path.join(SOURCE, "config", "drive.yaml")) as f:
+        drive = yaml.safe_load(f)
+    with open(os.path.join(SOURCE, "config", "params", f"{params}.yaml")) as f:
+        robot = yaml.safe_load(f)
+    return {"wheel_torque_nm": drive["dynamic_torque_fraction"] * robot["wheel_torque_max"],
+            "traction_use": drive["dynamic_traction_use_max"],
+            "margin_m": drive["dynamic_margin_min"]}
 
 
 def dynamic_summary(bag, t0, T):

@@ -8,7 +8,7 @@ roscore for the session. Per run it writes OUT/NAME.bag, NAME.lcmlog, NAME.json 
 checks), NAME.png (plots) and, with --render, NAME.<moment>.png (RViz); OUT/summary.json has them
 all. Exits 1 if any check fails. `make demo-ros` runs everything; `--short` is CI's subset.
 
-usage: scripts/e2e.py [--short] [--only NAME ...] [--out DIR] [--render] [--junit FILE]
+usage: tests/e2e/run.py [--short] [--only NAME ...] [--out DIR] [--render] [--junit FILE]
 """
 import argparse
 import json
@@ -19,7 +19,6 @@ import traceback
 from xml.sax.saxutils import escape
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "e2e"))
 sys.path.insert(0, HERE)
 
 import netns  # noqa: E402
@@ -56,8 +55,8 @@ def main():
     ap.add_argument("--out", default="build/e2e", help="output folder (default: build/e2e)")
     ap.add_argument("--render", action="store_true", help="RViz pictures of each bag (Xvfb)")
     ap.add_argument("--junit", help="also write the checks as a JUnit XML file")
-    ap.add_argument("--oddrive", default=os.path.join(os.path.dirname(os.path.realpath(HERE)),
-                                                      "build", "bin", "oddrive"))
+    root = os.path.dirname(os.path.dirname(os.path.realpath(HERE)))  # tests/e2e -> the root
+    ap.add_argument("--oddrive", default=os.path.join(root, "build", "bin", "oddrive"))
     ap.add_argument("--port", type=int, default=11351, help="roscore's port")
     netns.enter()
     args = ap.parse_args()
