@@ -341,14 +341,19 @@ TEST_F(DriveNodeTest, SetPayloadIsCheckedAndChassisStateFollowsIt) {
   good.request.height = 0.5;
   ASSERT_TRUE(ros::service::call("drive_node/set_payload", good));
   EXPECT_TRUE(good.response.success) << good.response.message;
-  EXPECT_TRUE(s.waitFor(2, [&] {
+  // The message that first shows the payload may carry the prediction of a period stepped just
+  // before the service call; within a period or two, and the robot at rest, the dynamic margin
+  // is the static one of the new payload.
+  EXPECT_TRUE(s.waitFor(3, [&] {
     std::lock_guard<std::mutex> l(s.mutex);
-    return s.state.payload_mass == 100.0 && s.state.payload.x == 0.12 && s.state.payload.z == 0.5;
-  }));
+    return s.state.payload_mass == 100.0 && s.state.payload.x == 0.12 &&
+           s.state.payload.z == 0.5 &&
+           std::abs(s.state.tipover_margin_dynamic - s.state.tipover_margin) < 1e-6;
+  })) << "the dynamic margin at rest is the static one: " << s.state.tipover_margin_dynamic
+      << " against " << s.state.tipover_margin;
   {
     std::lock_guard<std::mutex> l(s.mutex);
     EXPECT_NE(s.state.tipover_margin, margin_before);
-    EXPECT_NEAR(s.state.tipover_margin_dynamic, s.state.tipover_margin, 1e-6) << "at rest";
   }
   EXPECT_TRUE(s.waitFor(2.5, [&] {  // the diagnostics come once a second
     std::lock_guard<std::mutex> l(s.mutex);
