@@ -74,6 +74,12 @@ Prediction blend(const Prediction& x0, const Prediction& x1, double s) {
   return x;
 }
 
+// How long the direction-keeping ramp from `rates` to rest lasts at `decel` per axis: the
+// slowest axis' time [s] (all axes reach zero together).
+double rampTime(const Vector3& rates, const Vector3& decel) {
+  return rates.cwiseAbs().cwiseQuotient(decel).maxCoeff();
+}
+
 // The largest s in [0, hi] with v0 + s (v1 - v0) <= bound, given v0 <= bound.
 double upTo(double v0, double v1, double bound, double hi) {
   const double dv = v1 - v0;
@@ -91,12 +97,11 @@ DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const 
 }
 
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
-                      const Vector3& accel_max, double dt) {
+                      const Vector3& braking, double dt) {
   // The rates hold for the period; then the direction-keeping ramp lasts the slowest axis' time,
   // over which the coordinates move by their rates times half of it. (Without the period, a
   // creep slow enough to stop at once would never be seen to lessen the margin.)
-  double t = 0.0;
-  for (int i = 0; i < 3; ++i) t = std::max(t, std::abs(rates[i]) / accel_max[i]);
+  const double t = rampTime(rates, braking);
   if (t == 0.0) return tipoverMargin(p, c);
   Configuration at_rest = c;
   at_rest.q += (dt + 0.5 * t) * ratesFromAxes(p, c, rates);
@@ -105,8 +110,7 @@ double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector
 
 Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& rates,
                             const Vector3& accel_max, const DynamicBounds& b) {
-  double t = 0.0;  // the ramp at the axes' deceleration: all axes reach zero together
-  for (int i = 0; i < 3; ++i) t = std::max(t, std::abs(rates[i]) / accel_max[i]);
+  const double t = rampTime(rates, accel_max);  // at the axes' full deceleration
   if (t == 0.0) return accel_max;
   const Vector8 qd = ratesFromAxes(p, c, rates);
   const Vector3 hold = predict(p, c, qd, Vector3::Zero()).u;
@@ -190,11 +194,8 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     // deceleration 0.25 m; docs/model.md#the-dynamic-limiter).
     out.slowing = true;
     out.acting = hold_crossed;
-    double k = 1.0;
-    for (int i = 0; i < 3; ++i) {
-      if (previous[i] != 0.0) k = std::min(k, accel_max[i] * dt / std::abs(previous[i]));
-    }
-    out.rates = (1.0 - k) * previous;
+    const double t = rampTime(previous, accel_max);  // > 0: holding crossed a bound
+    out.rates = (1.0 - std::min(1.0, dt / t)) * previous;
     out.scale = 0.0;  // the step is replaced
     out.demand = demandOf(p, c, predict(p, c, qd, (out.rates - previous) / dt));
     out.stop_margin = stopMargin(out.rates);
