@@ -243,7 +243,7 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t params kinematics regions compensation stability dynamics path speed_profile strategies
             planner scenarios dynamic_scenarios drive dynamic_limiter robot_description markers
             plc_protocol
-            plc_side bridge_core bridge_settings cli physics plc_standin settings references)
+            plc_side bridge_core bridge_settings cli output physics plc_standin settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})

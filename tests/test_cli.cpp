@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <yaml-cpp/yaml.h>
 
 #include "offset_diff_drive/output.h"
 #include "test_fixtures.h"
@@ -106,6 +107,46 @@ TEST(Cli, HelpVersionAndTheNodesParameters) {
             std::string::npos)
       << r.output;
   EXPECT_EQ(oddrive("parameters no_such_node").code, 2);
+}
+
+// Issue 18: the closed loop's harness asks oddrive for what the core computes (its figures,
+// the path's poses, the nodes' parameters) instead of computing them again.
+TEST(Cli, SummarizePathAndNodesAnswerForAScenario) {
+  const fs::path out = fs::temp_directory_path() / "odd_cli_summ";
+  fs::remove_all(out);
+  const std::string scenario = test::sourcePath("config/scenarios/experiment_compensated.yaml");
+  ASSERT_EQ(oddrive("simulate " + scenario + " --out " + out.string() + " -q").code, 0);
+  const CliRun s = oddrive("summarize " + (out / "trajectory.csv").string() + " --scenario " +
+                           scenario + " --out " + (out / "again.json").string());
+  ASSERT_EQ(s.code, 0) << s.output;
+  const nlohmann::json a = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  const nlohmann::json b = nlohmann::json::parse(std::ifstream(out / "again.json"));
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a["disturbances"].size(), 2u);  // two hits
+  EXPECT_TRUE(a["disturbances"][0].contains("t_max_heading_deviation_s"));
+  std::ofstream(out / "bad.csv") << "t,x,y\n0,0,0\n";
+  const CliRun bad = oddrive("summarize " + (out / "bad.csv").string() + " -s " + scenario);
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("required column 'theta_p' is missing"), std::string::npos)
+      << bad.output;
+  fs::remove_all(out);
+
+  CliRun r = oddrive("path " + test::sourcePath("config/scenarios/arcs.yaml"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("x,y,heading\n0,0,0\n4.330127019,2.5,1.047197551\n", 0), 0u)
+      << r.output;
+  r = oddrive("path " + test::sourcePath("config/scenarios/arcs.yaml") + " --step 0.5");
+  EXPECT_EQ(r.output.rfind("x,y\n0,0\n", 0), 0u) << r.output;
+  r = oddrive("path " + scenario);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("not a path"), std::string::npos) << r.output;
+
+  r = oddrive("nodes " + test::sourcePath("config/scenarios/reversal_compensated.yaml"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const YAML::Node y = YAML::Load(r.output);
+  EXPECT_NEAR(y["physics_node"]["initial_chassis_yaw"].as<double>(), deg2rad(179.0), 1e-12);
+  EXPECT_TRUE(y["drive_node"]["compensation_enabled"].as<bool>());
+  EXPECT_EQ(y["drive_node"]["compensation_bands"].size(), 1u);
 }
 
 TEST(Cli, ParamsValidatesAFile) {

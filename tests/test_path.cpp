@@ -32,6 +32,26 @@ TEST(Path, ArcsAndLinesLandWhereGeometrySays) {
   EXPECT_NEAR(path.minRadius(), 2.0, 1e-12);
 }
 
+// The junction poses are what a user sends planner_node, which joins each pair by the arc from
+// the first (tangent to its heading) through the second: that gives the path back.
+TEST(Path, TheJunctionPosesJoinedByArcsGiveThePathBack) {
+  const Path path = fig10Path();
+  const std::vector<PathPose> j = path.junctions();
+  ASSERT_EQ(j.size(), path.segments().size() + 1);
+  EXPECT_NEAR((j.front().position - path.at(0.0).position).norm(), 0.0, kPositionTolerance);
+  EXPECT_NEAR((j.back().position - path.at(path.length()).position).norm(), 0.0, kPositionTolerance);
+  for (size_t i = 0; i + 1 < j.size(); ++i) {
+    const std::optional<Segment> arc = Segment::arcThrough(j[i].position, j[i].heading,
+                                                           j[i + 1].position);
+    ASSERT_TRUE(arc.has_value()) << "junction " << i;
+    const Segment& s = path.segments()[i];
+    EXPECT_NEAR(arc->length, s.length, 1e-9) << "junction " << i;
+    EXPECT_NEAR(arc->curvature, s.curvature, 1e-9) << "junction " << i;
+    EXPECT_NEAR(wrapAngle(arc->end().heading - j[i + 1].heading), 0.0, kAngleTolerance);
+  }
+  EXPECT_TRUE(Path().junctions().empty());
+}
+
 TEST(Path, ClosestPointOnArcsLinesAndBeyondTheEnds) {
   const Path path = fig10Path();
   test::RandomStates rnd(4);

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <functional>
 #include <fstream>
 #include <map>
@@ -234,6 +235,43 @@ TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
   const Scenario sc = load("params: moby", "params: moby\nphysics:\n  patches: [{x_min: 0, x_max: 1, y_min: 0, y_max: 1, mu_rolling: 0.2}]");
   ASSERT_EQ(sc.physics.patches.size(), 1u);
   EXPECT_EQ(sc.physics.patches[0].mu_lateral, 0.2);
+}
+
+// `oddrive nodes`: each scenario's parameters for physics_node and drive_node pass the nodes'
+// own schemas and start them as the runner starts: the same configuration, the same
+// compensation.
+TEST(Settings, AScenariosNodeParametersStartTheNodesAsTheRunner) {
+  int files = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(ODD_SOURCE_DIR) +
+                                                           "/config/scenarios")) {
+    const Scenario sc = loadScenario(e.path().string());
+    const RobotParams robot = loadParams(sc.params_path);
+    const YAML::Node doc = scenarioNodeParameters(sc, robot);
+    PhysicsNode ph;
+    physicsNodeSchema().apply(doc["physics_node"], &ph, e.path().filename().string());
+    const Configuration want = sc.initialConfiguration(robot);
+    const Configuration got = ph.start();
+    EXPECT_LT((got.q - want.q).cwiseAbs().maxCoeff(), 1e-12) << e.path();
+    DriveNode dn;
+    driveNodeSchema().apply(doc["drive_node"], &dn, e.path().filename().string());
+    dn.params_file = sc.params_path;
+    const CompensationSettings c = driveSettings(dn, robot).compensation;
+    EXPECT_EQ(c.enabled, sc.compensation.enabled) << e.path();
+    EXPECT_DOUBLE_EQ(c.gain, sc.compensation.gain) << e.path();
+    EXPECT_DOUBLE_EQ(c.min_speed, sc.compensation.min_speed) << e.path();
+    EXPECT_NEAR(c.hysteresis, sc.compensation.hysteresis, 1e-15) << e.path();
+    ASSERT_EQ(c.region.bands().size(), sc.compensation.region.bands().size()) << e.path();
+    for (size_t i = 0; i < c.region.bands().size(); ++i) {
+      const CompensationBand &a = c.region.bands()[i], &b = sc.compensation.region.bands()[i];
+      EXPECT_EQ(a.speed_min, b.speed_min);
+      EXPECT_EQ(a.speed_max, b.speed_max);
+      EXPECT_NEAR(a.offset_min, b.offset_min, 1e-15);
+      EXPECT_NEAR(a.offset_max, b.offset_max, 1e-15);
+    }
+    EXPECT_NEAR(deg2rad(dn.initial_caster_deg), want.beta(), 1e-15);
+    ++files;
+  }
+  EXPECT_EQ(files, 8);
 }
 
 // Unknown top-level keys are reported to the caller (a node warns once); inside lists refused.

@@ -1,7 +1,9 @@
-// Files a run writes: trajectory.csv, summary.json and reference.csv (docs/scenarios.md).
+// Files a run writes: trajectory.csv, summary.json and reference.csv (docs/scenarios.md), and
+// a trajectory read back, the runner's or one in its columns from elsewhere (a closed loop's bag).
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "offset_diff_drive/simulation.h"
 
@@ -14,6 +16,14 @@ std::string trajectoryCsvHeader(Model model);
 /// std::runtime_error naming the file when it cannot be written.
 void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
               const SimulationResult& r);
+
+/// The rows of a trajectory.csv: the runner's, or any CSV with its column names (in any order).
+/// t, x, y, theta_p, theta_c and beta are required; a column left out is zero in every row
+/// (the derived columns phi, d_theta_c and gamma_err follow from the others when absent), so the
+/// figures resting on it are zero too. Throws ConfigError naming the file, the row and the
+/// column for a missing required or unknown column, a repeated one, a row of the wrong length or
+/// a value that is not a number.
+std::vector<Sample> readTrajectory(const std::string& path);
 
 /// The summary as JSON text (keys carry their unit: _s, _m, _deg), with the robot's geometry
 /// for plots.

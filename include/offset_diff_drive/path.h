@@ -63,6 +63,11 @@ class Path {
   /// Smallest |radius| of any arc [m] (+inf for a path of lines).
   double minRadius() const;
 
+  /// The poses where consecutive segments meet, with the start and the end: what a user sends
+  /// as a nav_msgs/Path to planner_node, which joins them again (two poses on one circle by
+  /// that circle's arc). Empty for an empty path.
+  std::vector<PathPose> junctions() const;
+
   /// Points every `step` [m] (and the end), for plots.
   std::vector<Vec2> polyline(double step) const;
 

@@ -71,6 +71,7 @@ struct DisturbanceReport {
   std::string kind;                ///< "hit" or "impact"
   double start = 0, duration = 0;  ///< [s]
   double max_deviation = 0;        ///< max |theta_c - undisturbed| in the window [rad]
+  double t_max_deviation = 0;      ///< when it was largest [s]
   double final_deviation = 0;      ///< |theta_c - undisturbed| at the window's end [rad]
   /// Time from the disturbance's end until the heading is back within kHeadingRecovered and
   /// stays there for the rest of the window [s]; empty if it does not recover in the window.

@@ -3,9 +3,15 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <stdexcept>
+
+#include "offset_diff_drive/config/error.h"
 
 namespace odd {
 namespace {
@@ -16,6 +22,67 @@ File open(const std::string& path) {
   File f(std::fopen(path.c_str(), "w"), &std::fclose);
   if (!f) throw std::runtime_error("cannot write '" + path + "'");
   return f;
+}
+
+// What each trajectory.csv column sets in a Sample. phi, d_theta_c and gamma_err are derived
+// (theta_c = theta_p - phi); readTrajectory takes phi from theta_c when it is absent.
+using ColumnSetter = std::function<void(Sample&, double)>;
+
+const std::map<std::string, ColumnSetter>& columnSetters() {
+  static const std::map<std::string, ColumnSetter> table = [] {
+    std::map<std::string, ColumnSetter> m;
+    const std::pair<const char*, int> coordinates[] = {
+        {"x", kX},          {"y", kY},          {"theta_p", kThetaP}, {"phi", kPhi},
+        {"alpha_l", kAlphaL}, {"alpha_r", kAlphaR}, {"beta", kBeta},  {"alpha_c", kAlphaC}};
+    for (const auto& [name, i] : coordinates) {
+      m[name] = [i = i](Sample& s, double v) { s.q.q[i] = v; };
+      m[std::string("d_") + name] = [i = i](Sample& s, double v) { s.qd[i] = v; };
+    }
+    m["t"] = [](Sample& s, double v) { s.t = v; };
+    m["theta_c"] = m["d_theta_c"] = m["gamma_err"] = [](Sample&, double) {};  // derived
+    m["cmd_vx"] = [](Sample& s, double v) { s.cmd.v.x() = v; };
+    m["cmd_vy"] = [](Sample& s, double v) { s.cmd.v.y() = v; };
+    m["cmd_wp"] = [](Sample& s, double v) { s.cmd.wp = v; };
+    m["vx"] = [](Sample& s, double v) { s.v.x() = v; };
+    m["vy"] = [](Sample& s, double v) { s.v.y() = v; };
+    m["wp"] = [](Sample& s, double v) { s.wp = v; };
+    m["gamma"] = [](Sample& s, double v) { s.gamma = v; };
+    m["gamma_goal"] = [](Sample& s, double v) { s.gamma_goal = v; };
+    m["region"] = [](Sample& s, double v) {
+      s.region = v < 0 ? Region::kPull : v > 0 ? Region::kPush : Region::kNeutral;
+    };
+    m["tipover_margin"] = [](Sample& s, double v) { s.tipover_margin = v; };
+    m["moving"] = [](Sample& s, double v) { s.moving = v != 0; };
+    m["comp_active"] = [](Sample& s, double v) {
+      s.compensation = v != 0 ? CompensationStatus::kApplied : CompensationStatus::kStopped;
+    };
+    m["limit_scale"] = [](Sample& s, double v) { s.limit_scale = v; };
+    m["path_error"] = [](Sample& s, double v) { s.path_error = v; };
+    const char* torques[] = {"tau_l", "tau_r", "tau_phi"};
+    const char* contacts[] = {"left", "right", "caster"};
+    for (int i = 0; i < 3; ++i) {
+      m[torques[i]] = [i](Sample& s, double v) { s.tau[i] = v; };
+      const std::string c = contacts[i];
+      m["f_" + c] = [i](Sample& s, double v) { s.contact_force[i] = v; };
+      m["n_" + c] = [i](Sample& s, double v) { s.normal_load[i] = v; };
+      m["slip_" + c] = [i](Sample& s, double v) { s.slip[i] = v; };
+      m["lifted_" + c] = [i](Sample& s, double v) { s.lifted[i] = v != 0; };
+    }
+    m["friction_demand"] = [](Sample& s, double v) { s.friction_demand = v; };
+    m["traction_use_max"] = [](Sample& s, double v) { s.traction_use_max = v; };
+    m["kinetic_energy"] = [](Sample& s, double v) { s.kinetic_energy = v; };
+    return m;
+  }();
+  return table;
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
 }
 
 nlohmann::json optionalTime(const std::optional<double>& t) {
@@ -39,6 +106,63 @@ std::string trajectoryCsvHeader(Model model) {
          "lifted_caster";
   }
   return h;
+}
+
+std::vector<Sample> readTrajectory(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError("cannot read '" + path + "'");
+  std::string line;
+  if (!std::getline(in, line)) throw ConfigError(path + ": empty, no header row");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  const std::vector<std::string> names = splitCsv(line);
+  const auto& setters = columnSetters();
+  std::vector<const ColumnSetter*> columns;
+  std::map<std::string, size_t> index;
+  for (size_t i = 0; i < names.size(); ++i) {
+    const auto it = setters.find(names[i]);
+    if (it == setters.end()) {
+      throw ConfigError(path + ": unknown column '" + names[i] + "' (docs/scenarios.md lists them)");
+    }
+    if (!index.emplace(names[i], i).second) {
+      throw ConfigError(path + ": column '" + names[i] + "' appears twice");
+    }
+    columns.push_back(&it->second);
+  }
+  for (const char* required : {"t", "x", "y", "theta_p", "theta_c", "beta"}) {
+    if (!index.count(required)) {
+      throw ConfigError(path + ": required column '" + required + "' is missing");
+    }
+  }
+  const bool has_phi = index.count("phi") > 0;
+  const size_t theta_c = index.at("theta_c");
+  std::vector<Sample> out;
+  for (int row = 2; std::getline(in, line); ++row) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    const std::vector<std::string> cells = splitCsv(line);
+    const std::string where = path + ": row " + std::to_string(row);
+    if (cells.size() != names.size()) {
+      throw ConfigError(where + " has " + std::to_string(cells.size()) + " values for " +
+                        std::to_string(names.size()) + " columns");
+    }
+    Sample s;
+    double th_c = 0;
+    for (size_t i = 0; i < cells.size(); ++i) {
+      double v = 0;
+      const char* b = cells[i].data();
+      const char* e = b + cells[i].size();
+      const auto r = std::from_chars(b, e, v);
+      if (r.ec != std::errc() || r.ptr != e) {
+        throw ConfigError(where + ", column '" + names[i] + "': '" + cells[i] +
+                          "' is not a number");
+      }
+      (*columns[i])(s, v);
+      if (i == theta_c) th_c = v;
+    }
+    if (!has_phi) s.q.q[kPhi] = s.q.q[kThetaP] - th_c;
+    out.push_back(s);
+  }
+  return out;
 }
 
 std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary& m) {
@@ -74,6 +198,7 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
                                  {"start_s", h.start},
                                  {"duration_s", h.duration},
                                  {"max_heading_deviation_deg", rad2deg(h.max_deviation)},
+                                 {"t_max_heading_deviation_s", h.t_max_deviation},
                                  {"final_heading_deviation_deg", rad2deg(h.final_deviation)},
                                  {"recovery_time_s", optionalTime(h.recovery_time)}});
   }

@@ -142,6 +142,13 @@ double Path::minRadius() const {
   return r;
 }
 
+std::vector<PathPose> Path::junctions() const {
+  std::vector<PathPose> out;
+  for (const Segment& s : segments_) out.push_back(s.at(0.0));
+  if (!segments_.empty()) out.push_back(segments_.back().end());
+  return out;
+}
+
 std::vector<Vec2> Path::polyline(double step) const {
   std::vector<Vec2> pts;
   const double len = length();

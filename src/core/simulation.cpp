@@ -311,8 +311,10 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
 
   // Hits and impacts, in time order.
   std::vector<DisturbanceReport> events;
-  for (const Hit& h : sc.hits) events.push_back({"hit", h.start, h.duration, 0, 0, {}});
-  for (const Impact& im : sc.impacts) events.push_back({"impact", im.start, im.duration, 0, 0, {}});
+  for (const Hit& h : sc.hits) events.push_back({"hit", h.start, h.duration, 0, h.start, 0, {}});
+  for (const Impact& im : sc.impacts) {
+    events.push_back({"impact", im.start, im.duration, 0, im.start, 0, {}});
+  }
   std::sort(
       events.begin(), events.end(),
       [](const DisturbanceReport& a, const DisturbanceReport& b) { return a.start < b.start; });
@@ -327,7 +329,10 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
       if (s.t < r.start - 1e-9 || s.t >= end - 1e-9) continue;
       if (!undisturbed) undisturbed = s.q.thetaC();
       const double dev = std::abs(s.q.thetaC() - *undisturbed);
-      r.max_deviation = std::max(r.max_deviation, dev);
+      if (dev > r.max_deviation) {
+        r.max_deviation = dev;
+        r.t_max_deviation = s.t;
+      }
       r.final_deviation = dev;
       if (dev > kHeadingRecovered) {
         last_outside = s.t;

@@ -189,4 +189,35 @@ const config::Schema<PhysicsNode>& physicsNodeSchema() {
   return schema;
 }
 
+YAML::Node scenarioNodeParameters(const Scenario& sc, const RobotParams& p) {
+  const Configuration q = sc.initialConfiguration(p);
+  YAML::Node physics;
+  physics["initial_pose"].push_back(q.q[kX]);
+  physics["initial_pose"].push_back(q.q[kY]);
+  physics["initial_pose"].push_back(q.q[kThetaP]);
+  physics["initial_pose"].SetStyle(YAML::EmitterStyle::Flow);
+  physics["initial_chassis_yaw"] = q.thetaC();
+  physics["initial_caster_deg"] = rad2deg(q.beta());
+  const CompensationSettings& c = sc.compensation;
+  YAML::Node drive;
+  drive["compensation_enabled"] = c.enabled;
+  drive["compensation_gain"] = c.gain;
+  drive["compensation_min_speed"] = c.min_speed;
+  drive["compensation_hysteresis_deg"] = rad2deg(c.hysteresis);
+  for (const CompensationBand& b : c.region.bands()) {
+    YAML::Node band;
+    band.SetStyle(YAML::EmitterStyle::Flow);
+    band["speed_min"] = b.speed_min;
+    if (std::isfinite(b.speed_max)) band["speed_max"] = b.speed_max;
+    band["offset_min_deg"] = rad2deg(b.offset_min);
+    band["offset_max_deg"] = rad2deg(b.offset_max);
+    drive["compensation_bands"].push_back(band);
+  }
+  drive["initial_caster_deg"] = rad2deg(q.beta());
+  YAML::Node out;
+  out["physics_node"] = physics;
+  out["drive_node"] = drive;
+  return out;
+}
+
 }  // namespace odd::settings

@@ -3,10 +3,14 @@
 //   oddrive params <params.yaml>
 //   oddrive urdf <params.yaml>       the robot description, for robot_state_publisher
 //   oddrive parameters <node>        a node's parameters: type, unit, range, default (Markdown)
+//   oddrive summarize <trajectory.csv> --scenario <scenario.yaml>   summary.json of any run
+//   oddrive path <scenario.yaml> [--step M]   the path's junction poses, or its polyline
+//   oddrive nodes <scenario.yaml>    physics_node's and drive_node's parameters for it (YAML)
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 
 #include "offset_diff_drive/output.h"
@@ -105,6 +109,48 @@ int parametersCommand(const std::string& node) {
   return 0;
 }
 
+// A trajectory in the runner's columns (a closed loop's, from its bag) summarized as the runner
+// summarizes its own: the same figures from the same code.
+int summarizeCommand(const std::string& csv, const std::string& scenario, const std::string& out) {
+  const odd::Scenario sc = odd::loadScenario(scenario);
+  const odd::RobotParams p = odd::loadParams(sc.params_path);
+  const std::vector<odd::Sample> samples = odd::readTrajectory(csv);
+  if (samples.empty()) throw odd::ConfigError(csv + ": no rows");
+  const std::string text = odd::summaryJson(sc, p, odd::summarize(sc, p, samples));
+  if (out.empty()) {
+    std::fputs(text.c_str(), stdout);
+    return 0;
+  }
+  std::ofstream f(out);
+  if (!(f << text)) throw std::runtime_error("cannot write '" + out + "'");
+  return 0;
+}
+
+int pathCommand(const std::string& scenario, double step) {
+  const odd::Scenario sc = odd::loadScenario(scenario);
+  if (sc.command != odd::CommandKind::kPath) {
+    throw odd::ConfigError(scenario + ": its command is a velocity profile, not a path");
+  }
+  if (step > 0) {
+    std::printf("x,y\n");
+    for (const odd::Vec2& v : sc.path.polyline(step)) std::printf("%.10g,%.10g\n", v.x(), v.y());
+    return 0;
+  }
+  std::printf("x,y,heading\n");
+  for (const odd::PathPose& j : sc.path.junctions()) {
+    std::printf("%.10g,%.10g,%.10g\n", j.position.x(), j.position.y(), j.heading);
+  }
+  return 0;
+}
+
+int nodesCommand(const std::string& scenario) {
+  const odd::Scenario sc = odd::loadScenario(scenario);
+  YAML::Emitter e;
+  e << odd::settings::scenarioNodeParameters(sc, odd::loadParams(sc.params_path));
+  std::printf("%s\n", e.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -143,6 +189,32 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::IsMember({"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
 
+  std::string trajectory, summary_scenario, summary_out;
+  CLI::App* summ = app.add_subcommand(
+      "summarize", "summarize a trajectory in trajectory.csv's columns as the runner does (JSON)");
+  summ->add_option("trajectory", trajectory, "CSV with trajectory.csv's column names")
+      ->required()
+      ->check(CLI::ExistingFile);
+  summ->add_option("--scenario,-s", summary_scenario, "the scenario it ran (disturbances, dt)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  summ->add_option("--out,-o", summary_out, "write the JSON here (default: standard output)");
+
+  std::string path_scenario;
+  double path_step = 0;
+  CLI::App* path = app.add_subcommand(
+      "path", "print a path scenario's junction poses (x,y,heading), or its polyline with --step");
+  path->add_option("scenario", path_scenario, "scenario YAML with a path command")
+      ->required()
+      ->check(CLI::ExistingFile);
+  path->add_option("--step", path_step, "points every STEP metres instead [m]")
+      ->check(CLI::PositiveNumber);
+
+  std::string nodes_scenario;
+  CLI::App* nodes = app.add_subcommand(
+      "nodes", "print physics_node's and drive_node's parameters that start a scenario (YAML)");
+  nodes->add_option("scenario", nodes_scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -158,6 +230,9 @@ int main(int argc, char** argv) {
     if (parameters->parsed()) return parametersCommand(node);
     if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
     if (par->parsed()) return paramsCommand(params_file);
+    if (summ->parsed()) return summarizeCommand(trajectory, summary_scenario, summary_out);
+    if (path->parsed()) return pathCommand(path_scenario, path_step);
+    if (nodes->parsed()) return nodesCommand(nodes_scenario);
     if (urdf->parsed()) {
       std::fputs(odd::robotDescription(odd::loadParams(urdf_file)).c_str(), stdout);
       return 0;

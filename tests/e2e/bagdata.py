@@ -22,7 +22,7 @@ class BagData:
                 if topic == "/chassis_state":
                     cs.append((m.header.stamp.to_sec(), m.theta_c, m.chassis_yaw, m.phi, m.beta,
                                m.region, m.region_measured, m.compensation, m.bridge_state,
-                               m.speed_measured, m.gamma_measured, m.gamma_err,
+                               m.speed_measured, m.gamma_measured, m.gamma_goal, m.gamma_err,
                                m.tipover_margin, float(m.enabled), *m.axis_rates_commanded,
                                *m.axis_rates_measured, m.limit_scale, m.limit,
                                float(m.dynamic_slowing), *m.torque_predicted,
@@ -53,7 +53,8 @@ class BagData:
                 elif topic == "/cmd_vel":
                     self.cmd_vel.append((t.to_sec(), m.linear.x, m.linear.y, m.angular.z))
         names = ("t theta_c chassis_yaw phi beta region region_measured compensation "
-                 "bridge_state speed_measured gamma_measured gamma_err tipover_margin enabled "
+                 "bridge_state speed_measured gamma_measured gamma_goal gamma_err "
+                 "tipover_margin enabled "
                  "cmd_left cmd_right cmd_platform meas_left meas_right meas_platform "
                  "limit_scale limit dynamic_slowing torque_left torque_right torque_platform "
                  "traction_use_predicted tipover_margin_dynamic tipover_margin_at_stop").split()

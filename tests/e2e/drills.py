@@ -11,8 +11,7 @@ import yaml
 
 import lcmlog
 from bagdata import BagData
-from experiments import (Check, Scenario, deviations, finish, heading_after_hits, link_summary,
-                         run_stack)
+from experiments import Check, Scenario, closed_loop_summary, finish, link_summary, run_stack
 from live import BRIDGE_FAULT, BRIDGE_RUNNING
 from stack import CONFIG, Stack, bridge_config
 
@@ -264,10 +263,14 @@ def feedback_loss(ctx):
     t0 = run_stack(ctx, name, stack, body)
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     hits = [dict(h, start=h["start"] - t_from) for h in scn.spec["hits"]]
-    ours = heading_after_hits(bag, t0, hits, T)
-    # The runner's figures over the same window (the second hit's recovery is cut short by the
-    # window's end, 8 s after it, in both).
-    runner = deviations(tr["t"] - t_from, np.degrees(np.unwrap(tr["theta_c"])), hits, T)
+    # Both summarized by the runner's code on the scenario's clock, the runner's run over the
+    # same window (the second hit's recovery is cut short by the window's end, 8 s after it, in
+    # both).
+    ours = closed_loop_summary(scn, ctx, name, bag, t0, T, shift=-t_from)["disturbances"]
+    window = (tr["t"] >= t_from) & (tr["t"] <= t_from + T)
+    runner = scn.summarize(f"{name}.runner", ctx.out, tr["t"][window],
+                           {k: tr[k][window] for k in ("x", "y", "theta_p", "theta_c", "beta")}
+                           )["disturbances"]
     st = log["ODD_BRIDGE_STATUS"]
     first, last = st[0][1], st[-1][1]
     received = last["feedback_received"] - first["feedback_received"]
@@ -280,12 +283,14 @@ def feedback_loss(ctx):
            "corrupt_fraction": crc / max(sent, 1), "link": link_summary(log, t0, t0 + T)}
     fig["runner_hits"] = runner
     checks = [Check(f"hit {k}: the experiment's figures hold",
-                    h["max_deviation_deg"] < 90
-                    and abs(h["max_deviation_deg"] - r["max_deviation_deg"]) < 5
-                    and abs(h["final_deviation_deg"] - r["final_deviation_deg"]) < 5,
-                    f"swing {h['max_deviation_deg']:.1f} deg (runner {r['max_deviation_deg']:.1f}),"
-                    f" {h['final_deviation_deg']:.2f} deg off at the next hit or the window's end "
-                    f"(runner {r['final_deviation_deg']:.2f}); bounds: under 90, within 5 of the "
+                    h["max_heading_deviation_deg"] < 90
+                    and abs(h["max_heading_deviation_deg"] - r["max_heading_deviation_deg"]) < 5
+                    and abs(h["final_heading_deviation_deg"] - r["final_heading_deviation_deg"])
+                    < 5,
+                    f"swing {h['max_heading_deviation_deg']:.1f} deg (runner "
+                    f"{r['max_heading_deviation_deg']:.1f}), {h['final_heading_deviation_deg']:.2f}"
+                    f" deg off at the next hit or the window's end (runner "
+                    f"{r['final_heading_deviation_deg']:.2f}); bounds: under 90, within 5 of the "
                     "runner's")
               for k, (h, r) in enumerate(zip(ours, runner), 1)]
     checks += [
@@ -294,7 +299,8 @@ def feedback_loss(ctx):
               f"{gaps} sequence gaps and {crc} bad CRCs in {sent} frames "
               f"({100 * gaps / max(sent, 1):.1f} % and {100 * crc / max(sent, 1):.2f} %)"),
         Check("nothing faults", states == [BRIDGE_RUNNING], f"bridge states {states}")]
-    moments = {"before_hit": hits[0]["start"] - 1.0, "largest_swing": ours[0]["t_max_s"],
+    moments = {"before_hit": hits[0]["start"] - 1.0,
+               "largest_swing": ours[0]["t_max_heading_deviation_s"] - t_from,
                "after_recovery": hits[1]["start"] - 0.5}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, moments)
 

@@ -4,7 +4,11 @@ operator or a planner user would (live.Live), and is judged from its bag and LCM
 One source for each experiment: its scenario file in config/scenarios. The scenario runner
 (`oddrive simulate`) gives the operator's command (the trajectory's cmd_* columns: the input
 before compensation, hits included) and the kinematic or dynamic figures it is compared with;
-the scenario's initial state and compensation set physics_node and drive_node up.
+`oddrive nodes` turns the scenario's initial state and compensation into physics_node's and
+drive_node's parameters, `oddrive path` its path into the poses a user sends. The closed loop's
+heading figures are the runner's own: its bag becomes a trajectory in the runner's columns and
+`oddrive summarize` reports it as it reports a run of the runner. No formula of the core is
+computed again here.
 """
 import csv
 import json
@@ -44,7 +48,7 @@ class Scenario:
 
     def __init__(self, name, oddrive, out_dir, model=None, variant=None, tag="runner"):
         """variant: keys replacing the file's (the run is then of a copy in out_dir)."""
-        self.name = name
+        self.name, self.oddrive = name, oddrive
         self.path = os.path.join(SCENARIOS, f"{name}.yaml")
         with open(self.path) as f:
             self.spec = yaml.safe_load(f)
@@ -82,25 +86,61 @@ class Scenario:
         i = min(max(int(np.searchsorted(tt, t, side="right")) - 1, 0), len(tt) - 1)
         return (self.traj["cmd_vx"][i], self.traj["cmd_vy"][i], self.traj["cmd_wp"][i])
 
+    def node_parameters(self):
+        """{physics_node: {...}, drive_node: {...}}: what starts the nodes as the runner starts
+        (`oddrive nodes`)."""
+        out = subprocess.run([self.oddrive, "nodes", self.path], check=True,
+                             capture_output=True, text=True).stdout
+        return yaml.safe_load(out)
+
     def physics_overrides(self):
-        ini = self.spec.get("initial", {})
-        th_p = ini.get("theta_p_deg", 0.0) * DEG
-        out = {"initial_pose": [float(ini.get("x", 0.0)), float(ini.get("y", 0.0)), th_p],
-               "initial_caster_deg": float(ini.get("beta_deg", -90.0))}
-        if "theta_c_deg" in ini:
-            out["initial_chassis_yaw"] = ini["theta_c_deg"] * DEG
-        else:  # aligned by the runner (pull along the path): take its first chassis heading
-            out["initial_chassis_yaw"] = float(self.traj["theta_c"][0])
-        return out
+        return dict(self.node_parameters()["physics_node"])
 
     def drive_overrides(self):
-        comp = self.spec.get("compensation", {})
-        out = {"compensation_enabled": bool(comp.get("enabled", False)),
-               "compensation_gain": float(comp.get("gain", 2.0)),
-               "initial_caster_deg": float(self.spec.get("initial", {}).get("beta_deg", -90.0))}
-        if "region" in comp:
-            out["compensation_bands"] = comp["region"]
-        return out
+        return dict(self.node_parameters()["drive_node"])
+
+    def poses(self):
+        """The junction poses (x, y, heading) of the scenario's path (`oddrive path`)."""
+        out = subprocess.run([self.oddrive, "path", self.path], check=True,
+                             capture_output=True, text=True).stdout
+        return [tuple(float(v) for v in line.split(",")) for line in out.split()[1:]]
+
+    def summarize(self, name, out_dir, t, columns):
+        """`oddrive summarize` of a trajectory in the runner's columns: t [s] (scenario time) and
+        columns {name: array}; the summary's JSON as a dict."""
+        csv_path = os.path.join(out_dir, f"{name}.trajectory.csv")
+        names = ["t"] + list(columns)
+        with open(csv_path, "w") as f:
+            f.write(",".join(names) + "\n")
+            for row in zip(t, *columns.values()):
+                f.write(",".join(repr(float(v)) for v in row) + "\n")
+        out = subprocess.run([self.oddrive, "summarize", csv_path, "--scenario", self.path],
+                             check=True, capture_output=True, text=True).stdout
+        return json.loads(out)
+
+
+# Faster than this the measured direction of motion (gamma, the region) is the robot's, not the
+# encoders' noise at a start or a stop [m/s].
+MOVING_SPEED = 0.1
+
+
+def closed_loop_summary(scn, ctx, name, bag, t0, T, shift=0.0, heading="truth"):
+    """The closed loop's run summarized as the runner summarizes its own: ground truth's pose,
+    the chassis heading by ground truth (or by odometry: heading="odometry"), the caster, and
+    the measured direction and region, over the command's span [t0, t0 + T] (wall clock);
+    shift [s] moves the scenario's clock (a blow sent late by that much)."""
+    cs = bag.cs
+    sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T)
+    t = cs["t"][sel]
+    gt = bag.gt
+    cols = {"x": np.interp(t, gt["t"], gt["x"]), "y": np.interp(t, gt["t"], gt["y"]),
+            "theta_p": np.interp(t, gt["t"], np.unwrap(gt["theta_p"])),
+            "theta_c": (cs["theta_c_true"] if heading == "truth"
+                        else np.unwrap(cs["theta_c"]))[sel],
+            "beta": cs["beta"][sel], "gamma": cs["gamma_measured"][sel],
+            "gamma_goal": cs["gamma_goal"][sel], "region": cs["region_measured"][sel],
+            "moving": (cs["speed_measured"][sel] > MOVING_SPEED).astype(float)}
+    return scn.summarize(f"{name}.{heading}", ctx.out, t - t0 - shift, cols)
 
 
 def run_stack(ctx, name, stack, body):
@@ -139,27 +179,6 @@ def drive_scenario(ctx, name, scn, extra=None):
     t0 = ctx.live.drive(velocity, scn.duration, progress=progress_line(ctx, name, scn.duration))
     ctx.live.hold_zero(2.0)
     return time.time() - (time.monotonic() - t0)
-
-
-def heading_after_hits(bag, t0, hits, end):
-    """For each hit (start in scenario time): the chassis heading's (ground truth) largest
-    deviation from its value at the hit's start until the next hit (or the end), and the
-    deviation then [deg]."""
-    return deviations(bag.cs["t"] - t0, np.degrees(bag.cs["theta_c_true"]), hits, end)
-
-
-def deviations(t, th_deg, hits, end):
-    out = []
-    for i, h in enumerate(hits):
-        ts = h["start"]
-        te = hits[i + 1]["start"] if i + 1 < len(hits) else end
-        ref = float(np.interp(ts, t, th_deg))
-        sel = (t >= ts) & (t <= te)
-        dev = th_deg[sel] - ref
-        k = int(np.argmax(np.abs(dev)))
-        out.append({"start_s": h["start"], "max_deviation_deg": float(abs(dev[k])),
-                    "t_max_s": float(t[sel][k]), "final_deviation_deg": float(abs(dev[-1]))})
-    return out
 
 
 def simulation_stalls(log, threshold_ms=5.0, window=25):
@@ -227,20 +246,29 @@ def link_summary(log, t0=None, t1=None):
 def lcm_log_check(log, bag):
     """lcm-logger's log read back: the three channels at their rates. The bridge's feedback
     comes once per 4 ms period, its status once a second and on each state change; drive_node
-    sends a command per feedback and one more at once on each new cmd_vel (README), so the
-    commands are the feedback plus the cmd_vel messages of the same span."""
+    sends a command per feedback, one more at once on each new cmd_vel (README), and steps by
+    itself every period while the feedback is more than 1.5 periods late (a stall of this VM
+    holding physics_node up): the commands are the feedback, the cmd_vel messages and those
+    own steps of the same span."""
+    with open(os.path.join(SOURCE, "config", "drive.yaml")) as f:
+        period = yaml.safe_load(f)["period"]
     rates = lcmlog.rates(log)
     cmd = log["ODD_AXIS_COMMAND"]
     t0, t1 = cmd[0][0], cmd[-1][0]
-    n_fb = sum(1 for t, _ in log["ODD_AXIS_FEEDBACK"] if t0 <= t <= t1)
+    fb = np.array([t for t, _ in log["ODD_AXIS_FEEDBACK"] if t0 <= t <= t1])
+    gaps = np.diff(fb)
+    late = gaps[gaps > 1.5 * period]
+    own = int(np.sum(np.floor((late - 1.5 * period) / period) + 1))
     n_vel = sum(1 for c in bag.cmd_vel if t0 <= c[0] <= t1)
+    expected = len(fb) + n_vel + own
     ok = (abs(rates["ODD_AXIS_FEEDBACK"] / 250.0 - 1) < 0.03
-          and abs(len(cmd) / (n_fb + n_vel) - 1) < 0.03
+          and abs(len(cmd) / expected - 1) < 0.03
           and 0.9 <= rates["ODD_BRIDGE_STATUS"] < 3.0)
     return Check("the LCM log holds the three channels at their rates", ok,
                  ", ".join(f"{c} {r:.2f} Hz" for c, r in rates.items())
-                 + f"; {len(cmd)} commands for {n_fb} feedback + {n_vel} cmd_vel (bounds: "
-                 "feedback 250 Hz +-3 %, commands = feedback + cmd_vel +-3 %, status 0.9-3 Hz)")
+                 + f"; {len(cmd)} commands for {len(fb)} feedback + {n_vel} cmd_vel + {own} own "
+                 f"steps in {len(late)} feedback gaps (bounds: feedback 250 Hz +-3 %, commands "
+                 "= their sum +-3 %, status 0.9-3 Hz)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -266,12 +294,9 @@ def reversal(ctx, compensated, dynamic=False):
     name = run
     cs = bag.cs
     T = scn.duration
-    moving = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["speed_measured"] > 0.1)
-    pull = cs["region_measured"][moving] == -1
-    t_mov = cs["t"][moving] - t0
-    left = None if pull.all() else float(t_mov[np.argmax(~pull)])
-    th_end = float(np.degrees(np.interp(t0 + T, cs["t"], cs["theta_c_true"])))
-    gam = np.degrees(np.abs(np.angle(np.exp(1j * (cs["gamma_measured"][moving] - math.pi)))))
+    ours = closed_loop_summary(scn, ctx, name, bag, t0, T)
+    left, th_end = ours["t_left_pull_s"], ours["theta_c_final_deg"]
+    gam = ours["max_abs_gamma_err_deg"]  # from pure pull: the reversal's gamma_goal is pi
     # A VM stall that makes physics_node skip steps leaves the drives' PI loops behind the
     # command, and their catch-up is a torque of the stall, not of the experiment: the torques
     # are judged without the 0.3 s after each (figures and check say how many samples).
@@ -298,7 +323,8 @@ def reversal(ctx, compensated, dynamic=False):
     s = scn.summary
     fig = {"t_left_pull_s": left, "runner_t_left_pull_s": s.get("t_left_pull_s"),
            "theta_c_final_deg": th_end, "runner_theta_c_final_deg": s.get("theta_c_final_deg"),
-           "max_gamma_from_pure_pull_deg": float(np.max(gam)) if len(gam) else None,
+           "max_abs_gamma_err_deg": gam,
+           "runner_max_abs_gamma_err_deg": s.get("max_abs_gamma_err_deg"),
            "peak_wheel_torque_feedback_nm": peak_fb, "peak_wheel_torque_inverse_model_nm":
            peak_model, "paper_peak_wheel_torque_nm": 5.22 if compensated else 12.38,
            "p99_wheel_torque_feedback_nm": p99_fb, "p99_wheel_torque_inverse_model_nm":
@@ -325,9 +351,10 @@ def reversal(ctx, compensated, dynamic=False):
                             f"{twist['p50_mm_per_s']:.1f}, p99 {twist['p99_mm_per_s']:.1f}, max "
                             f"{twist['max_mm_per_s']:.1f} mm/s (bounds {10 * v + 5:.0f} and "
                             f"{30 * v:.0f})"))
-        checks.append(Check("stays in pull", left is None and np.max(gam) < 10.0,
-                            f"pull in {pull.mean():.1%} of the moving samples, gamma at most "
-                            f"{np.max(gam):.2f} deg from pure pull (bound 10)"))
+        checks.append(Check("stays in pull", ours["pull_throughout"] and gam < 10.0,
+                            f"pull throughout: {ours['pull_throughout']} (from "
+                            f"{ours['t_first_pull_s']} s), gamma at most {gam:.2f} deg from "
+                            "pure pull (bound 10)"))
         checks.append(Check("wheel torques near the inverse model's",
                             abs(p99_fb - p99_model) < 0.25 * p99_model
                             and excluded < 0.2 * (len(t_fb) + excluded),
@@ -433,34 +460,33 @@ def experiment(ctx, compensated):
     scn, stack, t0, bag, log = play_scenario(ctx, name)
     hits = scn.spec["hits"]
     T = scn.duration
-    ours = heading_after_hits(bag, t0, hits, T)
+    # Each hit's swing from the undisturbed heading, by the runner's own summary of both runs.
+    ours = closed_loop_summary(scn, ctx, name, bag, t0, T)["disturbances"]
     runner = scn.summary.get("disturbances", [])
-    fig = {"hits": ours,
-           "runner_hits": [{"max_deviation_deg": d["max_heading_deviation_deg"],
-                            "final_deviation_deg": d["final_heading_deviation_deg"]}
-                           for d in runner],
-           "link": link_summary(log, t0, t0 + T)}
+    fig = {"hits": ours, "runner_hits": runner, "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
-        for i, h in enumerate(ours, 1):
-            checks.append(Check(f"hit {i}: swing under 90 deg", h["max_deviation_deg"] < 90,
-                                f"{h['max_deviation_deg']:.1f} deg (runner "
-                                f"{runner[i - 1]['max_heading_deviation_deg']:.1f})"))
+        for i, (h, r) in enumerate(zip(ours, runner), 1):
+            checks.append(Check(f"hit {i}: swing under 90 deg",
+                                h["max_heading_deviation_deg"] < 90,
+                                f"{h['max_heading_deviation_deg']:.1f} deg (runner "
+                                f"{r['max_heading_deviation_deg']:.1f})"))
             checks.append(Check(f"hit {i}: back within a few degrees",
-                                h["final_deviation_deg"] < 5,
-                                f"{h['final_deviation_deg']:.2f} deg off at the next hit or the "
-                                f"end (bound 5; runner "
-                                f"{runner[i - 1]['final_heading_deviation_deg']:.2f})"))
+                                h["final_heading_deviation_deg"] < 5,
+                                f"{h['final_heading_deviation_deg']:.2f} deg off at the next hit "
+                                f"or the end (bound 5; runner "
+                                f"{r['final_heading_deviation_deg']:.2f})"))
     else:
         h = ours[0]
-        checks.append(Check("hit 1 starts a flip near 180 deg", h["final_deviation_deg"] > 150,
-                            f"{h['final_deviation_deg']:.1f} deg when hit 2 comes, largest "
-                            f"{h['max_deviation_deg']:.1f} (runner "
+        checks.append(Check("hit 1 starts a flip near 180 deg",
+                            h["final_heading_deviation_deg"] > 150,
+                            f"{h['final_heading_deviation_deg']:.1f} deg when hit 2 comes, "
+                            f"largest {h['max_heading_deviation_deg']:.1f} (runner "
                             f"{runner[0]['final_heading_deviation_deg']:.1f})"))
     checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
                         f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
-    h1 = ours[0]
-    moments = {"before_hit": hits[0]["start"] - 1.0, "largest_swing": h1["t_max_s"],
+    moments = {"before_hit": hits[0]["start"] - 1.0,
+               "largest_swing": ours[0]["t_max_heading_deviation_s"],
                "after_recovery": (hits[1]["start"] - 0.5) if len(hits) > 1 else T}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, moments)
 
@@ -484,11 +510,9 @@ def impact(ctx, slip=False):
     physics = scn.physics_overrides()
     if not slip:
         physics.update(mu_rolling=NO_SLIP_MU, mu_lateral=NO_SLIP_MU)
+    # The scenario's compensation region (the whole pull region), not drive.yaml's +-25 deg
+    # band, which the deflection leaves.
     drive = scn.drive_overrides()
-    # The runner's compensation region is the whole pull region; drive.yaml's band is +-25 deg,
-    # which the deflection leaves.
-    drive["compensation_bands"] = [{"speed_min": 0.0, "offset_min_deg": -90.0,
-                                    "offset_max_deg": 90.0}]
     stack = Stack(name, ctx.out, params=scn.spec["params"], physics=physics, drive=drive)
     blow = scn.spec["impacts"][0]
     sent = {}
@@ -516,13 +540,11 @@ def impact(ctx, slip=False):
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     t_hit = sent["wall"] - t0
     T = scn.duration
-    ours = heading_after_hits(bag, t0, [{"start": t_hit}], T)[0]
-    cs = bag.cs
-    th = np.degrees(cs["theta_c_true"])
-    ref = float(np.interp(t0 + t_hit, cs["t"], th))
-    after = (cs["t"] > t0 + ours["t_max_s"]) & (cs["t"] <= t0 + T)
-    within = np.abs(th[after] - ref) < 1.0
-    rec = float(cs["t"][after][np.argmax(within)] - t0 - t_hit) if within.any() else None
+    # The blow went out when the command's clock passed its start: the runner's clock is moved
+    # by the difference, so that its summary measures from the blow as sent.
+    late = t_hit - blow["start"]
+    ours = closed_loop_summary(scn, ctx, name, bag, t0, T, shift=late)["disturbances"][0]
+    t_max = ours["t_max_heading_deviation_s"] + late
     d = scn.summary["disturbances"][0]
     # The same blow on the ODE model through the scenario runner, on the same floor: the
     # closed loop's figure against the model's, and both against the Lagrangian one (d).
@@ -539,58 +561,59 @@ def impact(ctx, slip=False):
                                                tr["traction_use_max"], np.nan)[after_onset]))
     # The drive recovers the heading it measures: odometry, which the blow's tyre slip leaves
     # off by the difference of the two platform headings.
-    th_odom = np.degrees(np.unwrap(cs["theta_c"]))
-    ref_odom = float(np.interp(t0 + t_hit, cs["t"], th_odom))
-    end_odom = float(abs(np.interp(t0 + T, cs["t"], th_odom) - ref_odom))
+    by_odometry = closed_loop_summary(scn, ctx, name, bag, t0, T, shift=late,
+                                      heading="odometry")["disturbances"][0]
+    end_odom = by_odometry["final_heading_deviation_deg"]
     odom_heading_error = math.degrees(
         float(np.interp(t0 + T, bag.gt["t"], np.unwrap(bag.gt["theta_p"])))
         - float(np.interp(t0 + T, bag.odom["t"], np.unwrap(bag.odom["theta_p"]))))
     # The path offset it leaves: the lateral distance from the x axis at the end.
     y_end = bag.truth_at(t0 + T)[1]
-    fig = {"hit_at_s": t_hit, "max_deflection_deg": ours["max_deviation_deg"],
+    fig = {"hit_at_s": t_hit, "max_deflection_deg": ours["max_heading_deviation_deg"],
            "runner_max_deflection_deg": d["max_heading_deviation_deg"],
            "runner_ode_max_deflection_deg": ode["max_heading_deviation_deg"],
            "runner_ode_deviation_at_end_deg": ode["final_heading_deviation_deg"],
-           "deviation_at_end_deg": ours["final_deviation_deg"],
+           "deviation_at_end_deg": ours["final_heading_deviation_deg"],
            "deviation_at_end_by_odometry_deg": end_odom,
            "odometry_heading_error_at_end_deg": odom_heading_error,
            "lifted_samples": int(np.sum(bag.contacts["lifted"] > 0)),
            "runner_deviation_at_end_deg": d["final_heading_deviation_deg"],
-           "back_within_1_deg_after_s": rec, "runner_back_within_1_deg_after_s":
+           "back_within_1_deg_after_s": ours["recovery_time_s"],
+           "runner_back_within_1_deg_after_s":
            d.get("recovery_time_s"), "path_offset_at_end_m": y_end,
            "peak_traction_use": float(np.max(bag.contacts["traction_use"])),
            "link": link_summary(log, t0, t0 + T)}
     use = fig["peak_traction_use"]
     if slip:
         checks = [Check("the wheels slide and the chassis is thrown round",
-                        (use > 1.0 or fig["lifted_samples"]) and ours["max_deviation_deg"] > 90,
+                        (use > 1.0 or fig["lifted_samples"]) and ours["max_heading_deviation_deg"] > 90,
                         f"traction use up to {use:.2f} on mu 0.8 ({fig['lifted_samples']} "
                         "samples with a wheel lifted), the chassis turned "
-                        f"{ours['max_deviation_deg']:.0f} deg (no-slip model: "
+                        f"{ours['max_heading_deviation_deg']:.0f} deg (no-slip model: "
                         f"{d['max_heading_deviation_deg']:.1f})")]
         return finish(ctx, name, stack, bag, t0, T, fig, checks, {},
-                      {"before_hit": t_hit - 0.5, "largest_swing": ours["t_max_s"]})
+                      {"before_hit": t_hit - 0.5, "largest_swing": t_max})
     fig["runner_ode_traction_use_after_onset"] = use_after_onset
     checks = [Check("the mu 6 floor holds", use_after_onset < 1.0,
                     f"ODE run: traction use up to {use_after_onset:.2f} after the blow's first "
                     f"step; the closed loop's 50 Hz samples up to {use:.2f}"),
               Check("deflected as the ODE model is by the runner",
-                    abs(ours["max_deviation_deg"] - ode["max_heading_deviation_deg"])
+                    abs(ours["max_heading_deviation_deg"] - ode["max_heading_deviation_deg"])
                     < 0.1 * ode["max_heading_deviation_deg"],
-                    f"{ours['max_deviation_deg']:.1f} deg; runner: ODE "
+                    f"{ours['max_heading_deviation_deg']:.1f} deg; runner: ODE "
                     f"{ode['max_heading_deviation_deg']:.1f}, Lagrangian "
                     f"{d['max_heading_deviation_deg']:.1f} (bound 10 % of the ODE figure)"),
               Check("returns to its orientation (as the drive measures it)", end_odom < 3,
                     f"{end_odom:.2f} deg off by odometry at the end (bound 3; runner "
                     f"{d['final_heading_deviation_deg']:.2f})"),
               Check("the rest is the odometry's heading error from the blow",
-                    abs(ours["final_deviation_deg"] - abs(odom_heading_error)) < 1.0,
-                    f"{ours['final_deviation_deg']:.2f} deg off by ground truth; the blow's "
+                    abs(ours["final_heading_deviation_deg"] - abs(odom_heading_error)) < 1.0,
+                    f"{ours['final_heading_deviation_deg']:.2f} deg off by ground truth; the blow's "
                     f"tyre slip left the odometry's heading {odom_heading_error:.2f} deg off "
                     "(bound: within 1 deg of each other)"),
               Check("a path offset remains", abs(y_end) > 0.005,
                     f"{100 * y_end:.1f} cm off the line at the end")]
-    moments = {"before_hit": t_hit - 0.5, "largest_swing": ours["t_max_s"],
+    moments = {"before_hit": t_hit - 0.5, "largest_swing": t_max,
                "after_recovery": T}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, moments)
 
@@ -657,7 +680,7 @@ def strategy_b_arcs(ctx):
         p = Path()
         p.header.frame_id = "odom"
         p.header.stamp = rospy.Time.now()
-        for x, y, h in junction_poses(cmd["path"]):
+        for x, y, h in scn.poses():
             q = PoseStamped()
             q.header = p.header
             q.pose.position.x, q.pose.position.y = x, y
@@ -682,7 +705,7 @@ def strategy_b_arcs(ctx):
     same_start = Scenario("arcs", ctx.oddrive, ctx.out, variant={"initial": ini},
                           tag="pure_pull").summary
     x, y, _ = bag.truth_at(t0 + T)
-    end = junction_poses(cmd["path"])[-1]
+    end = scn.poses()[-1]
     fig = {"ended_after_s": T, "planner_status": status.reason or "arrived",
            "max_path_error_m": float(np.max(err)), "final_path_error_m": float(err[-1]),
            "end_error_m": math.hypot(x - end[0], y - end[1]),
@@ -697,26 +720,6 @@ def strategy_b_arcs(ctx):
                     f"from the same start {ref_err:.3f} m (bound + 0.1 m), from the file's "
                     f"aligned start {runner:.3f} m")]
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, {"end": T})
-
-
-def junction_poses(path_spec):
-    """The poses (x, y, heading) where the scenario path's segments meet, start and end
-    included: what a user sends as a nav_msgs/Path. planner_node joins consecutive poses by
-    equal-tangent biarcs, which for two poses on one circle is that circle's arc."""
-    x, y = path_spec["start"]
-    h = math.radians(path_spec.get("heading_deg", 0.0))
-    poses = [(x, y, h)]
-    for seg in path_spec["segments"]:
-        if "line" in seg:
-            x, y = x + seg["line"] * math.cos(h), y + seg["line"] * math.sin(h)
-        else:
-            r, a = seg["arc"]["radius"], math.radians(seg["arc"]["angle_deg"])
-            side = math.copysign(1.0, a)  # the centre is on the left for a left turn
-            cx, cy = x - side * r * math.sin(h), y + side * r * math.cos(h)
-            h += a
-            x, y = cx + side * r * math.sin(h), cy - side * r * math.cos(h)
-        poses.append((x, y, h))
-    return poses
 
 
 def wait_arrival(ctx, name, timeout, end_states=None):

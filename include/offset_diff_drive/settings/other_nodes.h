@@ -13,6 +13,7 @@
 #include "offset_diff_drive/physics/plc_standin.h"
 #include "offset_diff_drive/physics_settings.h"
 #include "offset_diff_drive/planner.h"
+#include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/settings/drive_node.h"
 
 namespace odd::settings {
@@ -73,5 +74,14 @@ struct PhysicsNode {
   Configuration start() const;
 };
 const config::Schema<PhysicsNode>& physicsNodeSchema();
+
+/// The nodes' parameters that start the stack as the scenario starts, so that a closed-loop run
+/// and the scenario runner's run of one file are on the same terms: physics_node's initial_pose,
+/// initial_chassis_yaw (the chassis alignment resolved against the path) and
+/// initial_caster_deg; drive_node's compensation (enabled, gain, min_speed, hysteresis, bands)
+/// and the caster angle it assumes. A map {physics_node: {...}, drive_node: {...}} that each
+/// node's schema applies (`oddrive nodes SCENARIO`); the rest of each node's parameters are its
+/// own files'. The floor (the scenario's `physics:`) is physics_node's config/physics.yaml.
+YAML::Node scenarioNodeParameters(const Scenario& sc, const RobotParams& p);
 
 }  // namespace odd::settings
