@@ -116,6 +116,8 @@ add_library(${PROJECT_NAME}_link
   src/link/bridge.cpp
   src/link/bridge_settings.cpp
   src/link/plc_side.cpp
+  src/link/reply_faults.cpp
+  src/link/emulated_plc.cpp
 )
 target_include_directories(${PROJECT_NAME}_link PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -243,7 +245,8 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t params kinematics regions compensation stability dynamics path speed_profile strategies
             planner scenarios dynamic_scenarios drive dynamic_limiter robot_description markers
             plc_protocol
-            plc_side bridge_core bridge_settings cli output physics plc_standin settings references)
+            plc_side reply_faults emulated_plc bridge_core bridge_settings cli output physics
+            plc_standin settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -253,6 +256,8 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
+  target_link_libraries(test_reply_faults ${PROJECT_NAME}_link)
+  target_link_libraries(test_emulated_plc ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
   target_link_libraries(test_bridge_settings ${PROJECT_NAME}_link)
   target_link_libraries(test_settings ${PROJECT_NAME}_settings)

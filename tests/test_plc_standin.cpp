@@ -224,8 +224,8 @@ TEST(PlcStandin, AResetMovesTheRobotAndKeepsTheWheelEncoders) {
 
 TEST(PlcStandin, TheFaultInjectionDropsAndCorruptsItsFractions) {
   StandinSettings st;
-  st.drop_fraction = 0.1;
-  st.corrupt_fraction = 0.01;
+  st.faults.drop_fraction = 0.1;
+  st.faults.corrupt_fraction = 0.01;
   Fixture x(st);
   int answered = 0, corrupt = 0;
   const int n = 20000;
@@ -243,7 +243,10 @@ TEST(PlcStandin, TheFaultInjectionDropsAndCorruptsItsFractions) {
   EXPECT_NEAR(double(corrupt) / answered, 0.01, 0.003);
   EXPECT_EQ(x.standin.dropped() + x.standin.replies(), std::uint64_t(n));
   EXPECT_EQ(x.standin.corrupted(), std::uint64_t(corrupt));
-  st.drop_fraction = 1.5;
+  st.faults.drop_fraction = 1.5;
+  EXPECT_THROW(st.validate(), ConfigError);
+  st.faults.drop_fraction = 0.1;
+  st.faults.delay_ms = 2.0;  // a stand-in answering at once cannot delay
   EXPECT_THROW(st.validate(), ConfigError);
 }
 

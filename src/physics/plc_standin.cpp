@@ -1,5 +1,6 @@
 #include "offset_diff_drive/physics/plc_standin.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -7,13 +8,13 @@ namespace odd::physics {
 
 void StandinSettings::validate() const {
   requirePositive(deceleration, "physics_node", "deceleration");
-  if (!(drop_fraction >= 0.0 && drop_fraction <= 1.0)) {
-    throw ConfigError("physics_node: 'drop_fraction' must be in [0, 1], got " +
-                      std::to_string(drop_fraction));
-  }
-  if (!(corrupt_fraction >= 0.0 && corrupt_fraction <= 1.0)) {
-    throw ConfigError("physics_node: 'corrupt_fraction' must be in [0, 1], got " +
-                      std::to_string(corrupt_fraction));
+  faults.validate("physics_node");
+  const link::ReplyFaults& f = faults;
+  if (f.drop_every || f.duplicate_every || f.reorder_every || f.corrupt_every ||
+      f.truncate_every || f.empty_every || f.foreign_every || f.delay_ms != 0 ||
+      f.silent_after >= 0) {
+    throw ConfigError(
+        "physics_node: of the reply faults only drop_fraction and corrupt_fraction apply");
   }
 }
 
@@ -32,7 +33,7 @@ PlcStandin::PlcStandin(const RobotParams& p, const PhysicsSettings& s, const Sta
       st_(validated(st)),
       robot_(p, s, start),
       plc_(session, st.deceleration),
-      rng_(st.seed) {}
+      link_(st.faults, "physics_node") {}
 
 std::array<double, 3> PlcStandin::encoders() const {
   const Vector8& q = robot_.configuration().q;
@@ -58,18 +59,11 @@ std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* 
   } else {
     fb.caster_angle = std::nan("");  // no caster encoder
   }
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  if (st_.drop_fraction > 0 && u(rng_) < st_.drop_fraction) {
-    ++dropped_;
-    return 0;
-  }
   plc::encode(fb, reply);
-  if (st_.corrupt_fraction > 0 && u(rng_) < st_.corrupt_fraction) {
-    reply[50] ^= 0x01;  // a bit of a position: only the CRC can tell
-    ++corrupted_;
-  }
-  ++replies_;
-  return plc::kFeedbackSize;
+  std::vector<link::Outgoing> out;  // one frame, or none: validate() allows nothing else
+  if (!link_.pass(0.0, arrival_ns, reply, plc::kFeedbackSize, &out)) return 0;
+  std::copy(out.front().bytes.begin(), out.front().bytes.end(), reply);
+  return out.front().bytes.size();
 }
 
 Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {

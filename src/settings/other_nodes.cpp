@@ -139,11 +139,11 @@ const config::Schema<PhysicsNode>& physicsNodeSchema() {
         .range(0.0, 1000.0).openLow().doc("the PLC's own stop on TIMEOUT, fastest axis");
     s.boolean("caster_encoder", [](P& p) { return &p.standin.caster_encoder; })
         .doc("report the caster angle with CASTER_VALID");
-    s.number("drop_fraction", [](P& p) { return &p.standin.drop_fraction; }).range(0.0, 1.0)
+    s.number("drop_fraction", [](P& p) { return &p.standin.faults.drop_fraction; }).range(0.0, 1.0)
         .doc("fault injection: replies not sent");
-    s.number("corrupt_fraction", [](P& p) { return &p.standin.corrupt_fraction; })
+    s.number("corrupt_fraction", [](P& p) { return &p.standin.faults.corrupt_fraction; })
         .range(0.0, 1.0).doc("fault injection: replies with a flipped bit");
-    s.integer<std::uint64_t>("fault_seed", [](P& p) { return &p.standin.seed; })
+    s.integer<std::uint64_t>("fault_seed", [](P& p) { return &p.standin.faults.seed; })
         .range(0.0, 9e15).doc("the fault injection's random seed");
     s.numbers<3>("initial_pose", &P::initial_pose).range(-1e4, 1e4)
         .doc("platform axis x, y [m] and heading theta_p [rad] in world");

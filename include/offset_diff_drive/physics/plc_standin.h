@@ -7,11 +7,11 @@
 
 #include <array>
 #include <cstdint>
-#include <random>
 #include <vector>
 
 #include "offset_diff_drive/axis_loops.h"
 #include "offset_diff_drive/link/plc_side.h"
+#include "offset_diff_drive/link/reply_faults.h"
 #include "offset_diff_drive/physics/ode_robot.h"
 
 namespace odd::physics {
@@ -22,11 +22,13 @@ constexpr std::uint32_t kFaultPhysicsModel = 1u << 31;
 struct StandinSettings {
   double deceleration = 20.0;  ///< [rad/s^2] of the PLC's own stop on TIMEOUT (> 0)
   bool caster_encoder = true;  ///< the caster angle in the feedback with CASTER_VALID
-  /// Fault injection on the replies (issue drills): the fraction not sent and the fraction sent
-  /// with one bit flipped (the receiver counts it bad_crc) [0, 1], drawn from `seed`.
-  double drop_fraction = 0.0, corrupt_fraction = 0.0;
-  std::uint64_t seed = 1;
-  /// ConfigError naming the field: deceleration not finite and > 0, a fraction outside [0, 1].
+  /// Fault injection on the replies (the drills), plc_emulator's: of its settings the fraction
+  /// not sent and the fraction sent with one bit flipped (the receiver counts it bad_crc),
+  /// drawn from its seed. The rest would delay or multiply a reply, which the stand-in, answering
+  /// each command at once with one frame, does not do.
+  link::ReplyFaults faults;
+  /// ConfigError naming the field: deceleration not finite and > 0, a fraction outside [0, 1],
+  /// a fault other than the two fractions.
   void validate() const;
 };
 
@@ -77,9 +79,10 @@ class PlcStandin {
   /// The encoders: left, right wheel [rad], platform phi [rad].
   std::array<double, 3> encoders() const;
   std::uint64_t cycles() const { return cycles_; }
-  std::uint64_t replies() const { return replies_; }      ///< sent (corrupted ones included)
-  std::uint64_t dropped() const { return dropped_; }      ///< replies withheld by the injection
-  std::uint64_t corrupted() const { return corrupted_; }  ///< replies sent with a flipped bit
+  /// Replies sent (corrupted ones included), withheld by the injection, sent with a flipped bit.
+  std::uint64_t replies() const { return link_.replies() - link_.dropped(); }
+  std::uint64_t dropped() const { return link_.dropped(); }
+  std::uint64_t corrupted() const { return link_.corrupted(); }
 
  private:
   /// Whether the drives are powered, and then the torques that follow the PLC's target.
@@ -96,8 +99,8 @@ class PlcStandin {
   std::array<double, 2> wheel_offset_{};  // [rad] keeping the wheel encoders through a reset
   std::vector<TimedForce> forces_;
   bool paused_ = false;
-  std::uint64_t cycles_ = 0, replies_ = 0, dropped_ = 0, corrupted_ = 0;
-  std::mt19937_64 rng_;
+  link::FaultyReplies link_;
+  std::uint64_t cycles_ = 0;
 };
 
 /// Absolute deadlines every period from a start: how many steps are due at a time, how late the
