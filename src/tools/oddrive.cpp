@@ -11,7 +11,9 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <memory>
 
 #include "offset_diff_drive/output.h"
 #include "offset_diff_drive/params.h"
@@ -25,16 +27,31 @@
 
 namespace {
 
-int simulateCommand(const std::string& file, const std::string& out, const std::string& model,
-                    bool quiet) {
-  odd::Scenario sc = odd::loadScenario(file);
-  if (!model.empty()) sc.model = odd::parseModel(model);
+// Each subcommand's arguments.
+struct SimulateArgs {
+  std::string scenario, out, model;
+  bool quiet = false;
+};
+struct FileArg {  // params, urdf, parameters (a node's name), nodes (a scenario)
+  std::string file;
+};
+struct SummarizeArgs {
+  std::string trajectory, scenario, out;
+};
+struct PathArgs {
+  std::string scenario;
+  double step = 0;
+};
+
+int simulate(const SimulateArgs& a) {
+  odd::Scenario sc = odd::loadScenario(a.scenario);
+  if (!a.model.empty()) sc.model = odd::parseModel(a.model);
   const odd::RobotParams p = odd::loadParams(sc.params_path);
   const auto t0 = std::chrono::steady_clock::now();
   const odd::SimulationResult r = odd::simulate(sc, p, odd::physics::odePlantFactory());
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  odd::writeRun(out, sc, p, r);
-  if (quiet) return 0;
+  odd::writeRun(a.out, sc, p, r);
+  if (a.quiet) return 0;
   const odd::Summary& m = r.summary;
   std::printf(
       "%s: %s model, %s, %d rows, commands every %.0f ms; %.2f s simulated in %.1f ms "
@@ -79,11 +96,12 @@ int simulateCommand(const std::string& file, const std::string& out, const std::
     std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %s\n",
                 m.peak_friction_demand.value, m.peak_friction_demand.t, use);
   }
-  std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", out.c_str());
+  std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", a.out.c_str());
   return 0;
 }
 
-int paramsCommand(const std::string& file) {
+int params(const FileArg& a) {
+  const std::string& file = a.file;
   const odd::RobotParams p = odd::loadParams(file);
   const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0, 0, -odd::kPi / 2);
   std::printf("%s: valid\n", file.c_str());
@@ -97,8 +115,9 @@ int paramsCommand(const std::string& file) {
 }
 
 // The table of a node's parameters; markers_node's own keys only (it reads drive_node's too).
-int parametersCommand(const std::string& node) {
+int parameters(const FileArg& a) {
   using namespace odd::settings;
+  const std::string& node = a.file;
   std::string table;
   if (node == "drive_node") table = driveNodeSchema().markdown();
   if (node == "planner_node") table = plannerNodeSchema().markdown();
@@ -111,8 +130,9 @@ int parametersCommand(const std::string& node) {
 
 // A trajectory in the runner's columns (a closed loop's, from its bag) summarized as the runner
 // summarizes its own: the same figures from the same code.
-int summarizeCommand(const std::string& csv, const std::string& scenario, const std::string& out) {
-  const odd::Scenario sc = odd::loadScenario(scenario);
+int summarize(const SummarizeArgs& a) {
+  const std::string &csv = a.trajectory, &out = a.out;
+  const odd::Scenario sc = odd::loadScenario(a.scenario);
   const odd::RobotParams p = odd::loadParams(sc.params_path);
   const std::vector<odd::Sample> samples = odd::readTrajectory(csv);
   if (samples.empty()) throw odd::ConfigError(csv + ": no rows");
@@ -126,14 +146,14 @@ int summarizeCommand(const std::string& csv, const std::string& scenario, const 
   return 0;
 }
 
-int pathCommand(const std::string& scenario, double step) {
-  const odd::Scenario sc = odd::loadScenario(scenario);
+int path(const PathArgs& a) {
+  const odd::Scenario sc = odd::loadScenario(a.scenario);
   if (sc.command != odd::CommandKind::kPath) {
-    throw odd::ConfigError(scenario + ": its command is a velocity profile, not a path");
+    throw odd::ConfigError(a.scenario + ": its command is a velocity profile, not a path");
   }
-  if (step > 0) {
+  if (a.step > 0) {
     std::printf("x,y\n");
-    for (const odd::Vec2& v : sc.path.polyline(step)) std::printf("%.10g,%.10g\n", v.x(), v.y());
+    for (const odd::Vec2& v : sc.path.polyline(a.step)) std::printf("%.10g,%.10g\n", v.x(), v.y());
     return 0;
   }
   std::printf("x,y,heading\n");
@@ -143,12 +163,85 @@ int pathCommand(const std::string& scenario, double step) {
   return 0;
 }
 
-int nodesCommand(const std::string& scenario) {
-  const odd::Scenario sc = odd::loadScenario(scenario);
+int nodes(const FileArg& a) {
+  const odd::Scenario sc = odd::loadScenario(a.file);
   YAML::Emitter e;
   e << odd::settings::scenarioNodeParameters(sc, odd::loadParams(sc.params_path));
   std::printf("%s\n", e.c_str());
   return 0;
+}
+
+int urdf(const FileArg& a) {
+  std::fputs(odd::robotDescription(odd::loadParams(a.file)).c_str(), stdout);
+  return 0;
+}
+
+// Each subcommand's options and what it runs: the callback CLI11 calls for the subcommand given
+// sets *run, which main() calls outside the parser.
+using Runner = std::function<int()>;
+
+template <typename Args>
+void whenParsed(CLI::App* sub, std::shared_ptr<Args> a, Runner* run,
+                int (*command)(const Args&)) {
+  sub->callback([a, run, command] { *run = [a, command] { return command(*a); }; });
+}
+
+void addSubcommands(CLI::App& app, Runner* run) {
+  auto sim = std::make_shared<SimulateArgs>();
+  CLI::App* s = app.add_subcommand("simulate", "run a scenario and write its CSV and summary");
+  s->add_option("scenario", sim->scenario, "scenario YAML (config/scenarios/*.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  s->add_option("--out,-o", sim->out, "output folder (created)")->required();
+  s->add_option("--model,-m", sim->model,
+                "kinematic, inverse, forward or ode (default: the scenario's)")
+      ->check(CLI::IsMember({"kinematic", "inverse", "forward", "ode"}));
+  s->add_flag("--quiet,-q", sim->quiet, "print nothing on success");
+  whenParsed(s, sim, run, &simulate);
+
+  auto file = [&](const char* name, const char* what, const char* arg, const char* doc,
+                  int (*command)(const FileArg&)) {
+    auto a = std::make_shared<FileArg>();
+    CLI::App* c = app.add_subcommand(name, what);
+    c->add_option(arg, a->file, doc)->required();
+    whenParsed(c, a, run, command);
+    return c;
+  };
+  file("params", "validate a parameter set and print key figures", "file",
+       "parameter YAML (config/params/*.yaml)", &params);
+  file("urdf", "print the robot description (URDF) of a parameter set", "file",
+       "parameter YAML (config/params/*.yaml)", &urdf);
+  file("parameters", "print a node's parameters with their type, unit, range and default", "node",
+       "drive_node, planner_node, markers_node, physics_node or plc_bridge", &parameters)
+      ->get_option("node")
+      ->check(CLI::IsMember(
+          {"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
+  file("nodes", "print physics_node's and drive_node's parameters that start a scenario (YAML)",
+       "scenario", "scenario YAML", &nodes)
+      ->get_option("scenario")
+      ->check(CLI::ExistingFile);
+
+  auto sum = std::make_shared<SummarizeArgs>();
+  CLI::App* m = app.add_subcommand(
+      "summarize", "summarize a trajectory in trajectory.csv's columns as the runner does (JSON)");
+  m->add_option("trajectory", sum->trajectory, "CSV with trajectory.csv's column names")
+      ->required()
+      ->check(CLI::ExistingFile);
+  m->add_option("--scenario,-s", sum->scenario, "the scenario it ran (disturbances, dt)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  m->add_option("--out,-o", sum->out, "write the JSON here (default: standard output)");
+  whenParsed(m, sum, run, &summarize);
+
+  auto pa = std::make_shared<PathArgs>();
+  CLI::App* p = app.add_subcommand(
+      "path", "print a path scenario's junction poses (x,y,heading), or its polyline with --step");
+  p->add_option("scenario", pa->scenario, "scenario YAML with a path command")
+      ->required()
+      ->check(CLI::ExistingFile);
+  p->add_option("--step", pa->step, "points every STEP metres instead [m]")
+      ->check(CLI::PositiveNumber);
+  whenParsed(p, pa, run, &path);
 }
 
 }  // namespace
@@ -159,62 +252,14 @@ int main(int argc, char** argv) {
       "driving strategies)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("oddrive ") + ODD_VERSION);
-  CLI::App* help = app.add_subcommand("help", "print this help");
-
-  std::string scenario, out, model;
-  bool quiet = false;
-  CLI::App* sim = app.add_subcommand("simulate", "run a scenario and write its CSV and summary");
-  sim->add_option("scenario", scenario, "scenario YAML (config/scenarios/*.yaml)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  sim->add_option("--out,-o", out, "output folder (created)")->required();
-  sim->add_option("--model,-m", model,
-                  "kinematic, inverse, forward or ode (default: the scenario's)")
-      ->check(CLI::IsMember({"kinematic", "inverse", "forward", "ode"}));
-  sim->add_flag("--quiet,-q", quiet, "print nothing on success");
-
-  std::string params_file;
-  CLI::App* par = app.add_subcommand("params", "validate a parameter set and print key figures");
-  par->add_option("file", params_file, "parameter YAML (config/params/*.yaml)")->required();
-
-  std::string urdf_file;
-  CLI::App* urdf =
-      app.add_subcommand("urdf", "print the robot description (URDF) of a parameter set");
-  urdf->add_option("file", urdf_file, "parameter YAML (config/params/*.yaml)")->required();
-
-  std::string node;
-  CLI::App* parameters = app.add_subcommand(
-      "parameters", "print a node's parameters with their type, unit, range and default");
-  parameters->add_option("node", node, "drive_node, planner_node, markers_node, physics_node or plc_bridge")
-      ->required()
-      ->check(CLI::IsMember({"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
-
-  std::string trajectory, summary_scenario, summary_out;
-  CLI::App* summ = app.add_subcommand(
-      "summarize", "summarize a trajectory in trajectory.csv's columns as the runner does (JSON)");
-  summ->add_option("trajectory", trajectory, "CSV with trajectory.csv's column names")
-      ->required()
-      ->check(CLI::ExistingFile);
-  summ->add_option("--scenario,-s", summary_scenario, "the scenario it ran (disturbances, dt)")
-      ->required()
-      ->check(CLI::ExistingFile);
-  summ->add_option("--out,-o", summary_out, "write the JSON here (default: standard output)");
-
-  std::string path_scenario;
-  double path_step = 0;
-  CLI::App* path = app.add_subcommand(
-      "path", "print a path scenario's junction poses (x,y,heading), or its polyline with --step");
-  path->add_option("scenario", path_scenario, "scenario YAML with a path command")
-      ->required()
-      ->check(CLI::ExistingFile);
-  path->add_option("--step", path_step, "points every STEP metres instead [m]")
-      ->check(CLI::PositiveNumber);
-
-  std::string nodes_scenario;
-  CLI::App* nodes = app.add_subcommand(
-      "nodes", "print physics_node's and drive_node's parameters that start a scenario (YAML)");
-  nodes->add_option("scenario", nodes_scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
-
+  Runner run;
+  app.add_subcommand("help", "print this help")->callback([&] {
+    run = [&] {
+      std::cout << app.get_formatter()->make_help(&app, "oddrive", CLI::AppFormatMode::Normal);
+      return 0;
+    };
+  });
+  addSubcommands(app, &run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -223,20 +268,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
-    if (help->parsed()) {
-      std::cout << app.get_formatter()->make_help(&app, "oddrive", CLI::AppFormatMode::Normal);
-      return 0;
-    }
-    if (parameters->parsed()) return parametersCommand(node);
-    if (sim->parsed()) return simulateCommand(scenario, out, model, quiet);
-    if (par->parsed()) return paramsCommand(params_file);
-    if (summ->parsed()) return summarizeCommand(trajectory, summary_scenario, summary_out);
-    if (path->parsed()) return pathCommand(path_scenario, path_step);
-    if (nodes->parsed()) return nodesCommand(nodes_scenario);
-    if (urdf->parsed()) {
-      std::fputs(odd::robotDescription(odd::loadParams(urdf_file)).c_str(), stdout);
-      return 0;
-    }
+    return run ? run() : 0;
   } catch (const odd::ConfigError& e) {
     std::fprintf(stderr, "oddrive: configuration error: %s\n", e.what());
     return 2;
@@ -244,5 +276,4 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "oddrive: error: %s\n", e.what());
     return 1;
   }
-  return 0;
 }
