@@ -131,6 +131,7 @@ add_library(${PROJECT_NAME}_physics
   src/physics/ode_robot.cpp
   src/physics/ode_plant.cpp
   src/physics/plc_standin.cpp
+  src/physics/standin_loop.cpp
 )
 target_include_directories(${PROJECT_NAME}_physics PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -246,7 +247,7 @@ if(CATKIN_ENABLE_TESTING)
             planner scenarios dynamic_scenarios drive dynamic_limiter robot_description markers
             plc_protocol
             plc_side reply_faults emulated_plc bridge_core bridge_settings cli output physics
-            plc_standin settings references)
+            plc_standin standin_loop settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -266,6 +267,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(test_settings PRIVATE -Wno-maybe-uninitialized)
   target_link_libraries(test_physics ${PROJECT_NAME}_physics)
   target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
+  target_link_libraries(test_standin_loop ${PROJECT_NAME}_physics)
 
   # Cross-process: its own main() moves into a private network namespace first.
   catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)

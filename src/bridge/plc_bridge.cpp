@@ -78,40 +78,6 @@ class Flags {
 
 using odd::clocks::wallUsAt;
 
-class RealClock : public odd::bridge::Clock {
- public:
-  std::int64_t now() override { return odd::udp::monotonicNs(); }
-  void sleepUntil(std::int64_t t) override {
-    timespec ts{static_cast<time_t>(t / 1'000'000'000), static_cast<long>(t % 1'000'000'000)};
-    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-    }
-  }
-};
-
-class UdpLink : public odd::bridge::Link {
- public:
-  UdpLink(int fd, const sockaddr_in& plc) : fd_(fd), plc_(plc) {
-    odd::udp::enableReceiveTimestamps(fd_);  // for the feedback latency
-  }
-  void send(const std::uint8_t* d, std::size_t n) override {
-    ::sendto(fd_, d, n, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&plc_), sizeof plc_);
-  }
-  bool receive(std::uint8_t* buf, std::size_t cap, std::size_t* size, bool* from_peer,
-               std::int64_t* arrival_ns) override {
-    sockaddr_in from{};
-    const ssize_t n = odd::udp::receive(fd_, buf, cap, &from, arrival_ns);
-    if (n < 0) return false;
-    // A datagram longer than the buffer is cut to it; it is then still longer than any frame.
-    *size = static_cast<std::size_t>(n);
-    *from_peer = odd::udp::same(from, plc_);
-    return true;
-  }
-
- private:
-  int fd_;
-  sockaddr_in plc_;
-};
-
 // What the real-time set-up achieved, read back from the kernel.
 struct RealtimeReport {
   bool locked = false, fifo = false;
@@ -462,8 +428,8 @@ int main(int argc, char** argv) {
   LcmSide side(lcm, o, mail);
   odd::bridge::Core core(o.core, odd::plc::randomSession());
   side.setSession(core.session());
-  RealClock clock;
-  UdpLink link(socket.fd(), plc);
+  odd::udp::MonotonicClock clock;
+  odd::udp::UdpLink link = odd::udp::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
   std::thread loop([&] {
     const RealtimeReport thread_rt = setUpThread(o);

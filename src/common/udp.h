@@ -1,20 +1,25 @@
-// Small UDP helpers shared by plc_bridge, plc_emulator and physics_node (IPv4, non-blocking).
+// Small UDP helpers shared by plc_bridge, plc_emulator and physics_node (IPv4, non-blocking),
+// and the real clock and link their loops run on (link/io.h's interfaces).
 #pragma once
 
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
 #include "clock.h"
+#include "offset_diff_drive/link/io.h"
 
 namespace odd::udp {
 
@@ -119,5 +124,66 @@ inline ssize_t receive(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* 
   }
   return n;
 }
+
+/// CLOCK_MONOTONIC, sleeping to absolute deadlines.
+class MonotonicClock : public link::Clock {
+ public:
+  std::int64_t now() override { return monotonicNs(); }
+  void sleepUntil(std::int64_t t) override {
+    timespec ts{static_cast<time_t>(t / 1'000'000'000), static_cast<long>(t % 1'000'000'000)};
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+    }
+  }
+};
+
+/// A link on a bound socket (not owned), receive times from the kernel's stamps. It sends to a
+/// fixed peer (the bridge's PLC: toPeer) or answers the sender of the datagram received last
+/// (a PLC: answering, which counts a datagram as from_peer when it comes from `expected`, its
+/// port 0 meaning any port, or from anyone when none is expected).
+class UdpLink : public link::Link {
+ public:
+  static UdpLink toPeer(int fd, const sockaddr_in& peer) { return UdpLink(fd, peer, true); }
+  static UdpLink answering(int fd, const std::optional<sockaddr_in>& expected) {
+    UdpLink l(fd, expected.value_or(sockaddr_in{}), false);
+    l.expect_ = expected.has_value();
+    return l;
+  }
+  void send(const std::uint8_t* d, std::size_t n) override {
+    const sockaddr_in& to = fixed_ ? peer_ : last_from_;
+    ::sendto(fd_, d, n, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&to), sizeof to);
+  }
+  bool receive(std::uint8_t* buf, std::size_t cap, std::size_t* size, bool* from_peer,
+               std::int64_t* arrival_ns) override {
+    sockaddr_in from{};
+    const ssize_t n = udp::receive(fd_, buf, cap, &from, arrival_ns);
+    if (n < 0) return false;
+    // A datagram longer than the buffer is cut to it; it is then still longer than any frame.
+    *size = static_cast<std::size_t>(n);
+    last_from_ = from;
+    if (fixed_) {
+      *from_peer = same(from, peer_);
+    } else {
+      *from_peer = !expect_ || (from.sin_addr.s_addr == peer_.sin_addr.s_addr &&
+                                (peer_.sin_port == 0 || from.sin_port == peer_.sin_port));
+    }
+    return true;
+  }
+  void waitUntil(std::int64_t t_ns) override {
+    const std::int64_t wait = std::max<std::int64_t>(t_ns - monotonicNs(), 0);
+    timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
+    pollfd p{fd_, POLLIN, 0};
+    ::ppoll(&p, 1, &ts, nullptr);
+  }
+
+ private:
+  UdpLink(int fd, const sockaddr_in& peer, bool fixed) : fd_(fd), peer_(peer), fixed_(fixed) {
+    enableReceiveTimestamps(fd_);
+  }
+  int fd_;
+  sockaddr_in peer_;
+  bool fixed_;
+  bool expect_ = false;
+  sockaddr_in last_from_{};
+};
 
 }  // namespace odd::udp

@@ -1,14 +1,13 @@
 // physics_node: the robot and its PLC, simulated (docs/physics.md), in place of the real PLC for
-// plc_bridge. It owns the PLC's UDP socket and answers each accepted command frame at once
-// (odd::physics::PlcStandin: the protocol's PLC side in front of the ODE robot); its own thread
-// steps the physics at absolute deadlines on the wall clock (StepPacer), its lateness measured.
+// plc_bridge. It owns the PLC's UDP socket; its own thread runs odd::physics::StandinLoop on it,
+// which answers each accepted command frame at once (PlcStandin: the protocol's PLC side in
+// front of the ODE robot) and steps the physics at absolute deadlines, its pacing measured.
 // ROS gets the ground truth (ground_truth/odom, tf world -> ground_truth/base_link,
 // ground_truth/contacts), /diagnostics and the services apply_force, reset_pose,
 // add_friction_patch, pause and resume. This file is glue; the logic is tested with gtest.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
-#include <poll.h>
 #include <pthread.h>
 #include <ros/ros.h>
 #include <sched.h>
@@ -24,6 +23,7 @@
 #include <future>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <utility>
 
@@ -36,13 +36,13 @@
 #include "offset_diff_drive/ResetPose.h"
 #include "offset_diff_drive/link/timing_stats.h"
 #include "offset_diff_drive/physics/plc_standin.h"
+#include "offset_diff_drive/physics/standin_loop.h"
 
 namespace {
 
 using odd::Configuration;
 using odd::physics::Body;
 using odd::physics::PlcStandin;
-using odd::physics::StepPacer;
 using odd::physics::Vec3;
 using odd::plc::Receipt;
 
@@ -99,7 +99,6 @@ class PhysicsNode {
                              e.what());
     }
     odd::udp::enableReceiveTimestamps(socket_.fd());
-    if (!np_.node.bridge_address.empty()) bridge_ = odd::udp::address(np_.node.bridge_address, np_.node.bridge_port);
     publish(standin_);
     if (!np_.node.odom_frame.empty()) {
       // drive_node's odometry starts at zero where the robot starts: odom sits at the start pose.
@@ -143,14 +142,14 @@ class PhysicsNode {
     running_ = false;
     if (sim_thread_.joinable()) sim_thread_.join();
     // The run's pacing in one line (make bench-physics reads it).
-    const odd::Percentiles l = lateness_run_.percentiles(), t = step_time_run_.percentiles();
-    const double minutes = std::max(run_seconds_, 1e-9) / 60.0;
+    const odd::Percentiles &l = run_lateness_, &t = run_step_time_;
+    const double minutes = std::max(pacing_.run_s, 1e-9) / 60.0;
     const Snapshot s = snapshot();
     std::printf("physics_node: stopped after %.1f s: %llu cycles, simulated %.1f s; lateness us "
                 "p50 %.0f p99 %.0f p99.9 %.0f max %.0f; step us p50 %.0f p99 %.0f max %.0f; "
                 "overruns %lld (%.1f per minute), steps skipped %lld; commands accepted %lld, "
                 "rejected %lld, timeouts %lld\n",
-                run_seconds_, static_cast<unsigned long long>(s.cycles), s.sim_time, l[1], l[2],
+                pacing_.run_s, static_cast<unsigned long long>(s.cycles), s.sim_time, l[1], l[2],
                 l[3], l[4], t[1], t[2], t[4], static_cast<long long>(s.overruns),
                 s.overruns / minutes, static_cast<long long>(s.skipped),
                 static_cast<long long>(s.receiver.count(Receipt::kAccepted)),
@@ -171,69 +170,33 @@ class PhysicsNode {
     }
   }
 
+  // The simulation thread: StandinLoop on the socket; the services' work between steps, the
+  // snapshot for ROS after them.
   void simLoop() {
     setUpThread();
-    const std::int64_t period = static_cast<std::int64_t>(std::llround(np_.node.physics.step * 1e9));
-    const std::int64_t start = odd::udp::monotonicNs();
-    std::int64_t window_start = start;
-    StepPacer pacer(start, period, static_cast<std::int64_t>(np_.node.max_lag * 1e9));
-    double window_sim = 0;  // simulated seconds in this window
-    std::uint8_t buf[512], reply[odd::plc::kFeedbackSize];
-    while (running_) {
-      // Commands are answered as they come; the step waits for its deadline.
-      const std::int64_t wait = std::max<std::int64_t>(pacer.deadline() - odd::udp::monotonicNs(), 0);
-      timespec ts{static_cast<time_t>(wait / 1'000'000'000), static_cast<long>(wait % 1'000'000'000)};
-      pollfd pfd{socket_.fd(), POLLIN, 0};
-      ::ppoll(&pfd, 1, &ts, nullptr);
-      for (int k = 0; k < 16; ++k) {  // bounded: a flood cannot starve the steps
-        sockaddr_in from{};
-        std::int64_t arrival = 0;
-        const ssize_t n = odd::udp::receive(socket_.fd(), buf, sizeof buf, &from, &arrival);
-        if (n < 0) break;
-        const bool from_peer = np_.node.bridge_address.empty() ||
-                               (from.sin_addr.s_addr == bridge_.sin_addr.s_addr &&
-                                (np_.node.bridge_port == 0 || from.sin_port == bridge_.sin_port));
-        const std::size_t r = standin_.onDatagram(std::min(arrival, odd::udp::monotonicNs()), buf,
-                                                  static_cast<std::size_t>(n), from_peer, reply);
-        if (r > 0) {
-          ::sendto(socket_.fd(), reply, r, MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
-                   sizeof from);
-        }
-      }
-      const std::int64_t now = odd::udp::monotonicNs();
-      std::int64_t late = 0;
-      const int due = pacer.due(now, &late);
-      if (due == 0) continue;
-      lateness_.record(late * 1e-3);
-      lateness_run_.record(late * 1e-3);
-      runRequests();
-      for (int i = 0; i < due; ++i) {
-        const double t0 = standin_.robot().time();
-        standin_.step(now);
-        window_sim += standin_.robot().time() - t0;
-      }
-      const std::int64_t done = odd::udp::monotonicNs();
-      step_time_.record((done - now) * 1e-3);
-      step_time_run_.record((done - now) * 1e-3);
-      run_seconds_ = (done - start) * 1e-9;
-      if (done - window_start >= 1'000'000'000) {  // close the window
-        window_ = {lateness_.percentiles(), step_time_.percentiles(), (done - window_start) * 1e-9,
-                   0.0};
-        window_.rtf = window_sim / window_.seconds;
-        lateness_.reset();
-        step_time_.reset();
-        window_start = done;
-        window_sim = 0;
-      }
-      skipped_ = pacer.skipped();
-      overruns_ = pacer.overruns();
-      if (!standin_.robot().healthy() && !fault_logged_) {
-        fault_logged_ = true;  // once per fault
-        ROS_ERROR("physics_node: the model faulted (%s): the PLC reports FAULT; call ~reset_pose",
-                  standin_.robot().fault().c_str());
-      }
-      publish(standin_);
+    odd::udp::MonotonicClock clock;
+    std::optional<sockaddr_in> bridge;
+    if (!np_.node.bridge_address.empty()) {
+      bridge = odd::udp::address(np_.node.bridge_address, np_.node.bridge_port);
     }
+    odd::udp::UdpLink link = odd::udp::UdpLink::answering(socket_.fd(), bridge);
+    odd::physics::StandinLoop loop(standin_, clock, link,
+                                   static_cast<std::int64_t>(np_.node.max_lag * 1e9));
+    const odd::physics::StandinLoop::Hooks hooks{
+        [this](PlcStandin&) { runRequests(); },
+        [this](const PlcStandin& s, const odd::physics::Pacing& p) {
+          if (!s.robot().healthy() && !fault_logged_) {
+            fault_logged_ = true;  // once per fault
+            ROS_ERROR("physics_node: the model faulted (%s): the PLC reports FAULT; call "
+                      "~reset_pose",
+                      s.robot().fault().c_str());
+          }
+          pacing_ = p;
+          publish(s);
+        }};
+    while (running_) loop.once(hooks);
+    run_lateness_ = loop.runLateness().percentiles();
+    run_step_time_ = loop.runStepTime().percentiles();
   }
 
   // Hands the state to ROS without waiting: when the publisher holds the lock, the next step's
@@ -259,12 +222,12 @@ class PhysicsNode {
     o.replies = s.replies();
     o.dropped = s.dropped();
     o.corrupted = s.corrupted();
-    o.skipped = skipped_;
-    o.overruns = overruns_;
-    o.lateness_us = window_.lateness;
-    o.step_us = window_.step;
-    o.window = window_.seconds;
-    o.real_time_factor = window_.rtf;
+    o.skipped = pacing_.skipped;
+    o.overruns = pacing_.overruns;
+    o.lateness_us = pacing_.lateness_us;
+    o.step_us = pacing_.step_us;
+    o.window = pacing_.window_s;
+    o.real_time_factor = pacing_.real_time_factor;
   }
 
   // A service's work, done by the simulation thread between steps; the caller waits for it.
@@ -513,17 +476,10 @@ class PhysicsNode {
   NodeParams np_;
   PlcStandin standin_;  // the simulation thread's (requests reach it through runRequests)
   odd::udp::Socket socket_;
-  sockaddr_in bridge_{};
   std::atomic<bool> running_{true};
   std::thread sim_thread_;
-  // [us], the simulation thread's: this window's and the whole run's.
-  odd::TimingStats lateness_{5000}, step_time_{5000}, lateness_run_{20000}, step_time_run_{5000};
-  double run_seconds_ = 0;
-  struct Window {
-    odd::Percentiles lateness{}, step{};
-    double seconds = 0, rtf = 0;
-  } window_;
-  std::int64_t skipped_ = 0, overruns_ = 0;
+  odd::physics::Pacing pacing_;  // the simulation thread's
+  odd::Percentiles run_lateness_{}, run_step_time_{};  // [us] of the whole run, at its end
   std::atomic<bool> fault_logged_{false};
   std::uint32_t status_logged_ = 0;  // the publish timer's
   std::mutex snapshot_mutex_;

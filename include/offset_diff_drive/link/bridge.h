@@ -10,6 +10,7 @@
 #include <string>
 
 #include "offset_diff_drive/config/schema.h"
+#include "offset_diff_drive/link/io.h"
 #include "offset_diff_drive/link/latest_value.h"
 #include "offset_diff_drive/link/plc_protocol.h"
 #include "offset_diff_drive/link/spsc_queue.h"
@@ -223,27 +224,9 @@ class Core {
   bool finished_ = false;
 };
 
-/// The loop's clock: CLOCK_MONOTONIC in the process, a fake in tests.
-class Clock {
- public:
-  virtual ~Clock() = default;
-  virtual std::int64_t now() = 0;
-  /// Sleeps until the absolute time t [ns] (returns at once if it has passed).
-  virtual void sleepUntil(std::int64_t t) = 0;
-};
-
-/// The link to the PLC: a UDP socket in the process, a fake in tests. Neither call may block.
-class Link {
- public:
-  virtual ~Link() = default;
-  virtual void send(const std::uint8_t* data, std::size_t n) = 0;
-  /// One waiting datagram into buf: returns false when none is waiting. *n gets its size (0 for
-  /// an empty datagram), *from_peer whether it came from the configured PLC address and port,
-  /// *arrival_ns when it arrived (CLOCK_MONOTONIC [ns]; the kernel's receive time where
-  /// available).
-  virtual bool receive(std::uint8_t* buf, std::size_t cap, std::size_t* n, bool* from_peer,
-                       std::int64_t* arrival_ns) = 0;
-};
+/// The loop's clock and its link to the PLC (link/io.h).
+using Clock = link::Clock;
+using Link = link::Link;
 
 /// Accepted feedback frames the loop can hand over before the LCM thread must have taken some:
 /// 256 periods at one reply a period, 32 at the most the loop reads (kMaxDatagramsPerPeriod).
