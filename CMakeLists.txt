@@ -48,7 +48,7 @@ generate_dynamic_reconfigure_options(cfg/Drive.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+  LIBRARIES ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_drive ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
     ${PROJECT_NAME}_settings
   CATKIN_DEPENDS message_runtime ${ODD_ROS_COMPONENTS}
 )
@@ -60,6 +60,15 @@ get_filename_component(ODD_TREE ${CMAKE_CURRENT_SOURCE_DIR}/package.xml REALPATH
 get_filename_component(ODD_TREE ${ODD_TREE} DIRECTORY)
 
 # ---------------------------------------------------------------------------------------------
+# The layers and their allowed arrows (cmake/check_layers.cmake), checked on every build before
+# any library compiles: a lower layer including a higher one fails the build. The libraries'
+# link lines are the same arrows.
+add_custom_target(${PROJECT_NAME}_layers ALL
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_layers.cmake
+  COMMENT "Checking the layers' includes (cmake/check_layers.cmake)" VERBATIM)
+
+# ---------------------------------------------------------------------------------------------
 # The configuration schema (src/config): each key's type, unit, range and default, and the one
 # loader for YAML files, ROS parameters and flags. No ROS, no LCM.
 add_library(${PROJECT_NAME}_config src/config/schema.cpp)
@@ -67,10 +76,11 @@ target_include_directories(${PROJECT_NAME}_config PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(${PROJECT_NAME}_config PUBLIC yaml-cpp)
 set_target_properties(${PROJECT_NAME}_config PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_dependencies(${PROJECT_NAME}_config ${PROJECT_NAME}_layers)
 
 # ---------------------------------------------------------------------------------------------
-# Core library: all of the mathematics (src/core) and the ROS-free logic of the drive node
-# (src/drive), no ROS and no LCM.
+# Core library: all of the robot's mathematics and the scenario runner (src/core), no ROS and no
+# LCM.
 add_library(${PROJECT_NAME}_core
   src/core/yaml_util.cpp
   src/core/params.cpp
@@ -91,17 +101,23 @@ add_library(${PROJECT_NAME}_core
   src/core/robot_description.cpp
   src/core/markers.cpp
   src/core/planner.cpp
-  src/drive/command_mux.cpp
-  src/drive/axis_limiter.cpp
-  src/drive/dynamic_limiter.cpp
-  src/drive/odometry.cpp
-  src/drive/drive_core.cpp
 )
 target_include_directories(${PROJECT_NAME}_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(${PROJECT_NAME}_core PUBLIC Eigen3::Eigen ${PROJECT_NAME}_config
   PRIVATE nlohmann_json::nlohmann_json)
 set_target_properties(${PROJECT_NAME}_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The drive library: drive_node's ROS-free logic (src/drive) on the core.
+add_library(${PROJECT_NAME}_drive
+  src/drive/command_mux.cpp
+  src/drive/axis_limiter.cpp
+  src/drive/dynamic_limiter.cpp
+  src/drive/odometry.cpp
+  src/drive/drive_core.cpp
+)
+target_link_libraries(${PROJECT_NAME}_drive PUBLIC ${PROJECT_NAME}_core)
+set_target_properties(${PROJECT_NAME}_drive PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # A scenario names its parameter set ("params: otbot1"): the package's own sets are found
 # wherever the scenario file is.
 set_source_files_properties(src/core/scenario.cpp PROPERTIES
@@ -145,7 +161,7 @@ set_target_properties(${PROJECT_NAME}_physics PROPERTIES POSITION_INDEPENDENT_CO
 add_library(${PROJECT_NAME}_settings src/settings/drive_node.cpp src/settings/other_nodes.cpp)
 target_include_directories(${PROJECT_NAME}_settings PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(${PROJECT_NAME}_settings PUBLIC ${PROJECT_NAME}_core ${PROJECT_NAME}_link
+target_link_libraries(${PROJECT_NAME}_settings PUBLIC ${PROJECT_NAME}_drive ${PROJECT_NAME}_link
   ${PROJECT_NAME}_physics)
 set_target_properties(${PROJECT_NAME}_settings PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -207,7 +223,7 @@ target_link_libraries(plc_emulator ${PROJECT_NAME}_link CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_drive ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
   ${PROJECT_NAME}_settings
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
@@ -234,7 +250,7 @@ install(PROGRAMS scripts/robot_description DESTINATION ${CATKIN_PACKAGE_SHARE_DE
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_executable(bench_core tests/benchmarks/bench_core.cpp)
-  target_link_libraries(bench_core ${PROJECT_NAME}_core ${PROJECT_NAME}_physics benchmark::benchmark)
+  target_link_libraries(bench_core ${PROJECT_NAME}_drive ${PROJECT_NAME}_physics benchmark::benchmark)
   target_compile_definitions(bench_core PRIVATE ODD_SOURCE_DIR="${ODD_TREE}")
   set_target_properties(bench_core PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endif()
@@ -257,6 +273,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
+  target_link_libraries(test_drive ${PROJECT_NAME}_drive)
+  target_link_libraries(test_dynamic_limiter ${PROJECT_NAME}_drive)
+  target_link_libraries(test_planner ${PROJECT_NAME}_drive)
   target_link_libraries(test_reply_faults ${PROJECT_NAME}_link)
   target_link_libraries(test_emulated_plc ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
