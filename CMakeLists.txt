@@ -140,6 +140,12 @@ target_include_directories(${PROJECT_NAME}_link PUBLIC
 target_link_libraries(${PROJECT_NAME}_link PUBLIC ${PROJECT_NAME}_config)
 set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# What the processes share with the operating system (src/common): the clocks, UDP sockets that
+# close themselves, the real clock and link the loops run on, the real-time thread set-up.
+add_library(${PROJECT_NAME}_common src/common/realtime.cpp)
+target_link_libraries(${PROJECT_NAME}_common PUBLIC ${PROJECT_NAME}_link Threads::Threads)
+set_target_properties(${PROJECT_NAME}_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 # The physics stand-in (src/physics): the robot in ODE (the only code that includes ode/) and the
 # PLC in front of it.
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)  # Debian's libode-dev: 0.16, double precision
@@ -217,13 +223,13 @@ install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # ---------------------------------------------------------------------------------------------
 # The hardware link: plc_bridge (no ROS) and the PLC emulator used by the tests.
 add_executable(plc_bridge src/bridge/plc_bridge.cpp)
-target_link_libraries(plc_bridge ${PROJECT_NAME}_link odd_lcm CLI11::CLI11 Threads::Threads)
+target_link_libraries(plc_bridge ${PROJECT_NAME}_common odd_lcm CLI11::CLI11)
 add_executable(plc_emulator src/bridge/plc_emulator.cpp)
-target_link_libraries(plc_emulator ${PROJECT_NAME}_link CLI11::CLI11)
+target_link_libraries(plc_emulator ${PROJECT_NAME}_common CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 install(TARGETS plc_bridge plc_emulator RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_drive ${PROJECT_NAME}_link ${PROJECT_NAME}_physics
+install(TARGETS ${PROJECT_NAME}_config ${PROJECT_NAME}_core ${PROJECT_NAME}_drive ${PROJECT_NAME}_link ${PROJECT_NAME}_common ${PROJECT_NAME}_physics
   ${PROJECT_NAME}_settings
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
@@ -240,7 +246,7 @@ foreach(n drive_node planner_node markers_node physics_node)
   set_target_properties(${n} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 target_link_libraries(drive_node ${PROJECT_NAME}_link odd_lcm Threads::Threads)
-target_link_libraries(physics_node ${PROJECT_NAME}_physics Threads::Threads)
+target_link_libraries(physics_node ${PROJECT_NAME}_physics ${PROJECT_NAME}_common)
 install(TARGETS drive_node planner_node markers_node physics_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY launch_files DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(PROGRAMS scripts/robot_description DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/scripts)

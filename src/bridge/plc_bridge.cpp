@@ -27,6 +27,7 @@
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/link/bridge_settings.h"
 #include "ros_args.h"
+#include "../common/realtime.h"
 #include "../common/udp.h"
 
 namespace {
@@ -78,40 +79,13 @@ class Flags {
 
 using odd::clocks::wallUsAt;
 
-// What the real-time set-up achieved, read back from the kernel.
+// What the real-time set-up achieved, read back from the kernel: the loop thread's and the
+// process's memory lock.
 struct RealtimeReport {
   bool locked = false, fifo = false;
   int priority = 0;
   std::string notes;
 };
-
-// Runs in the loop thread before the loop: SCHED_FIFO, affinity, a pre-faulted stack.
-RealtimeReport setUpThread(const Settings& o) {
-  RealtimeReport r;
-  sched_param sp{};
-  sp.sched_priority = o.priority;
-  if (const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp)) {
-    r.notes += std::string("SCHED_FIFO ") + std::to_string(o.priority) + " refused (" +
-               std::strerror(e) + (e == EPERM ? ": needs root or CAP_SYS_NICE" : "") + "); ";
-  }
-  int policy = 0;
-  pthread_getschedparam(pthread_self(), &policy, &sp);
-  r.fifo = policy == SCHED_FIFO;
-  r.priority = r.fifo ? sp.sched_priority : 0;
-  if (o.cpu >= 0) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(o.cpu, &set);
-    if (const int e = pthread_setaffinity_np(pthread_self(), sizeof set, &set)) {
-      r.notes +=
-          "affinity to CPU " + std::to_string(o.cpu) + " refused (" + std::strerror(e) + "); ";
-    }
-  }
-  // Touch the stack the loop will use, so that it does not fault pages in later.
-  volatile std::uint8_t stack[256 * 1024];
-  for (std::size_t i = 0; i < sizeof stack; i += 4096) stack[i] = 0;
-  return r;
-}
 
 // The wall clock as the status line's prefix: "[2026-12-17 03:20:01.123]".
 std::string timestamp() {
@@ -432,7 +406,7 @@ int main(int argc, char** argv) {
   odd::udp::UdpLink link = odd::udp::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
   std::thread loop([&] {
-    const RealtimeReport thread_rt = setUpThread(o);
+    const odd::realtime::ThreadReport thread_rt = odd::realtime::setUpThread(o.priority, o.cpu);
     rt.fifo = thread_rt.fifo;
     rt.priority = thread_rt.priority;
     rt.notes += thread_rt.notes;

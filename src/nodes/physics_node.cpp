@@ -8,11 +8,8 @@
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
-#include <pthread.h>
 #include <ros/ros.h>
-#include <sched.h>
 #include <std_srvs/Trigger.h>
-#include <sys/prctl.h>
 #include <tf2_ros/static_transform_broadcaster.h>
 #include <tf2_ros/transform_broadcaster.h>
 
@@ -27,6 +24,7 @@
 #include <thread>
 #include <utility>
 
+#include "../common/realtime.h"
 #include "../common/udp.h"
 #include "offset_diff_drive/settings/other_nodes.h"
 #include "ros_params.h"
@@ -160,13 +158,10 @@ class PhysicsNode {
  private:
   // ---- the simulation thread -----------------------------------------------------------------
   void setUpThread() {
-    ::prctl(PR_SET_TIMERSLACK, 1UL);  // wake at the deadline, not 50 us after it
-    if (np_.node.realtime_priority <= 0) return;
-    sched_param sp{};
-    sp.sched_priority = np_.node.realtime_priority;
-    if (const int e = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp)) {
-      ROS_WARN("physics_node: SCHED_FIFO %d refused (%s%s): stepping without real-time priority",
-               np_.node.realtime_priority, std::strerror(e), e == EPERM ? ": needs root or CAP_SYS_NICE" : "");
+    const odd::realtime::ThreadReport r =
+        odd::realtime::setUpThread(np_.node.realtime_priority, -1);
+    if (!r.notes.empty()) {
+      ROS_WARN("physics_node: %sstepping without all of it", r.notes.c_str());
     }
   }
 
