@@ -9,6 +9,7 @@
 
 #include "offset_diff_drive/config/error.h"
 #include "offset_diff_drive/drive/dynamic_limiter.h"
+#include "offset_diff_drive/output.h"
 #include "test_fixtures.h"
 
 namespace odd::drive {
@@ -244,6 +245,39 @@ TEST(DynamicLimiter, APayloadTurnedTowardsAnEdgeStopsBeforeTheMargin) {
   EXPECT_GE(on_margin, 0.02 - 2e-3) << "with it the margin is kept (to the ramp's discreteness)";
   // Stopped, to the nanometre of margin a period that rounding is allowed (about 1e-6 rad/s).
   EXPECT_LT(on_rates.norm(), 1e-5) << "and the platform has stopped";
+}
+
+// The limiter in the scenario runner (oddrive simulate --dynamic-limits): the identity where it
+// does not act, and where it does, the inverse model's own torques keep its bound.
+TEST(DynamicLimiter, InTheRunnerItIsTheIdentityWhereItDoesNotAct) {
+  const Scenario sc = loadScenario(test::sourcePath("config/scenarios/reversal_uncompensated.yaml"));
+  const RobotParams p = loadParams(sc.params_path);
+  const SimulationResult plain = simulate(sc, p);
+  const SimulationResult limited =
+      simulate(sc, p, {}, runnerFilter(p, DynamicBounds{}, Vector3(20.0, 20.0, 10.0)));
+  // The paper's motion asks 12.6 N m of 36 and a traction use of 0.37 of 0.8.
+  EXPECT_EQ(limited.summary.rate_limited_steps, 0);
+  EXPECT_EQ(summaryJson(sc, p, limited.summary), summaryJson(sc, p, plain.summary));
+}
+
+TEST(DynamicLimiter, InTheRunnerTheInverseModelsTorquesKeepItsBound) {
+  const Scenario sc = loadScenario(test::sourcePath("config/scenarios/reversal_compensated.yaml"));
+  const RobotParams p = loadParams(sc.params_path);
+  const SimulationResult plain = simulate(sc, p);
+  ASSERT_GT(plain.summary.peakWheelTorque(), 5.0);  // [N m] the paper's 5.22
+  DynamicBounds b;
+  b.torque_fraction = 0.1;  // 4 N m of otbot1's 40
+  const SimulationResult r = simulate(sc, p, {}, runnerFilter(p, b, Vector3(20.0, 20.0, 10.0)));
+  EXPECT_GT(r.summary.rate_limited_steps, 1000);
+  // The step's torque as the limiter predicts it is the inverse model's of the same step, a
+  // period apart in configuration.
+  EXPECT_LE(r.summary.peakWheelTorque(), 4.0 * (1.0 + 1e-3));
+  EXPECT_GT(r.summary.peakWheelTorque(), 4.0 * 0.99);  // it does use what it may
+  // Slower to speed up and to stop: longer, and still at rest and in pull at the end.
+  EXPECT_GT(r.summary.duration, plain.summary.duration + 0.2);
+  EXPECT_TRUE(r.summary.pull_throughout);
+  EXPECT_EQ(r.samples.back().qd.head<3>().cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LT(r.samples[r.samples.size() - 2].qd.head<3>().cwiseAbs().maxCoeff(), 0.05);
 }
 
 TEST(DynamicLimiter, RefusesBadBoundsAndInput) {

@@ -45,6 +45,7 @@ struct Sample {
   double limit_scale = 1;     ///< speed-limit scaling applied (1: none)
   double tipover_margin = 0;  ///< [m]
   double path_error = 0;      ///< [m] distance from the intended trajectory / path
+  bool rate_limited = false;  ///< a rate filter (RateFilter) changed the period's axis rates
 
   // Dynamic models only.
   Vector3 tau = Vector3::Zero();          ///< motor torques (left, right, platform) [N m]
@@ -99,6 +100,7 @@ struct Summary {
   double min_tipover_margin = 0;                    ///< [m]
   int compensated_steps = 0;                        ///< rows in which eq. 25 was applied
   int turn_too_tight_steps = 0;                     ///< rows with a saturated gamma_goal
+  int rate_limited_steps = 0;                       ///< rows whose rates a RateFilter changed
   double min_limit_scale = 1;                       ///< smallest speed-limit scaling [-]
   double max_constraint_residual = 0;               ///< max |A q_dot| over the run [m/s]
   std::optional<double> t_caster_departed;          ///< first time |beta - beta(0)| > 0.1 rad [s]
@@ -143,14 +145,27 @@ class Plant {
   virtual PlantObservation unpowered(double t) = 0;
 };
 
+/// What a drive does between the command pipeline and the axes each period, as drive_node's
+/// dynamic limiter does (oddrive simulate --dynamic-limits; drive/dynamic_limiter.h): from the
+/// axis rates commanded the period before, `previous`, to the pipeline's `next` [rad/s] at c over
+/// dt [s], the rates to command instead, and whether they differ.
+struct FilteredRates {
+  Vector3 rates = Vector3::Zero();
+  bool limited = false;
+};
+using RateFilter = std::function<FilteredRates(const Configuration& c, const Vector3& previous,
+                                               const Vector3& next, double dt)>;
+
 /// Makes the plant of a run from its initial configuration.
 using PlantFactory = std::function<std::unique_ptr<Plant>(const Scenario&, const RobotParams&,
                                                           const Configuration&)>;
 
 /// Runs a scenario with its model; Model::kOde takes its plant from `ode` (the physics
-/// library's odePlant; SimulationError without one). Throws SimulationError on a non-finite
-/// command or state.
-SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode = {});
+/// library's odePlant; SimulationError without one); `filter`, when given, stands between the
+/// command pipeline and the axes every period. Throws SimulationError on a non-finite command or
+/// state.
+SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode = {},
+                          const RateFilter& filter = {});
 
 /// The summary of a run's samples (used by simulate; exposed for tests).
 Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sample>& samples);

@@ -58,6 +58,7 @@ const std::map<std::string, ColumnSetter>& columnSetters() {
     };
     m["limit_scale"] = [](Sample& s, double v) { s.limit_scale = v; };
     m["path_error"] = [](Sample& s, double v) { s.path_error = v; };
+    m["rate_limited"] = [](Sample& s, double v) { s.rate_limited = v != 0; };
     const char* torques[] = {"tau_l", "tau_r", "tau_phi"};
     const char* contacts[] = {"left", "right", "caster"};
     for (int i = 0; i < 3; ++i) {
@@ -96,7 +97,7 @@ std::string trajectoryCsvHeader(Model model) {
       "t,x,y,theta_p,theta_c,phi,alpha_l,alpha_r,beta,alpha_c,"
       "d_x,d_y,d_theta_p,d_theta_c,d_phi,d_alpha_l,d_alpha_r,d_beta,d_alpha_c,"
       "cmd_vx,cmd_vy,cmd_wp,vx,vy,wp,gamma,gamma_goal,region,tipover_margin,"
-      "gamma_err,moving,comp_active,limit_scale,path_error";
+      "gamma_err,moving,comp_active,limit_scale,path_error,rate_limited";
   if (model != Model::kKinematic) {
     h += ",tau_l,tau_r,tau_phi,f_left,f_right,f_caster,friction_demand,traction_use_max,"
          "kinetic_energy";
@@ -189,6 +190,7 @@ std::string summaryJson(const Scenario& sc, const RobotParams& p, const Summary&
   j["min_tipover_margin_m"] = m.min_tipover_margin;
   j["compensated_steps"] = m.compensated_steps;
   j["turn_too_tight_steps"] = m.turn_too_tight_steps;
+  j["rate_limited_steps"] = m.rate_limited_steps;
   j["min_limit_scale"] = m.min_limit_scale;
   j["max_constraint_residual_m_per_s"] = m.max_constraint_residual;
   j["t_caster_departed_s"] = optionalTime(m.t_caster_departed);
@@ -263,7 +265,7 @@ void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
       line << s.cmd.v.x() << s.cmd.v.y() << s.cmd.wp << s.v.x() << s.v.y() << s.wp << s.gamma
            << s.gamma_goal << static_cast<int>(s.region) << s.tipover_margin;
       line << s.gammaErr() << (s.moving ? 1 : 0) << (isApplied(s.compensation) ? 1 : 0)
-           << s.limit_scale << s.path_error;
+           << s.limit_scale << s.path_error << (s.rate_limited ? 1 : 0);
       if (dynamic) {
         line << s.tau[0] << s.tau[1] << s.tau[2] << s.contact_force[0] << s.contact_force[1]
              << s.contact_force[2] << s.friction_demand << s.traction_use_max << s.kinetic_energy;

@@ -85,19 +85,45 @@ double commandDuration(const Scenario& sc, const CommandSource& source) {
   return sc.max_duration > 0.0 ? std::min(sc.max_duration, source.duration()) : source.duration();
 }
 
+// The axis rates of the period: the pipeline's, or what the filter makes of them after the last
+// period's (previous); s records the change and the velocity it gives.
+Vector3 filterRates(const RateFilter& filter, const RobotParams& p, const Configuration& c,
+                    const Vector3& previous, const Vector3& next, double dt, Sample& s) {
+  if (!filter) return next;
+  const FilteredRates f = filter(c, previous, next, dt);
+  if (!f.rates.allFinite()) throw SimulationError("non-finite filtered axis rates at " + at(s.t));
+  s.rate_limited = f.limited;
+  if (f.limited) {
+    const Vector8 qd = ratesFromAxes(p, c, f.rates);
+    s.v = Vec2(qd[kX], qd[kY]);
+    s.wp = qd[kThetaP];
+  }
+  return f.rates;
+}
+
+// The last period's rates were held back by a filter and are not zero yet.
+bool lagging(const std::vector<Sample>& samples, const Vector3& commanded) {
+  return !samples.empty() && samples.back().rate_limited &&
+         commanded.cwiseAbs().maxCoeff() > 1e-9;
+}
+
 // Kinematic model: exact per-period steps with the axis rates held.
-std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, CommandSource& source) {
+std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, CommandSource& source,
+                                 const RateFilter& filter) {
   Configuration c = sc.initialConfiguration(p);
   const double dt = sc.dt;
   const double t_max = sc.max_duration > 0.0 ? sc.max_duration : 1.5 * source.duration() + 1.0;
   std::vector<Sample> samples;
   samples.reserve(static_cast<size_t>(std::ceil(source.duration() / dt)) + 2);
   Vec2 v_last = Vec2::Zero();
+  Vector3 commanded = Vector3::Zero();  // the axis rates of the period before
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
   bool applied = false;
   for (long k = 0;; ++k) {
     const double t = k * dt;
-    const bool running = t < source.duration() - 1e-9 && t < t_max;
+    // A filter that held the rates back may leave the axes moving when the command has ended:
+    // the run goes on, with the command's end (zero), until they are at rest.
+    const bool running = (t < source.duration() - 1e-9 || lagging(samples, commanded)) && t < t_max;
     Sample s;
     s.t = t;
     s.q = c;
@@ -105,11 +131,14 @@ std::vector<Sample> runKinematic(const Scenario& sc, const RobotParams& p, Comma
       const Command cmd = command(sc, p, source, t, c, v_last, applied);
       applied = cmd.comp.applied();
       recordCommand(s, cmd);
-      s.qd = ratesFromAxes(p, c, cmd.lim.axis_rates);
-      // The speed limits scale uniformly, so v keeps the direction compensation gave it.
+      commanded = filterRates(filter, p, c, commanded, cmd.lim.axis_rates, dt, s);
+      s.qd = ratesFromAxes(p, c, commanded);
+      // The speed limits scale uniformly, so v keeps the direction compensation gave it; a
+      // filter that changed the rates may have turned it.
       if (cmd.comp.status != CompensationStatus::kStopped && cmd.lim.scale > 0.0) {
         s.moving = true;
         gamma = cmd.comp.gamma_out;
+        if (s.rate_limited) gamma = velocityAngle(c.thetaC(), s.v, 1e-9).value_or(gamma);
         gamma_goal = cmd.comp.gamma_goal;
         s.region = classify(gamma);
       }
@@ -186,12 +215,13 @@ class LagrangianPlant : public Plant {
 // The dynamic models: a plant (the Lagrangian one, or ODE's) stepped at dynamics_dt by the
 // motors' velocity loops, commands held for dt, one row per step.
 std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSource& source,
-                             Plant& plant) {
+                             Plant& plant, const RateFilter& filter) {
   const int sub = static_cast<int>(std::lround(sc.dt / sc.dynamics_dt));
   const double h = sc.dt / sub;
   std::vector<Sample> samples;
   samples.reserve(static_cast<size_t>(std::ceil(commandDuration(sc, source) / h)) + 2);
   AxisLoops loops;
+  Vector3 commanded = Vector3::Zero();  // the axis rates of the period before
   double gamma = kPi, gamma_goal = kPi;  // held while stopped
   bool applied = false;
   // The fields of a row that come from the actual state.
@@ -214,8 +244,11 @@ std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSo
   };
   for (long k = 0;; ++k) {
     const double t_cmd = k * sc.dt;
-    // The planned duration may change when strategy A replans.
-    if (!(t_cmd < commandDuration(sc, source) - 1e-9)) {  // the final state, with no torque
+    // The planned duration may change when strategy A replans; a filter may leave the axes
+    // commanded to move when it has ended: the run goes on until their command is zero.
+    const bool filtered_on =
+        lagging(samples, commanded) && t_cmd < 1.5 * commandDuration(sc, source) + 1.0;
+    if (!(t_cmd < commandDuration(sc, source) - 1e-9) && !filtered_on) {  // the final state
       Sample s = observe(t_cmd);
       recordObservation(s, Vector3::Zero(), plant.unpowered(t_cmd));
       samples.push_back(s);
@@ -226,10 +259,17 @@ std::vector<Sample> runPlant(const Scenario& sc, const RobotParams& p, CommandSo
     const Command cmd = command(sc, p, source, t_cmd, c, Vec2(qd[kX], qd[kY]), applied);
     applied = cmd.comp.applied();
     gamma_goal = cmd.comp.gamma_goal;
+    Sample first;  // the period's command as filtered, for each of its rows
+    first.t = t_cmd;
+    recordCommand(first, cmd);
+    commanded = filterRates(filter, p, c, commanded, cmd.lim.axis_rates, sc.dt, first);
     for (int j = 0; j < sub; ++j) {
       Sample s = observe(t_cmd + j * h);
       recordCommand(s, cmd);
-      const Vector3 tau = loops.torque(p, cmd.lim.axis_rates - s.qd.head<3>(), h);
+      s.v = first.v;
+      s.wp = first.wp;
+      s.rate_limited = first.rate_limited;
+      const Vector3 tau = loops.torque(p, commanded - s.qd.head<3>(), h);
       plant.step(s.t, h, tau);
       recordObservation(s, tau, plant.lastStep());
       const Configuration& after = plant.configuration();
@@ -250,18 +290,19 @@ void updatePeak(Peak& peak, double value, double t) {
 
 }  // namespace
 
-SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode) {
+SimulationResult simulate(const Scenario& sc, const RobotParams& p, const PlantFactory& ode,
+                          const RateFilter& filter) {
   std::unique_ptr<CommandSource> source = sc.makeSource(p);
   SimulationResult res;
   if (sc.model == Model::kForward) {
     LagrangianPlant plant(sc, p, sc.initialConfiguration(p));
-    res.samples = runPlant(sc, p, *source, plant);
+    res.samples = runPlant(sc, p, *source, plant, filter);
   } else if (sc.model == Model::kOde) {
     if (!ode) throw SimulationError("the ode model is not available here (no physics library)");
     const std::unique_ptr<Plant> plant = ode(sc, p, sc.initialConfiguration(p));
-    res.samples = runPlant(sc, p, *source, *plant);
+    res.samples = runPlant(sc, p, *source, *plant, filter);
   } else {
-    res.samples = runKinematic(sc, p, *source);
+    res.samples = runKinematic(sc, p, *source, filter);
     if (sc.model == Model::kInverse) addInverseDynamics(sc, p, res.samples);
   }
   res.summary = summarize(sc, p, res.samples);
@@ -293,6 +334,7 @@ Summary summarize(const Scenario& sc, const RobotParams& p, const std::vector<Sa
                                          (constraintMatrix(p, s.q) * s.qd).cwiseAbs().maxCoeff());
     if (isApplied(s.compensation)) ++m.compensated_steps;
     if (s.compensation == CompensationStatus::kTurnTooTight) ++m.turn_too_tight_steps;
+    if (s.rate_limited) ++m.rate_limited_steps;
     if (!m.t_caster_departed && std::abs(s.q.beta() - beta0) > 0.1) m.t_caster_departed = s.t;
     for (int i = 0; i < 3; ++i) updatePeak(m.peak_torque[i], std::abs(s.tau[i]), s.t);
     updatePeak(m.peak_friction_demand, s.friction_demand, s.t);

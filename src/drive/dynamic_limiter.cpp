@@ -255,4 +255,15 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   return out;
 }
 
+RateFilter runnerFilter(const RobotParams& p, const DynamicBounds& b, const Vector3& accel_max) {
+  b.validate();
+  DynamicBounds on = b;
+  on.enabled = true;
+  return [p, on, accel_max](const Configuration& c, const Vector3& previous, const Vector3& next,
+                            double dt) {
+    const DynamicLimited d = limitDynamics(p, c, previous, next, accel_max, dt, on);
+    return FilteredRates{d.rates, d.limited};
+  };
+}
+
 }  // namespace odd::drive

@@ -1,5 +1,5 @@
 // oddrive: command-line front end of the core library.
-//   oddrive simulate <scenario.yaml> --out DIR [--model kinematic]
+//   oddrive simulate <scenario.yaml> --out DIR [--model kinematic] [--dynamic-limits]
 //   oddrive params <params.yaml>
 //   oddrive urdf <params.yaml>       the robot description, for robot_state_publisher
 //   oddrive parameters <node>        a node's parameters: type, unit, range, default (Markdown)
@@ -15,6 +15,7 @@
 #include <iostream>
 #include <memory>
 
+#include "offset_diff_drive/drive/dynamic_limiter.h"
 #include "offset_diff_drive/output.h"
 #include "offset_diff_drive/params.h"
 #include "offset_diff_drive/physics/ode_plant.h"
@@ -31,7 +32,28 @@ namespace {
 struct SimulateArgs {
   std::string scenario, out, model;
   bool quiet = false;
+  bool dynamic_limits = false;
+  std::string drive;  // drive_node's parameters for the limiter ("": its defaults)
 };
+
+// drive_node's dynamic limiter as the runner's rate filter, with drive_node's bounds and
+// acceleration limits: its defaults, or those of a file of its parameters (config/drive.yaml).
+odd::RateFilter dynamicLimiter(const SimulateArgs& a, const odd::Scenario& sc,
+                               const odd::RobotParams& p) {
+  odd::settings::DriveNode n;
+  if (!a.drive.empty()) {
+    YAML::Node doc;
+    try {
+      doc = YAML::LoadFile(a.drive);
+    } catch (const YAML::Exception& e) {
+      throw odd::ConfigError(a.drive + ": " + e.what());
+    }
+    odd::settings::driveNodeSchema().apply(doc, &n, a.drive);
+  }
+  n.params_file = sc.params_path;
+  const odd::drive::DriveSettings d = odd::settings::driveSettings(n, p);
+  return odd::drive::runnerFilter(p, d.dynamics, d.accel_max);
+}
 struct FileArg {  // params, urdf, parameters (a node's name), nodes (a scenario)
   std::string file;
 };
@@ -47,8 +69,9 @@ int simulate(const SimulateArgs& a) {
   odd::Scenario sc = odd::loadScenario(a.scenario);
   if (!a.model.empty()) sc.model = odd::parseModel(a.model);
   const odd::RobotParams p = odd::loadParams(sc.params_path);
+  const odd::RateFilter filter = a.dynamic_limits ? dynamicLimiter(a, sc, p) : odd::RateFilter{};
   const auto t0 = std::chrono::steady_clock::now();
-  const odd::SimulationResult r = odd::simulate(sc, p, odd::physics::odePlantFactory());
+  const odd::SimulationResult r = odd::simulate(sc, p, odd::physics::odePlantFactory(), filter);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   odd::writeRun(a.out, sc, p, r);
   if (a.quiet) return 0;
@@ -95,6 +118,10 @@ int simulate(const SimulateArgs& a) {
     }
     std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %s\n",
                 m.peak_friction_demand.value, m.peak_friction_demand.t, use);
+  }
+  if (filter) {
+    std::printf("  dynamic limiter: changed the axis rates in %d of %d rows\n",
+                m.rate_limited_steps, m.steps + 1);
   }
   std::printf("  wrote %s/{trajectory.csv,summary.json,reference.csv}\n", a.out.c_str());
   return 0;
@@ -197,6 +224,11 @@ void addSubcommands(CLI::App& app, Runner* run) {
                 "kinematic, inverse, forward or ode (default: the scenario's)")
       ->check(CLI::IsMember({"kinematic", "inverse", "forward", "ode"}));
   s->add_flag("--quiet,-q", sim->quiet, "print nothing on success");
+  s->add_flag("--dynamic-limits", sim->dynamic_limits,
+              "drive_node's dynamic limiter between the command and the axes");
+  s->add_option("--drive", sim->drive,
+                "drive_node's parameters for the limiter (default: its defaults)")
+      ->check(CLI::ExistingFile);
   whenParsed(s, sim, run, &simulate);
 
   auto file = [&](const char* name, const char* what, const char* arg, const char* doc,

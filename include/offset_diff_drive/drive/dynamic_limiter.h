@@ -11,6 +11,7 @@
 
 #include "offset_diff_drive/drive/axis_limiter.h"
 #include "offset_diff_drive/dynamics.h"
+#include "offset_diff_drive/simulation.h"
 
 namespace odd::drive {
 
@@ -93,5 +94,11 @@ struct DynamicLimited {
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
                              const DynamicBounds& b);
+
+/// The limiter as the scenario runner's rate filter (oddrive simulate --dynamic-limits), so that
+/// a run of the runner and drive_node's closed loop limit on the same terms: limitDynamics from
+/// the rates of the period before, with the bounds b and accel_max [rad/s^2] as drive_node has
+/// them (its parameters' defaults, or a file of them). ConfigError for bounds validate() refuses.
+RateFilter runnerFilter(const RobotParams& p, const DynamicBounds& b, const Vector3& accel_max);
 
 }  // namespace odd::drive
