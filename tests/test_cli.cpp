@@ -149,6 +149,32 @@ TEST(Cli, SummarizePathAndNodesAnswerForAScenario) {
   EXPECT_EQ(y["drive_node"]["compensation_bands"].size(), 1u);
 }
 
+// Issue 17: the runner with drive_node's dynamic limiter, its bounds from a file of drive_node's
+// parameters, refused as drive_node refuses them.
+TEST(Cli, SimulateWithTheDynamicLimiter) {
+  const fs::path out = fs::temp_directory_path() / "odd_cli_dyn";
+  fs::remove_all(out);
+  const fs::path drive = fs::temp_directory_path() / "odd_cli_drive.yaml";
+  std::ofstream(drive) << "dynamic_torque_fraction: 0.1\n";
+  const std::string scenario = test::sourcePath("config/scenarios/reversal_compensated.yaml");
+  const CliRun r = oddrive("simulate " + scenario + " --out " + out.string() +
+                           " --dynamic-limits --drive " + drive.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("dynamic limiter: changed the axis rates in "), std::string::npos)
+      << r.output;
+  const nlohmann::json j = nlohmann::json::parse(std::ifstream(out / "summary.json"));
+  EXPECT_GT(j["rate_limited_steps"].get<int>(), 0);
+  EXPECT_LE(j["peak_wheel_torque_nm"].get<double>(), 4.0 * 1.001);
+  std::ofstream(drive) << "dynamic_torque_fraction: 1.5\n";
+  const CliRun bad = oddrive("simulate " + scenario + " --out " + out.string() +
+                             " --dynamic-limits --drive " + drive.string());
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("'dynamic_torque_fraction' = 1.5 is out of range"), std::string::npos)
+      << bad.output;
+  fs::remove_all(out);
+  fs::remove(drive);
+}
+
 TEST(Cli, ParamsValidatesAFile) {
   const CliRun ok = oddrive("params " + test::sourcePath("config/params/moby.yaml"));
   EXPECT_EQ(ok.code, 0) << ok.output;

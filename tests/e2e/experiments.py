@@ -46,8 +46,10 @@ class Check:
 class Scenario:
     """A scenario file and the scenario runner's run of it."""
 
-    def __init__(self, name, oddrive, out_dir, model=None, variant=None, tag="runner"):
-        """variant: keys replacing the file's (the run is then of a copy in out_dir)."""
+    def __init__(self, name, oddrive, out_dir, model=None, variant=None, tag="runner",
+                 args=()):
+        """variant: keys replacing the file's (the run is then of a copy in out_dir); args: more
+        of `oddrive simulate`'s flags."""
         self.name, self.oddrive = name, oddrive
         self.path = os.path.join(SCENARIOS, f"{name}.yaml")
         with open(self.path) as f:
@@ -64,7 +66,7 @@ class Scenario:
         argv = [oddrive, "simulate", self.path, "-o", self.dir, "-q"]
         if model:
             argv += ["--model", model]
-        subprocess.run(argv, check=True)
+        subprocess.run(argv + list(args), check=True)
         with open(os.path.join(self.dir, "summary.json")) as f:
             self.summary = json.load(f)
         with open(os.path.join(self.dir, "trajectory.csv")) as f:
@@ -368,6 +370,15 @@ def reversal(ctx, compensated, dynamic=False):
         # own prediction must keep the bounds wherever it does not slow down, and the odometry
         # end nearer the truth. (Issue 17 asks for 5 cm and no sliding; what is left: the note.)
         d = fig["dynamic_limiter"]
+        # The runner with the same limiter and drive_node's parameters of this run: the paper's
+        # motion itself keeps the bounds (it needs 12.6 N m), so what the limiter meets here is
+        # the drive's tracking.
+        limited = Scenario(name.replace("_dynamic", ""), ctx.oddrive, ctx.out, tag="limited",
+                           args=["--dynamic-limits", "--drive", stack.drive_cfg]).summary
+        fig["runner_with_the_limiter"] = {
+            "rate_limited_steps": limited["rate_limited_steps"],
+            "peak_wheel_torque_nm": limited["peak_wheel_torque_nm"],
+            "peak_traction_use": limited["peak_traction_use"]["value"]}
         bounds = dynamic_bounds(scn.spec["params"])
         cs = bag.cs
         sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["dynamic_slowing"] == 0)
