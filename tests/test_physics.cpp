@@ -224,6 +224,20 @@ TEST(OdePhysics, AWheelLiftsWhereTheTipOverMarginIsNegative) {
   EXPECT_FALSE(near);
 }
 
+// The dynamic limiter's reference scenario (issue 17): its payload turned towards the edge lifts
+// a wheel of the ODE robot when nothing slows the turn.
+TEST(OdePhysics, ThePayloadTurnLiftsAWheelWithoutALimiter) {
+  const Scenario sc = scenario("payload_turn");
+  const RobotParams p = sc.robot();
+  EXPECT_EQ(p.payload_mass, 120.0);
+  EXPECT_EQ(p.h_payload, 0.45);
+  const SimulationResult r = simulate(sc, p, odePlantFactory());
+  int lifted = 0;
+  for (const Sample& s : r.samples) lifted += s.lifted[0] || s.lifted[1] || s.lifted[2];
+  EXPECT_LT(r.summary.min_tipover_margin, -0.1);  // [m] static: the payload beyond the edge
+  EXPECT_GT(lifted, static_cast<int>(r.samples.size()) / 2);
+}
+
 TEST(OdePhysics, BadInputIsRefusedByName) {
   RobotParams p = test::otbot1();
   p.m_b = 0.0;

@@ -85,15 +85,54 @@ TEST(Scenarios, ExperimentCompensatedRecoversItsHeadingAfterEachHit) {
   EXPECT_LT(m.disturbances[1].final_deviation, deg2rad(1.0));
 }
 
+// Kinematically (the ODE model's runs are test_physics'); payload_turn, the dynamic limiter's
+// reference, turns its payload beyond the support's edge by design.
 TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
+  int n = 0;
   for (const auto& e : std::filesystem::directory_iterator(test::sourcePath("config/scenarios"))) {
-    const Scenario sc = loadScenario(e.path().string());
-    const SimulationResult r = simulate(sc, loadParams(sc.params_path));
+    Scenario sc = loadScenario(e.path().string());
+    if (sc.model == Model::kOde) sc.model = Model::kKinematic;
+    const SimulationResult r = simulate(sc, sc.robot());
     SCOPED_TRACE(sc.name);
     expectSane(r);
-    EXPECT_GT(r.summary.min_tipover_margin, 0.0);
+    if (sc.name != "payload_turn") {
+      EXPECT_GT(r.summary.min_tipover_margin, 0.0);
+    }
     EXPECT_EQ(r.summary.min_limit_scale, 1.0);  // no scenario needs the speed limits
+    ++n;
   }
+  EXPECT_EQ(n, 9);
+}
+
+TEST(Scenarios, APayloadReplacesTheParameterSetsAndIsChecked) {
+  const std::string base = "config/scenarios/reversal_compensated.yaml";
+  const std::string ok = test::editedCopy(base, "compensation:",
+                                          "payload: {mass: 20.0, x: 0.1, y: 0.0, height: 0.5}\n"
+                                          "compensation:", "odd_payload.yaml");
+  const RobotParams p = loadScenario(ok).robot();
+  EXPECT_EQ(p.payload_mass, 20.0);
+  EXPECT_EQ(p.payload_x, 0.1);
+  EXPECT_EQ(p.h_payload, 0.5);
+  EXPECT_NEAR(p.totalMass(), test::otbot1().totalMass() + 20.0, 1e-12);
+  const std::string typo = test::editedCopy(base, "compensation:",
+                                            "payload: {mass: 20.0, x: 0.1, y: 0.0, hight: 0.5}\n"
+                                            "compensation:", "odd_payload.yaml");
+  try {
+    loadScenario(typo);
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("hight"), std::string::npos) << e.what();
+  }
+  const std::string negative = test::editedCopy(base, "compensation:",
+                                                "payload: {mass: -1.0, x: 0.1, y: 0.0, height: 0.5}"
+                                                "\ncompensation:", "odd_payload.yaml");
+  try {
+    loadScenario(negative).robot();
+    ADD_FAILURE();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("payload_mass"), std::string::npos) << e.what();
+  }
+  std::remove(ok.c_str());
 }
 
 // ---------------------------------------------------------------------------------------------

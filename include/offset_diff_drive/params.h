@@ -76,6 +76,9 @@ struct RobotParams {
 
   /// Checks every value; throws ConfigError naming the first bad key and its value.
   void validate() const;
+  /// This set carrying a payload of mass [kg] at (x, y) [m] in the platform frame, its centre of
+  /// mass height [m] above the floor; validated (ConfigError naming the key).
+  RobotParams withPayload(double mass, double x, double y, double height) const;
 };
 
 /// Loads a parameter set from YAML (keys exactly as the members above). Unknown keys, missing

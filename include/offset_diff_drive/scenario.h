@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -89,6 +90,15 @@ struct Scenario {
   std::vector<Impact> impacts;
   CompensationSettings compensation;
   PhysicsSettings physics;  ///< the ode model's (section `physics:`)
+  /// A payload on the platform (section `payload:`): mass [kg], x, y [m] in the platform frame,
+  /// height [m] of its centre of mass; replaces the parameter set's.
+  struct Payload {
+    double mass = 0, x = 0, y = 0, height = 0;
+  };
+  std::optional<Payload> payload;
+
+  /// The robot of the run: the parameter set, with the scenario's payload when it has one.
+  RobotParams robot() const;
 
   /// The configuration at t = 0 (resolving the chassis alignment against the path).
   Configuration initialConfiguration(const RobotParams& p) const;

@@ -109,6 +109,16 @@ double RobotParams::totalMass() const {
   return m_b + 2.0 * m_w + m_p + m_cf + m_cw + payload_mass;
 }
 
+RobotParams RobotParams::withPayload(double mass, double x, double y, double height) const {
+  RobotParams p = *this;
+  p.payload_mass = mass;
+  p.payload_x = x;
+  p.payload_y = y;
+  p.h_payload = height;
+  p.validate();
+  return p;
+}
+
 void RobotParams::validate() const {
   for (const Field& f : fields()) check(f, this->*f.member);
   // The caster contact must not reach back to the platform axis, or the support triangle

@@ -246,7 +246,8 @@ Scenario loadScenario(const std::string& file) {
     rejectUnknownKeys(
         root,
         {"name", "description", "paper", "params", "model", "dt", "dynamics_dt", "integrator",
-         "max_duration", "initial", "command", "hits", "impacts", "compensation", "physics"},
+         "max_duration", "initial", "command", "hits", "impacts", "compensation", "physics",
+         "payload"},
         "scenario");
     sc.name = root["name"] ? yaml::asString(root["name"], "name") : fs::path(file).stem().string();
     if (root["description"]) sc.description = yaml::asString(root["description"], "description");
@@ -347,10 +348,29 @@ Scenario loadScenario(const std::string& file) {
     }
     sc.compensation = loadCompensation(root["compensation"]);
     if (const YAML::Node ph = root["physics"]) sc.physics = loadPhysics(ph);
+    if (const YAML::Node pl = root["payload"]) {
+      rejectUnknownKeys(pl, {"mass", "x", "y", "height"}, "payload");
+      Scenario::Payload q;
+      q.mass = finiteDouble(require(pl, "mass", "payload"), "mass");
+      q.x = finiteDouble(require(pl, "x", "payload"), "x");
+      q.y = finiteDouble(require(pl, "y", "payload"), "y");
+      q.height = finiteDouble(require(pl, "height", "payload"), "height");
+      sc.payload = q;
+    }
   } catch (const ConfigError& e) {
     throw ConfigError(file + ": " + e.what());
   }
   return sc;
+}
+
+RobotParams Scenario::robot() const {
+  const RobotParams p = loadParams(params_path);
+  if (!payload) return p;
+  try {
+    return p.withPayload(payload->mass, payload->x, payload->y, payload->height);
+  } catch (const ConfigError& e) {
+    throw ConfigError(name + ": payload: " + e.what());
+  }
 }
 
 Configuration Scenario::initialConfiguration(const RobotParams& p) const {

@@ -92,12 +92,7 @@ void DriveCore::setParams(const RobotParams& p) {
 }
 
 void DriveCore::setPayload(double mass, double x, double y, double height) {
-  RobotParams p = p_;
-  p.payload_mass = mass;
-  p.payload_x = x;
-  p.payload_y = y;
-  p.h_payload = height;
-  p.validate();
+  const RobotParams p = p_.withPayload(mass, x, y, height);
   // Where the robot stands it must not tip with it: a wheel already lifted has no traction to
   // limit, and no command could be judged against it.
   const double margin = tipoverMargin(p, odometry_.configuration());

@@ -68,7 +68,7 @@ struct PathArgs {
 int simulate(const SimulateArgs& a) {
   odd::Scenario sc = odd::loadScenario(a.scenario);
   if (!a.model.empty()) sc.model = odd::parseModel(a.model);
-  const odd::RobotParams p = odd::loadParams(sc.params_path);
+  const odd::RobotParams p = sc.robot();
   const odd::RateFilter filter = a.dynamic_limits ? dynamicLimiter(a, sc, p) : odd::RateFilter{};
   const auto t0 = std::chrono::steady_clock::now();
   const odd::SimulationResult r = odd::simulate(sc, p, odd::physics::odePlantFactory(), filter);
@@ -160,7 +160,7 @@ int parameters(const FileArg& a) {
 int summarize(const SummarizeArgs& a) {
   const std::string &csv = a.trajectory, &out = a.out;
   const odd::Scenario sc = odd::loadScenario(a.scenario);
-  const odd::RobotParams p = odd::loadParams(sc.params_path);
+  const odd::RobotParams p = sc.robot();
   const std::vector<odd::Sample> samples = odd::readTrajectory(csv);
   if (samples.empty()) throw odd::ConfigError(csv + ": no rows");
   const std::string text = odd::summaryJson(sc, p, odd::summarize(sc, p, samples));
@@ -193,7 +193,7 @@ int path(const PathArgs& a) {
 int nodes(const FileArg& a) {
   const odd::Scenario sc = odd::loadScenario(a.file);
   YAML::Emitter e;
-  e << odd::settings::scenarioNodeParameters(sc, odd::loadParams(sc.params_path));
+  e << odd::settings::scenarioNodeParameters(sc, sc.robot());
   std::printf("%s\n", e.c_str());
   return 0;
 }
