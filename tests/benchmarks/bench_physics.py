@@ -21,6 +21,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "e2e"))
 import netns  # noqa: E402
 from bench_common import cpu_seconds
+from stack import start_roscore  # noqa: E402
 
 LOG = "/tmp/odd_bench_physics.log"
 SOURCE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -31,10 +32,8 @@ def run(seconds, priority, env):
     log = open(LOG, "w")
     cpu = {}
     try:
-        procs.append(subprocess.Popen(["roscore", "-p", "11341"], env=env,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                      start_new_session=True))
-        time.sleep(3)
+        # Up before roslaunch: one started earlier declares a run_id of its own and then fails.
+        procs.append(start_roscore(11341, subprocess.DEVNULL, env))
         # config/physics.yaml with the priority of this run.
         cfg = "/tmp/odd_bench_physics.yaml"
         with open(os.path.join(SOURCE, "config/physics.yaml")) as src:

@@ -22,6 +22,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "e2e"))
 import netns  # noqa: E402
 from bench_common import cpu_seconds, frame_latencies
+from stack import start_roscore  # noqa: E402
 
 RECORD = "/tmp/odd_bench_ros.rec"
 
@@ -37,9 +38,8 @@ def main():
     os.environ.update(env)
     procs = []
     try:
-        procs.append(subprocess.Popen(["roscore"], env=env, stdout=subprocess.DEVNULL,
-                                      stderr=subprocess.DEVNULL, start_new_session=True))
-        time.sleep(3)
+        # Up before roslaunch: one started earlier declares a run_id of its own and then fails.
+        procs.append(start_roscore(11311, subprocess.DEVNULL, env))
         procs.append(subprocess.Popen(
             ["roslaunch", "offset_diff_drive", "sim.launch",
              f"emulator_args:=--record {RECORD}"], env=env, stdout=subprocess.DEVNULL,
