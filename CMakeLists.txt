@@ -114,7 +114,7 @@ add_library(${PROJECT_NAME}_drive
   src/drive/axis_limiter.cpp
   src/drive/dynamic_limiter.cpp
   src/drive/odometry.cpp
-  src/drive/drive_core.cpp
+  src/drive/drive_controller.cpp
 )
 target_link_libraries(${PROJECT_NAME}_drive PUBLIC ${PROJECT_NAME}_core)
 set_target_properties(${PROJECT_NAME}_drive PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -211,7 +211,7 @@ install(FILES ${ODD_LCM_JAR} DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/jav
 
 # ---------------------------------------------------------------------------------------------
 # The oddrive command-line tool.
-add_executable(oddrive src/tools/oddrive.cpp)
+add_executable(oddrive src/programs/oddrive.cpp)
 target_link_libraries(oddrive ${PROJECT_NAME}_settings CLI11::CLI11)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/package.xml ODD_PACKAGE_XML)
 string(REGEX MATCH "<version>([^<]+)</version>" _ ${ODD_PACKAGE_XML})
@@ -222,9 +222,9 @@ install(TARGETS oddrive RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------
 # The hardware link: plc_bridge (no ROS) and the PLC emulator used by the tests.
-add_executable(plc_bridge src/bridge/plc_bridge.cpp)
+add_executable(plc_bridge src/programs/plc_bridge.cpp)
 target_link_libraries(plc_bridge ${PROJECT_NAME}_common odd_lcm CLI11::CLI11)
-add_executable(plc_emulator src/bridge/plc_emulator.cpp)
+add_executable(plc_emulator src/programs/plc_emulator.cpp)
 target_link_libraries(plc_emulator ${PROJECT_NAME}_common CLI11::CLI11)
 set_target_properties(plc_bridge plc_emulator PROPERTIES
   RUNTIME_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -265,11 +265,12 @@ endif()
 # Tests (gtest through catkin, so that `catkin_make run_tests` and `colcon test` both run them).
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${ODD_TREE}")
-  foreach(t params kinematics regions compensation stability dynamics path speed_profile strategies
-            planner scenarios dynamic_scenarios drive dynamic_limiter robot_description markers
-            plc_protocol
-            plc_side reply_faults emulated_plc bridge_core bridge_settings cli output physics
-            plc_standin standin_loop settings references)
+  # One file per module: tests/test_<module>.cpp (test_references checks that each has one).
+  foreach(t params yaml_util kinematics regions compensation stability dynamics axis_loops path
+            speed_profile strategies planner scenario simulation physics_settings
+            command_mux axis_limiter odometry dynamic_limiter drive_controller robot_description
+            markers plc_protocol plc_side reply_faults emulated_plc bridge bridge_settings
+            timing_stats cli output ode_robot plc_standin standin_loop settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
     target_compile_definitions(test_${t} PRIVATE ${ODD_TEST_DEFS})
@@ -279,20 +280,25 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
-  target_link_libraries(test_drive ${PROJECT_NAME}_drive)
+  foreach(t command_mux axis_limiter odometry drive_controller)
+    target_link_libraries(test_${t} ${PROJECT_NAME}_drive)
+  endforeach()
   target_link_libraries(test_dynamic_limiter ${PROJECT_NAME}_drive)
   target_link_libraries(test_planner ${PROJECT_NAME}_drive)
   target_link_libraries(test_reply_faults ${PROJECT_NAME}_link)
   target_link_libraries(test_emulated_plc ${PROJECT_NAME}_link)
-  target_link_libraries(test_bridge_core ${PROJECT_NAME}_link Threads::Threads)
+  target_link_libraries(test_bridge ${PROJECT_NAME}_link Threads::Threads)
+  target_link_libraries(test_timing_stats ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge_settings ${PROJECT_NAME}_link)
   target_link_libraries(test_settings ${PROJECT_NAME}_settings)
   # GCC 12 warns of std::vector's pointers "may be used uninitialized" in a value-initialised
   # PhysicsNode (`T t{}`) once inlined: a false positive of its middle end, not of this code.
   target_compile_options(test_settings PRIVATE -Wno-maybe-uninitialized)
-  target_link_libraries(test_physics ${PROJECT_NAME}_physics)
+  target_link_libraries(test_ode_robot ${PROJECT_NAME}_physics)
   target_link_libraries(test_plc_standin ${PROJECT_NAME}_physics)
   target_link_libraries(test_standin_loop ${PROJECT_NAME}_physics)
+  catkin_add_gtest(test_realtime tests/test_realtime.cpp)
+  target_link_libraries(test_realtime ${PROJECT_NAME}_common gtest_main)
 
   # Cross-process: its own main() moves into a private network namespace first.
   catkin_add_gtest(test_bridge_link tests/test_bridge_link.cpp)

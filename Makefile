@@ -156,8 +156,8 @@ bench-bridge: build
 # libFuzzer over the PLC frame decoders and the link's rules with clang (FUZZ_SECONDS, default 60).
 FUZZ_SECONDS ?= 60
 FUZZ_BIN     := $(BUILD)/fuzz/fuzz_plc_decode
-FUZZ_SOURCES := src/link/plc_protocol.cpp src/link/plc_side.cpp src/link/bridge.cpp \
-  src/link/timing_stats.cpp src/config/schema.cpp
+# The link library and the config library it uses, whole: a layer is its folder (docs/design.md#layout).
+FUZZ_SOURCES := $(wildcard src/link/*.cpp src/config/*.cpp)
 fuzz:
 	@scripts/install_deps.sh clang libclang-rt-14-dev
 	@mkdir -p $(BUILD)/fuzz/corpus

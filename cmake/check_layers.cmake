@@ -10,7 +10,7 @@
 #   physics   the ODE stand-in                           -> core, config, link
 #   settings  the nodes' parameter schemas               -> core, config, drive, link, physics
 #   common    the processes' clock, sockets              -> link
-# The processes (src/nodes, src/bridge, src/tools) may include every layer.
+# The processes (src/nodes, src/programs) may include every layer.
 cmake_minimum_required(VERSION 3.16)
 if(NOT ROOT)
   message(FATAL_ERROR "check_layers: pass -DROOT=<the package's source directory>")
@@ -70,4 +70,31 @@ endforeach()
 if(errors)
   message(FATAL_ERROR "check_layers: a lower layer includes a higher one (cmake/check_layers.cmake "
                       "lists the arrows):${errors}")
+endif()
+
+# The tests mirror the modules: each src/<layer>/<module>.cpp of a layer has tests/test_<module>.cpp,
+# or is tested with another module, named here with its test file.
+set(tested_with_src/core/settings_schema.cpp "tests/test_settings.cpp")  # the schemas side by side
+set(tested_with_src/config/schema.cpp "tests/test_settings.cpp")  # on every key of every schema
+set(tested_with_src/physics/ode_plant.cpp "tests/test_ode_robot.cpp")  # the robot as a Plant
+set(tested_with_src/settings/drive_node.cpp "tests/test_settings.cpp")
+set(tested_with_src/settings/other_nodes.cpp "tests/test_settings.cpp")
+set(untested "")
+foreach(layer config core drive link physics settings common)
+  file(GLOB sources "${ROOT}/src/${layer}/*.cpp")
+  foreach(f ${sources})
+    file(RELATIVE_PATH rel "${ROOT}" "${f}")
+    get_filename_component(module "${f}" NAME_WE)
+    set(test "tests/test_${module}.cpp")
+    if(DEFINED tested_with_${rel})
+      set(test "${tested_with_${rel}}")
+    endif()
+    if(NOT EXISTS "${ROOT}/${test}")
+      string(APPEND untested "\n  ${rel}: no ${test}")
+    endif()
+  endforeach()
+endforeach()
+if(untested)
+  message(FATAL_ERROR "check_layers: a module without its test file (the tests mirror the "
+                      "modules; cmake/check_layers.cmake names the exceptions):${untested}")
 endif()

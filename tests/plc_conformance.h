@@ -49,7 +49,7 @@ class PlcClient {
 
   /// The next frame of this session (encoded).
   std::vector<std::uint8_t> frame(std::uint32_t flags, std::array<double, 3> v = {}) {
-    plc::CommandFrame f;
+    link::CommandFrame f;
     f.session = session;
     f.sequence = ++sequence;
     f.timestamp_ns = static_cast<std::uint64_t>(
@@ -59,32 +59,32 @@ class PlcClient {
     f.echo_session = plc_session;
     f.echo_sequence = plc_sequence;
     f.velocity = v;
-    std::vector<std::uint8_t> b(plc::kCommandSize);
-    plc::encode(f, b.data());
+    std::vector<std::uint8_t> b(link::kCommandSize);
+    link::encode(f, b.data());
     return b;
   }
   /// A frame's CRC made right again after an edit (so that a later check is what rejects it).
   static void reseal(std::vector<std::uint8_t>& b) {
-    const std::uint32_t c = plc::crc32(b.data(), plc::kCommandSize - 4);
-    for (int i = 0; i < 4; ++i) b[plc::kCommandSize - 4 + i] = static_cast<std::uint8_t>(c >> (8 * i));
+    const std::uint32_t c = link::crc32(b.data(), link::kCommandSize - 4);
+    for (int i = 0; i < 4; ++i) b[link::kCommandSize - 4 + i] = static_cast<std::uint8_t>(c >> (8 * i));
   }
   /// Sends b and waits up to `wait_ms` for a reply (decoded; nullopt for none or a bad one).
-  std::optional<plc::FeedbackFrame> exchange(const std::vector<std::uint8_t>& b, int wait_ms = 100) {
+  std::optional<link::FeedbackFrame> exchange(const std::vector<std::uint8_t>& b, int wait_ms = 100) {
     drain();
     ::sendto(fd_, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(&plc_), sizeof plc_);
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, wait_ms) <= 0) return std::nullopt;
     std::uint8_t buf[512];
     const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
-    plc::FeedbackFrame f;
-    if (n < 0 || plc::decode(buf, static_cast<std::size_t>(n), &f) != plc::Receipt::kAccepted) {
+    link::FeedbackFrame f;
+    if (n < 0 || link::decode(buf, static_cast<std::size_t>(n), &f) != link::Receipt::kAccepted) {
       return std::nullopt;
     }
     plc_session = f.session;
     plc_sequence = f.sequence;
     return f;
   }
-  std::optional<plc::FeedbackFrame> command(std::uint32_t flags, std::array<double, 3> v = {}) {
+  std::optional<link::FeedbackFrame> command(std::uint32_t flags, std::array<double, 3> v = {}) {
     return exchange(frame(flags, v));
   }
   /// Disabled frames until the PLC answers (it adopts this session once the previous one, of
@@ -98,9 +98,9 @@ class PlcClient {
     return false;
   }
   /// Commands every 4 ms for `seconds`; returns the last reply.
-  std::optional<plc::FeedbackFrame> drive(double seconds, std::uint32_t flags,
+  std::optional<link::FeedbackFrame> drive(double seconds, std::uint32_t flags,
                                           std::array<double, 3> v = {}) {
-    std::optional<plc::FeedbackFrame> last;
+    std::optional<link::FeedbackFrame> last;
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     auto next = std::chrono::steady_clock::now();
     while (std::chrono::steady_clock::now() < end) {
@@ -212,18 +212,18 @@ inline void checkEnablesOnlyOnItsOwnSession(const PlcUnderTest& plc) {
   ASSERT_TRUE(c.connect());
   const std::uint32_t own = c.plc_session;
   c.plc_session = own ^ 0x5A5A5A5A;  // the session of a PLC before its restart
-  const auto refused = c.command(plc::kFlagEnable, {1.0, 1.0, 0.0});
+  const auto refused = c.command(link::kFlagEnable, {1.0, 1.0, 0.0});
   ASSERT_TRUE(refused) << "a valid frame with a stale echo was not answered";
-  EXPECT_EQ(refused->status & plc::kStatusEnabled, 0u) << "enabled on another session's echo";
+  EXPECT_EQ(refused->status & link::kStatusEnabled, 0u) << "enabled on another session's echo";
   c.plc_session = own;
-  const auto moving = c.drive(0.3, plc::kFlagEnable, {1.0, 1.0, 0.0});
+  const auto moving = c.drive(0.3, link::kFlagEnable, {1.0, 1.0, 0.0});
   ASSERT_TRUE(moving);
-  EXPECT_EQ(moving->status, plc::kStatusEnabled);
+  EXPECT_EQ(moving->status, link::kStatusEnabled);
   c.drive(0.3, 0);  // at rest, drives off: silence then is no TIMEOUT
   std::this_thread::sleep_for(std::chrono::microseconds(2 * c.timeout_us));
   const auto after = c.command(0);
   ASSERT_TRUE(after);
-  EXPECT_EQ(after->status & plc::kStatusTimeout, 0u) << "TIMEOUT armed on a disabled PLC";
+  EXPECT_EQ(after->status & link::kStatusTimeout, 0u) << "TIMEOUT armed on a disabled PLC";
 }
 
 /// Enabled frames are followed (status ENABLED, the velocities, the encoders advancing);
@@ -235,25 +235,25 @@ inline void checkFollowsAndTimesOut(const PlcUnderTest& plc) {
   const std::array<double, 3> v = {2.0, 2.0, 0.0};
   ASSERT_TRUE(c.connect());
   c.drive(0.1, 0);
-  const auto moving = c.drive(1.5, plc::kFlagEnable, v);
+  const auto moving = c.drive(1.5, link::kFlagEnable, v);
   ASSERT_TRUE(moving);
-  EXPECT_EQ(moving->status, plc::kStatusEnabled);
+  EXPECT_EQ(moving->status, link::kStatusEnabled);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(moving->velocity[i], v[i], plc.rate_tolerance) << i;
   EXPECT_GT(moving->position[0], 1.0);
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // silent: beyond the 0.2 s
-  const auto stopped = c.command(plc::kFlagEnable, v);
+  const auto stopped = c.command(link::kFlagEnable, v);
   ASSERT_TRUE(stopped);
-  EXPECT_EQ(stopped->status, plc::kStatusTimeout);
+  EXPECT_EQ(stopped->status, link::kStatusTimeout);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(stopped->velocity[i], 0.0, plc.rate_tolerance) << i;
-  const auto still = c.drive(0.2, plc::kFlagEnable, v);
+  const auto still = c.drive(0.2, link::kFlagEnable, v);
   ASSERT_TRUE(still);
-  EXPECT_EQ(still->status, plc::kStatusTimeout) << "an enabled frame cleared TIMEOUT";
+  EXPECT_EQ(still->status, link::kStatusTimeout) << "an enabled frame cleared TIMEOUT";
   const auto cleared = c.command(0);
   ASSERT_TRUE(cleared);
   EXPECT_EQ(cleared->status, 0u) << "a disabled frame at rest did not clear TIMEOUT";
-  const auto again = c.drive(1.0, plc::kFlagEnable, v);
+  const auto again = c.drive(1.0, link::kFlagEnable, v);
   ASSERT_TRUE(again);
-  EXPECT_EQ(again->status, plc::kStatusEnabled);
+  EXPECT_EQ(again->status, link::kStatusEnabled);
   EXPECT_NEAR(again->velocity[0], v[0], plc.rate_tolerance);
   c.drive(0.5, 0);  // leave it at rest, drives off
 }

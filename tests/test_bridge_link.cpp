@@ -395,7 +395,7 @@ TEST_F(BridgeLink, DroppedRepliesAreSequenceGapsAndMissedPeriods) {
   EXPECT_NEAR(gaps, frames / 25, 2);
   // Each lost reply leaves its period without feedback. A late reply adds one more now and then
   // (the emulator is not real-time; on a noisy VM as many as the drops): no upper bound here,
-  // test_bridge_core counts both exactly on a fake clock.
+  // test_bridge counts both exactly on a fake clock.
   EXPECT_GE(missed, gaps - 2);
   EXPECT_EQ(s.state, kRunning);
 }

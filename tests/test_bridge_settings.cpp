@@ -12,7 +12,7 @@
 
 #include "offset_diff_drive/link/bridge_settings.h"
 
-namespace odd::bridge {
+namespace odd::link {
 namespace {
 
 std::string readFile(const std::string& path) {
@@ -65,20 +65,20 @@ FlagValues flag(const config::FieldInfo& f, const std::string& v) {
 // Every numeric key with a range: just outside each end is refused in the file and as a flag,
 // the message naming the key, the value and where it came from; the edge itself is accepted.
 TEST(BridgeSettings, EveryKeyJustOutsideItsRangeIsRefusedInTheFileAndAsAFlag) {
-  const config::Schema<Settings>& schema = settingsSchema();
+  const config::Schema<BridgeSettings>& schema = bridgeSettingsSchema();
   int probed = 0;
   for (const config::FieldInfo& f : schema.fields()) {
     if (f.type == "string" || f.type == "bool") continue;
     ASSERT_TRUE(std::isfinite(f.lo) && std::isfinite(f.hi)) << f.key << " has no range";
     for (const Probe& p : {low(f), high(f)}) {
       SCOPED_TRACE(f.key + " = " + p.outside);
-      Settings s;
+      BridgeSettings s;
       YAML::Node doc;
       doc[f.key] = value(f, p.outside);
       try {
         schema.apply(doc, &s, "test.yaml");
         ADD_FAILURE() << "accepted from the file";
-      } catch (const ConfigError& e) {
+      } catch (const config::Error& e) {
         const std::string m = e.what();
         EXPECT_NE(m.find("'" + f.key), std::string::npos) << m;
         EXPECT_NE(m.find(p.outside), std::string::npos) << m;
@@ -86,9 +86,9 @@ TEST(BridgeSettings, EveryKeyJustOutsideItsRangeIsRefusedInTheFileAndAsAFlag) {
         EXPECT_NE(m.find(f.rangeText()), std::string::npos) << m;
       }
       try {
-        loadSettings("", flag(f, p.outside));
+        loadBridgeSettings("", flag(f, p.outside));
         ADD_FAILURE() << "accepted as a flag";
-      } catch (const ConfigError& e) {
+      } catch (const config::Error& e) {
         std::string flag_name = "--" + f.key;
         for (char& c : flag_name) c = c == '_' ? '-' : c;
         EXPECT_NE(std::string(e.what()).find(flag_name), std::string::npos) << e.what();
@@ -111,10 +111,10 @@ TEST(BridgeSettings, StringsTheirChoicesAddressesAndChannels) {
       {"channel_command", ""},  {"channel_status", "A B"},
       {"channel_feedback", std::string(64, 'X')}};
   for (const auto& [key, v] : bad) {
-    EXPECT_THROW(loadSettings("", {{key, {v}}}), ConfigError) << key << " = '" << v << "'";
+    EXPECT_THROW(loadBridgeSettings("", {{key, {v}}}), config::Error) << key << " = '" << v << "'";
   }
-  EXPECT_NO_THROW(loadSettings("", {{"plc_address", {"10.0.0.255"}}}));
-  EXPECT_NO_THROW(loadSettings("", {{"channel_feedback", {std::string(63, 'X')}}}));
+  EXPECT_NO_THROW(loadBridgeSettings("", {{"plc_address", {"10.0.0.255"}}}));
+  EXPECT_NO_THROW(loadBridgeSettings("", {{"channel_feedback", {std::string(63, 'X')}}}));
   const config::TextRule ipv4 = config::rules::ipv4();
   EXPECT_EQ(ipv4.check("192.168.1.1"), "");
   EXPECT_NE(ipv4.check("1.2.3.4.5"), "");
@@ -124,8 +124,8 @@ TEST(BridgeSettings, StringsTheirChoicesAddressesAndChannels) {
 TEST(BridgeSettings, TheRulesAcrossKeys) {
   auto refused = [](const FlagValues& f, const std::string& words) {
     try {
-      loadSettings("", f);
-    } catch (const ConfigError& e) {
+      loadBridgeSettings("", f);
+    } catch (const config::Error& e) {
       return std::string(e.what()).find(words) != std::string::npos;
     }
     return false;
@@ -134,26 +134,26 @@ TEST(BridgeSettings, TheRulesAcrossKeys) {
   EXPECT_TRUE(refused({{"period_ms", {"20"}}, {"command_timeout", {"0.01"}}}, "command_timeout"));
   EXPECT_TRUE(refused({{"cpu", {"1023"}}}, "is not a CPU of this machine"));
   EXPECT_TRUE(refused({{"channel_status", {"ODD_AXIS_COMMAND"}}}, "must differ"));
-  EXPECT_NO_THROW(loadSettings("", {{"cpu", {"0"}}}));
+  EXPECT_NO_THROW(loadBridgeSettings("", {{"cpu", {"0"}}}));
 }
 
 TEST(BridgeSettings, TheFileThenTheFlagsAndUnknownKeys) {
-  const Settings s = loadSettings(ODD_SOURCE_DIR "/config/bridge.yaml",
+  const BridgeSettings s = loadBridgeSettings(ODD_SOURCE_DIR "/config/bridge.yaml",
                                   {{"plc_timeout", {"0.03"}}, {"axis_limits", {"1", "2", "3"}}});
-  EXPECT_EQ(s.core.plc_timeout, 0.03);
-  EXPECT_EQ(s.core.axis_limit, (std::array<double, 3>{1, 2, 3}));
-  EXPECT_EQ(s.core.period_ns, 4'000'000);
-  EXPECT_THROW(loadSettings("", {{"period_msec", {"4"}}}), ConfigError);
+  EXPECT_EQ(s.loop.plc_timeout, 0.03);
+  EXPECT_EQ(s.loop.axis_limit, (std::array<double, 3>{1, 2, 3}));
+  EXPECT_EQ(s.loop.period_ns, 4'000'000);
+  EXPECT_THROW(loadBridgeSettings("", {{"period_msec", {"4"}}}), config::Error);
   const std::string file = "/tmp/odd_bridge_settings_typo.yaml";
   std::ofstream(file) << "plc_port: 30001\nperiod_msec: 4\n";
   try {
-    loadSettings(file, {});
+    loadBridgeSettings(file, {});
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("unknown key 'period_msec'"), std::string::npos);
   }
   // The defaults themselves pass every check.
-  EXPECT_NO_THROW(settingsSchema().checkValues(Settings{}, "defaults"));
+  EXPECT_NO_THROW(bridgeSettingsSchema().checkValues(BridgeSettings{}, "defaults"));
 }
 
 // The document's table is the schema's own (plc_bridge --print-schema), and config/bridge.yaml
@@ -165,7 +165,7 @@ TEST(BridgeSettings, TheDocumentAndTheYamlStateTheSchemasRanges) {
   const size_t a = doc.find(begin), b = doc.find(end);
   ASSERT_NE(a, std::string::npos);
   ASSERT_NE(b, std::string::npos);
-  EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), settingsSchema().markdown())
+  EXPECT_EQ(doc.substr(a + begin.size(), b - a - begin.size()), bridgeSettingsSchema().markdown())
       << "docs/plc_protocol.md's table differs from plc_bridge --print-schema";
   std::istringstream yaml(readFile(ODD_SOURCE_DIR "/config/bridge.yaml"));
   std::map<std::string, std::string> lines;
@@ -179,7 +179,7 @@ TEST(BridgeSettings, TheDocumentAndTheYamlStateTheSchemasRanges) {
       lines[previous_key] += line;  // a comment continued on the next line
     }
   }
-  for (const config::FieldInfo& f : settingsSchema().fields()) {
+  for (const config::FieldInfo& f : bridgeSettingsSchema().fields()) {
     ASSERT_TRUE(lines.count(f.key)) << f.key << " is not in config/bridge.yaml";
     if (f.rangeText().empty()) continue;  // a bool
     EXPECT_NE(lines[f.key].find(f.rangeText()), std::string::npos)
@@ -188,4 +188,4 @@ TEST(BridgeSettings, TheDocumentAndTheYamlStateTheSchemasRanges) {
 }
 
 }  // namespace
-}  // namespace odd::bridge
+}  // namespace odd::link

@@ -141,11 +141,11 @@ TEST(CompensationRegion, DependsOnSpeedAndMayReachIntoPush) {
 }
 
 TEST(CompensationRegion, RejectsBadBands) {
-  EXPECT_THROW(CompensationRegion(std::vector<CompensationBand>{}), ConfigError);
-  EXPECT_THROW(CompensationRegion({{1.0, 0.5, -1, 1}}), ConfigError);           // speed order
-  EXPECT_THROW(CompensationRegion({{0.0, 1.0, 1.0, -1.0}}), ConfigError);       // offset order
-  EXPECT_THROW(CompensationRegion({{0.0, 1.0, -4.0, 1.0}}), ConfigError);       // beyond -pi
-  EXPECT_THROW(CompensationRegion({{std::nan(""), 1.0, -1, 1}}), ConfigError);  // NaN
+  EXPECT_THROW(CompensationRegion(std::vector<CompensationBand>{}), config::Error);
+  EXPECT_THROW(CompensationRegion({{1.0, 0.5, -1, 1}}), config::Error);           // speed order
+  EXPECT_THROW(CompensationRegion({{0.0, 1.0, 1.0, -1.0}}), config::Error);       // offset order
+  EXPECT_THROW(CompensationRegion({{0.0, 1.0, -4.0, 1.0}}), config::Error);       // beyond -pi
+  EXPECT_THROW(CompensationRegion({{std::nan(""), 1.0, -1, 1}}), config::Error);  // NaN
 }
 
 // The hysteresis: entering needs the band itself; once applied, the correction holds within the
@@ -171,7 +171,7 @@ TEST(CompensationRegion, HysteresisHoldsTheCorrectionPastTheEdgeOnceApplied) {
   EXPECT_FALSE(compensate(s, kD1, tc, at(30.0), 0.0, true).applied());
   for (const double bad : {-0.1, kPi / 2 + 0.01, std::nan("")}) {
     s.hysteresis = bad;
-    EXPECT_THROW(s.validate(), ConfigError) << bad;
+    EXPECT_THROW(s.validate(), config::Error) << bad;
   }
 }
 

@@ -284,18 +284,18 @@ TEST(DynamicLimiter, RefusesBadBoundsAndInput) {
   DynamicBounds b = on();
   EXPECT_NO_THROW(b.validate());
   b.torque_fraction = 0.0;
-  EXPECT_THROW(b.validate(), ConfigError);
+  EXPECT_THROW(b.validate(), config::Error);
   b = on();
   b.traction_use = 1.01;
-  EXPECT_THROW(b.validate(), ConfigError);
+  EXPECT_THROW(b.validate(), config::Error);
   b = on();
   b.margin = -0.001;
-  EXPECT_THROW(b.validate(), ConfigError);
+  EXPECT_THROW(b.validate(), config::Error);
   b.margin = std::nan("");
   try {
     b.validate();
     ADD_FAILURE() << "NaN accepted";
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("'dynamic_margin_min'"), std::string::npos) << e.what();
   }
   const RobotParams p = test::otbot1();

@@ -10,7 +10,7 @@
 #include "offset_diff_drive/config/error.h"
 #include "offset_diff_drive/link/emulated_plc.h"
 
-namespace odd::plc {
+namespace odd::link {
 namespace {
 
 constexpr std::int64_t kMs = 1'000'000;
@@ -145,14 +145,14 @@ TEST(EmulatedPlc, ADriveFaultForAWhile) {
 TEST(EmulatedPlc, BadSettingsAreRefused) {
   EmulatorSettings s;
   s.deceleration = 0;
-  EXPECT_THROW(EmulatedPlc(s, kStart), ConfigError);
+  EXPECT_THROW(EmulatedPlc(s, kStart), config::Error);
   s = {};
   s.twice_every = -2;
-  EXPECT_THROW(EmulatedPlc(s, kStart), ConfigError);
+  EXPECT_THROW(EmulatedPlc(s, kStart), config::Error);
   s = {};
   s.faults.truncate_every = -1;
-  EXPECT_THROW(EmulatedPlc(s, kStart), ConfigError);
+  EXPECT_THROW(EmulatedPlc(s, kStart), config::Error);
 }
 
 }  // namespace
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -21,6 +21,12 @@ constexpr double kAngleTolerance = 1e-9;     // [rad]
 constexpr double kPositionTolerance = 1e-9;  // [m]
 constexpr double kG1Tolerance = 1e-9;        // [m] and [rad], gaps of a G1 path
 
+/// How far the direction of b is from that of a: the largest component of the difference of the
+/// unit vectors [-] (0 when one is a positive multiple of the other: the axis ratios kept).
+inline double ratioError(const Vector3& a, const Vector3& b) {
+  return (a.normalized() - b.normalized()).cwiseAbs().maxCoeff();
+}
+
 inline std::string sourcePath(const std::string& rel) {
   return std::string(ODD_SOURCE_DIR) + "/" + rel;
 }

@@ -97,7 +97,7 @@ void expectRefused(const std::string& text, const std::string& words) {
   try {
     readTrajectory(csv);
     ADD_FAILURE() << "accepted: " << text;
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("bad.csv"), std::string::npos) << e.what();
   }
@@ -114,7 +114,7 @@ TEST(Output, AMalformedTrajectoryIsRefusedNamingWhere) {
   expectRefused("t,x,y,theta_p,theta_c,beta\n0,0,0,0,0,0\n0.1,0,0,zero,0,0\n",
                 "row 3, column 'theta_p': 'zero' is not a number");
   expectRefused("t,x,y,theta_p,theta_c,beta\n0,0,0,0,0,0\n0.1,0,0,1.5x,0,0\n", "'1.5x'");
-  EXPECT_THROW(readTrajectory("/nonexistent/trajectory.csv"), ConfigError);
+  EXPECT_THROW(readTrajectory("/nonexistent/trajectory.csv"), config::Error);
 }
 
 }  // namespace

@@ -34,7 +34,7 @@ class BadParams : public ::testing::Test {
   std::string error(const std::string& key, const std::string& line) {
     try {
       loadParams(write(key, line));
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       return e.what();
     }
     return "";
@@ -99,20 +99,20 @@ TEST(Params, MissingFileAndBadSyntaxAreReported) {
   try {
     loadParams("/nonexistent/robot.yaml");
     FAIL();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/robot.yaml"), std::string::npos);
   }
   const std::string path =
       (std::filesystem::temp_directory_path() / "odd_bad_syntax.yaml").string();
   std::ofstream(path) << "R: [0.1\n";
-  EXPECT_THROW(loadParams(path), ConfigError);
+  EXPECT_THROW(loadParams(path), config::Error);
   std::remove(path.c_str());
 }
 
 TEST(Params, ValidateCatchesProgrammaticErrors) {
   RobotParams p = test::otbot1();
   p.d2 = std::nan("");
-  EXPECT_THROW(p.validate(), ConfigError);
+  EXPECT_THROW(p.validate(), config::Error);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // The planner (planner.h) closed on a kinematic robot through drive_node's own logic with its
-// default settings (DriveCore: compensation in the +-25 deg band with its hysteresis, the
+// default settings (DriveController: compensation in the +-25 deg band with its hysteresis, the
 // acceleration limits, the odometry from the axes): every goal around the robot reached in the
 // drive direction, whatever the chassis faces; reference paths followed to their end within the
 // tolerance; the plans' gamma_goal within gamma_offset_max; cancel brakes; failures say why.
@@ -10,7 +10,7 @@
 #include <functional>
 #include <vector>
 
-#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/drive/drive_controller.h"
 #include "offset_diff_drive/planner.h"
 #include "offset_diff_drive/regions.h"
 #include "test_fixtures.h"
@@ -25,7 +25,7 @@ constexpr double kMoving = 0.02;     // [m/s] slower than this a sample is not m
 // odometry from its axes, every 4 ms; what a user would watch is recorded on the way.
 struct DriveLoop {
   RobotParams p = test::moby();
-  drive::DriveCore core{p, drive::DriveSettings::defaults(p)};
+  drive::DriveController core{p, drive::DriveSettings::defaults(p)};
   Configuration robot;
   double t = 0;
   // Of the moving samples (the robot's true velocity): how many, how many in pull, and the
@@ -229,7 +229,7 @@ TEST(Planner, BadSettingsAreRefusedByName) {
     try {
       Planner(test::moby(), s);
       ADD_FAILURE() << name;
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       EXPECT_NE(std::string(e.what()).find(name), std::string::npos) << e.what();
     }
   }

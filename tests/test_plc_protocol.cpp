@@ -10,7 +10,7 @@
 
 #include "offset_diff_drive/link/plc_protocol.h"
 
-namespace odd::plc {
+namespace odd::link {
 namespace {
 
 std::vector<std::uint8_t> fromHex(const std::string& hex) {
@@ -446,4 +446,4 @@ TEST(PlcProtocol, EachRejectionReasonHasItsOwnCounter) {
 }
 
 }  // namespace
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -1,6 +1,6 @@
 // The PLC's end of the protocol (docs/plc_protocol.md, "The PLC's side"), as plc_emulator and
 // physics_node run it: sessions, the power-up rule, following, TIMEOUT (when it is armed, and its
-// clearing), FAULT and RESET, and restarts of either side against a real bridge Core.
+// clearing), FAULT and RESET, and restarts of either side against a real BridgeMachine.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/link/plc_side.h"
 
-namespace odd::plc {
+namespace odd::link {
 namespace {
 
 constexpr std::int64_t kPeriod = 4'000'000;  // [ns]
@@ -161,14 +161,14 @@ TEST(PlcSide, TimeoutIsArmedOnlyWhileTheDrivesFollow) {
   EXPECT_EQ(x.plc.status(), kStatusTimeout);
 }
 
-// The power-up hazard closed through the whole exchange: a bridge Core running at 10 rad/s, the
+// The power-up hazard closed through the whole exchange: a BridgeMachine running at 10 rad/s, the
 // PLC restarts (a new session, its axes at rest). The frame made before the bridge knew is not
 // followed; the bridge adopts the new session from its first reply, and the PLC then follows a
 // command that rises from zero by the resume ramp: never a step.
 TEST(PlcSide, APlcRestartNeverGetsAStepTheOutputRisesFromZero) {
-  bridge::Config cfg;
+  link::BridgeConfig cfg;
   cfg.deceleration = 20.0;
-  bridge::Core core(cfg, 0xB1);
+  link::BridgeMachine core(cfg, 0xB1);
   auto plc = std::make_unique<PlcSide>(kPlcSession, 20.0);
   std::int64_t t = 1'000'000'000;
   double largest_step = 0, previous = 0;
@@ -181,7 +181,7 @@ TEST(PlcSide, APlcRestartNeverGetsAStepTheOutputRisesFromZero) {
       restarted = true;
       previous = 0;
     }
-    bridge::AxisCommand c;
+    link::AxisCommand c;
     c.stamp_ns = t;
     c.session = 1;
     c.sequence = k + 1;
@@ -196,7 +196,7 @@ TEST(PlcSide, APlcRestartNeverGetsAStepTheOutputRisesFromZero) {
     if (restarted && (plc->status() & kStatusEnabled)) ++followed_after_restart;
     std::uint8_t r[kFeedbackSize];
     encode(plc->reply(t, 0), r);
-    bridge::FeedbackSample s;
+    link::FeedbackSample s;
     ASSERT_TRUE(core.onDatagram(t + 100'000, r, sizeof r, true, &s)) << k;
   }
   // The resume ramp's step is 20 rad/s^2 x 4 ms; a step to the old command would be 10.
@@ -204,7 +204,7 @@ TEST(PlcSide, APlcRestartNeverGetsAStepTheOutputRisesFromZero) {
   EXPECT_EQ(plc->enableRefused(), 1);  // the one frame made before the bridge knew
   EXPECT_GT(followed_after_restart, 100);
   EXPECT_EQ(plc->target()[0], 10.0);
-  EXPECT_EQ(core.state(), bridge::State::kRunning);
+  EXPECT_EQ(core.state(), link::BridgeState::kRunning);
   EXPECT_EQ(core.counters().feedback.sessions, 2);
 }
 
@@ -218,15 +218,15 @@ TEST(PlcSide, ARestartedBridgeIsFollowedWithinAFewPeriods) {
   x.plc.update(x.t);
   EXPECT_EQ(x.plc.status(), kStatusTimeout);
   x.bridge = Bridge{0xB2, 0};
-  // A real bridge: its Core, whose first frames (starting) carry no ENABLE.
-  bridge::Config cfg;
-  bridge::Core core(cfg, x.bridge.session);
+  // A real bridge: its BridgeMachine, whose first frames (starting) carry no ENABLE.
+  link::BridgeConfig cfg;
+  link::BridgeMachine core(cfg, x.bridge.session);
   std::int64_t t = x.t;
   std::uint32_t last_status = 0;
   int periods = 0;
   for (; periods < 10 && last_status != kStatusEnabled; ++periods) {
     t += kPeriod;
-    bridge::AxisCommand c;
+    link::AxisCommand c;
     c.stamp_ns = t;
     c.session = 1;
     c.sequence = periods + 1;
@@ -239,15 +239,15 @@ TEST(PlcSide, ARestartedBridgeIsFollowedWithinAFewPeriods) {
     encode(x.plc.reply(t, 0), r);
     last_status = x.plc.status();
     EXPECT_EQ(last_status & kStatusTimeout, 0u) << "the starting frame cleared TIMEOUT";
-    bridge::FeedbackSample s;
+    link::FeedbackSample s;
     ASSERT_TRUE(core.onDatagram(t + 100'000, r, sizeof r, true, &s));
   }
   EXPECT_EQ(last_status, kStatusEnabled);
   EXPECT_LE(periods, 3);  // one disabled frame, then enabled
-  EXPECT_EQ(core.state(), bridge::State::kRunning);
+  EXPECT_EQ(core.state(), link::BridgeState::kRunning);
   EXPECT_EQ(x.plc.counters().sessions, 2);
   EXPECT_EQ(x.plc.counters().count(Receipt::kOutOfOrder), 0);
 }
 
 }  // namespace
-}  // namespace odd::plc
+}  // namespace odd::link

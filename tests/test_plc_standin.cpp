@@ -27,15 +27,15 @@ constexpr std::uint32_t kPlcSession = 0x0C1;
 struct Bridge {
   std::uint32_t session = 0xB1, sequence = 0;
   std::vector<std::uint8_t> frame(std::uint32_t flags, std::array<double, 3> v = {}) {
-    plc::CommandFrame f;
+    link::CommandFrame f;
     f.session = session;
     f.sequence = ++sequence;
     f.flags = flags;
     f.timeout_us = 20000;
     f.echo_session = kPlcSession;  // the PLC's own: ENABLE is followed (the power-up rule)
     f.velocity = v;
-    std::vector<std::uint8_t> b(plc::kCommandSize);
-    plc::encode(f, b.data());
+    std::vector<std::uint8_t> b(link::kCommandSize);
+    link::encode(f, b.data());
     return b;
   }
 };
@@ -48,7 +48,7 @@ struct Fixture {
   PlcStandin standin;
   Bridge bridge;
   std::int64_t t = 1'000'000'000;
-  plc::FeedbackFrame last;
+  link::FeedbackFrame last;
   int replies = 0;
   /// Sends a frame now; true when it was answered (the reply decoded into `last`).
   bool send(std::uint32_t flags, std::array<double, 3> v = {}) {
@@ -56,10 +56,10 @@ struct Fixture {
     return deliver(b);
   }
   bool deliver(const std::vector<std::uint8_t>& b) {
-    std::uint8_t reply[plc::kFeedbackSize];
+    std::uint8_t reply[link::kFeedbackSize];
     const std::size_t n = standin.onDatagram(t, b.data(), b.size(), true, reply);
     if (n == 0) return false;
-    EXPECT_EQ(plc::decode(reply, n, &last), plc::Receipt::kAccepted);
+    EXPECT_EQ(link::decode(reply, n, &last), link::Receipt::kAccepted);
     ++replies;
     return true;
   }
@@ -80,9 +80,9 @@ TEST(PlcStandin, AnEnabledCommandIsFollowedAndTheEncodersSayHowFar) {
   EXPECT_EQ(x.last.status, 0u);
   EXPECT_EQ(x.last.echo_session, 0xB1u);
   const std::array<double, 3> v = {3.0, 3.0, 0.0};  // straight on
-  x.run(2.0, plc::kFlagEnable, v);
-  ASSERT_TRUE(x.send(plc::kFlagEnable, v));
-  EXPECT_EQ(x.last.status, plc::kStatusEnabled);
+  x.run(2.0, link::kFlagEnable, v);
+  ASSERT_TRUE(x.send(link::kFlagEnable, v));
+  EXPECT_EQ(x.last.status, link::kStatusEnabled);
   EXPECT_EQ(x.last.session, 0x0C1u);
   EXPECT_EQ(x.last.echo_sequence, x.bridge.sequence);
   EXPECT_NEAR(x.last.velocity[0], 3.0, kRateTolerance);
@@ -94,7 +94,7 @@ TEST(PlcStandin, AnEnabledCommandIsFollowedAndTheEncodersSayHowFar) {
   EXPECT_GT(e[0], 0.9 * 3.0 * 2.0);  // less the acceleration from rest
   const Vec2 moved = x.standin.robot().configuration().p();
   EXPECT_NEAR(moved.norm(), x.robot.R * e[0], 0.01 * x.robot.R * e[0]);
-  EXPECT_TRUE(x.last.flags & plc::kFeedbackCasterValid);
+  EXPECT_TRUE(x.last.flags & link::kFeedbackCasterValid);
   EXPECT_NEAR(x.last.caster_angle, wrapAngle(x.standin.robot().configuration().beta()), 1e-12);
   EXPECT_EQ(x.last.torque[0], x.standin.torque()[0]);
   EXPECT_EQ(x.last.cycle, x.standin.cycles());
@@ -105,25 +105,25 @@ TEST(PlcStandin, WithoutACasterEncoderCasterValidIsClear) {
   st.caster_encoder = false;
   Fixture x(st);
   ASSERT_TRUE(x.send(0));
-  EXPECT_FALSE(x.last.flags & plc::kFeedbackCasterValid);
+  EXPECT_FALSE(x.last.flags & link::kFeedbackCasterValid);
   EXPECT_TRUE(std::isnan(x.last.caster_angle));
 }
 
 TEST(PlcStandin, RejectedDatagramsAreCountedAndNotAnswered) {
   Fixture x;
   ASSERT_TRUE(x.send(0));
-  std::vector<std::uint8_t> bad = x.bridge.frame(plc::kFlagEnable, {5, 5, 0});
+  std::vector<std::uint8_t> bad = x.bridge.frame(link::kFlagEnable, {5, 5, 0});
   bad[40] ^= 0x10;  // a velocity bit: the CRC no longer matches
   EXPECT_FALSE(x.deliver(bad));
   EXPECT_FALSE(x.deliver({}));  // empty
   std::vector<std::uint8_t> dup = x.bridge.frame(0);
   EXPECT_TRUE(x.deliver(dup));
   EXPECT_FALSE(x.deliver(dup));
-  const plc::ReceiverCounters& k = x.standin.plc().counters();
-  EXPECT_EQ(k.count(plc::Receipt::kBadCrc), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kShort), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kDuplicate), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kAccepted), 2);
+  const link::ReceiverCounters& k = x.standin.plc().counters();
+  EXPECT_EQ(k.count(link::Receipt::kBadCrc), 1);
+  EXPECT_EQ(k.count(link::Receipt::kShort), 1);
+  EXPECT_EQ(k.count(link::Receipt::kDuplicate), 1);
+  EXPECT_EQ(k.count(link::Receipt::kAccepted), 2);
   x.run(0.5, 0);
   EXPECT_LT(x.standin.robot().configuration().p().norm(), 1e-6);  // nothing moved it
 }
@@ -133,19 +133,19 @@ TEST(PlcStandin, RejectedDatagramsAreCountedAndNotAnswered) {
 TEST(PlcStandin, WithoutCommandsThePlcStopsTheRobotItself) {
   Fixture x;
   const std::array<double, 3> v = {4.0, 4.0, 0.0};
-  x.run(1.5, plc::kFlagEnable, v);
+  x.run(1.5, link::kFlagEnable, v);
   // Silent: 4 rad/s at 20 rad/s^2 take 0.2 s after the 20 ms timeout, the loops settle, the
   // axes stand still for 0.1 s, the drives go off.
   x.run(1.2, -1);
   EXPECT_EQ(x.standin.plc().timeouts(), 1);
   EXPECT_EQ(x.standin.torque(), Vector3::Zero());  // stopped, then disabled
   EXPECT_LT(std::abs(x.standin.robot().rates()[kAlphaL]), PlcStandin::kStandstill);
-  ASSERT_TRUE(x.send(plc::kFlagEnable, v));
-  EXPECT_EQ(x.last.status, plc::kStatusTimeout);  // an enabled frame does not clear it
+  ASSERT_TRUE(x.send(link::kFlagEnable, v));
+  EXPECT_EQ(x.last.status, link::kStatusTimeout);  // an enabled frame does not clear it
   ASSERT_TRUE(x.send(0));
   EXPECT_EQ(x.last.status, 0u);
-  ASSERT_TRUE(x.send(plc::kFlagEnable, v));
-  EXPECT_EQ(x.last.status, plc::kStatusEnabled);
+  ASSERT_TRUE(x.send(link::kFlagEnable, v));
+  EXPECT_EQ(x.last.status, link::kStatusEnabled);
 }
 
 TEST(PlcStandin, DisabledDrivesGiveNoTorque) {
@@ -159,32 +159,32 @@ TEST(PlcStandin, AModelFaultIsThePlcsFaultAndTheFramesStayFinite) {
   PhysicsSettings ph;
   ph.max_speed = 0.3;  // [m/s]: driving at 0.5 m/s counts as exploding
   Fixture x({}, ph);
-  x.run(2.0, plc::kFlagEnable, {8.0, 8.0, 0.0});
+  x.run(2.0, link::kFlagEnable, {8.0, 8.0, 0.0});
   EXPECT_FALSE(x.standin.robot().healthy());
-  ASSERT_TRUE(x.send(plc::kFlagEnable, {8.0, 8.0, 0.0}));
-  EXPECT_EQ(x.last.status, plc::kStatusFault);
+  ASSERT_TRUE(x.send(link::kFlagEnable, {8.0, 8.0, 0.0}));
+  EXPECT_EQ(x.last.status, link::kStatusFault);
   EXPECT_EQ(x.last.faults, kFaultPhysicsModel);
   for (double p : x.last.position) EXPECT_TRUE(std::isfinite(p));
   for (double v : x.last.velocity) EXPECT_TRUE(std::isfinite(v));
   // Reset: the cause is gone; the bridge's RESET clears the latch.
   x.standin.resetPose(rest());
-  ASSERT_TRUE(x.send(plc::kFlagEnable | plc::kFlagReset));
-  EXPECT_EQ(x.last.status, plc::kStatusEnabled);
+  ASSERT_TRUE(x.send(link::kFlagEnable | link::kFlagReset));
+  EXPECT_EQ(x.last.status, link::kStatusEnabled);
   EXPECT_EQ(x.last.faults, 0u);
 }
 
 TEST(PlcStandin, PausedThePlcAnswersAndTheRobotStandsStill) {
   Fixture x;
-  x.run(1.0, plc::kFlagEnable, {3.0, 3.0, 0.0});
+  x.run(1.0, link::kFlagEnable, {3.0, 3.0, 0.0});
   x.standin.setPaused(true);
   const Vec2 at = x.standin.robot().configuration().p();
   const double t = x.standin.robot().time();
-  x.run(0.5, plc::kFlagEnable, {3.0, 3.0, 0.0});
+  x.run(0.5, link::kFlagEnable, {3.0, 3.0, 0.0});
   EXPECT_EQ(x.standin.robot().configuration().p(), at);
   EXPECT_EQ(x.standin.robot().time(), t);
-  EXPECT_EQ(x.last.status, plc::kStatusEnabled);
+  EXPECT_EQ(x.last.status, link::kStatusEnabled);
   x.standin.setPaused(false);
-  x.run(0.5, plc::kFlagEnable, {3.0, 3.0, 0.0});
+  x.run(0.5, link::kFlagEnable, {3.0, 3.0, 0.0});
   EXPECT_GT((x.standin.robot().configuration().p() - at).norm(), 0.1);
 }
 
@@ -199,15 +199,15 @@ TEST(PlcStandin, AForceForAWhileMovesARobotAtRest) {
   const Vec2 p = x.standin.robot().configuration().p();
   EXPECT_GT(p.y(), 0.01);
   f.duration = 0;
-  EXPECT_THROW(x.standin.applyForce(f), ConfigError);
+  EXPECT_THROW(x.standin.applyForce(f), config::Error);
   f.duration = 1;
   f.force.x() = std::nan("");
-  EXPECT_THROW(x.standin.applyForce(f), ConfigError);
+  EXPECT_THROW(x.standin.applyForce(f), config::Error);
 }
 
 TEST(PlcStandin, AResetMovesTheRobotAndKeepsTheWheelEncoders) {
   Fixture x;
-  x.run(1.0, plc::kFlagEnable, {3.0, 3.0, 1.0});
+  x.run(1.0, link::kFlagEnable, {3.0, 3.0, 1.0});
   const std::array<double, 3> before = x.standin.encoders();
   x.standin.resetPose(Configuration::fromPose(2.0, -1.0, 0.5, 0.2, 0.0));
   const Configuration& c = x.standin.robot().configuration();
@@ -219,7 +219,7 @@ TEST(PlcStandin, AResetMovesTheRobotAndKeepsTheWheelEncoders) {
   EXPECT_NEAR(after[1], before[1], kEncoderTolerance);
   EXPECT_NEAR(after[2], 0.3, 1e-9);  // the platform's encoder reads the new phi
   EXPECT_THROW(x.standin.resetPose(Configuration::fromPose(std::nan(""), 0, 0, 0, 0)),
-               ConfigError);
+               config::Error);
 }
 
 TEST(PlcStandin, TheFaultInjectionDropsAndCorruptsItsFractions) {
@@ -231,23 +231,23 @@ TEST(PlcStandin, TheFaultInjectionDropsAndCorruptsItsFractions) {
   const int n = 20000;
   for (int i = 0; i < n; ++i) {
     const auto b = x.bridge.frame(0);
-    std::uint8_t reply[plc::kFeedbackSize];
+    std::uint8_t reply[link::kFeedbackSize];
     x.t += 4 * kMs;
     const std::size_t r = x.standin.onDatagram(x.t, b.data(), b.size(), true, reply);
     if (r == 0) continue;
     ++answered;
-    plc::FeedbackFrame f;
-    if (plc::decode(reply, r, &f) == plc::Receipt::kBadCrc) ++corrupt;
+    link::FeedbackFrame f;
+    if (link::decode(reply, r, &f) == link::Receipt::kBadCrc) ++corrupt;
   }
   EXPECT_NEAR(1.0 - double(answered) / n, 0.1, 0.01);
   EXPECT_NEAR(double(corrupt) / answered, 0.01, 0.003);
   EXPECT_EQ(x.standin.dropped() + x.standin.replies(), std::uint64_t(n));
   EXPECT_EQ(x.standin.corrupted(), std::uint64_t(corrupt));
   st.faults.drop_fraction = 1.5;
-  EXPECT_THROW(st.validate(), ConfigError);
+  EXPECT_THROW(st.validate(), config::Error);
   st.faults.drop_fraction = 0.1;
   st.faults.delay_ms = 2.0;  // a stand-in answering at once cannot delay
-  EXPECT_THROW(st.validate(), ConfigError);
+  EXPECT_THROW(st.validate(), config::Error);
 }
 
 TEST(PlcStandin, ARunTimeFrictionPatchChangesTheFloor) {
@@ -260,7 +260,7 @@ TEST(PlcStandin, ARunTimeFrictionPatchChangesTheFloor) {
   EXPECT_DOUBLE_EQ(x.standin.robot().contacts()[0].mu_rolling, 0.1);
   EXPECT_DOUBLE_EQ(x.standin.robot().contacts()[2].mu_lateral, 0.05);
   f.x_min = 2;  // min > max
-  EXPECT_THROW(x.standin.addPatch(f), ConfigError);
+  EXPECT_THROW(x.standin.addPatch(f), config::Error);
 }
 
 TEST(StepPacer, StepsAtAbsoluteDeadlinesAndSkipsBeyondTheLag) {

@@ -111,7 +111,7 @@ TEST(ReplyFaults, BadSettingsAreRefusedNamingThem) {
     try {
       FaultyReplies f(s, "plc_emulator");
       ADD_FAILURE() << "accepted: " << words;
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
     }
   };

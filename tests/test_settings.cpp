@@ -76,7 +76,7 @@ int probeEveryKey(const config::Schema<T>& schema) {
       try {
         schema.apply(doc, &t, "test.yaml");
         ADD_FAILURE() << schema.section() << ": " << f.key << " = " << outside << " accepted";
-      } catch (const ConfigError& e) {
+      } catch (const config::Error& e) {
         const std::string m = e.what();
         EXPECT_NE(m.find(schema.section() + ": '" + f.key), std::string::npos) << m;
         EXPECT_NE(m.find(outside), std::string::npos) << m;
@@ -92,10 +92,10 @@ int probeEveryKey(const config::Schema<T>& schema) {
     YAML::Node nan;
     nan[f.key] = value(f, "nan");
     T t{};
-    EXPECT_THROW(schema.apply(nan, &t, "test.yaml"), ConfigError) << f.key << " = nan";
+    EXPECT_THROW(schema.apply(nan, &t, "test.yaml"), config::Error) << f.key << " = nan";
     YAML::Node word;
     word[f.key] = value(f, "abc");
-    EXPECT_THROW(schema.apply(word, &t, "test.yaml"), ConfigError) << f.key << " = abc";
+    EXPECT_THROW(schema.apply(word, &t, "test.yaml"), config::Error) << f.key << " = abc";
   }
   return keys;
 }
@@ -152,7 +152,7 @@ TEST(Settings, MalformedBandsAreRefusedNamingTheKeyInTheUnitsWritten) {
     doc["compensation_bands"] = YAML::Load(yaml);
     try {
       schema.apply(doc, &t, "parameters of /node");
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
       return true;
     }
@@ -191,7 +191,7 @@ TEST(Settings, MalformedPatchesAreRefusedNamingTheKey) {
     try {
       physicsNodeSchema().apply(doc, &p, "parameters of /physics_node");
       ADD_FAILURE() << "accepted";
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
     }
   }
@@ -219,7 +219,7 @@ TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
   try {
     load("offset_min_deg: -90.0", "offset_min: -90.0");
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("unknown key 'compensation.region[0]/offset_min'"),
               std::string::npos)
         << e.what();
@@ -227,7 +227,7 @@ TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
   try {
     load("offset_min_deg: -90.0", "offset_min_deg: 95.0");
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("'offset_min_deg' = 95 deg must not exceed"),
               std::string::npos)
         << e.what();
@@ -282,7 +282,7 @@ TEST(Settings, UnknownTopLevelKeysAreReportedNotFatal) {
   driveNodeSchema().apply(doc, &d, "test", config::Unknown::kReport, &unknown);
   EXPECT_EQ(unknown, (std::vector<std::string>{"compensaton_gain", "odom_frame_id"}));
   EXPECT_EQ(d.cmd_vel_timeout, 20.0);  // issue 16: 20 s works as 20 s, never 10
-  EXPECT_THROW(driveNodeSchema().apply(doc, &d, "test"), ConfigError);
+  EXPECT_THROW(driveNodeSchema().apply(doc, &d, "test"), config::Error);
 }
 
 // cfg/Drive.cfg (dynamic_reconfigure) has exactly the reconfigurable keys, each with the
@@ -381,12 +381,12 @@ TEST(Settings, TheDriveSettingsFollowTheParameterSet) {
   try {
     driveSettings(n, robot);
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("'wheel_speed_max'"), std::string::npos) << e.what();
   }
   PlannerNode p;
   p.v_max = robot.wheel_speed_max * robot.R * 1.01;
-  EXPECT_THROW(plannerSettings(p, robot), ConfigError);
+  EXPECT_THROW(plannerSettings(p, robot), config::Error);
 }
 
 }  // namespace

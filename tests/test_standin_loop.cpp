@@ -59,13 +59,13 @@ class FakeLink : public link::Link {
 };
 
 std::vector<std::uint8_t> command(std::uint32_t sequence) {
-  plc::CommandFrame f;
+  link::CommandFrame f;
   f.session = 0xB1;
   f.sequence = sequence;
   f.timeout_us = 20000;
   f.echo_session = kPlcSession;
-  std::vector<std::uint8_t> b(plc::kCommandSize);
-  plc::encode(f, b.data());
+  std::vector<std::uint8_t> b(link::kCommandSize);
+  link::encode(f, b.data());
   return b;
 }
 
@@ -94,9 +94,9 @@ TEST(StandinLoop, StepsOnTheirDeadlinesAndAnswersCommandsWhenTheyArrive) {
   for (int i = 0; i < 250; ++i) {
     EXPECT_EQ(b.link.sent_at[i], kStart + i * 4 * kMs + 1'300'000) << "reply " << i;
   }
-  plc::FeedbackFrame f;
-  ASSERT_EQ(plc::decode(b.link.sent.back().data(), b.link.sent.back().size(), &f),
-            plc::Receipt::kAccepted);
+  link::FeedbackFrame f;
+  ASSERT_EQ(link::decode(b.link.sent.back().data(), b.link.sent.back().size(), &f),
+            link::Receipt::kAccepted);
   EXPECT_EQ(f.echo_sequence, 250u);
   EXPECT_EQ(b.loop.pacing().overruns, 0);
   EXPECT_EQ(b.loop.pacing().skipped, 0);

@@ -81,14 +81,14 @@ TEST(TangentArcs, StreamRespectsSpeedAccelerationAndTurnRate) {
 TEST(Strategies, RejectBrokenRadiusRuleAndBadLimits) {
   Path tight(Vec2::Zero(), 0.0);
   tight.append(1.0 / 0.3, 1.0);  // radius 0.3 m < 1.5 x 0.25 m
-  EXPECT_THROW(AxleIcrStrategy(0.25, tight, 0.0, limits()), ConfigError);
-  EXPECT_THROW(TangentArcStrategy(0.25, tight, limits(), 1.0, 1.0), ConfigError);
+  EXPECT_THROW(AxleIcrStrategy(0.25, tight, 0.0, limits()), config::Error);
+  EXPECT_THROW(TangentArcStrategy(0.25, tight, limits(), 1.0, 1.0), config::Error);
   StrategyLimits bad = limits();
   bad.radius_margin = 0.5;
-  EXPECT_THROW(AxleIcrStrategy(0.25, fig10Path(), 0.0, bad), ConfigError);
+  EXPECT_THROW(AxleIcrStrategy(0.25, fig10Path(), 0.0, bad), config::Error);
   bad = limits();
   bad.v_max = std::nan("");
-  EXPECT_THROW(TangentArcStrategy(0.25, fig10Path(), bad, 1.0, 1.0), ConfigError);
+  EXPECT_THROW(TangentArcStrategy(0.25, fig10Path(), bad, 1.0, 1.0), config::Error);
 }
 
 TEST(AxleIcr, CurvatureRampsUniformlyBetweenArcs) {

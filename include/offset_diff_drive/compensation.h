@@ -52,7 +52,7 @@ class CompensationRegion {
   /// The whole pull region at every speed.
   CompensationRegion() : bands_{CompensationBand{}} {}
 
-  /// Throws ConfigError for an empty list, speed_min < 0, speed_min >= speed_max, offsets outside
+  /// Throws config::Error for an empty list, speed_min < 0, speed_min >= speed_max, offsets outside
   /// [-pi, pi] or offset_min > offset_max (NaN fails every check).
   explicit CompensationRegion(std::vector<CompensationBand> bands);
 
@@ -76,7 +76,7 @@ struct CompensationSettings {
   /// it is needed most; entering still needs the band itself. 0: the bands' edges alone.
   double hysteresis = 0.0;
 
-  /// Throws ConfigError for a non-finite or negative gain or min_speed, or a hysteresis outside
+  /// Throws config::Error for a non-finite or negative gain or min_speed, or a hysteresis outside
   /// [0, pi/2].
   void validate() const;
 };

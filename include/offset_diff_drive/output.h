@@ -20,7 +20,7 @@ void writeRun(const std::string& dir, const Scenario& sc, const RobotParams& p,
 /// The rows of a trajectory.csv: the runner's, or any CSV with its column names (in any order).
 /// t, x, y, theta_p, theta_c and beta are required; a column left out is zero in every row
 /// (the derived columns phi, d_theta_c and gamma_err follow from the others when absent), so the
-/// figures resting on it are zero too. Throws ConfigError naming the file, the row and the
+/// figures resting on it are zero too. Throws config::Error naming the file, the row and the
 /// column for a missing required or unknown column, a repeated one, a row of the wrong length or
 /// a value that is not a number.
 std::vector<Sample> readTrajectory(const std::string& path);

@@ -7,7 +7,7 @@
 
 namespace odd {
 
-/// Throws ConfigError "<where>: '<name>' must be finite and > 0 (>= 0), got <value>" unless the
+/// Throws config::Error "<where>: '<name>' must be finite and > 0 (>= 0), got <value>" unless the
 /// value is; NaN fails both.
 void requirePositive(double value, const char* where, const char* name);
 void requireNonNegative(double value, const char* where, const char* name);
@@ -74,15 +74,15 @@ struct RobotParams {
   /// Total mass including payload [kg].
   double totalMass() const;
 
-  /// Checks every value; throws ConfigError naming the first bad key and its value.
+  /// Checks every value; throws config::Error naming the first bad key and its value.
   void validate() const;
   /// This set carrying a payload of mass [kg] at (x, y) [m] in the platform frame, its centre of
-  /// mass height [m] above the floor; validated (ConfigError naming the key).
+  /// mass height [m] above the floor; validated (config::Error naming the key).
   RobotParams withPayload(double mass, double x, double y, double height) const;
 };
 
 /// Loads a parameter set from YAML (keys exactly as the members above). Unknown keys, missing
-/// required keys, non-numeric, non-finite or out-of-range values throw ConfigError naming the
+/// required keys, non-numeric, non-finite or out-of-range values throw config::Error naming the
 /// file, the key and the value.
 RobotParams loadParams(const std::string& path);
 

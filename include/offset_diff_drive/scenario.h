@@ -48,7 +48,7 @@ enum class Model {
   kOde,        ///< the same motor loops driving the ODE model (src/physics): contacts, slip, lift
 };
 
-/// "kinematic", "inverse", "forward" or "ode"; anything else throws ConfigError naming it.
+/// "kinematic", "inverse", "forward" or "ode"; anything else throws config::Error naming it.
 Model parseModel(const std::string& name);
 const char* toString(Model m);
 
@@ -108,7 +108,7 @@ struct Scenario {
 
 /// Loads and validates a scenario. `params: NAME` resolves to ../params/NAME.yaml beside the
 /// scenario's folder; a value ending in .yaml is a path relative to the scenario file. Unknown
-/// keys, missing fields and non-finite numbers throw ConfigError naming the file and the key.
+/// keys, missing fields and non-finite numbers throw config::Error naming the file and the key.
 Scenario loadScenario(const std::string& path);
 
 }  // namespace odd

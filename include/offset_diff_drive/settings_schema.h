@@ -21,7 +21,7 @@ const config::Schema<CompensationBand>& compensationBandSchema();
 /// mu_lateral (default: mu_rolling).
 const config::Schema<FrictionPatch>& frictionPatchSchema();
 
-/// The region of the bands; ConfigError naming `where` if they break CompensationRegion's rules
+/// The region of the bands; config::Error naming `where` if they break CompensationRegion's rules
 /// (none, or overlapping nothing: the item schema has checked each band).
 CompensationRegion compensationRegion(const std::vector<CompensationBand>& bands,
                                       const std::string& where);

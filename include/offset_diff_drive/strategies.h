@@ -52,7 +52,7 @@ class VelocityProfile : public CommandSource {
     Vec2 v;     ///< [m/s]
     double wp;  ///< [rad/s]
   };
-  /// Breakpoints with non-decreasing times starting at 0, finite values; else ConfigError.
+  /// Breakpoints with non-decreasing times starting at 0, finite values; else config::Error.
   /// p0: where p starts [m], for the intended trajectory.
   VelocityProfile(std::vector<Breakpoint> points, const Vec2& p0);
 
@@ -82,7 +82,7 @@ struct StrategyLimits {
   double a_max = 0.5;          ///< [m/s^2]
   double dt = 0.004;           ///< command period [s]
   double radius_margin = 1.5;  ///< arcs must have radius >= radius_margin * d1 (rule 2)
-  void validate() const;       ///< ConfigError on non-finite or non-positive values, margin < 1
+  void validate() const;       ///< config::Error on non-finite or non-positive values, margin < 1
 };
 
 /// Strategy B (Figs. 10, 11): every command is an arc whose centre lies on the wheel-axle line
@@ -94,7 +94,7 @@ struct StrategyLimits {
 /// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa).
 class AxleIcrStrategy : public CommandSource {
  public:
-  /// Throws ConfigError when the reference breaks the radius rule or a value is invalid.
+  /// Throws config::Error when the reference breaks the radius rule or a value is invalid.
   AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits,
                   Drive drive = Drive::kPull);
 

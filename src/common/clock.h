@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-namespace odd::clocks {
+namespace odd::common {
 
 /// CLOCK_MONOTONIC [ns].
 inline std::int64_t monotonicNs() {
@@ -27,4 +27,4 @@ inline std::int64_t wallUsAt(std::int64_t mono_ns) {
   return wallUs() - (monotonicNs() - mono_ns) / 1000;
 }
 
-}  // namespace odd::clocks
+}  // namespace odd::common

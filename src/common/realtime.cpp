@@ -9,7 +9,7 @@
 #include <cstring>
 #include <vector>
 
-namespace odd::realtime {
+namespace odd::common {
 namespace {
 
 // Touches the stack below this frame, a page at a time.
@@ -47,4 +47,4 @@ ThreadReport setUpThread(int priority, int cpu, std::size_t stack_bytes) {
   return r;
 }
 
-}  // namespace odd::realtime
+}  // namespace odd::common

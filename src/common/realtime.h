@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <string>
 
-namespace odd::realtime {
+namespace odd::common {
 
 struct ThreadReport {
   bool fifo = false;  ///< the thread runs under SCHED_FIFO
@@ -18,4 +18,4 @@ struct ThreadReport {
 /// its stack touched now, so that the loop does not fault pages in later.
 ThreadReport setUpThread(int priority, int cpu, std::size_t stack_bytes = 256 * 1024);
 
-}  // namespace odd::realtime
+}  // namespace odd::common

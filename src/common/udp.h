@@ -21,9 +21,9 @@
 #include "clock.h"
 #include "offset_diff_drive/link/io.h"
 
-namespace odd::udp {
+namespace odd::common {
 
-inline sockaddr_in address(const std::string& ip, int port) {
+inline sockaddr_in udpAddress(const std::string& ip, int port) {
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_port = htons(static_cast<std::uint16_t>(port));
@@ -34,10 +34,10 @@ inline sockaddr_in address(const std::string& ip, int port) {
 }
 
 /// A non-blocking UDP socket bound to ip:port; throws std::runtime_error with errno's text.
-inline int bind(const std::string& ip, int port) {
+inline int bindUdp(const std::string& ip, int port) {
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
-  const sockaddr_in a = address(ip, port);
+  const sockaddr_in a = udpAddress(ip, port);
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
     const std::string why = std::strerror(errno);
     ::close(fd);
@@ -46,18 +46,18 @@ inline int bind(const std::string& ip, int port) {
   return fd;
 }
 
-/// A UDP socket that closes itself: move-only, from Socket::bound().
-class Socket {
+/// A UDP socket that closes itself: move-only, from UdpSocket::bound().
+class UdpSocket {
  public:
-  Socket() = default;
-  /// A non-blocking UDP socket bound to ip:port; throws as bind() does.
-  static Socket bound(const std::string& ip, int port) {
-    Socket s;
-    s.fd_ = bind(ip, port);
+  UdpSocket() = default;
+  /// A non-blocking UDP socket bound to ip:port; throws as bindUdp() does.
+  static UdpSocket bound(const std::string& ip, int port) {
+    UdpSocket s;
+    s.fd_ = bindUdp(ip, port);
     return s;
   }
-  Socket(Socket&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
-  Socket& operator=(Socket&& o) noexcept {
+  UdpSocket(UdpSocket&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }
+  UdpSocket& operator=(UdpSocket&& o) noexcept {
     if (this != &o) {
       close();
       fd_ = o.fd_;
@@ -65,9 +65,9 @@ class Socket {
     }
     return *this;
   }
-  Socket(const Socket&) = delete;
-  Socket& operator=(const Socket&) = delete;
-  ~Socket() { close(); }
+  UdpSocket(const UdpSocket&) = delete;
+  UdpSocket& operator=(const UdpSocket&) = delete;
+  ~UdpSocket() { close(); }
   int fd() const { return fd_; }
   explicit operator bool() const { return fd_ >= 0; }
 
@@ -83,8 +83,6 @@ inline bool same(const sockaddr_in& a, const sockaddr_in& b) {
   return a.sin_addr.s_addr == b.sin_addr.s_addr && a.sin_port == b.sin_port;
 }
 
-using clocks::monotonicNs;
-
 /// Asks the kernel to stamp each received datagram (SO_TIMESTAMPNS); false if refused.
 inline bool enableReceiveTimestamps(int fd) {
   const int on = 1;
@@ -95,7 +93,7 @@ inline bool enableReceiveTimestamps(int fd) {
 /// is waiting. *from gets the sender; *arrival_ns when the datagram arrived, on CLOCK_MONOTONIC:
 /// the kernel's stamp where enabled, so that a late reader does not mistake its own delay for
 /// the sender's; else the time of this call.
-inline ssize_t receive(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* from,
+inline ssize_t receiveDatagram(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* from,
                        std::int64_t* arrival_ns) {
   iovec iov{buf, cap};
   alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
@@ -155,7 +153,7 @@ class UdpLink : public link::Link {
   bool receive(std::uint8_t* buf, std::size_t cap, std::size_t* size, bool* from_peer,
                std::int64_t* arrival_ns) override {
     sockaddr_in from{};
-    const ssize_t n = udp::receive(fd_, buf, cap, &from, arrival_ns);
+    const ssize_t n = common::receiveDatagram(fd_, buf, cap, &from, arrival_ns);
     if (n < 0) return false;
     // A datagram longer than the buffer is cut to it; it is then still longer than any frame.
     *size = static_cast<std::size_t>(n);
@@ -186,4 +184,4 @@ class UdpLink : public link::Link {
   sockaddr_in last_from_{};
 };
 
-}  // namespace odd::udp
+}  // namespace odd::common

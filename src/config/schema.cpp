@@ -127,11 +127,11 @@ double number(const YAML::Node& v, const FieldInfo& f, const std::string& sectio
               const std::string& path, const std::string& origin) {
   double x = 0;
   if (!v.IsScalar() || !parseNumber(v.Scalar(), &x)) {
-    throw ConfigError(describe(section, path, v) + " must be a number" +
+    throw config::Error(describe(section, path, v) + " must be a number" +
                       (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
   }
   if (!std::isfinite(x) || !f.inRange(x)) {
-    throw ConfigError(describe(section, path, v) + " is out of range: it must be " +
+    throw config::Error(describe(section, path, v) + " is out of range: it must be " +
                       (std::isfinite(x) ? "" : "finite, ") + "in " + f.rangeText() + withUnit(f) + from(origin));
   }
   return x;
@@ -144,11 +144,11 @@ long long integer(const YAML::Node& v, const FieldInfo& f, const std::string& se
   errno = 0;
   const long long n = s.empty() ? 0 : std::strtoll(s.c_str(), &end, 10);
   if (s.empty() || !end || *end != '\0' || errno == ERANGE) {
-    throw ConfigError(describe(section, path, v) + " must be an integer" +
+    throw config::Error(describe(section, path, v) + " must be an integer" +
                       (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
   }
   if (!f.inRange(static_cast<double>(n))) {
-    throw ConfigError(describe(section, path, v) + " is out of range: it must be in " +
+    throw config::Error(describe(section, path, v) + " is out of range: it must be in " +
                       f.rangeText() + withUnit(f) + from(origin));
   }
   return n;
@@ -159,20 +159,20 @@ bool boolean(const YAML::Node& v, const std::string& section, const std::string&
   const std::string s = v.IsScalar() ? v.Scalar() : "";
   if (s == "true" || s == "True") return true;
   if (s == "false" || s == "False") return false;
-  throw ConfigError(describe(section, path, v) + " must be true or false" + from(origin));
+  throw config::Error(describe(section, path, v) + " must be true or false" + from(origin));
 }
 
 std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& section,
                  const std::string& path, const std::string& origin) {
-  if (!v.IsScalar()) throw ConfigError(describe(section, path, v) + " must be a string" + from(origin));
+  if (!v.IsScalar()) throw config::Error(describe(section, path, v) + " must be a string" + from(origin));
   const std::string s = v.Scalar();
   if (f.non_empty && s.empty()) {
-    throw ConfigError(describe(section, path, v) + " must not be empty" + from(origin));
+    throw config::Error(describe(section, path, v) + " must not be empty" + from(origin));
   }
   if (!f.choices.empty()) {
     bool ok = false;
     for (const std::string& c : f.choices) ok = ok || s == c;
-    if (!ok) throw ConfigError(describe(section, path, v) + " must be " + f.rangeText() + from(origin));
+    if (!ok) throw config::Error(describe(section, path, v) + " must be " + f.rangeText() + from(origin));
   }
   return s;
 }

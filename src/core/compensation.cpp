@@ -26,19 +26,19 @@ double gammaForCurvature(double d1, double kappa, Drive drive) {
 
 CompensationRegion::CompensationRegion(std::vector<CompensationBand> bands)
     : bands_(std::move(bands)) {
-  if (bands_.empty()) throw ConfigError("compensation region: needs at least one band");
+  if (bands_.empty()) throw config::Error("compensation region: needs at least one band");
   for (size_t i = 0; i < bands_.size(); ++i) {
     const CompensationBand& b = bands_[i];
     std::ostringstream where;
     where << "compensation region band " << i << ": ";
     if (!(b.speed_min >= 0.0 && b.speed_min < b.speed_max)) {
       where << "needs 0 <= speed_min < speed_max, got " << b.speed_min << ", " << b.speed_max;
-      throw ConfigError(where.str());
+      throw config::Error(where.str());
     }
     if (!(b.offset_min >= -kPi && b.offset_min <= b.offset_max && b.offset_max <= kPi)) {
       where << "needs -pi <= offset_min <= offset_max <= pi, got " << b.offset_min << ", "
             << b.offset_max;
-      throw ConfigError(where.str());
+      throw config::Error(where.str());
     }
   }
 }
@@ -56,14 +56,14 @@ bool CompensationRegion::contains(double gamma, double c, double widen) const {
 
 void CompensationSettings::validate() const {
   if (!(gain >= 0.0 && std::isfinite(gain))) {
-    throw ConfigError("compensation gain must be finite and >= 0, got " + std::to_string(gain));
+    throw config::Error("compensation gain must be finite and >= 0, got " + std::to_string(gain));
   }
   if (!(min_speed >= 0.0 && std::isfinite(min_speed))) {
-    throw ConfigError("compensation min_speed must be finite and >= 0, got " +
+    throw config::Error("compensation min_speed must be finite and >= 0, got " +
                       std::to_string(min_speed));
   }
   if (!(hysteresis >= 0.0 && hysteresis <= kPi / 2.0)) {
-    throw ConfigError("compensation hysteresis must be in [0, 90] deg, got " +
+    throw config::Error("compensation hysteresis must be in [0, 90] deg, got " +
                       std::to_string(rad2deg(hysteresis)) + " deg");
   }
 }

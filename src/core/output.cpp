@@ -111,9 +111,9 @@ std::string trajectoryCsvHeader(Model model) {
 
 std::vector<Sample> readTrajectory(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw ConfigError("cannot read '" + path + "'");
+  if (!in) throw config::Error("cannot read '" + path + "'");
   std::string line;
-  if (!std::getline(in, line)) throw ConfigError(path + ": empty, no header row");
+  if (!std::getline(in, line)) throw config::Error(path + ": empty, no header row");
   if (!line.empty() && line.back() == '\r') line.pop_back();
   const std::vector<std::string> names = splitCsv(line);
   const auto& setters = columnSetters();
@@ -122,16 +122,16 @@ std::vector<Sample> readTrajectory(const std::string& path) {
   for (size_t i = 0; i < names.size(); ++i) {
     const auto it = setters.find(names[i]);
     if (it == setters.end()) {
-      throw ConfigError(path + ": unknown column '" + names[i] + "' (docs/scenarios.md lists them)");
+      throw config::Error(path + ": unknown column '" + names[i] + "' (docs/scenarios.md lists them)");
     }
     if (!index.emplace(names[i], i).second) {
-      throw ConfigError(path + ": column '" + names[i] + "' appears twice");
+      throw config::Error(path + ": column '" + names[i] + "' appears twice");
     }
     columns.push_back(&it->second);
   }
   for (const char* required : {"t", "x", "y", "theta_p", "theta_c", "beta"}) {
     if (!index.count(required)) {
-      throw ConfigError(path + ": required column '" + required + "' is missing");
+      throw config::Error(path + ": required column '" + required + "' is missing");
     }
   }
   const bool has_phi = index.count("phi") > 0;
@@ -143,7 +143,7 @@ std::vector<Sample> readTrajectory(const std::string& path) {
     const std::vector<std::string> cells = splitCsv(line);
     const std::string where = path + ": row " + std::to_string(row);
     if (cells.size() != names.size()) {
-      throw ConfigError(where + " has " + std::to_string(cells.size()) + " values for " +
+      throw config::Error(where + " has " + std::to_string(cells.size()) + " values for " +
                         std::to_string(names.size()) + " columns");
     }
     Sample s;
@@ -154,7 +154,7 @@ std::vector<Sample> readTrajectory(const std::string& path) {
       const char* e = b + cells[i].size();
       const auto r = std::from_chars(b, e, v);
       if (r.ec != std::errc() || r.ptr != e) {
-        throw ConfigError(where + ", column '" + names[i] + "': '" + cells[i] +
+        throw config::Error(where + ", column '" + names[i] + "': '" + cells[i] +
                           "' is not a number");
       }
       (*columns[i])(s, v);

@@ -13,14 +13,14 @@ namespace odd {
 
 void requirePositive(double value, const char* where, const char* name) {
   if (!(value > 0.0 && std::isfinite(value))) {
-    throw ConfigError(std::string(where) + ": '" + name + "' must be finite and > 0, got " +
+    throw config::Error(std::string(where) + ": '" + name + "' must be finite and > 0, got " +
                       std::to_string(value));
   }
 }
 
 void requireNonNegative(double value, const char* where, const char* name) {
   if (!(value >= 0.0 && std::isfinite(value))) {
-    throw ConfigError(std::string(where) + ": '" + name + "' must be finite and >= 0, got " +
+    throw config::Error(std::string(where) + ": '" + name + "' must be finite and >= 0, got " +
                       std::to_string(value));
   }
 }
@@ -98,7 +98,7 @@ void check(const Field& f, double v) {
     need = "finite and >= 0";
   }
   if (!ok) {
-    throw ConfigError(std::string("parameter '") + f.key + "' = " + describe(v) + ": must be " +
+    throw config::Error(std::string("parameter '") + f.key + "' = " + describe(v) + ": must be " +
                       need);
   }
 }
@@ -124,12 +124,12 @@ void RobotParams::validate() const {
   // The caster contact must not reach back to the platform axis, or the support triangle
   // degenerates.
   if (!(h_caster_swivel > Rc)) {
-    throw ConfigError("parameters 'h_caster_swivel' = " + describe(h_caster_swivel) +
+    throw config::Error("parameters 'h_caster_swivel' = " + describe(h_caster_swivel) +
                       " and 'Rc' = " + describe(Rc) +
                       ": the caster's swivel must be above its wheel's centre");
   }
   if (!(d3 < d4)) {
-    throw ConfigError("parameters 'd3' = " + describe(d3) + " and 'd4' = " + describe(d4) +
+    throw config::Error("parameters 'd3' = " + describe(d3) + " and 'd4' = " + describe(d4) +
                       ": the caster fork must be shorter than its offset (d3 < d4)");
   }
 }
@@ -137,13 +137,13 @@ void RobotParams::validate() const {
 RobotParams loadParams(const std::string& path) {
   const YAML::Node root = yaml::loadFile(path, "parameter file");
   const std::string where = path + ": ";
-  if (!root.IsMap()) throw ConfigError(where + "top level must be a map of key: value");
+  if (!root.IsMap()) throw config::Error(where + "top level must be a map of key: value");
 
   std::set<std::string> known;
   for (const Field& f : fields()) known.insert(f.key);
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
-    if (!known.count(key)) throw ConfigError(where + "unknown key '" + key + "'");
+    if (!known.count(key)) throw config::Error(where + "unknown key '" + key + "'");
   }
 
   RobotParams p;
@@ -152,14 +152,14 @@ RobotParams loadParams(const std::string& path) {
     for (const Field& f : fields()) {
       const YAML::Node n = root[f.key];
       if (!n) {
-        if (f.required) throw ConfigError(std::string("missing required key '") + f.key + "'");
+        if (f.required) throw config::Error(std::string("missing required key '") + f.key + "'");
         continue;
       }
       p.*f.member = yaml::asDouble(n, f.key);
     }
     p.validate();
-  } catch (const ConfigError& e) {
-    throw ConfigError(where + e.what());
+  } catch (const config::Error& e) {
+    throw config::Error(where + e.what());
   }
   return p;
 }

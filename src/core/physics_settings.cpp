@@ -15,13 +15,13 @@ void PhysicsSettings::validate() const {
     const FrictionPatch& f = patches[i];
     const std::string where = "physics patch " + std::to_string(i);
     if (!(f.x_min <= f.x_max && f.y_min <= f.y_max)) {
-      throw ConfigError(where + ": needs x_min <= x_max and y_min <= y_max");
+      throw config::Error(where + ": needs x_min <= x_max and y_min <= y_max");
     }
     requireNonNegative(f.mu_rolling, where.c_str(), "mu_rolling");
     requireNonNegative(f.mu_lateral, where.c_str(), "mu_lateral");
   }
   if (!std::isfinite(mu_rolling) || !std::isfinite(mu_lateral)) {
-    throw ConfigError("physics: 'mu_rolling' and 'mu_lateral' must be finite");
+    throw config::Error("physics: 'mu_rolling' and 'mu_lateral' must be finite");
   }
 }
 

@@ -39,7 +39,7 @@ void PlannerSettings::validate() const {
   requireNonNegative(ramp_length, "planner", "ramp_length");
   requireNonNegative(moving_speed, "planner", "moving_speed");
   if (!(gamma_offset_max > 0.0 && gamma_offset_max < kPi / 2.0)) {
-    throw ConfigError("planner: 'gamma_offset_max' must be in (0, 90) deg, got " +
+    throw config::Error("planner: 'gamma_offset_max' must be in (0, 90) deg, got " +
                       std::to_string(rad2deg(gamma_offset_max)) + " deg");
   }
 }
@@ -125,7 +125,7 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       if ((first.position - q.p()).norm() > 0.01 ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
-        if (!arcs) throw ConfigError("no biarc from the robot's pull direction to the path");
+        if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
         from_robot.appendSegment(arcs->first);
         from_robot.appendSegment(arcs->second);
       }
@@ -139,7 +139,7 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
     }
     // Strategy A plans its first merge now, so that a goal it cannot reach fails at once.
     source_->next(0.0, q, Vec2::Zero());
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     fail(std::string("no path: ") + e.what());
     return false;
   }

@@ -29,7 +29,7 @@ double angleDeg(const YAML::Node& map, const std::string& key, double fallback_r
 
 double positive(const YAML::Node& map, const char* key, const std::string& section) {
   const double v = finiteDouble(require(map, key, section), key);
-  if (!(v > 0.0)) throw ConfigError("'" + section + "." + key + "' must be > 0");
+  if (!(v > 0.0)) throw config::Error("'" + section + "." + key + "' must be > 0");
   return v;
 }
 
@@ -37,13 +37,13 @@ Path loadPath(const YAML::Node& n) {
   rejectUnknownKeys(n, {"start", "heading_deg", "segments"}, "command.path");
   const YAML::Node start = require(n, "start", "command.path");
   if (!start.IsSequence() || start.size() != 2) {
-    throw ConfigError("'command.path.start' must be [x, y] in metres");
+    throw config::Error("'command.path.start' must be [x, y] in metres");
   }
   Path path(Vec2(finiteDouble(start[0], "start[0]"), finiteDouble(start[1], "start[1]")),
             angleDeg(n, "heading", 0.0));
   const YAML::Node segs = require(n, "segments", "command.path");
   if (!segs.IsSequence() || segs.size() == 0) {
-    throw ConfigError("'command.path.segments' must be a non-empty list");
+    throw config::Error("'command.path.segments' must be a non-empty list");
   }
   for (size_t i = 0; i < segs.size(); ++i) {
     const std::string where = "command.path.segments[" + std::to_string(i) + "]";
@@ -51,7 +51,7 @@ Path loadPath(const YAML::Node& n) {
     rejectUnknownKeys(s, {"arc", "line"}, where);
     if (s["line"]) {
       const double len = finiteDouble(s["line"], "line");
-      if (!(len > 0.0)) throw ConfigError("'" + where + ".line' must be a length > 0 [m]");
+      if (!(len > 0.0)) throw config::Error("'" + where + ".line' must be a length > 0 [m]");
       path.append(0.0, len);
     } else if (s["arc"]) {
       const YAML::Node a = s["arc"];
@@ -59,10 +59,10 @@ Path loadPath(const YAML::Node& n) {
       const double r = positive(a, "radius", where + ".arc");
       const double ang =
           deg2rad(finiteDouble(require(a, "angle_deg", where + ".arc"), "angle_deg"));
-      if (ang == 0.0) throw ConfigError("'" + where + ".arc.angle_deg' must not be 0");
+      if (ang == 0.0) throw config::Error("'" + where + ".arc.angle_deg' must not be 0");
       path.append((ang > 0 ? 1.0 : -1.0) / r, r * std::abs(ang));  // CCW for positive angles
     } else {
-      throw ConfigError("'" + where + "' must be {line: L} or {arc: {radius, angle_deg}}");
+      throw config::Error("'" + where + "' must be {line: L} or {arc: {radius, angle_deg}}");
     }
   }
   return path;
@@ -74,7 +74,7 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
                      "ramp_length", "replan_period", "lookahead"},
                     "command");
   const int kinds = (n["trapezoid"] ? 1 : 0) + (n["profile"] ? 1 : 0) + (n["path"] ? 1 : 0);
-  if (kinds != 1) throw ConfigError("'command' needs exactly one of trapezoid, profile, path");
+  if (kinds != 1) throw config::Error("'command' needs exactly one of trapezoid, profile, path");
   if (n["trapezoid"]) {
     const YAML::Node t = n["trapezoid"];
     rejectUnknownKeys(t, {"direction_deg", "speed", "duration", "ramp_fraction"},
@@ -89,11 +89,11 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
   } else if (n["profile"]) {
     const YAML::Node rows = n["profile"];
     if (!rows.IsSequence())
-      throw ConfigError("'command.profile' must be a list of [t, vx, vy, wp]");
+      throw config::Error("'command.profile' must be a list of [t, vx, vy, wp]");
     for (size_t i = 0; i < rows.size(); ++i) {
       const std::string where = "command.profile[" + std::to_string(i) + "]";
       if (!rows[i].IsSequence() || rows[i].size() != 4) {
-        throw ConfigError("'" + where + "' must be [t, vx, vy, wp] in s, m/s, m/s, rad/s");
+        throw config::Error("'" + where + "' must be [t, vx, vy, wp] in s, m/s, m/s, rad/s");
       }
       sc.profile.push_back(
           {finiteDouble(rows[i][0], where + "[0]"),
@@ -110,7 +110,7 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
     } else if (s == "axle_icr") {
       sc.strategy = StrategyKind::kAxleIcr;
     } else {
-      throw ConfigError("'command.strategy' = '" + s + "': expected tangent_arcs or axle_icr");
+      throw config::Error("'command.strategy' = '" + s + "': expected tangent_arcs or axle_icr");
     }
     sc.limits.v_max = positive(n, "v_max", "command");
     sc.limits.a_max = positive(n, "a_max", "command");
@@ -122,7 +122,7 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
   if (sc.command == CommandKind::kProfile) {
     for (const char* k : {"strategy", "v_max", "a_max", "radius_margin", "ramp_length",
                           "replan_period", "lookahead"}) {
-      if (n[k]) throw ConfigError(std::string("'command.") + k + "' applies only to a path");
+      if (n[k]) throw config::Error(std::string("'command.") + k + "' applies only to a path");
     }
   }
 }
@@ -150,7 +150,7 @@ Impact loadImpact(const YAML::Node& n, const std::string& where) {
                     where);
   Impact im;
   im.start = finiteDouble(require(n, "start", where), "start");
-  if (!(im.start >= 0.0)) throw ConfigError("'" + where + ".start' must be >= 0");
+  if (!(im.start >= 0.0)) throw config::Error("'" + where + ".start' must be >= 0");
   im.duration = positive(n, "duration", where);
   im.force = positive(n, "force", where);
   const std::string point = n["point"] ? yaml::asString(n["point"], "point") : "caster_fork";
@@ -159,10 +159,10 @@ Impact loadImpact(const YAML::Node& n, const std::string& where) {
   } else if (point == "centre") {
     im.point = ForcePoint::kCentre;
   } else {
-    throw ConfigError("'" + where + ".point' = '" + point + "': expected caster_fork or centre");
+    throw config::Error("'" + where + ".point' = '" + point + "': expected caster_fork or centre");
   }
   if (n["direction_deg"]) {
-    if (n["direction"]) throw ConfigError("'" + where + "': give direction or direction_deg");
+    if (n["direction"]) throw config::Error("'" + where + "': give direction or direction_deg");
     im.direction = Impact::Direction::kWorld;
     im.world_angle = deg2rad(finiteDouble(n["direction_deg"], "direction_deg"));
   } else {
@@ -173,7 +173,7 @@ Impact loadImpact(const YAML::Node& n, const std::string& where) {
     } else if (d == "chassis_right") {
       im.direction = Impact::Direction::kChassisRight;
     } else {
-      throw ConfigError("'" + where + ".direction' = '" + d +
+      throw config::Error("'" + where + ".direction' = '" + d +
                         "': expected chassis_left, chassis_right (or direction_deg)");
     }
   }
@@ -187,7 +187,7 @@ Model parseModel(const std::string& name) {
   if (name == "inverse") return Model::kInverse;
   if (name == "forward") return Model::kForward;
   if (name == "ode") return Model::kOde;
-  throw ConfigError("model '" + name + "' is not one of kinematic, inverse, forward, ode");
+  throw config::Error("model '" + name + "' is not one of kinematic, inverse, forward, ode");
 }
 
 const char* toString(Model m) {
@@ -268,7 +268,7 @@ Scenario loadScenario(const std::string& file) {
       } else if (fs::exists(builtin)) {
         sc.params_path = builtin.string();
       } else {
-        throw ConfigError("'params' = " + params + ": no parameter set of that name in " +
+        throw config::Error("'params' = " + params + ": no parameter set of that name in " +
                           beside.parent_path().string() + " or " + ODD_PARAMS_DIR);
       }
     }
@@ -277,7 +277,7 @@ Scenario loadScenario(const std::string& file) {
     if (root["dynamics_dt"]) sc.dynamics_dt = positive(root, "dynamics_dt", "scenario");
     const double ratio = sc.dt / sc.dynamics_dt;
     if (!(ratio >= 1.0 - 1e-9) || std::abs(ratio - std::round(ratio)) > 1e-6) {
-      throw ConfigError("'dt' must be a whole multiple of 'dynamics_dt'");
+      throw config::Error("'dt' must be a whole multiple of 'dynamics_dt'");
     }
     if (root["integrator"]) {
       const std::string m = yaml::asString(root["integrator"], "integrator");
@@ -286,7 +286,7 @@ Scenario loadScenario(const std::string& file) {
       } else if (m == "euler") {
         sc.integrator = Integrator::kEuler;
       } else {
-        throw ConfigError("'integrator' = '" + m + "': expected rk4 or euler");
+        throw config::Error("'integrator' = '" + m + "': expected rk4 or euler");
       }
     }
     sc.max_duration = optional(root, "max_duration", 0.0);
@@ -305,16 +305,16 @@ Scenario loadScenario(const std::string& file) {
       } else if (a == "gamma_goal") {
         sc.alignment = ChassisAlignment::kGammaGoal;
       } else {
-        throw ConfigError("'initial.align' = '" + a + "': expected pull_tangent or gamma_goal");
+        throw config::Error("'initial.align' = '" + a + "': expected pull_tangent or gamma_goal");
       }
-      if (init["theta_c_deg"]) throw ConfigError("'initial': give theta_c_deg or align, not both");
+      if (init["theta_c_deg"]) throw config::Error("'initial': give theta_c_deg or align, not both");
     } else {
       sc.theta_c0 = deg2rad(finiteDouble(require(init, "theta_c_deg", "initial"), "theta_c_deg"));
     }
 
     loadCommand(require(root, "command", "scenario"), sc);
     if (sc.alignment != ChassisAlignment::kExplicit && sc.command != CommandKind::kPath) {
-      throw ConfigError("'initial.align' needs a path command");
+      throw config::Error("'initial.align' needs a path command");
     }
     if (sc.command == CommandKind::kPath && !init["x"] && !init["y"]) {
       sc.x0 = sc.path.at(0).position.x();
@@ -325,7 +325,7 @@ Scenario loadScenario(const std::string& file) {
     }
 
     if (const YAML::Node hits = root["hits"]) {
-      if (!hits.IsSequence()) throw ConfigError("'hits' must be a list");
+      if (!hits.IsSequence()) throw config::Error("'hits' must be a list");
       for (size_t i = 0; i < hits.size(); ++i) {
         const std::string where = "hits[" + std::to_string(i) + "]";
         rejectUnknownKeys(hits[i], {"start", "duration", "vx", "vy"}, where);
@@ -333,15 +333,15 @@ Scenario loadScenario(const std::string& file) {
         h.start = finiteDouble(require(hits[i], "start", where), "start");
         h.duration = positive(hits[i], "duration", where);
         h.v = Vec2(optional(hits[i], "vx", 0.0), optional(hits[i], "vy", 0.0));
-        if (!(h.start >= 0.0)) throw ConfigError("'" + where + ".start' must be >= 0");
+        if (!(h.start >= 0.0)) throw config::Error("'" + where + ".start' must be >= 0");
         if (i > 0 && !(h.start >= sc.hits.back().start + sc.hits.back().duration)) {
-          throw ConfigError("'" + where + "' must start after the previous hit ends");
+          throw config::Error("'" + where + "' must start after the previous hit ends");
         }
         sc.hits.push_back(h);
       }
     }
     if (const YAML::Node impacts = root["impacts"]) {
-      if (!impacts.IsSequence()) throw ConfigError("'impacts' must be a list");
+      if (!impacts.IsSequence()) throw config::Error("'impacts' must be a list");
       for (size_t i = 0; i < impacts.size(); ++i) {
         sc.impacts.push_back(loadImpact(impacts[i], "impacts[" + std::to_string(i) + "]"));
       }
@@ -357,8 +357,8 @@ Scenario loadScenario(const std::string& file) {
       q.height = finiteDouble(require(pl, "height", "payload"), "height");
       sc.payload = q;
     }
-  } catch (const ConfigError& e) {
-    throw ConfigError(file + ": " + e.what());
+  } catch (const config::Error& e) {
+    throw config::Error(file + ": " + e.what());
   }
   return sc;
 }
@@ -368,8 +368,8 @@ RobotParams Scenario::robot() const {
   if (!payload) return p;
   try {
     return p.withPayload(payload->mass, payload->x, payload->y, payload->height);
-  } catch (const ConfigError& e) {
-    throw ConfigError(name + ": payload: " + e.what());
+  } catch (const config::Error& e) {
+    throw config::Error(name + ": payload: " + e.what());
   }
 }
 

@@ -76,8 +76,8 @@ CompensationRegion compensationRegion(const std::vector<CompensationBand>& bands
                                       const std::string& where) {
   try {
     return CompensationRegion(bands);
-  } catch (const ConfigError& e) {
-    throw ConfigError(where + ": " + e.what());
+  } catch (const config::Error& e) {
+    throw config::Error(where + ": " + e.what());
   }
 }
 

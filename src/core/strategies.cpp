@@ -23,7 +23,7 @@ void checkRadiusRule(const Path& path, double d1, double margin, const char* wha
     std::ostringstream os;
     os << what << ": an arc of radius " << path.minRadius()
        << " m breaks the radius rule (>= " << margin << " x d1 = " << margin * d1 << " m)";
-    throw ConfigError(os.str());
+    throw config::Error(os.str());
   }
 }
 
@@ -32,20 +32,20 @@ void checkRadiusRule(const Path& path, double d1, double margin, const char* wha
 // ------------------------------------------------------------------------------------------
 VelocityProfile::VelocityProfile(std::vector<Breakpoint> points, const Vec2& p0)
     : points_(std::move(points)) {
-  if (points_.size() < 2) throw ConfigError("velocity profile: needs at least two breakpoints");
-  if (points_.front().t != 0.0) throw ConfigError("velocity profile: must start at t = 0");
+  if (points_.size() < 2) throw config::Error("velocity profile: needs at least two breakpoints");
+  if (points_.front().t != 0.0) throw config::Error("velocity profile: must start at t = 0");
   for (size_t i = 0; i < points_.size(); ++i) {
     const Breakpoint& b = points_[i];
     if (!std::isfinite(b.t) || !b.v.allFinite() || !std::isfinite(b.wp)) {
-      throw ConfigError("velocity profile: breakpoint " + std::to_string(i) +
+      throw config::Error("velocity profile: breakpoint " + std::to_string(i) +
                         " has a non-finite value");
     }
     if (i > 0 && !(b.t >= points_[i - 1].t)) {
-      throw ConfigError("velocity profile: breakpoint times must not decrease (breakpoint " +
+      throw config::Error("velocity profile: breakpoint times must not decrease (breakpoint " +
                         std::to_string(i) + ")");
     }
   }
-  if (!(points_.back().t > 0.0)) throw ConfigError("velocity profile: duration must be > 0");
+  if (!(points_.back().t > 0.0)) throw config::Error("velocity profile: duration must be > 0");
   positions_.push_back(p0);
   for (size_t i = 1; i < points_.size(); ++i) {
     const double h = points_[i].t - points_[i - 1].t;
@@ -58,7 +58,7 @@ VelocityProfile VelocityProfile::trapezoid(double direction, double speed, doubl
   if (!(duration > 0.0 && std::isfinite(duration)) ||
       !(ramp_fraction > 0.0 && ramp_fraction <= 0.5) || !std::isfinite(speed) ||
       !std::isfinite(direction)) {
-    throw ConfigError("trapezoid: needs duration > 0, ramp_fraction in (0, 0.5], finite speed");
+    throw config::Error("trapezoid: needs duration > 0, ramp_fraction in (0, 0.5], finite speed");
   }
   const Vec2 v = speed * unit(direction);
   const double tr = ramp_fraction * duration;
@@ -122,7 +122,7 @@ void StrategyLimits::validate() const {
   requirePositive(a_max, "strategy", "a_max");
   requirePositive(dt, "strategy", "dt");
   if (!(radius_margin >= 1.0 && std::isfinite(radius_margin))) {
-    throw ConfigError("strategy: 'radius_margin' must be >= 1 (radii not below d1), got " +
+    throw config::Error("strategy: 'radius_margin' must be >= 1 (radii not below d1), got " +
                       std::to_string(radius_margin));
   }
 }
@@ -136,11 +136,11 @@ AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
       limits_(limits),
       drive_(drive) {
   limits_.validate();
-  if (reference_.empty()) throw ConfigError("strategy B: the reference path is empty");
+  if (reference_.empty()) throw config::Error("strategy B: the reference path is empty");
   requireNonNegative(ramp_length, "strategy B", "ramp_length");
   for (const Segment& s : reference_.segments()) {
     if (ramp_length > s.length) {
-      throw ConfigError("strategy B: 'ramp_length' is longer than a segment of the path");
+      throw config::Error("strategy B: 'ramp_length' is longer than a segment of the path");
     }
   }
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy B");
@@ -214,7 +214,7 @@ TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const Strategy
       lookahead_(lookahead),
       drive_(drive) {
   limits_.validate();
-  if (reference_.empty()) throw ConfigError("strategy A: the reference path is empty");
+  if (reference_.empty()) throw config::Error("strategy A: the reference path is empty");
   requirePositive(replan_period, "strategy A", "replan_period");
   requirePositive(lookahead, "strategy A", "lookahead");
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy A reference");
@@ -282,7 +282,7 @@ Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& 
   const double start_heading = driveHeading(c.thetaC(), drive_);
   if (!planned_) {
     if (!plan(t, c.p(), start_heading, 0.0)) {
-      throw ConfigError(
+      throw config::Error(
           "strategy A: no G1 merge from the start pose into the reference meets the radius rule");
     }
     next_replan_ = t + replan_period_;

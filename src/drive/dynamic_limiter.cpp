@@ -15,7 +15,7 @@ void DynamicBounds::validate() const {
       std::ostringstream os;
       os << "drive: '" << name << "' must be in " << (open_lo ? "(" : "[") << lo << ", " << hi
          << "], got " << v;
-      throw ConfigError(os.str());
+      throw config::Error(os.str());
     }
   };
   in(torque_fraction, 0.0, 1.0, true, "dynamic_torque_fraction");

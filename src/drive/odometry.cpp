@@ -8,9 +8,9 @@ namespace odd::drive {
 
 void OdometrySettings::validate() const {
   for (int i = 0; i < 3; ++i) requirePositive(spike_rate[i], "odometry", "spike_rate");
-  if (!(rebaseline_after >= 1)) throw ConfigError("odometry: 'rebaseline_after' must be >= 1");
-  if (!std::isfinite(initial_beta)) throw ConfigError("odometry: 'initial_beta' must be finite");
-  if (!(velocity_window >= 1)) throw ConfigError("odometry: 'velocity_window' must be >= 1");
+  if (!(rebaseline_after >= 1)) throw config::Error("odometry: 'rebaseline_after' must be >= 1");
+  if (!std::isfinite(initial_beta)) throw config::Error("odometry: 'initial_beta' must be finite");
+  if (!(velocity_window >= 1)) throw config::Error("odometry: 'velocity_window' must be >= 1");
   requirePositive(wheel_radius_multiplier, "odometry", "wheel_radius_multiplier");
   requirePositive(wheel_separation_multiplier, "odometry", "wheel_separation_multiplier");
 }

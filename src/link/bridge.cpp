@@ -7,35 +7,35 @@
 
 #include "offset_diff_drive/link/ramp.h"
 
-namespace odd::bridge {
+namespace odd::link {
 
-const config::Schema<Config>& configSchema() {
-  static const config::Schema<Config> schema = [] {
-    config::Schema<Config> s("plc_bridge");
+const config::Schema<BridgeConfig>& bridgeConfigSchema() {
+  static const config::Schema<BridgeConfig> schema = [] {
+    config::Schema<BridgeConfig> s("plc_bridge");
     s.number(
-         "period_ms", [](const Config& c) { return c.period_ns * 1e-6; },
-         [](Config& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); })
+         "period_ms", [](const BridgeConfig& c) { return c.period_ns * 1e-6; },
+         [](BridgeConfig& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); })
         .unit("ms").range(0.5, 100.0).doc("command period: one frame to the PLC per period");
-    s.number("command_timeout", &Config::command_timeout).unit("s").range(0.001, 10.0)
+    s.number("command_timeout", &BridgeConfig::command_timeout).unit("s").range(0.001, 10.0)
         .doc("a command older than this is stale: ramp to zero, drives kept enabled");
-    s.number("feedback_timeout", &Config::feedback_timeout).unit("s").range(0.001, 10.0)
+    s.number("feedback_timeout", &BridgeConfig::feedback_timeout).unit("s").range(0.001, 10.0)
         .doc("no valid feedback for this long: fault (ramp, hold, disabled; latched until reset)");
-    s.number("plc_timeout", &Config::plc_timeout).unit("s").range(0.001, 10.0)
+    s.number("plc_timeout", &BridgeConfig::plc_timeout).unit("s").range(0.001, 10.0)
         .doc("sent in every frame: the PLC stops the axes (TIMEOUT) without frames for this long");
-    s.number("deceleration", &Config::deceleration).unit("rad/s^2").range(0.0, 1000.0).openLow()
+    s.number("deceleration", &BridgeConfig::deceleration).unit("rad/s^2").range(0.0, 1000.0).openLow()
         .doc("of the fastest axis in every ramp, the others in ratio; also the resume ramp's");
-    s.number("acceleration", &Config::acceleration).unit("rad/s^2").range(0.0, 10000.0).openLow()
+    s.number("acceleration", &BridgeConfig::acceleration).unit("rad/s^2").range(0.0, 10000.0).openLow()
         .doc("the largest change per second of any axis while running (the last line)");
-    s.numbers<3>("axis_limits", &Config::axis_limit).unit("rad/s").range(0.0, 1000.0).openLow()
+    s.numbers<3>("axis_limits", &BridgeConfig::axis_limit).unit("rad/s").range(0.0, 1000.0).openLow()
         .doc("left, right, platform: commands beyond are rejected (range)");
-    s.integer<int>("stop_periods", &Config::stop_periods).range(1, 10000)
+    s.integer<int>("stop_periods", &BridgeConfig::stop_periods).range(1, 10000)
         .doc("held zero frames at least, the zero frame included, before the disable frame on "
              "SIGINT/SIGTERM");
-    s.number("standstill_velocity", &Config::standstill_velocity).unit("rad/s").range(0.0, 100.0)
+    s.number("standstill_velocity", &BridgeConfig::standstill_velocity).unit("rad/s").range(0.0, 100.0)
         .openLow().doc("every measured axis rate below this: at rest (a category 1 stop disables)");
-    s.number("standstill_timeout", &Config::standstill_timeout).unit("s").range(0.0, 10.0)
+    s.number("standstill_timeout", &BridgeConfig::standstill_timeout).unit("s").range(0.0, 10.0)
         .doc("a category 1 stop disables after ceil(this / period) held frames even if not at rest");
-    s.rule([](const Config& c) -> std::string {
+    s.rule([](const BridgeConfig& c) -> std::string {
       const double period = c.period_ns * 1e-9;
       for (const auto& [name, v] : {std::pair<const char*, double>{"command_timeout", c.command_timeout},
                                     {"feedback_timeout", c.feedback_timeout},
@@ -53,8 +53,8 @@ const config::Schema<Config>& configSchema() {
   return schema;
 }
 
-void Config::validate() const {
-  configSchema().checkValues(*this, "in effect");
+void BridgeConfig::validate() const {
+  bridgeConfigSchema().checkValues(*this, "in effect");
 }
 
 const char* toString(CommandVerdict v) {
@@ -77,28 +77,28 @@ const char* toString(CommandVerdict v) {
   return "unknown";
 }
 
-const char* toString(State s) {
+const char* toString(BridgeState s) {
   switch (s) {
-    case State::kStarting:
+    case BridgeState::kStarting:
       return "starting";
-    case State::kRunning:
+    case BridgeState::kRunning:
       return "running";
-    case State::kStale:
+    case BridgeState::kStale:
       return "stale";
-    case State::kFault:
+    case BridgeState::kFault:
       return "fault";
-    case State::kStopping:
+    case BridgeState::kStopping:
       return "stopping";
-    case State::kPlcFault:
+    case BridgeState::kPlcFault:
       return "plc_fault";
-    case State::kDisabled:
+    case BridgeState::kDisabled:
       return "disabled";
   }
   return "unknown";
 }
 
 // ------------------------------------------------------------------------------------------
-CommandFilter::CommandFilter(const Config& c) : cfg_(c) {
+CommandFilter::CommandFilter(const BridgeConfig& c) : cfg_(c) {
   cfg_.validate();
   // Rule 11, 2 for publishers: another session once the current one is stale.
   sessions_.setSilence(static_cast<std::int64_t>(cfg_.command_timeout * 1e9));
@@ -117,7 +117,7 @@ CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t n
     if ((now_ns - c.stamp_ns) * 1e-9 > cfg_.command_timeout) return CommandVerdict::kExpired;
     if (c.session == 0) return CommandVerdict::kOld;  // no session: cannot be ordered
     std::uint64_t gaps;
-    using V = plc::SessionTracker<std::int64_t>::Verdict;
+    using V = link::SessionTracker<std::int64_t>::Verdict;
     switch (sessions_.check(c.session, c.sequence, c.stamp_ns, /*newer=*/false, &gaps)) {
       case V::kDuplicate:
         return CommandVerdict::kDuplicate;
@@ -141,7 +141,7 @@ CommandVerdict CommandFilter::check(AxisCommand* cmd, bool reset, std::int64_t n
 }
 
 // ------------------------------------------------------------------------------------------
-Core::Core(const Config& c, std::uint32_t session)
+BridgeMachine::BridgeMachine(const BridgeConfig& c, std::uint32_t session)
     : cfg_(c), session_(session), receiver_(session) {
   cfg_.validate();
   if (session_ == 0) throw std::invalid_argument("bridge: the session must not be 0");
@@ -152,13 +152,13 @@ Core::Core(const Config& c, std::uint32_t session)
   sent_ns_.fill(-1);
 }
 
-void Core::setState(State s, const char* why) {
+void BridgeMachine::setState(BridgeState s, const char* why) {
   state_ = s;
   reason_ = why;
 }
 
-Status Core::status(std::int64_t now_ns) const {
-  Status s;
+BridgeStatus BridgeMachine::status(std::int64_t now_ns) const {
+  BridgeStatus s;
   s.time_ns = now_ns;
   s.state = state_;
   s.reason = reason_;
@@ -169,10 +169,10 @@ Status Core::status(std::int64_t now_ns) const {
   return s;
 }
 
-void Core::onPlcStatus(const plc::FeedbackFrame& f) {
+void BridgeMachine::onPlcStatus(const link::FeedbackFrame& f) {
   plc_status_ = f.status;
   plc_faults_ = f.faults;
-  const bool bad = f.status & (plc::kStatusFault | plc::kStatusTimeout);
+  const bool bad = f.status & (link::kStatusFault | link::kStatusTimeout);
   // The answer to our RESET: the first feedback that echoes that frame or a later one.
   if (plc_fault_ && reset_sent_ && f.echo_session == session_ &&
       static_cast<std::int32_t>(f.echo_sequence - reset_sequence_) >= 0) {
@@ -186,18 +186,18 @@ void Core::onPlcStatus(const plc::FeedbackFrame& f) {
   }
   if (bad && !plc_fault_) {
     plc_fault_ = true;
-    plc_fault_reason_ = (f.status & plc::kStatusFault)
+    plc_fault_reason_ = (f.status & link::kStatusFault)
                             ? "the PLC reports FAULT (see plc_faults): waiting for a reset"
                             : "the PLC reports TIMEOUT (it missed our frames): waiting for a reset";
   }
 }
 
-bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
+bool BridgeMachine::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
                       FeedbackSample* out) {
-  plc::FeedbackFrame f;
-  const plc::Receipt r = receiver_.receive(now_ns, data, n, from_peer, &f);
+  link::FeedbackFrame f;
+  const link::Receipt r = receiver_.receive(now_ns, data, n, from_peer, &f);
   counters_.feedback = receiver_.counters();
-  if (r != plc::Receipt::kAccepted) return false;
+  if (r != link::Receipt::kAccepted) return false;
   have_feedback_ = true;
   feedback_since_tick_ = true;
   last_feedback_ns_ = std::max(last_feedback_ns_, now_ns);  // a stale stamp never ages it
@@ -217,26 +217,26 @@ bool Core::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t
   return true;
 }
 
-std::uint32_t Core::ramp(std::int64_t now_ns, double dt, bool disable_at_zero) {
+std::uint32_t BridgeMachine::ramp(std::int64_t now_ns, double dt, bool disable_at_zero) {
   std::uint32_t flags = 0;
   ramped_ = link::rampTowardsZero(output_, cfg_.deceleration * dt);
   const bool at_zero = link::fastest(output_) == 0.0;
   if (!at_zero) {
-    flags |= plc::kFlagStopping;
+    flags |= link::kFlagStopping;
   } else if (disable_at_zero && enabled_) {
     if (holdDone(now_ns, 1, /*need_rest=*/true)) {
       enabled_ = false;
     } else {
-      flags |= plc::kFlagStopping;  // zero, held enabled until the axes are at rest
+      flags |= link::kFlagStopping;  // zero, held enabled until the axes are at rest
     }
   } else if (ramped_) {
-    flags |= plc::kFlagStopping;  // the zero frame of a stop that holds enabled (stale)
+    flags |= link::kFlagStopping;  // the zero frame of a stop that holds enabled (stale)
   }
-  if (enabled_) flags |= plc::kFlagEnable;
+  if (enabled_) flags |= link::kFlagEnable;
   return flags;
 }
 
-bool Core::atRest(std::int64_t now_ns) const {
+bool BridgeMachine::atRest(std::int64_t now_ns) const {
   if (!have_feedback_ || (now_ns - last_feedback_ns_) * 1e-9 > cfg_.feedback_timeout) {
     return false;
   }
@@ -246,7 +246,7 @@ bool Core::atRest(std::int64_t now_ns) const {
   return true;
 }
 
-bool Core::holdDone(std::int64_t now_ns, int min_held, bool need_rest) {
+bool BridgeMachine::holdDone(std::int64_t now_ns, int min_held, bool need_rest) {
   held_ = true;
   if (held_frames_ >= min_held &&
       (!need_rest || atRest(now_ns) || held_frames_ >= hold_limit_)) {
@@ -256,13 +256,13 @@ bool Core::holdDone(std::int64_t now_ns, int min_held, bool need_rest) {
   return false;
 }
 
-void Core::follow(double dt) {
+void BridgeMachine::follow(double dt) {
   if (!was_running_) resuming_ = true;  // from another state: the resume ramp
   const double rate = resuming_ ? cfg_.deceleration : cfg_.acceleration;
   if (link::approach(output_, last_cmd_.rate, rate * dt)) resuming_ = false;
 }
 
-plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
+link::CommandFrame BridgeMachine::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   const double dt = last_tick_ns_ < 0 ? 0.0 : (now_ns - last_tick_ns_) * 1e-9;
   last_tick_ns_ = now_ns;
 
@@ -298,60 +298,60 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   std::uint32_t flags = 0;
   held_ = false;
   if (stop_requested_) {
-    setState(State::kStopping, "stop requested: ramp, zero frames until at rest, then disable");
+    setState(BridgeState::kStopping, "stop requested: ramp, zero frames until at rest, then disable");
     if (plc_fault_) {  // the PLC has stopped its drives itself: nothing to ramp or to hold
       output_ = {};
       enabled_ = false;
     }
-    flags = ramp(now_ns, dt, /*disable_at_zero=*/false) | plc::kFlagStopping;
-    if (plc_fault_ || feedback_fault_) flags |= plc::kFlagFault;
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/false) | link::kFlagStopping;
+    if (plc_fault_ || feedback_fault_) flags |= link::kFlagFault;
     // At least stop_periods zero frames, so that one lost datagram cannot lose the disable;
     // held with ENABLE until at rest if the drives were enabled.
     if (link::fastest(output_) == 0.0 && holdDone(now_ns, cfg_.stop_periods, enabled_)) {
       enabled_ = false;  // the disable frame
-      flags &= ~plc::kFlagEnable;
+      flags &= ~link::kFlagEnable;
       finished_ = true;
     }
   } else if (plc_fault_) {
-    setState(State::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
+    setState(BridgeState::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
                                                              : plc_fault_reason_);
     output_ = {};
     enabled_ = false;
-    flags = plc::kFlagFault;
+    flags = link::kFlagFault;
     if (reset_request_) {
-      flags |= plc::kFlagReset;
+      flags |= link::kFlagReset;
       reset_request_ = false;
       reset_sent_ = true;
       reset_sequence_ = sequence_ + 1;  // this frame's
     }
   } else if (feedback_fault_) {
-    setState(State::kFault, feedback_ok ? "feedback back: waiting for a reset command"
+    setState(BridgeState::kFault, feedback_ok ? "feedback back: waiting for a reset command"
                                         : "feedback lost: ramp to zero, then disable");
-    flags = ramp(now_ns, dt, /*disable_at_zero=*/true) | plc::kFlagFault;
+    flags = ramp(now_ns, dt, /*disable_at_zero=*/true) | link::kFlagFault;
   } else if (!have_feedback_) {
-    setState(State::kStarting, "waiting for the PLC's first feedback");
+    setState(BridgeState::kStarting, "waiting for the PLC's first feedback");
     output_ = {};
   } else if (!have_cmd_) {
-    setState(State::kStarting, "waiting for the first command");
+    setState(BridgeState::kStarting, "waiting for the first command");
     output_ = {};
   } else if (!fresh) {
-    setState(State::kStale, "command older than command_timeout: ramp to zero, hold enabled");
+    setState(BridgeState::kStale, "command older than command_timeout: ramp to zero, hold enabled");
     ++counters_.stale_periods;
     flags = ramp(now_ns, dt, /*disable_at_zero=*/false);
   } else if (!last_cmd_.enable) {
-    setState(State::kDisabled,
+    setState(BridgeState::kDisabled,
              "the command disables the drives: ramp to zero, then disable at rest");
     flags = ramp(now_ns, dt, /*disable_at_zero=*/true);
   } else {
-    setState(State::kRunning, "following commands");
+    setState(BridgeState::kRunning, "following commands");
     follow(dt);
     enabled_ = true;
-    flags = plc::kFlagEnable;
+    flags = link::kFlagEnable;
   }
-  was_running_ = state_ == State::kRunning;
+  was_running_ = state_ == BridgeState::kRunning;
   if (!held_) held_frames_ = 0;  // a later stop's hold starts afresh
 
-  plc::CommandFrame f;
+  link::CommandFrame f;
   f.session = session_;
   f.sequence = ++sequence_;
   f.flags = flags;
@@ -360,29 +360,29 @@ plc::CommandFrame Core::tick(std::int64_t now_ns, const AxisCommand* cmd) {
   f.echo_session = receiver_.peerSession();
   f.echo_sequence = receiver_.peerSequence();
   // Zero is +0.0, and a frame without ENABLE carries zero (docs: Common rules, flags).
-  if (!(flags & plc::kFlagEnable)) output_ = {};
+  if (!(flags & link::kFlagEnable)) output_ = {};
   for (int i = 0; i < 3; ++i) f.velocity[i] = output_[i] == 0.0 ? 0.0 : output_[i];
   sent_ns_[f.sequence % kSentRing] = now_ns;
   ++counters_.frames_sent;
   return f;
 }
 
-void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
+void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
              std::int64_t period_ns) {
   TimingStats total, second;  // allocated here, before the loop
   std::uint8_t rx[512];
-  std::uint8_t tx[plc::kCommandSize];
+  std::uint8_t tx[link::kCommandSize];
   std::int64_t next = clock.now() + period_ns;
   std::int64_t second_start = next;
-  State published_state = core.state();
+  BridgeState published_state = machine.state();
   bool published = false;  // the first status goes out in the first period
-  while (!core.finished()) {
+  while (!machine.finished()) {
     clock.sleepUntil(next);
     const std::int64_t now = clock.now();
     const double late_us = (now - next) * 1e-3;
     total.record(late_us);
     second.record(late_us);
-    if (stop.load(std::memory_order_relaxed)) core.requestStop();
+    if (stop.load(std::memory_order_relaxed)) machine.requestStop();
 
     std::size_t n = 0;
     bool from_peer = false;
@@ -393,29 +393,29 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
     for (; read < kMaxDatagramsPerPeriod && link.receive(rx, sizeof rx, &n, &from_peer, &arrival);
          ++read) {
       FeedbackSample fb;
-      if (core.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb) &&
+      if (machine.onDatagram(std::min(arrival, now), rx, n, from_peer, &fb) &&
           !mail.feedback.push(fb)) {
-        ++core.counters().feedback_unpublished;
+        ++machine.counters().feedback_unpublished;
       }
     }
-    if (read == kMaxDatagramsPerPeriod) ++core.counters().receive_capped_periods;
+    if (read == kMaxDatagramsPerPeriod) ++machine.counters().receive_capped_periods;
     AxisCommand cmd;
     const bool fresh = mail.command.read(&cmd);
-    plc::encode(core.tick(now, fresh ? &cmd : nullptr), tx);
+    link::encode(machine.tick(now, fresh ? &cmd : nullptr), tx);
     link.send(tx, sizeof tx);
 
     // Keep the grid: the next deadline is the next grid point after now; skipped ones are misses.
     next += period_ns;
     while (next <= now) {
       next += period_ns;
-      ++core.counters().deadline_misses;
+      ++machine.counters().deadline_misses;
     }
     // Once a second, and at once when the state changes (a fault is seen when it happens, not
     // up to a second later); the last second's window restarts on the second only.
     const bool second_over = now - second_start >= 1'000'000'000;
-    if (!published || second_over || core.finished() || core.state() != published_state) {
+    if (!published || second_over || machine.finished() || machine.state() != published_state) {
       published = true;
-      Status s = core.status(now);
+      BridgeStatus s = machine.status(now);
       s.lateness_total = total.percentiles();
       s.lateness_second = second.percentiles();
       mail.status.write(s);
@@ -428,4 +428,4 @@ void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::a
   }
 }
 
-}  // namespace odd::bridge
+}  // namespace odd::link

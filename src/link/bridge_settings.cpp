@@ -2,38 +2,38 @@
 
 #include <thread>
 
-namespace odd::bridge {
+namespace odd::link {
 
 namespace rules = config::rules;
 
-const config::Schema<Settings>& settingsSchema() {
-  static const config::Schema<Settings> schema = [] {
-    config::Schema<Settings> s("plc_bridge");
-    s.text("plc_address", &Settings::plc_address).check(rules::ipv4())
+const config::Schema<BridgeSettings>& bridgeSettingsSchema() {
+  static const config::Schema<BridgeSettings> schema = [] {
+    config::Schema<BridgeSettings> s("plc_bridge");
+    s.text("plc_address", &BridgeSettings::plc_address).check(rules::ipv4())
         .doc("the PLC's IPv4 address (or plc_emulator's, physics_node's)");
-    s.integer<int>("plc_port", &Settings::plc_port).range(1, 65535)
+    s.integer<int>("plc_port", &BridgeSettings::plc_port).range(1, 65535)
         .doc("the PLC's UDP port; it answers from this port");
-    s.text("local_address", &Settings::local_address).check(rules::ipv4())
+    s.text("local_address", &BridgeSettings::local_address).check(rules::ipv4())
         .doc("the bridge's own IPv4 address to bind");
-    s.integer<int>("local_port", &Settings::local_port).range(1, 65535)
+    s.integer<int>("local_port", &BridgeSettings::local_port).range(1, 65535)
         .doc("the bridge's own UDP port; the PLC answers to it");
-    s.text("lcm_url", &Settings::lcm_url).nonEmpty().doc("LCM provider URL");
-    s.include(configSchema(), [](Settings& t) { return &t.core; });
-    s.integer<int>("priority", &Settings::priority).range(1, 99)
+    s.text("lcm_url", &BridgeSettings::lcm_url).nonEmpty().doc("LCM provider URL");
+    s.include(bridgeConfigSchema(), [](BridgeSettings& t) { return &t.loop; });
+    s.integer<int>("priority", &BridgeSettings::priority).range(1, 99)
         .doc("SCHED_FIFO priority of the loop");
-    s.integer<int>("cpu", &Settings::cpu).range(-1, 1023)
+    s.integer<int>("cpu", &BridgeSettings::cpu).range(-1, 1023)
         .doc("the CPU to pin the loop to, one of this machine's (-1: no pinning)");
-    s.integer<int>("cpu_dma_latency_us", &Settings::cpu_dma_latency_us).unit("us")
+    s.integer<int>("cpu_dma_latency_us", &BridgeSettings::cpu_dma_latency_us).unit("us")
         .range(-1, 100000).doc("PM QoS request on /dev/cpu_dma_latency, as cyclictest makes (-1: none)");
-    s.text("realtime", &Settings::realtime).choices({"required", "best_effort"})
+    s.text("realtime", &BridgeSettings::realtime).choices({"required", "best_effort"})
         .doc("required: refuse to run without SCHED_FIFO and mlockall; best_effort: warn and run");
-    s.text("channel_command", &Settings::channel_command).check(rules::lcmChannel())
+    s.text("channel_command", &BridgeSettings::channel_command).check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (in)");
-    s.text("channel_feedback", &Settings::channel_feedback).check(rules::lcmChannel())
+    s.text("channel_feedback", &BridgeSettings::channel_feedback).check(rules::lcmChannel())
         .doc("LCM channel of axis_feedback_t (out)");
-    s.text("channel_status", &Settings::channel_status).check(rules::lcmChannel())
+    s.text("channel_status", &BridgeSettings::channel_status).check(rules::lcmChannel())
         .doc("LCM channel of bridge_status_t (out)");
-    s.rule([](const Settings& t) -> std::string {
+    s.rule([](const BridgeSettings& t) -> std::string {
       const int cpus = static_cast<int>(std::thread::hardware_concurrency());
       if (t.cpu >= 0 && cpus > 0 && t.cpu >= cpus) {
         return "'cpu' = " + std::to_string(t.cpu) + " is not a CPU of this machine (CPUs 0 to " +
@@ -41,7 +41,7 @@ const config::Schema<Settings>& settingsSchema() {
       }
       return "";
     });
-    s.rule([](const Settings& t) -> std::string {
+    s.rule([](const BridgeSettings& t) -> std::string {
       const std::string names[] = {t.channel_command, t.channel_feedback, t.channel_status};
       if (names[0] == names[1] || names[0] == names[2] || names[1] == names[2]) {
         return "'channel_command', 'channel_feedback' and 'channel_status' must differ";
@@ -53,15 +53,15 @@ const config::Schema<Settings>& settingsSchema() {
   return schema;
 }
 
-Settings loadSettings(const std::string& file, const FlagValues& flags) {
-  const config::Schema<Settings>& schema = settingsSchema();
-  Settings s;
+BridgeSettings loadBridgeSettings(const std::string& file, const FlagValues& flags) {
+  const config::Schema<BridgeSettings>& schema = bridgeSettingsSchema();
+  BridgeSettings s;
   if (!file.empty()) {
     YAML::Node doc;
     try {
       doc = YAML::LoadFile(file);
     } catch (const YAML::Exception& e) {
-      throw ConfigError("plc_bridge: " + file + ": " + e.what());
+      throw config::Error("plc_bridge: " + file + ": " + e.what());
     }
     schema.apply(doc, &s, file);
   }
@@ -82,4 +82,4 @@ Settings loadSettings(const std::string& file, const FlagValues& flags) {
   return s;
 }
 
-}  // namespace odd::bridge
+}  // namespace odd::link

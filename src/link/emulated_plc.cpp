@@ -5,7 +5,7 @@
 
 #include "offset_diff_drive/config/error.h"
 
-namespace odd::plc {
+namespace odd::link {
 namespace {
 
 bool inWindow(double t, double start, double length) {
@@ -16,10 +16,10 @@ bool inWindow(double t, double start, double length) {
 
 void EmulatorSettings::validate() const {
   if (!(deceleration > 0 && std::isfinite(deceleration))) {
-    throw ConfigError("plc_emulator: '--deceleration' must be finite and > 0, got " +
+    throw config::Error("plc_emulator: '--deceleration' must be finite and > 0, got " +
                       std::to_string(deceleration));
   }
-  if (twice_every < 0) throw ConfigError("plc_emulator: '--twice-every' must be >= 0");
+  if (twice_every < 0) throw config::Error("plc_emulator: '--twice-every' must be >= 0");
   faults.validate("plc_emulator");
 }
 
@@ -140,4 +140,4 @@ std::string EmulatedPlc::summary() const {
   return line;
 }
 
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -4,7 +4,7 @@
 #include <cstring>
 #include <random>
 
-namespace odd::plc {
+namespace odd::link {
 namespace {
 
 constexpr std::uint8_t kCommandMagic[4] = {'O', 'D', 'D', 'C'};
@@ -279,4 +279,4 @@ std::uint32_t randomSession() {
   return s;
 }
 
-}  // namespace odd::plc
+}  // namespace odd::link

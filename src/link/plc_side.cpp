@@ -6,7 +6,7 @@
 
 #include "offset_diff_drive/link/ramp.h"
 
-namespace odd::plc {
+namespace odd::link {
 
 PlcSide::PlcSide(std::uint32_t session, double deceleration)
     : session_(session), deceleration_(deceleration), receiver_(session) {
@@ -97,4 +97,4 @@ FeedbackFrame PlcSide::reply(std::int64_t now_ns, std::uint32_t cycle) {
   return f;
 }
 
-}  // namespace odd::plc
+}  // namespace odd::link

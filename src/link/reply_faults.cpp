@@ -22,20 +22,20 @@ void ReplyFaults::validate(const char* section) const {
       {"truncate_every", truncate_every}, {"empty_every", empty_every},
       {"foreign_every", foreign_every}};
   for (const auto& [name, n] : counts) {
-    if (n < 0) throw ConfigError(where + "'" + name + "' must be >= 0, got " + std::to_string(n));
+    if (n < 0) throw config::Error(where + "'" + name + "' must be >= 0, got " + std::to_string(n));
   }
   for (const auto& [name, x] : {std::pair<const char*, double>{"drop_fraction", drop_fraction},
                                 {"corrupt_fraction", corrupt_fraction}}) {
     if (!(x >= 0.0 && x <= 1.0)) {
-      throw ConfigError(where + "'" + name + "' must be in [0, 1], got " + std::to_string(x));
+      throw config::Error(where + "'" + name + "' must be in [0, 1], got " + std::to_string(x));
     }
   }
   if (!(delay_ms >= 0.0 && std::isfinite(delay_ms))) {
-    throw ConfigError(where + "'delay_ms' must be finite and >= 0, got " +
+    throw config::Error(where + "'delay_ms' must be finite and >= 0, got " +
                       std::to_string(delay_ms));
   }
   if (!std::isfinite(silent_after) || !std::isfinite(silent_for)) {
-    throw ConfigError(where + "'silent_after' and 'silent_for' must be finite");
+    throw config::Error(where + "'silent_after' and 'silent_for' must be finite");
   }
 }
 

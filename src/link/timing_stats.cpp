@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace odd {
+namespace odd::link {
 
 void TimingStats::record(double us) {
   if (!(us >= 0.0)) us = 0.0;  // early wake-ups (and NaN) count as on time
@@ -38,4 +38,4 @@ Percentiles TimingStats::percentiles() const {
   return out;
 }
 
-}  // namespace odd
+}  // namespace odd::link

@@ -2,7 +2,7 @@
 // from plc_bridge, or every period by itself while feedback is absent; and at once on a new
 // cmd_vel) an axis command out on LCM; from
 // the PLC's feedback, odometry (odom, tf odom -> base_link), joint_states, chassis_state and
-// /diagnostics. The logic is odd::drive::DriveCore (ROS-free, tested with gtest); this is glue.
+// /diagnostics. The logic is odd::drive::DriveController (ROS-free, tested with gtest); this is glue.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -37,7 +37,7 @@
 #include "offset_diff_drive/SetOdometry.h"
 #include "offset_diff_drive/SetPayload.h"
 #include "offset_diff_drive/Setpoint.h"
-#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/drive/drive_controller.h"
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/regions.h"
 #include "offset_diff_drive/robot_description.h"
@@ -76,13 +76,13 @@ static_assert(CS::SOURCE_NONE == static_cast<int>(odd::drive::Source::kNone) &&
 
 using odd::Vec2;
 using odd::Vector3;
-using odd::drive::DriveCore;
+using odd::drive::DriveController;
 using odd::drive::DriveSettings;
 using odd::drive::DriveStep;
 using odd::drive::Source;
 
-using odd::clocks::monotonicNs;
-using odd::clocks::wallUs;
+using odd::common::monotonicNs;
+using odd::common::wallUs;
 double monotonic() {
   return monotonicNs() * 1e-9;
 }
@@ -130,12 +130,12 @@ class DriveNode {
       : np_(loadNodeParams(pnh)),
         core_(np_.robot, np_.drive),
         lcm_(np_.node.lcm_url),
-        session_(odd::plc::randomSession()),  // the LCM publisher's, new at every start
+        session_(odd::link::randomSession()),  // the LCM publisher's, new at every start
         updater_(nh, pnh, ros::this_node::getName()),
         reconfigure_(pnh, odd::settings::driveNodeSchema(), odd::settings::driveReconfigurableKeys(),
                      shown(np_.node, np_.drive),
                      [this](const odd::settings::DriveNode& n) { onReconfigure(n); }) {
-    if (!lcm_.good()) throw odd::ConfigError("cannot open LCM at '" + np_.node.lcm_url + "'");
+    if (!lcm_.good()) throw odd::config::Error("cannot open LCM at '" + np_.node.lcm_url + "'");
     core_.setEnabled(np_.node.start_enabled);
     lcm_.subscribe(np_.node.channel_feedback, &DriveNode::onFeedback, this);
     lcm_.subscribe(np_.node.channel_status, &DriveNode::onBridgeStatus, this);
@@ -256,7 +256,7 @@ class DriveNode {
     bridge_ = *m;
     bridge_seen_ = monotonic();
     if (m->state != last_bridge_state_) {  // log once per edge
-      const char* state = odd::bridge::toString(static_cast<odd::bridge::State>(m->state));
+      const char* state = odd::link::toString(static_cast<odd::link::BridgeState>(m->state));
       if (m->state == odd_lcm::bridge_status_t::STATE_FAULT ||
           m->state == odd_lcm::bridge_status_t::STATE_PLC_FAULT) {
         ROS_ERROR("drive_node: plc_bridge in state '%s': %s", state, m->reason.c_str());
@@ -519,7 +519,7 @@ class DriveNode {
       } else if (bridge_.state == bridge_status_t::STATE_FAULT ||
                  bridge_.state == bridge_status_t::STATE_PLC_FAULT) {
         why = std::string("plc_bridge is in state '") +
-              odd::bridge::toString(static_cast<odd::bridge::State>(bridge_.state)) + "' (" +
+              odd::link::toString(static_cast<odd::link::BridgeState>(bridge_.state)) + "' (" +
               bridge_.reason + "): call ~reset_fault first";
       }
       if (!why.empty()) {
@@ -540,7 +540,7 @@ class DriveNode {
     std::lock_guard<std::mutex> lock(mutex_);
     try {
       core_.setPayload(req.mass, req.x, req.y, req.height);
-    } catch (const odd::ConfigError& e) {
+    } catch (const odd::config::Error& e) {
       res.success = false;
       res.message = std::string("payload refused: ") + e.what();
       ROS_WARN("drive_node: %s", res.message.c_str());
@@ -571,7 +571,7 @@ class DriveNode {
     return n;
   }
 
-  // A request that passed the schema (reconfigure.h); ConfigError refuses it, changing nothing.
+  // A request that passed the schema (reconfigure.h); config::Error refuses it, changing nothing.
   void onReconfigure(const odd::settings::DriveNode& n) {
     std::lock_guard<std::mutex> lock(mutex_);
     core_.reconfigure(odd::settings::driveSettings(n, np_.robot));
@@ -612,7 +612,7 @@ class DriveNode {
                       : (b.state == B::STATE_FAULT || b.state == B::STATE_PLC_FAULT)
                           ? Status::ERROR
                           : Status::WARN;
-    st.summaryf(level, "%s: %s", odd::bridge::toString(static_cast<odd::bridge::State>(b.state)),
+    st.summaryf(level, "%s: %s", odd::link::toString(static_cast<odd::link::BridgeState>(b.state)),
                 b.reason.c_str());
     st.add("realtime", b.realtime ? "yes" : "no");
     st.add("frames sent", b.frames_sent);
@@ -725,7 +725,7 @@ class DriveNode {
 
   NodeParams np_;
   std::mutex mutex_;  // the core, the counters and the LCM side; not a real-time loop
-  DriveCore core_;
+  DriveController core_;
   lcm::LCM lcm_;
   std::int64_t session_, sequence_ = 0;
   std::atomic<bool> running_{true};

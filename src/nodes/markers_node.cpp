@@ -120,7 +120,7 @@ class MarkersNode {
                   : "?";
     v.bridge = m->bridge_state == offset_diff_drive::ChassisState::BRIDGE_NO_STATUS
                    ? ""
-                   : odd::bridge::toString(static_cast<odd::bridge::State>(m->bridge_state));
+                   : odd::link::toString(static_cast<odd::link::BridgeState>(m->bridge_state));
     v.enabled = m->enabled;
     v.zmp_known = std::isfinite(m->tipover_margin_dynamic);
     v.zmp = odd::Vec2(m->zmp.x, m->zmp.y);
@@ -137,7 +137,7 @@ class MarkersNode {
       try {
         p.validate();
         robot_ = p;
-      } catch (const odd::ConfigError& e) {
+      } catch (const odd::config::Error& e) {
         ROS_WARN_THROTTLE(10.0, "markers_node: chassis_state's payload ignored: %s", e.what());
       }
     }

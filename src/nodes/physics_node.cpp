@@ -42,7 +42,7 @@ using odd::Configuration;
 using odd::physics::Body;
 using odd::physics::PlcStandin;
 using odd::physics::Vec3;
-using odd::plc::Receipt;
+using odd::link::Receipt;
 
 // Everything read from the parameter server, checked once (settings/other_nodes.h's schema).
 struct NodeParams {
@@ -74,13 +74,13 @@ struct Snapshot {
   odd::Vector3 torque = odd::Vector3::Zero();
   double sim_time = 0;
   bool healthy = true, paused = false;
-  odd::plc::ReceiverCounters receiver;
+  odd::link::ReceiverCounters receiver;
   std::int64_t timeouts = 0;
   std::uint32_t status = 0, session = 0, bridge_session = 0;
   std::uint64_t cycles = 0, replies = 0, dropped = 0, corrupted = 0;
   std::int64_t skipped = 0, overruns = 0;
   // The last complete window of the statistics (about a second).
-  odd::Percentiles lateness_us{}, step_us{};
+  odd::link::Percentiles lateness_us{}, step_us{};
   double window = 0, real_time_factor = 0;
 };
 
@@ -88,15 +88,15 @@ class PhysicsNode {
  public:
   PhysicsNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : np_(loadNodeParams(pnh)),
-        standin_(np_.robot, np_.node.physics, np_.node.standin, np_.start, odd::plc::randomSession()),
+        standin_(np_.robot, np_.node.physics, np_.node.standin, np_.start, odd::link::randomSession()),
         updater_(nh, pnh) {
     try {
-      socket_ = odd::udp::Socket::bound(np_.node.address, np_.node.port);
+      socket_ = odd::common::UdpSocket::bound(np_.node.address, np_.node.port);
     } catch (const std::exception& e) {
-      throw odd::ConfigError(std::string("the PLC's socket (parameters ~address, ~port): ") +
+      throw odd::config::Error(std::string("the PLC's socket (parameters ~address, ~port): ") +
                              e.what());
     }
-    odd::udp::enableReceiveTimestamps(socket_.fd());
+    odd::common::enableReceiveTimestamps(socket_.fd());
     publish(standin_);
     if (!np_.node.odom_frame.empty()) {
       // drive_node's odometry starts at zero where the robot starts: odom sits at the start pose.
@@ -140,7 +140,7 @@ class PhysicsNode {
     running_ = false;
     if (sim_thread_.joinable()) sim_thread_.join();
     // The run's pacing in one line (make bench-physics reads it).
-    const odd::Percentiles &l = run_lateness_, &t = run_step_time_;
+    const odd::link::Percentiles &l = run_lateness_, &t = run_step_time_;
     const double minutes = std::max(pacing_.run_s, 1e-9) / 60.0;
     const Snapshot s = snapshot();
     std::printf("physics_node: stopped after %.1f s: %llu cycles, simulated %.1f s; lateness us "
@@ -158,8 +158,8 @@ class PhysicsNode {
  private:
   // ---- the simulation thread -----------------------------------------------------------------
   void setUpThread() {
-    const odd::realtime::ThreadReport r =
-        odd::realtime::setUpThread(np_.node.realtime_priority, -1);
+    const odd::common::ThreadReport r =
+        odd::common::setUpThread(np_.node.realtime_priority, -1);
     if (!r.notes.empty()) {
       ROS_WARN("physics_node: %sstepping without all of it", r.notes.c_str());
     }
@@ -169,12 +169,12 @@ class PhysicsNode {
   // snapshot for ROS after them.
   void simLoop() {
     setUpThread();
-    odd::udp::MonotonicClock clock;
+    odd::common::MonotonicClock clock;
     std::optional<sockaddr_in> bridge;
     if (!np_.node.bridge_address.empty()) {
-      bridge = odd::udp::address(np_.node.bridge_address, np_.node.bridge_port);
+      bridge = odd::common::udpAddress(np_.node.bridge_address, np_.node.bridge_port);
     }
-    odd::udp::UdpLink link = odd::udp::UdpLink::answering(socket_.fd(), bridge);
+    odd::common::UdpLink link = odd::common::UdpLink::answering(socket_.fd(), bridge);
     odd::physics::StandinLoop loop(standin_, clock, link,
                                    static_cast<std::int64_t>(np_.node.max_lag * 1e9));
     const odd::physics::StandinLoop::Hooks hooks{
@@ -245,7 +245,7 @@ class PhysicsNode {
     for (auto& [work, done] : requests_) {
       try {
         done.set_value(work(standin_));
-      } catch (const odd::ConfigError& e) {
+      } catch (const odd::config::Error& e) {
         done.set_value(e.what());
       }
     }
@@ -375,7 +375,7 @@ class PhysicsNode {
   // The PLC's drive state in the log, a line per edge (seen at publish_rate): when the bridge
   // enabled or disabled the drives, when TIMEOUT or FAULT latched and cleared.
   void logStatusEdges(std::uint32_t status) {
-    using namespace odd::plc;
+    using namespace odd::link;
     const std::uint32_t changed = status ^ status_logged_;
     status_logged_ = status;
     if (changed & kStatusTimeout) {
@@ -423,8 +423,8 @@ class PhysicsNode {
   }
   void diagProtocol(Status& st) {
     const Snapshot s = snapshot();
-    for (int r = 0; r < odd::plc::kReceiptCount; ++r) {
-      st.add(odd::plc::toString(static_cast<Receipt>(r)), s.receiver.by_receipt[r]);
+    for (int r = 0; r < odd::link::kReceiptCount; ++r) {
+      st.add(odd::link::toString(static_cast<Receipt>(r)), s.receiver.by_receipt[r]);
     }
     st.add("bridge sessions", s.receiver.sessions);
     st.add("sequence gaps", s.receiver.sequence_gaps);
@@ -436,14 +436,14 @@ class PhysicsNode {
     st.add("replies", s.replies);
     st.add("replies dropped (injected)", s.dropped);
     st.add("replies corrupted (injected)", s.corrupted);
-    if (s.status & odd::plc::kStatusFault) {
+    if (s.status & odd::link::kStatusFault) {
       st.summary(Status::ERROR, "FAULT latched (clears on RESET once the cause is gone)");
-    } else if (s.status & odd::plc::kStatusTimeout) {
+    } else if (s.status & odd::link::kStatusTimeout) {
       st.summary(Status::WARN, "TIMEOUT latched: no valid command in time");
     } else if (s.receiver.count(Receipt::kAccepted) == 0) {
       st.summary(Status::WARN, "no command from the bridge yet");
     } else {
-      st.summary(Status::OK, (s.status & odd::plc::kStatusEnabled) ? "enabled, following"
+      st.summary(Status::OK, (s.status & odd::link::kStatusEnabled) ? "enabled, following"
                                                                    : "drives disabled");
     }
   }
@@ -470,11 +470,11 @@ class PhysicsNode {
 
   NodeParams np_;
   PlcStandin standin_;  // the simulation thread's (requests reach it through runRequests)
-  odd::udp::Socket socket_;
+  odd::common::UdpSocket socket_;
   std::atomic<bool> running_{true};
   std::thread sim_thread_;
   odd::physics::Pacing pacing_;  // the simulation thread's
-  odd::Percentiles run_lateness_{}, run_step_time_{};  // [us] of the whole run, at its end
+  odd::link::Percentiles run_lateness_{}, run_step_time_{};  // [us] of the whole run, at its end
   std::atomic<bool> fault_logged_{false};
   std::uint32_t status_logged_ = 0;  // the publish timer's
   std::mutex snapshot_mutex_;

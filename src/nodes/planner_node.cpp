@@ -35,7 +35,7 @@ using MoveBase = move_base_msgs::MoveBaseAction;
 using State = odd::PlannerStatus::State;
 
 double monotonic() {
-  return odd::clocks::monotonicNs() * 1e-9;
+  return odd::common::monotonicNs() * 1e-9;
 }
 
 double yawOf(const geometry_msgs::Quaternion& q) {

@@ -26,7 +26,7 @@ namespace odd::nodes {
 template <typename Settings, typename ConfigType>
 class Reconfigure {
  public:
-  /// Applies settings that passed the schema; throws ConfigError to refuse them (a value the
+  /// Applies settings that passed the schema; throws config::Error to refuse them (a value the
   /// robot forbids), and then nothing changes.
   using Apply = std::function<void(const Settings&)>;
 
@@ -66,14 +66,14 @@ class Reconfigure {
       for (const auto& s : req.config.strs) changed.push_back({s.name, YAML::Node(s.value)});
       for (const auto& [key, value] : changed) {
         if (std::find(keys_.begin(), keys_.end(), key) == keys_.end()) {
-          throw ConfigError(schema_.section() + ": '" + key +
+          throw config::Error(schema_.section() + ": '" + key +
                             "' cannot change at run time (dynamic_reconfigure)");
         }
         schema_.applyKey(key, value, &next, "dynamic_reconfigure");
       }
       schema_.validate(next);
       apply_(next);
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       ROS_ERROR("%s: reconfigure refused: %s", schema_.section().c_str(), e.what());
       throw;  // roscpp answers the call with this error: nothing changed
     }

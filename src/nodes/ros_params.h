@@ -103,7 +103,7 @@ inline void leaves(const YAML::Node& v, const std::string& path, std::vector<std
 }
 
 /// T from the node's private parameters, starting from T's defaults: each value converted and
-/// range-checked by the schema, the required ones present, the rules held. Throws ConfigError
+/// range-checked by the schema, the required ones present, the rules held. Throws config::Error
 /// naming the parameter; warns once about each unknown one.
 template <typename T>
 T loadParameters(const ros::NodeHandle& pnh, const config::Schema<T>& schema) {
@@ -133,7 +133,7 @@ inline RobotParams robotParams(const std::string& file) {
   return loadParams(file);
 }
 
-/// The node's glue object, built from the node handles. A bad parameter (ConfigError) is logged
+/// The node's glue object, built from the node handles. A bad parameter (config::Error) is logged
 /// as fatal, naming it, and gives nullptr: main() then exits with 2. Any other exception at
 /// start is logged too (no exception escapes a node's main()), and gives exit code 1.
 template <typename Node>
@@ -141,7 +141,7 @@ std::unique_ptr<Node> makeNode(const char* name, ros::NodeHandle& nh, ros::NodeH
                                int* code) {
   try {
     return std::make_unique<Node>(nh, pnh);
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     const std::string what = e.what();  // the schema's messages begin with the node's name
     ROS_FATAL("%s%s", what.rfind(std::string(name) + ": ", 0) == 0 ? "" : (std::string(name) + ": ").c_str(),
               ("configuration error: " + what).c_str());

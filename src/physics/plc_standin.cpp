@@ -13,7 +13,7 @@ void StandinSettings::validate() const {
   if (f.drop_every || f.duplicate_every || f.reorder_every || f.corrupt_every ||
       f.truncate_every || f.empty_every || f.foreign_every || f.delay_ms != 0 ||
       f.silent_after >= 0) {
-    throw ConfigError(
+    throw config::Error(
         "physics_node: of the reply faults only drop_fraction and corrupt_fraction apply");
   }
 }
@@ -46,7 +46,7 @@ std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* 
   // The measurements of the latest cycle, the status after this frame, stamped with the PLC
   // clock of that cycle: the state's own time (cycles x step), not the frame's arrival, which
   // falls anywhere in the cycle and made the odometry's intervals alias by a whole step.
-  plc::FeedbackFrame fb = plc_.reply(arrival_ns, static_cast<std::uint32_t>(cycles_));
+  link::FeedbackFrame fb = plc_.reply(arrival_ns, static_cast<std::uint32_t>(cycles_));
   fb.timestamp_ns = static_cast<std::uint64_t>(cycles_) *
                     static_cast<std::uint64_t>(std::llround(robot_.settings().step * 1e9));
   fb.position = encoders();
@@ -54,14 +54,14 @@ std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* 
   fb.velocity = {qd[kAlphaL], qd[kAlphaR], qd[kPhi]};
   fb.torque = {torque_[0], torque_[1], torque_[2]};
   if (st_.caster_encoder) {
-    fb.flags |= plc::kFeedbackCasterValid;
+    fb.flags |= link::kFeedbackCasterValid;
     fb.caster_angle = wrapAngle(robot_.configuration().beta());
   } else {
     fb.caster_angle = std::nan("");  // no caster encoder
   }
-  plc::encode(fb, reply);
+  link::encode(fb, reply);
   std::vector<link::Outgoing> out;  // one frame, or none: validate() allows nothing else
-  if (!link_.pass(0.0, arrival_ns, reply, plc::kFeedbackSize, &out)) return 0;
+  if (!link_.pass(0.0, arrival_ns, reply, link::kFeedbackSize, &out)) return 0;
   std::copy(out.front().bytes.begin(), out.front().bytes.end(), reply);
   return out.front().bytes.size();
 }
@@ -72,7 +72,7 @@ Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
   // On TIMEOUT the PLC's own stop (category 1): powered while the target ramps down and until
   // the axes have stood still for kStandstillTime (the loops holding them, so that switching
   // off releases no wound-up torque), then off until the latch clears.
-  if (!(status & plc::kStatusTimeout)) {
+  if (!(status & link::kStatusTimeout)) {
     stopped_ = false;
     standstill_ = 0;
   } else if (target == std::array<double, 3>{} && rate.cwiseAbs().maxCoeff() < kStandstill) {
@@ -81,8 +81,8 @@ Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
   } else {
     standstill_ = 0;
   }
-  const bool powered = !(status & plc::kStatusFault) &&
-                       ((status & plc::kStatusEnabled) || ((status & plc::kStatusTimeout) && !stopped_));
+  const bool powered = !(status & link::kStatusFault) &&
+                       ((status & link::kStatusEnabled) || ((status & link::kStatusTimeout) && !stopped_));
   if (!powered) {  // disabled, or at once on FAULT (category 0)
     loops_.reset();
     return Vector3::Zero();
@@ -119,10 +119,10 @@ void PlcStandin::step(std::int64_t now_ns) {
 
 void PlcStandin::applyForce(const TimedForce& f) {
   if (!f.offset.allFinite() || !f.force.allFinite()) {
-    throw ConfigError("apply_force: the force and the offset must be finite");
+    throw config::Error("apply_force: the force and the offset must be finite");
   }
   if (!(f.duration > 0.0 && std::isfinite(f.duration))) {
-    throw ConfigError("apply_force: 'duration' must be finite and > 0");
+    throw config::Error("apply_force: 'duration' must be finite and > 0");
   }
   TimedForce g = f;
   g.until = robot_.time() + f.duration;  // from the next step on
@@ -130,7 +130,7 @@ void PlcStandin::applyForce(const TimedForce& f) {
 }
 
 void PlcStandin::resetPose(const Configuration& c) {
-  if (!c.q.allFinite()) throw ConfigError("reset_pose: the pose must be finite");
+  if (!c.q.allFinite()) throw config::Error("reset_pose: the pose must be finite");
   const std::array<double, 3> e = encoders();
   robot_.reset(c);
   wheel_offset_ = {e[0] - robot_.configuration().q[kAlphaL],

@@ -134,7 +134,7 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.compensation.region = compensationRegion(n.compensation_bands, "drive_node: 'compensation_bands'");
   auto atMostTheSets = [&](const std::optional<double>& v, double set, const char* key) {
     if (v && !(*v <= set)) {
-      throw ConfigError(std::string("drive_node: '") + key + "' = " +
+      throw config::Error(std::string("drive_node: '") + key + "' = " +
                         config::detail::formatNumber(*v) + " rad/s is above the parameter set " +
                         robot.name + "'s " + config::detail::formatNumber(set) + " rad/s");
     }

@@ -2,7 +2,7 @@
 #include <benchmark/benchmark.h>
 
 #include "offset_diff_drive/compensation.h"
-#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/drive/drive_controller.h"
 #include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/physics/ode_plant.h"
@@ -195,7 +195,7 @@ void BM_DrivePeriod(benchmark::State& state) {
   odd::drive::DriveSettings settings = odd::drive::DriveSettings::defaults(p);
   settings.dynamics.enabled = state.range(0) != 0;
   state.SetLabel(settings.dynamics.enabled ? "dynamic limiter on" : "dynamic limiter off");
-  odd::drive::DriveCore core(p, settings);
+  odd::drive::DriveController core(p, settings);
   core.setEnabled(true);
   double t = 0;
   odd::Vector3 axes = odd::Vector3::Zero();

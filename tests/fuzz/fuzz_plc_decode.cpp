@@ -1,7 +1,7 @@
 // libFuzzer target for the PLC protocol, version 3 (make fuzz; see the README). Any input must be
 // rejected with a reason or decoded into a frame that re-encodes to the same bytes (but for the
 // reserved bits, which the receiver clears). The input is then read as a script of events for
-// the bridge's Core, a live PLC (PlcSide) answering its frames, and a second PLC side: raw
+// the bridge's state machine (BridgeMachine), a live PLC (PlcSide) answering its frames, and a second PLC side: raw
 // datagrams, frames sealed with a valid header and CRC (so that the session rules are reached,
 // not only the checks before them), LCM commands and periods. After every event:
 // - every datagram is counted exactly once, under one reason;
@@ -42,17 +42,17 @@ bool finite(const std::array<double, N>& a) {
   return true;
 }
 
-bool valid(const odd::plc::CommandFrame& f) {
-  return f.session != 0 && finite(f.velocity) && f.timestamp_ns < odd::plc::kTimestampLimit &&
-         f.timeout_us >= odd::plc::kTimeoutMinUs && f.timeout_us <= odd::plc::kTimeoutMaxUs &&
-         (f.flags & ~odd::plc::kCommandFlagsDefined) == 0;
+bool valid(const odd::link::CommandFrame& f) {
+  return f.session != 0 && finite(f.velocity) && f.timestamp_ns < odd::link::kTimestampLimit &&
+         f.timeout_us >= odd::link::kTimeoutMinUs && f.timeout_us <= odd::link::kTimeoutMaxUs &&
+         (f.flags & ~odd::link::kCommandFlagsDefined) == 0;
 }
-bool valid(const odd::plc::FeedbackFrame& f) {
+bool valid(const odd::link::FeedbackFrame& f) {
   return f.session != 0 && finite(f.position) && finite(f.velocity) && finite(f.torque) &&
-         f.timestamp_ns < odd::plc::kTimestampLimit &&
-         (!(f.flags & odd::plc::kFeedbackCasterValid) || std::isfinite(f.caster_angle)) &&
-         (f.status & ~odd::plc::kStatusDefined) == 0 &&
-         (f.flags & ~odd::plc::kFeedbackFlagsDefined) == 0;
+         f.timestamp_ns < odd::link::kTimestampLimit &&
+         (!(f.flags & odd::link::kFeedbackCasterValid) || std::isfinite(f.caster_angle)) &&
+         (f.status & ~odd::link::kStatusDefined) == 0 &&
+         (f.flags & ~odd::link::kFeedbackFlagsDefined) == 0;
 }
 
 void putU32(std::uint8_t* p, std::uint32_t v) {
@@ -68,23 +68,23 @@ std::uint32_t getU32(const std::uint8_t* p) {
 template <std::size_t Size>
 void clearReserved(std::uint8_t* b, std::initializer_list<std::pair<int, std::uint32_t>> fields) {
   for (const auto& [offset, defined] : fields) putU32(b + offset, getU32(b + offset) & defined);
-  putU32(b + Size - 4, odd::plc::crc32(b, Size - 4));
+  putU32(b + Size - 4, odd::link::crc32(b, Size - 4));
 }
 
 template <typename Frame, std::size_t Size>
 void roundTrip(const std::uint8_t* data, std::size_t n,
                std::initializer_list<std::pair<int, std::uint32_t>> reserved) {
   Frame f;
-  if (odd::plc::decode(data, n, &f) != odd::plc::Receipt::kAccepted) return;
+  if (odd::link::decode(data, n, &f) != odd::link::Receipt::kAccepted) return;
   require(valid(f));
   std::uint8_t a[Size], b[Size], in[Size];
-  odd::plc::encode(f, a);
+  odd::link::encode(f, a);
   std::memcpy(in, data, Size);
   clearReserved<Size>(in, reserved);
   require(std::memcmp(a, in, Size) == 0);
   Frame g;
-  require(odd::plc::decode(a, Size, &g) == odd::plc::Receipt::kAccepted);
-  odd::plc::encode(g, b);
+  require(odd::link::decode(a, Size, &g) == odd::link::Receipt::kAccepted);
+  odd::link::encode(g, b);
   require(std::memcmp(a, b, Size) == 0);
 }
 
@@ -92,11 +92,11 @@ void roundTrip(const std::uint8_t* data, std::size_t n,
 template <std::size_t Size>
 void seal(std::uint8_t* b, const char* magic) {
   std::memcpy(b, magic, 4);
-  b[4] = static_cast<std::uint8_t>(odd::plc::kVersion);
+  b[4] = static_cast<std::uint8_t>(odd::link::kVersion);
   b[5] = 0;
   b[6] = static_cast<std::uint8_t>(Size);
   b[7] = 0;
-  putU32(b + Size - 4, odd::plc::crc32(b, Size - 4));
+  putU32(b + Size - 4, odd::link::crc32(b, Size - 4));
 }
 
 struct Reader {
@@ -115,16 +115,16 @@ constexpr std::int64_t kPeriod = 4'000'000;
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  using odd::plc::FeedbackFrame;
-  roundTrip<odd::plc::CommandFrame, odd::plc::kCommandSize>(
-      data, size, {{24, odd::plc::kCommandFlagsDefined}});
-  roundTrip<FeedbackFrame, odd::plc::kFeedbackSize>(
-      data, size, {{36, odd::plc::kStatusDefined}, {44, odd::plc::kFeedbackFlagsDefined}});
+  using odd::link::FeedbackFrame;
+  roundTrip<odd::link::CommandFrame, odd::link::kCommandSize>(
+      data, size, {{24, odd::link::kCommandFlagsDefined}});
+  roundTrip<FeedbackFrame, odd::link::kFeedbackSize>(
+      data, size, {{36, odd::link::kStatusDefined}, {44, odd::link::kFeedbackFlagsDefined}});
 
-  odd::bridge::Config cfg;
-  odd::bridge::Core core(cfg, kBridge);
-  odd::bridge::CommandFilter filter(cfg);
-  odd::plc::PlcSide live(kLive, 20.0), other(kOther, 20.0);
+  odd::link::BridgeConfig cfg;
+  odd::link::BridgeMachine machine(cfg, kBridge);
+  odd::link::CommandFilter filter(cfg);
+  odd::link::PlcSide live(kLive, 20.0), other(kOther, 20.0);
   std::int64_t t = 1'000'000'000, to_bridge = 0, to_other = 0, to_live = 0, cmd_seq = 0;
   bool enabling_accepted = false;
   std::array<double, 3> prev_out{};
@@ -137,10 +137,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
 
   auto toBridge = [&](const std::uint8_t* d, std::size_t n, bool from_peer) {
     FeedbackFrame f;
-    const bool decodes = from_peer && odd::plc::decode(d, n, &f) == odd::plc::Receipt::kAccepted;
-    const std::int64_t before = core.counters().feedback.sessions;
-    odd::bridge::FeedbackSample s;
-    const bool accepted = core.onDatagram(t, d, n, from_peer, &s);
+    const bool decodes = from_peer && odd::link::decode(d, n, &f) == odd::link::Receipt::kAccepted;
+    const std::int64_t before = machine.counters().feedback.sessions;
+    odd::link::FeedbackSample s;
+    const bool accepted = machine.onDatagram(t, d, n, from_peer, &s);
     ++to_bridge;
     if (!decodes) return;
     const bool ours = f.echo_session == kBridge;
@@ -148,7 +148,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         ours && (!have_echo || static_cast<std::int32_t>(f.echo_sequence - newest_echo) > 0);
     const bool other_session = current == 0 || f.session != current;
     const bool adopt = other_session && (current == 0 || t - current_last >= silence || newer);
-    require((core.counters().feedback.sessions > before) == adopt);
+    require((machine.counters().feedback.sessions > before) == adopt);
     if (adopt) {
       current = f.session;
       have_echo = false;
@@ -161,16 +161,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         newest_echo = f.echo_sequence;
       }
     }
-    require(core.status(t).plc_session == current);
+    require(machine.status(t).plc_session == current);
   };
   bool live_enabled = false, other_enabled = false;  // ever
-  auto checkPlc = [](const odd::plc::PlcSide& p, std::uint32_t own, bool* ever) {
-    if (p.status() & odd::plc::kStatusEnabled) {
-      require(p.lastCommand().flags & odd::plc::kFlagEnable);
+  auto checkPlc = [](const odd::link::PlcSide& p, std::uint32_t own, bool* ever) {
+    if (p.status() & odd::link::kStatusEnabled) {
+      require(p.lastCommand().flags & odd::link::kFlagEnable);
       require(p.lastCommand().echo_session == own);
       *ever = true;
     }
-    if (p.status() & odd::plc::kStatusTimeout) require(*ever);  // armed only while enabled
+    if (p.status() & odd::link::kStatusTimeout) require(*ever);  // armed only while enabled
   };
 
   Reader in{data, size};
@@ -187,18 +187,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         break;
       }
       case 1: {  // a sealed feedback frame to the bridge (bit 2: it echoes the bridge's session)
-        std::uint8_t b[odd::plc::kFeedbackSize];
+        std::uint8_t b[odd::link::kFeedbackSize];
         in.bytes(b, sizeof b);
         if (op & 4) putU32(b + 16, kBridge);
-        seal<odd::plc::kFeedbackSize>(b, "ODDF");
+        seal<odd::link::kFeedbackSize>(b, "ODDF");
         toBridge(b, sizeof b, true);
         break;
       }
       case 2: {  // a sealed command frame to the other PLC side (bit 2: it echoes its session)
-        std::uint8_t b[odd::plc::kCommandSize];
+        std::uint8_t b[odd::link::kCommandSize];
         in.bytes(b, sizeof b);
         if (op & 4) putU32(b + 32, kOther);
-        seal<odd::plc::kCommandSize>(b, "ODDC");
+        seal<odd::link::kCommandSize>(b, "ODDC");
         other.onDatagram(t, b, sizeof b, true);
         ++to_other;
         break;
@@ -206,7 +206,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       case 3: {  // a period: an LCM command (bit 2; bit 3 enables), the frame to the live PLC,
                  // its reply to the bridge (unless bit 4); time moves by the period (bit 5: x30)
         t += (op & 32) ? 30 * kPeriod : kPeriod;
-        odd::bridge::AxisCommand c;
+        odd::link::AxisCommand c;
         bool have = false;  // only accepted commands reach the loop, as in plc_bridge
         if (op & 4) {
           c.stamp_ns = c.received_ns = t;
@@ -214,11 +214,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           c.sequence = ++cmd_seq;
           for (double& r : c.rate) r = (static_cast<int>(in.byte()) - 128) * 0.05;
           c.enable = op & 8;
-          have = filter.check(&c, in.byte() & 1, t) == odd::bridge::CommandVerdict::kAccepted;
+          have = filter.check(&c, in.byte() & 1, t) == odd::link::CommandVerdict::kAccepted;
           enabling_accepted = enabling_accepted || (have && c.enable);
         }
-        const odd::plc::CommandFrame f = core.tick(t, have ? &c : nullptr);
-        if (f.flags & odd::plc::kFlagEnable) {
+        const odd::link::CommandFrame f = machine.tick(t, have ? &c : nullptr);
+        if (f.flags & odd::link::kFlagEnable) {
           require(enabling_accepted);
         } else {
           for (double v : f.velocity) {
@@ -236,15 +236,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         }
         prev_out = f.velocity;
         prev_echo = f.echo_session;
-        std::uint8_t b[odd::plc::kCommandSize];
-        odd::plc::encode(f, b);
+        std::uint8_t b[odd::link::kCommandSize];
+        odd::link::encode(f, b);
         live.onDatagram(t, b, sizeof b, true);
         live.update(t);
         ++to_live;
         if (!(op & 16)) {
-          std::uint8_t r[odd::plc::kFeedbackSize];
+          std::uint8_t r[odd::link::kFeedbackSize];
           FeedbackFrame fb = live.reply(t, 0);
-          odd::plc::encode(fb, r);
+          odd::link::encode(fb, r);
           toBridge(r, sizeof r, true);
         }
         break;
@@ -255,12 +255,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     other.update(t);
     checkPlc(other, kOther, &other_enabled);
   }
-  auto total = [](const odd::plc::ReceiverCounters& k) {
+  auto total = [](const odd::link::ReceiverCounters& k) {
     std::int64_t n = 0;
     for (std::int64_t c : k.by_receipt) n += c;
     return n;
   };
-  require(total(core.counters().feedback) == to_bridge);
+  require(total(machine.counters().feedback) == to_bridge);
   require(total(other.counters()) == to_other);
   require(total(live.counters()) == to_live);
   return 0;

@@ -4,12 +4,12 @@
 
 #include <stdexcept>
 
-namespace odd {
+namespace odd::config {
 
 /// Thrown for any invalid parameter or configuration value; the message names the key and value.
-class ConfigError : public std::runtime_error {
+class Error : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
 
-}  // namespace odd
+}  // namespace odd::config

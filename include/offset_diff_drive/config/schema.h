@@ -30,7 +30,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 /// What a loader does with a key the schema does not have.
 enum class Unknown {
-  kRefuse,  ///< ConfigError naming it
+  kRefuse,  ///< config::Error naming it
   kReport,  ///< appended to the caller's list (a ROS node warns once); items of lists always refuse
 };
 
@@ -76,7 +76,7 @@ namespace detail {
 std::string describe(const std::string& section, const std::string& path, const YAML::Node& v);
 /// The scalar as written, or a flow dump of a list or map.
 std::string written(const YAML::Node& v);
-/// The conversions with their checks; each throws ConfigError starting with describe().
+/// The conversions with their checks; each throws config::Error starting with describe().
 double number(const YAML::Node& v, const FieldInfo& f, const std::string& section,
               const std::string& path, const std::string& origin);
 long long integer(const YAML::Node& v, const FieldInfo& f, const std::string& section,
@@ -284,7 +284,7 @@ class Schema {
     f.read_ = [at](T& t, const YAML::Node& v, const Field& fd, const std::string& section,
                    const std::string& path, const std::string& origin) {
       if (!v.IsSequence() || v.size() != N) {
-        throw ConfigError(detail::describe(section, path, v) + " must be a list of " +
+        throw config::Error(detail::describe(section, path, v) + " must be a list of " +
                           std::to_string(N) + " numbers" + detail::from(origin));
       }
       std::array<double, N> out{};
@@ -349,7 +349,7 @@ class Schema {
              std::vector<std::string>* unknown_keys = nullptr) const {
     if (!doc || doc.IsNull()) return;
     if (!doc.IsMap()) {
-      throw ConfigError(section_ + ": " + origin + " must be a map of keys, got " +
+      throw config::Error(section_ + ": " + origin + " must be a map of keys, got " +
                         detail::written(doc));
     }
     for (const auto& kv : doc) {
@@ -360,7 +360,7 @@ class Schema {
       } else if (unknown == Unknown::kReport && unknown_keys) {
         unknown_keys->push_back(key);
       } else {
-        throw ConfigError(section_ + ": unknown key '" + key + "'" + detail::from(origin) + "; keys: " +
+        throw config::Error(section_ + ": unknown key '" + key + "'" + detail::from(origin) + "; keys: " +
                           keyList());
       }
     }
@@ -370,11 +370,11 @@ class Schema {
   void applyKey(const std::string& key, const YAML::Node& value, T* out,
                 const std::string& origin) const {
     const Field* f = find(key);
-    if (!f) throw ConfigError(section_ + ": unknown key '" + key + "'" + detail::from(origin));
+    if (!f) throw config::Error(section_ + ": unknown key '" + key + "'" + detail::from(origin));
     read(*f, *out, value, section_, key, origin);
   }
 
-  /// Throws ConfigError for a required key that doc does not have.
+  /// Throws config::Error for a required key that doc does not have.
   void requireKeys(const YAML::Node& doc, const std::string& origin) const {
     requireKeys(doc, section_, "", origin);
   }
@@ -383,7 +383,7 @@ class Schema {
   void validate(const T& t) const {
     for (const auto& r : rules_) {
       const std::string e = r(t);
-      if (!e.empty()) throw ConfigError(section_ + ": " + e);
+      if (!e.empty()) throw config::Error(section_ + ": " + e);
     }
   }
 
@@ -445,14 +445,14 @@ class Schema {
   void loadItem(const YAML::Node& v, T* out, const std::string& section, const std::string& path,
                 const std::string& origin) const {
     if (!v.IsMap()) {
-      throw ConfigError(detail::describe(section, path, v) + " must be a map with keys " +
+      throw config::Error(detail::describe(section, path, v) + " must be a map with keys " +
                         keyList() + detail::from(origin));
     }
     for (const auto& kv : v) {
       const std::string key = kv.first.as<std::string>();
       const Field* f = find(key);
       if (!f) {
-        throw ConfigError(section + ": unknown key '" + path + "/" + key + "'" +
+        throw config::Error(section + ": unknown key '" + path + "/" + key + "'" +
                           detail::from(origin) + "; keys: " + keyList());
       }
       read(*f, *out, kv.second, section, path + "/" + key, origin);
@@ -461,7 +461,7 @@ class Schema {
     if (finish_) finish_(*out, v);
     for (const auto& r : rules_) {
       const std::string e = r(*out);
-      if (!e.empty()) throw ConfigError(section + ": '" + path + "': " + e + detail::from(origin));
+      if (!e.empty()) throw config::Error(section + ": '" + path + "': " + e + detail::from(origin));
     }
   }
 
@@ -487,14 +487,14 @@ class Schema {
     f.read_(t, v, f, section, path, origin);
     if (f.extra_) {
       const std::string e = f.extra_(v);
-      if (!e.empty()) throw ConfigError(detail::describe(section, path, v) + " " + e + detail::from(origin));
+      if (!e.empty()) throw config::Error(detail::describe(section, path, v) + " " + e + detail::from(origin));
     }
   }
   void requireKeys(const YAML::Node& doc, const std::string& section, const std::string& path,
                    const std::string& origin) const {
     for (const auto& f : fields_) {
       if (f->info_.required && !(doc && doc.IsMap() && doc[f->info_.key])) {
-        throw ConfigError(section + ": missing key '" + path + (path.empty() ? "" : "/") +
+        throw config::Error(section + ": missing key '" + path + (path.empty() ? "" : "/") +
                           f->info_.key + "'" + detail::from(origin) + "; keys: " + keyList());
       }
     }
@@ -513,7 +513,7 @@ std::vector<S> loadItems(const Schema<S>& item, const YAML::Node& v, const std::
                          const std::string& path, const std::string& origin,
                          std::size_t min_items) {
   if (!v.IsSequence() || v.size() < min_items) {
-    throw ConfigError(detail::describe(section, path, v) + " must be a list of " +
+    throw config::Error(detail::describe(section, path, v) + " must be a list of " +
                       (min_items ? "at least " + std::to_string(min_items) + " " : "") +
                       "maps with keys " + item.keyList() + detail::from(origin));
   }

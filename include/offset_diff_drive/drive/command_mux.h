@@ -30,13 +30,13 @@ struct MuxSettings {
   double omega_step = 0.5;
   /// [m/s] below this the commanded direction, and so its turn rate, is undefined.
   double min_speed = 1e-3;
-  void validate() const;  ///< ConfigError naming the field (NaN fails)
+  void validate() const;  ///< config::Error naming the field (NaN fails)
 };
 
 class CommandMux {
  public:
   explicit CommandMux(const MuxSettings& s);
-  void setSettings(const MuxSettings& s);  ///< keeps the inputs; ConfigError on a bad value
+  void setSettings(const MuxSettings& s);  ///< keeps the inputs; config::Error on a bad value
 
   /// An operator's command at time t [s]: (linear.x, linear.y, angular.z) of the platform in its
   /// own frame (base_link) [m/s, m/s, rad/s]. Non-finite input throws std::invalid_argument (the

@@ -21,7 +21,7 @@ struct DynamicBounds {
   double torque_fraction = 0.9;  ///< [-] of wheel_torque_max and platform_torque_max, (0, 1]
   double traction_use = 0.8;     ///< [-] of each contact's mu N, (0, 1]
   double margin = 0.02;          ///< [m] dynamic tip-over margin kept, [0, 0.5]
-  void validate() const;         ///< ConfigError naming drive_node's key
+  void validate() const;         ///< config::Error naming drive_node's key
 
   /// The torque bound of each motor [N m]: torque_fraction of motorTorqueLimits(p).
   Vector3 torqueMax(const RobotParams& p) const;
@@ -98,7 +98,7 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
 /// The limiter as the scenario runner's rate filter (oddrive simulate --dynamic-limits), so that
 /// a run of the runner and drive_node's closed loop limit on the same terms: limitDynamics from
 /// the rates of the period before, with the bounds b and accel_max [rad/s^2] as drive_node has
-/// them (its parameters' defaults, or a file of them). ConfigError for bounds validate() refuses.
+/// them (its parameters' defaults, or a file of them). config::Error for bounds validate() refuses.
 RateFilter runnerFilter(const RobotParams& p, const DynamicBounds& b, const Vector3& accel_max);
 
 }  // namespace odd::drive

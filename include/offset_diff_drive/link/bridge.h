@@ -1,7 +1,7 @@
 // The PLC bridge's logic (docs/plc_protocol.md, "The bridge's side"): the check of LCM commands,
 // the state machine with its stop categories and counters, and the real-time loop, behind clock
 // and link interfaces so that tests replace them. No sockets, LCM or threads here;
-// src/bridge/plc_bridge.cpp provides the real clock, the UDP link and LCM.
+// src/programs/plc_bridge.cpp provides the real clock, the UDP link and LCM.
 #pragma once
 
 #include <array>
@@ -16,11 +16,11 @@
 #include "offset_diff_drive/link/spsc_queue.h"
 #include "offset_diff_drive/link/timing_stats.h"
 
-namespace odd::bridge {
+namespace odd::link {
 
-/// The loop's configuration; its keys, ranges and defaults are configSchema()'s (the table in
+/// The loop's configuration; its keys, ranges and defaults are bridgeConfigSchema()'s (the table in
 /// docs/plc_protocol.md, "Configuration of the bridge").
-struct Config {
+struct BridgeConfig {
   std::int64_t period_ns = 4'000'000;  ///< command period [ns] (written in ms: period_ms)
   double command_timeout = 0.1;        ///< [s] a command older than this is stale: the ramp
   double feedback_timeout = 0.1;       ///< [s] without valid feedback: fault
@@ -38,12 +38,12 @@ struct Config {
   /// does not show the axes at rest (or there is none): the bound of the hold.
   double standstill_timeout = 0.5;
 
-  /// Throws ConfigError naming the first value out of its range (NaN fails) or a broken rule.
+  /// Throws config::Error naming the first value out of its range (NaN fails) or a broken rule.
   void validate() const;
 };
 
-/// The keys of Config with their ranges (used by Config::validate() and plc_bridge's settings).
-const config::Schema<Config>& configSchema();
+/// The keys of BridgeConfig with their ranges (used by BridgeConfig::validate() and plc_bridge's settings).
+const config::Schema<BridgeConfig>& bridgeConfigSchema();
 
 /// A command as the LCM thread hands it to the loop.
 struct AxisCommand {
@@ -82,21 +82,21 @@ struct CommandCounters {
 /// command_timeout; before that it is kOld, so that two publishers never take turns.
 class CommandFilter {
  public:
-  explicit CommandFilter(const Config& c);
+  explicit CommandFilter(const BridgeConfig& c);
   /// The verdict for command c arriving at now_ns (CLOCK_MONOTONIC [ns]). An accepted command
   /// with the reset flag is counted, and every accepted one carries the count in c->resets.
   CommandVerdict check(AxisCommand* c, bool reset, std::int64_t now_ns);
   const CommandCounters& counters() const { return counters_; }
 
  private:
-  Config cfg_;
-  plc::SessionTracker<std::int64_t> sessions_;
+  BridgeConfig cfg_;
+  link::SessionTracker<std::int64_t> sessions_;
   CommandCounters counters_;
   std::int64_t resets_ = 0;
 };
 
 /// The bridge's states (docs/plc_protocol.md, state table). The values are bridge_status_t's.
-enum class State : std::int8_t {
+enum class BridgeState : std::int8_t {
   kStarting = 0,
   kRunning = 1,
   kStale = 2,
@@ -105,13 +105,13 @@ enum class State : std::int8_t {
   kPlcFault = 5,
   kDisabled = 6,
 };
-const char* toString(State s);
+const char* toString(BridgeState s);
 
-struct Counters {
+struct BridgeCounters {
   std::int64_t frames_sent = 0;
   /// Accepted feedback frames the loop could not hand to the LCM thread (its queue was full).
   std::int64_t feedback_unpublished = 0;
-  plc::ReceiverCounters feedback;  ///< per receiver rule, PLC sessions, sequence gaps
+  link::ReceiverCounters feedback;  ///< per receiver rule, PLC sessions, sequence gaps
   std::int64_t feedback_missed_periods = 0;  ///< periods after the first feedback without one
   std::int64_t feedback_late = 0;  ///< accepted with the echoed frame sent over a period before
   std::int64_t stale_periods = 0;  ///< periods in the stale state
@@ -123,11 +123,11 @@ struct Counters {
 constexpr int kMaxDatagramsPerPeriod = 8;
 
 /// A snapshot for the status publisher.
-struct Status {
+struct BridgeStatus {
   std::int64_t time_ns = 0;  ///< CLOCK_MONOTONIC [ns]
-  State state = State::kStarting;
+  BridgeState state = BridgeState::kStarting;
   const char* reason = "";
-  Counters counters;
+  BridgeCounters counters;
   std::uint32_t plc_session = 0;  ///< the PLC's current session (0: none yet)
   std::uint32_t plc_status = 0;   ///< the latest accepted feedback's status bits
   std::uint32_t plc_faults = 0;   ///< and its fault bits
@@ -138,15 +138,15 @@ struct Status {
 struct FeedbackSample {
   std::int64_t received_ns = 0;  ///< CLOCK_MONOTONIC (the kernel's receive time) [ns]
   double latency_ms = -1.0;      ///< command sent -> echoed [ms], -1 if unknown
-  plc::FeedbackFrame frame;
+  link::FeedbackFrame frame;
 };
 
 /// The state machine: decides each period's command frame from the latest command and the
 /// feedback seen; owns the counters. Allocation-free after construction.
-class Core {
+class BridgeMachine {
  public:
   /// session: this bridge's non-zero session identifier (random per process start).
-  Core(const Config& c, std::uint32_t session);
+  BridgeMachine(const BridgeConfig& c, std::uint32_t session);
 
   /// A datagram that arrived at now_ns; from_peer is false for any other address or port.
   /// Returns true (and fills *out) for accepted feedback.
@@ -155,22 +155,22 @@ class Core {
 
   /// The command frame for the period starting at now_ns; cmd is the newest command handed over
   /// (nullptr: none new since the last call), already accepted by a CommandFilter.
-  plc::CommandFrame tick(std::int64_t now_ns, const AxisCommand* cmd);
+  link::CommandFrame tick(std::int64_t now_ns, const AxisCommand* cmd);
 
   void requestStop() { stop_requested_ = true; }
   /// True once the disable frame has been produced.
   bool finished() const { return finished_; }
 
-  State state() const { return state_; }
+  BridgeState state() const { return state_; }
   const char* reason() const { return reason_; }
-  const Counters& counters() const { return counters_; }
-  Counters& counters() { return counters_; }
-  Status status(std::int64_t now_ns) const;
+  const BridgeCounters& counters() const { return counters_; }
+  BridgeCounters& counters() { return counters_; }
+  BridgeStatus status(std::int64_t now_ns) const;
   const std::array<double, 3>& output() const { return output_; }
   std::uint32_t session() const { return session_; }
 
  private:
-  void setState(State s, const char* why);
+  void setState(BridgeState s, const char* why);
   /// One period of a ramp: the rates fall at the deceleration (STOPPING while they fall, and in
   /// the frame that reaches zero), ENABLE kept as it was; with disable_at_zero (a category 1 stop)
   /// the zero is held with ENABLE and STOPPING until holdDone(), then ENABLE goes. Returns the
@@ -185,14 +185,14 @@ class Core {
   /// One period of running: the output approaches the command, at the deceleration coming out
   /// of another state (the resume ramp) until it reaches it, at the acceleration bound after.
   void follow(double dt);
-  void onPlcStatus(const plc::FeedbackFrame& f);
+  void onPlcStatus(const link::FeedbackFrame& f);
 
-  Config cfg_;
+  BridgeConfig cfg_;
   std::uint32_t session_;
-  State state_ = State::kStarting;
+  BridgeState state_ = BridgeState::kStarting;
   const char* reason_ = "waiting for the PLC's first feedback";
-  Counters counters_;
-  plc::Receiver<plc::FeedbackFrame> receiver_;
+  BridgeCounters counters_;
+  link::Receiver<link::FeedbackFrame> receiver_;
   AxisCommand last_cmd_;
   bool have_cmd_ = false;
   std::int64_t resets_seen_ = 0;
@@ -224,10 +224,6 @@ class Core {
   bool finished_ = false;
 };
 
-/// The loop's clock and its link to the PLC (link/io.h).
-using Clock = link::Clock;
-using Link = link::Link;
-
 /// Accepted feedback frames the loop can hand over before the LCM thread must have taken some:
 /// 256 periods at one reply a period, 32 at the most the loop reads (kMaxDatagramsPerPeriod).
 constexpr std::size_t kFeedbackQueue = 256;
@@ -236,15 +232,15 @@ constexpr std::size_t kFeedbackQueue = 256;
 struct Mailboxes {
   LatestValue<AxisCommand> command;  ///< LCM thread -> loop: the newest command
   SpscQueue<FeedbackSample, kFeedbackQueue> feedback;  ///< loop -> LCM thread: every one, in order
-  LatestValue<Status> status;  ///< loop -> LCM thread: at start, once a second, on a change
+  LatestValue<BridgeStatus> status;  ///< loop -> LCM thread: at start, once a second, on a change
 };
 
 /// The real-time loop: absolute deadlines on the period grid; each period it drains the link
 /// (every accepted feedback frame into mail.feedback), takes the newest command, sends one frame. A period that starts after its deadline has
 /// passed (a miss) is counted and the grid kept: the next deadline is the next grid point in the
-/// future, never a burst of catch-up frames. Returns when the core has finished (after `stop`
+/// future, never a burst of catch-up frames. Returns when the machine has finished (after `stop`
 /// is set: the stop sequence, then a disable frame). No allocation, locking or logging inside.
-void runLoop(Core& core, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
+void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
              std::int64_t period_ns);
 
-}  // namespace odd::bridge
+}  // namespace odd::link

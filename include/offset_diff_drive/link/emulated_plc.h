@@ -19,7 +19,7 @@
 #include "offset_diff_drive/link/plc_side.h"
 #include "offset_diff_drive/link/reply_faults.h"
 
-namespace odd::plc {
+namespace odd::link {
 
 struct EmulatorSettings {
   double deceleration = 20.0;          ///< [rad/s^2] its own TIMEOUT stop (> 0)
@@ -30,14 +30,14 @@ struct EmulatorSettings {
   double fault_after = -1, fault_for = -1;  ///< [s] a drive fault from, and for (< 0: never)
   std::uint32_t fault_bits = 0x1;
   link::ReplyFaults faults;
-  /// ConfigError naming the field: deceleration not > 0, a negative count, a bad fault setting.
+  /// config::Error naming the field: deceleration not > 0, a negative count, a bad fault setting.
   void validate() const;
 };
 
 class EmulatedPlc {
  public:
   /// Powered up at start_ns with a random session; notice(line) is told of each restart and
-  /// the stray frame (plc_emulator prints them). Throws ConfigError for bad settings.
+  /// the stray frame (plc_emulator prints them). Throws config::Error for bad settings.
   EmulatedPlc(const EmulatorSettings& s, std::int64_t start_ns,
               std::function<void(const std::string&)> notice = {});
 
@@ -77,4 +77,4 @@ class EmulatedPlc {
   ReceiverCounters before_restart_;
 };
 
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -5,7 +5,7 @@
 #include <atomic>
 #include <cstdint>
 
-namespace odd {
+namespace odd::link {
 
 /// Single producer, single consumer; T must be copyable. Values the reader has not taken are
 /// overwritten by newer ones (latest wins); `overwritten()` counts them.
@@ -43,4 +43,4 @@ class LatestValue {
   std::atomic<std::uint64_t> overwritten_{0};
 };
 
-}  // namespace odd
+}  // namespace odd::link

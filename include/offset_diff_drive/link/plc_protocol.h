@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <type_traits>
 
-namespace odd::plc {
+namespace odd::link {
 
 constexpr std::uint16_t kVersion = 3;
 constexpr std::size_t kHeaderSize = 8;      ///< [bytes] magic, version, length: checked first
@@ -181,4 +181,4 @@ extern template class Receiver<FeedbackFrame>;
 /// A random non-zero session identifier (from the operating system's entropy source).
 std::uint32_t randomSession();
 
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -9,7 +9,7 @@
 
 #include "offset_diff_drive/link/plc_protocol.h"
 
-namespace odd::plc {
+namespace odd::link {
 
 class PlcSide {
  public:
@@ -69,4 +69,4 @@ class PlcSide {
   std::int64_t timeouts_ = 0, enable_refused_ = 0;
 };
 
-}  // namespace odd::plc
+}  // namespace odd::link

@@ -30,7 +30,7 @@ struct ReplyFaults {
   double silent_after = -1.0;     ///< [s] since the start, no replies from then (< 0: never)
   double silent_for = -1.0;       ///< [s] replies again after this long (< 0: never again)
 
-  /// ConfigError naming the field (in `section`'s words): a negative count or delay, a fraction
+  /// config::Error naming the field (in `section`'s words): a negative count or delay, a fraction
   /// outside [0, 1], anything not finite.
   void validate(const char* section) const;
 };
@@ -49,7 +49,7 @@ struct Outgoing {
 
 class FaultyReplies {
  public:
-  /// Throws ConfigError for settings that validate() refuses.
+  /// Throws config::Error for settings that validate() refuses.
   explicit FaultyReplies(const ReplyFaults& f, const char* section = "plc_emulator");
 
   /// The PLC's reply at now_ns, t_s [s] since the start (for the silent window): what it

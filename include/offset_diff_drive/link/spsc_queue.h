@@ -9,7 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace odd {
+namespace odd::link {
 
 /// N (a power of two) values of the copyable T, allocated with the queue.
 template <typename T, std::size_t N>
@@ -48,4 +48,4 @@ class SpscQueue {
   std::atomic<std::uint64_t> refused_{0};
 };
 
-}  // namespace odd
+}  // namespace odd::link

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace odd {
+namespace odd::link {
 
 /// min, p50, p99, p99.9, max [us].
 using Percentiles = std::array<double, 5>;
@@ -27,4 +27,4 @@ class TimingStats {
   double min_ = 0, max_ = 0;
 };
 
-}  // namespace odd
+}  // namespace odd::link

@@ -44,7 +44,7 @@ using Contacts = std::array<Contact, 3>;
 
 class OdeRobot {
  public:
-  /// The robot at rest in configuration c, settled on its contacts. Throws ConfigError naming
+  /// The robot at rest in configuration c, settled on its contacts. Throws config::Error naming
   /// the value for parameters or settings ODE cannot take.
   OdeRobot(const RobotParams& p, const PhysicsSettings& s, const Configuration& c);
   ~OdeRobot();
@@ -59,7 +59,7 @@ class OdeRobot {
   void step(double h, const Vector3& u);
   /// Back to rest in configuration c (the same bodies and joints).
   void reset(const Configuration& c);
-  /// A floor patch of other friction from now on, ahead of the earlier ones (ConfigError when
+  /// A floor patch of other friction from now on, ahead of the earlier ones (config::Error when
   /// it is invalid, as PhysicsSettings::validate() says).
   void addPatch(const FrictionPatch& f);
   const PhysicsSettings& settings() const { return s_; }

@@ -1,5 +1,5 @@
 // The PLC and its robot, simulated (physics_node, docs/physics.md): the PLC's end of the protocol
-// (odd::plc::PlcSide: the same codec, receiver rules, counters, TIMEOUT and FAULT latches) in
+// (odd::link::PlcSide: the same codec, receiver rules, counters, TIMEOUT and FAULT latches) in
 // front of the ODE robot, whose axes the drives' PI loops (odd::AxisLoops) turn as the PLC
 // commands. Feedback frames carry the simulated encoders. No sockets and no clock here: the
 // caller passes CLOCK_MONOTONIC times and owns the pacing (StepPacer).
@@ -27,7 +27,7 @@ struct StandinSettings {
   /// drawn from its seed. The rest would delay or multiply a reply, which the stand-in, answering
   /// each command at once with one frame, does not do.
   link::ReplyFaults faults;
-  /// ConfigError naming the field: deceleration not finite and > 0, a fraction outside [0, 1],
+  /// config::Error naming the field: deceleration not finite and > 0, a fraction outside [0, 1],
   /// a fault other than the two fractions.
   void validate() const;
 };
@@ -48,7 +48,7 @@ class PlcStandin {
   static constexpr double kStandstillTime = 0.1;
 
   /// The robot at rest in `start`, the PLC just powered up with session `session` (non-zero).
-  /// Throws ConfigError naming a bad parameter, physics setting or standin setting.
+  /// Throws config::Error naming a bad parameter, physics setting or standin setting.
   PlcStandin(const RobotParams& p, const PhysicsSettings& s, const StandinSettings& st,
              const Configuration& start, std::uint32_t session);
 
@@ -65,7 +65,7 @@ class PlcStandin {
 
   void setPaused(bool paused) { paused_ = paused; }
   bool paused() const { return paused_; }
-  /// Throws ConfigError for a non-finite force or offset or a duration not > 0.
+  /// Throws config::Error for a non-finite force or offset or a duration not > 0.
   void applyForce(const TimedForce& f);
   /// The robot at rest in c; the wheel encoders continue where they were (absolute encoders do
   /// not jump), the platform's reads the new angle. Clears a model fault's cause (the PLC's
@@ -74,7 +74,7 @@ class PlcStandin {
   void addPatch(const FrictionPatch& f) { robot_.addPatch(f); }
 
   const OdeRobot& robot() const { return robot_; }
-  const plc::PlcSide& plc() const { return plc_; }
+  const link::PlcSide& plc() const { return plc_; }
   const Vector3& torque() const { return torque_; }  ///< of the drives in the last step [N m]
   /// The encoders: left, right wheel [rad], platform phi [rad].
   std::array<double, 3> encoders() const;
@@ -91,7 +91,7 @@ class PlcStandin {
   RobotParams p_;
   StandinSettings st_;
   OdeRobot robot_;
-  plc::PlcSide plc_;
+  link::PlcSide plc_;
   AxisLoops loops_;
   Vector3 torque_ = Vector3::Zero();
   bool stopped_ = false;  // the PLC's own stop on TIMEOUT is done: drives off

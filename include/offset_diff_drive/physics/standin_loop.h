@@ -16,7 +16,7 @@ namespace odd::physics {
 
 /// The loop's pacing so far.
 struct Pacing {
-  Percentiles lateness_us{}, step_us{};  ///< of the last complete window
+  link::Percentiles lateness_us{}, step_us{};  ///< of the last complete window
   double window_s = 0;                   ///< its length [s]
   double real_time_factor = 0;           ///< simulated over wall time in it
   std::int64_t skipped = 0, overruns = 0;  ///< StepPacer's, over the run
@@ -48,8 +48,8 @@ class StandinLoop {
 
   const Pacing& pacing() const { return pacing_; }
   /// Over the run: the lateness of each batch of steps and its duration [us].
-  const TimingStats& runLateness() const { return lateness_run_; }
-  const TimingStats& runStepTime() const { return step_time_run_; }
+  const link::TimingStats& runLateness() const { return lateness_run_; }
+  const link::TimingStats& runStepTime() const { return step_time_run_; }
 
  private:
   PlcStandin& standin_;
@@ -58,9 +58,9 @@ class StandinLoop {
   std::int64_t start_, window_start_;
   StepPacer pacer_;
   double window_sim_ = 0;  // simulated seconds in this window
-  TimingStats lateness_{5000}, step_time_{5000}, lateness_run_{20000}, step_time_run_{5000};
+  link::TimingStats lateness_{5000}, step_time_{5000}, lateness_run_{20000}, step_time_run_{5000};
   Pacing pacing_;
-  std::uint8_t buf_[512], reply_[plc::kFeedbackSize];
+  std::uint8_t buf_[512], reply_[link::kFeedbackSize];
 };
 
 }  // namespace odd::physics

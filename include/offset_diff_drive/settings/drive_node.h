@@ -10,7 +10,7 @@
 
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/config/schema.h"
-#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/drive/drive_controller.h"
 #include "offset_diff_drive/settings_schema.h"
 
 namespace odd::settings {
@@ -63,8 +63,8 @@ struct DriveNode {
 
 const config::Schema<DriveNode>& driveNodeSchema();
 
-/// The drive core's settings for the robot: the set's speed limits where none are given. Throws
-/// ConfigError naming the key for a value the parameter set forbids (a speed above its limit).
+/// The DriveController's settings for the robot: the set's speed limits where none are given. Throws
+/// config::Error naming the key for a value the parameter set forbids (a speed above its limit).
 drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot);
 
 /// The keys dynamic_reconfigure may change (cfg/Drive.cfg has exactly these, with the schema's

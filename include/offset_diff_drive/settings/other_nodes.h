@@ -37,7 +37,7 @@ struct PlannerNode {
   std::string odom_frame = "odom";
 };
 const config::Schema<PlannerNode>& plannerNodeSchema();
-/// The planner's settings; ConfigError naming the key for a value the robot cannot reach
+/// The planner's settings; config::Error naming the key for a value the robot cannot reach
 /// (v_max above its wheels' limit, platform_rate_max above the joint's).
 PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot);
 

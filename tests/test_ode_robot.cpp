@@ -244,7 +244,7 @@ TEST(OdePhysics, BadInputIsRefusedByName) {
   try {
     OdeRobot r(p, PhysicsSettings{}, rest());
     FAIL() << "accepted a massless chassis";
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("m_b"), std::string::npos) << e.what();
   }
   PhysicsSettings s;
@@ -252,7 +252,7 @@ TEST(OdePhysics, BadInputIsRefusedByName) {
   try {
     OdeRobot r(test::otbot1(), s, rest());
     FAIL() << "accepted a negative stiffness";
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("contact_stiffness"), std::string::npos) << e.what();
   }
 }

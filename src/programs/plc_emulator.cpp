@@ -1,5 +1,5 @@
 // plc_emulator: a PLC stand-in speaking docs/plc_protocol.md (version 3), for tests and by hand.
-// The PLC is odd::plc::EmulatedPlc (the protocol's PLC end over axes that integrate their
+// The PLC is odd::link::EmulatedPlc (the protocol's PLC end over axes that integrate their
 // commands, and its own misbehaviour: answering twice, restarts, a stray frame, a drive fault);
 // the link's misbehaviour on its replies is odd::link::FaultyReplies (drop, delay, duplicate,
 // reorder, corrupt, truncate, empty datagrams, a foreign port, silence). This file is the
@@ -28,11 +28,11 @@ struct Options {
   std::string address = "127.0.0.1", record;
   int port = 30001, foreign_port = 30009;
   double duration = -1;
-  odd::plc::EmulatorSettings plc;
+  odd::link::EmulatorSettings plc;
 };
 
 void addOptions(CLI::App& app, Options& o) {
-  odd::plc::EmulatorSettings& s = o.plc;
+  odd::link::EmulatorSettings& s = o.plc;
   odd::link::ReplyFaults& f = s.faults;
   app.add_option("--address", o.address, "IPv4 address to listen on");
   app.add_option("--port", o.port, "UDP port to listen on (and to answer from)");
@@ -79,20 +79,20 @@ void printNotice(const std::string& line) {
 // Every waiting frame is judged at its arrival (the kernel's stamp): this process is not
 // real-time, and its own scheduling delays must not look like missing frames (a false TIMEOUT)
 // when the frames are in fact queued.
-void serve(const Options& o, odd::plc::EmulatedPlc& plc, const odd::udp::Socket& sock,
-           const odd::udp::Socket& foreign, FILE* rec) {
-  const std::int64_t start = odd::udp::monotonicNs();
+void serve(const Options& o, odd::link::EmulatedPlc& plc, const odd::common::UdpSocket& sock,
+           const odd::common::UdpSocket& foreign, FILE* rec) {
+  const std::int64_t start = odd::common::monotonicNs();
   sockaddr_in bridge{};  // where the replies go: the sender of the last accepted command
-  while (!g_stop && (o.duration < 0 || odd::udp::monotonicNs() - start < o.duration * 1e9)) {
+  while (!g_stop && (o.duration < 0 || odd::common::monotonicNs() - start < o.duration * 1e9)) {
     pollfd p{sock.fd(), POLLIN, 0};
     ::poll(&p, 1, 1);
-    const std::int64_t now = odd::udp::monotonicNs();
+    const std::int64_t now = odd::common::monotonicNs();
     plc.tick(now);
     for (;;) {
       std::uint8_t buf[512];
       sockaddr_in from{};
       std::int64_t arrival = now;
-      const ssize_t n = odd::udp::receive(sock.fd(), buf, sizeof buf, &from, &arrival);
+      const ssize_t n = odd::common::receiveDatagram(sock.fd(), buf, sizeof buf, &from, &arrival);
       if (n < 0) break;
       const auto c = plc.onDatagram(arrival, now, buf, static_cast<std::size_t>(n));
       if (!c) continue;
@@ -125,13 +125,13 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
-  odd::udp::Socket sock, foreign;
-  std::unique_ptr<odd::plc::EmulatedPlc> plc;
+  odd::common::UdpSocket sock, foreign;
+  std::unique_ptr<odd::link::EmulatedPlc> plc;
   try {
-    plc = std::make_unique<odd::plc::EmulatedPlc>(o.plc, odd::udp::monotonicNs(), printNotice);
-    sock = odd::udp::Socket::bound(o.address, o.port);
-    odd::udp::enableReceiveTimestamps(sock.fd());
-    if (o.plc.faults.foreign_every > 0) foreign = odd::udp::Socket::bound(o.address, o.foreign_port);
+    plc = std::make_unique<odd::link::EmulatedPlc>(o.plc, odd::common::monotonicNs(), printNotice);
+    sock = odd::common::UdpSocket::bound(o.address, o.port);
+    odd::common::enableReceiveTimestamps(sock.fd());
+    if (o.plc.faults.foreign_every > 0) foreign = odd::common::UdpSocket::bound(o.address, o.foreign_port);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_emulator: %s\n", e.what());
     return 2;

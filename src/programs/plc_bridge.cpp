@@ -32,22 +32,22 @@
 
 namespace {
 
-using odd::bridge::AxisCommand;
-using odd::bridge::Mailboxes;
+using odd::link::AxisCommand;
+using odd::link::Mailboxes;
 
 std::atomic<bool> g_stop{false};
 void onSignal(int) {
   g_stop.store(true);
 }
 
-using odd::bridge::Settings;
+using odd::link::BridgeSettings;
 
 // One flag per key of the schema (the key with dashes), collected as text and handed to the
 // schema with the file's values, so that both are checked by the same code.
 class Flags {
  public:
   explicit Flags(CLI::App& app) {
-    for (const odd::config::FieldInfo& f : odd::bridge::settingsSchema().fields()) {
+    for (const odd::config::FieldInfo& f : odd::link::bridgeSettingsSchema().fields()) {
       std::string flag = "--" + f.key;
       for (char& c : flag) c = c == '_' ? '-' : c;
       std::string help = f.doc;
@@ -65,8 +65,8 @@ class Flags {
     }
   }
   /// The flags that were given.
-  odd::bridge::FlagValues given() const {
-    odd::bridge::FlagValues out;
+  odd::link::FlagValues given() const {
+    odd::link::FlagValues out;
     for (const auto& v : values_) {
       if (!v.second.empty()) out.push_back(v);
     }
@@ -77,7 +77,7 @@ class Flags {
   std::deque<std::pair<std::string, std::vector<std::string>>> values_;  // stable addresses
 };
 
-using odd::clocks::wallUsAt;
+using odd::common::wallUsAt;
 
 // What the real-time set-up achieved, read back from the kernel: the loop thread's and the
 // process's memory lock.
@@ -122,7 +122,7 @@ void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
       "missed periods %ld, sequence gaps %ld, late %ld, PLC sessions %ld; commands %ld "
       "accepted, %ld rejected; stale periods %ld, misses %ld; lateness us p50 %.0f p99 %.0f "
       "p99.9 %.0f max %.0f\n",
-      timestamp().c_str(), what, odd::bridge::toString(static_cast<odd::bridge::State>(m.state)),
+      timestamp().c_str(), what, odd::link::toString(static_cast<odd::link::BridgeState>(m.state)),
       m.reason.c_str(), long(m.frames_sent), long(m.feedback_received), n_rejected,
       rejected.c_str(), long(m.feedback_unpublished), long(m.feedback_missed_periods),
       long(m.feedback_sequence_gaps), long(m.feedback_late), long(m.plc_sessions),
@@ -135,24 +135,24 @@ void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
 // LCM side: commands in (checked by the CommandFilter), feedback and status out.
 class LcmSide {
  public:
-  LcmSide(lcm::LCM& lcm, const Settings& o, Mailboxes& mail)
-      : lcm_(lcm), o_(o), mail_(mail), filter_(o.core) {
+  LcmSide(lcm::LCM& lcm, const BridgeSettings& o, Mailboxes& mail)
+      : lcm_(lcm), o_(o), mail_(mail), filter_(o.loop) {
     lcm_.subscribe(o.channel_command, &LcmSide::onCommand, this);
   }
   void onCommand(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_command_t* m) {
     AxisCommand c;
-    c.received_ns = odd::udp::monotonicNs();
+    c.received_ns = odd::common::monotonicNs();
     c.stamp_ns = m->monotonic_ns;
     c.session = m->session;
     c.sequence = m->sequence;
     c.rate = {m->wheel_left, m->wheel_right, m->platform};
     c.enable = m->flags & odd_lcm::axis_command_t::FLAG_ENABLE;
     const bool reset = m->flags & odd_lcm::axis_command_t::FLAG_RESET;
-    if (filter_.check(&c, reset, c.received_ns) == odd::bridge::CommandVerdict::kAccepted) {
+    if (filter_.check(&c, reset, c.received_ns) == odd::link::CommandVerdict::kAccepted) {
       mail_.command.write(c);
     }
   }
-  void publishFeedback(const odd::bridge::FeedbackSample& s) {
+  void publishFeedback(const odd::link::FeedbackSample& s) {
     odd_lcm::axis_feedback_t m;
     m.utime = wallUsAt(s.received_ns);
     m.monotonic_ns = s.received_ns;
@@ -168,15 +168,15 @@ class LcmSide {
       m.velocity[i] = s.frame.velocity[i];
       m.torque[i] = s.frame.torque[i];
     }
-    m.caster_valid = s.frame.flags & odd::plc::kFeedbackCasterValid;
+    m.caster_valid = s.frame.flags & odd::link::kFeedbackCasterValid;
     m.caster_angle = m.caster_valid ? s.frame.caster_angle : std::nan("");
     m.status = s.frame.status;
     m.faults = s.frame.faults;
     lcm_.publish(o_.channel_feedback, &m);
   }
-  odd_lcm::bridge_status_t publishStatus(const odd::bridge::Status& s, const RealtimeReport& rt) {
-    using odd::plc::Receipt;
-    using V = odd::bridge::CommandVerdict;
+  odd_lcm::bridge_status_t publishStatus(const odd::link::BridgeStatus& s, const RealtimeReport& rt) {
+    using odd::link::Receipt;
+    using V = odd::link::CommandVerdict;
     odd_lcm::bridge_status_t m;
     m.utime = wallUsAt(s.time_ns);
     m.monotonic_ns = s.time_ns;
@@ -184,7 +184,7 @@ class LcmSide {
     m.reason = s.reason;
     m.realtime = rt.fifo && rt.locked;
     m.priority = rt.priority;
-    m.period_ms = o_.core.period_ns * 1e-6;
+    m.period_ms = o_.loop.period_ns * 1e-6;
     m.session = session_;
     m.plc_session = s.plc_session;
     m.plc_status = s.plc_status;
@@ -209,7 +209,7 @@ class LcmSide {
     m.feedback_old_session = fb.count(Receipt::kOldSession);
     m.feedback_duplicate = fb.count(Receipt::kDuplicate);
     m.feedback_out_of_order = fb.count(Receipt::kOutOfOrder);
-    const odd::bridge::CommandCounters& c = filter_.counters();
+    const odd::link::CommandCounters& c = filter_.counters();
     m.commands_received = 0;
     for (std::int64_t n : c.by_verdict) m.commands_received += n;
     m.commands_accepted = c.count(V::kAccepted);
@@ -236,7 +236,7 @@ class LcmSide {
   /// Until the loop is done: LCM commands in, every feedback frame and each status out; the
   /// status line every 10 s and on each change of state. Returns the exit code.
   int serve(const std::atomic<bool>& loop_done, const RealtimeReport& rt) {
-    std::int64_t printed_ns = odd::udp::monotonicNs();
+    std::int64_t printed_ns = odd::common::monotonicNs();
     std::int8_t printed_state = -1;
     while (!loop_done) {
       lcm_.handleTimeout(2);
@@ -258,9 +258,9 @@ class LcmSide {
 
  private:
   void publishWaiting(const RealtimeReport& rt) {
-    odd::bridge::FeedbackSample fb;
+    odd::link::FeedbackSample fb;
     while (mail_.feedback.pop(&fb)) publishFeedback(fb);
-    odd::bridge::Status st;
+    odd::link::BridgeStatus st;
     if (mail_.status.read(&st)) {
       last_ = publishStatus(st, rt);
       have_last_ = true;
@@ -268,9 +268,9 @@ class LcmSide {
   }
 
   lcm::LCM& lcm_;
-  const Settings& o_;
+  const BridgeSettings& o_;
   Mailboxes& mail_;
-  odd::bridge::CommandFilter filter_;
+  odd::link::CommandFilter filter_;
   std::uint32_t session_ = 0;
   odd_lcm::bridge_status_t last_{};
   bool have_last_ = false;
@@ -278,7 +278,7 @@ class LcmSide {
 
 // The settings from --config and the flags; returns an exit code (0: run) and prints what a
 // --help, --print-config or --print-schema asked for (*done: exit with the code at once).
-int parseSettings(int argc, char** argv, Settings* out, bool* done) {
+int parseSettings(int argc, char** argv, BridgeSettings* out, bool* done) {
   std::string config;
   bool print_config = false, print_schema = false;
   CLI::App app{
@@ -298,10 +298,10 @@ int parseSettings(int argc, char** argv, Settings* out, bool* done) {
   try {
     app.parse(args);
     if (print_schema) {
-      std::printf("%s", odd::bridge::settingsSchema().markdown().c_str());
+      std::printf("%s", odd::link::bridgeSettingsSchema().markdown().c_str());
       return 0;
     }
-    *out = odd::bridge::loadSettings(config, flags.given());
+    *out = odd::link::loadBridgeSettings(config, flags.given());
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? 0 : 2;
@@ -311,7 +311,7 @@ int parseSettings(int argc, char** argv, Settings* out, bool* done) {
   }
   if (print_config) {
     YAML::Emitter e;
-    e << odd::bridge::settingsSchema().toYaml(*out);
+    e << odd::link::bridgeSettingsSchema().toYaml(*out);
     std::printf("%s\n", e.c_str());
     return 0;
   }
@@ -321,7 +321,7 @@ int parseSettings(int argc, char** argv, Settings* out, bool* done) {
 
 // mlockall and the PM QoS request, as cyclictest makes them; what was achieved goes into rt.
 // Returns the /dev/cpu_dma_latency descriptor to hold until exit (-1: none).
-int lockAndHoldLatency(const Settings& o, RealtimeReport* rt) {
+int lockAndHoldLatency(const BridgeSettings& o, RealtimeReport* rt) {
   rt->locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
   if (!rt->locked) {
     rt->notes += std::string("mlockall refused (") + std::strerror(errno) +
@@ -354,12 +354,12 @@ void avoidCpu(int cpu) {
   if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
 }
 
-void printStart(const Settings& o, std::uint32_t session, const RealtimeReport& rt, bool dma) {
+void printStart(const BridgeSettings& o, std::uint32_t session, const RealtimeReport& rt, bool dma) {
   std::printf(
       "plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s, session 0x%08x (protocol "
       "version %d)\n",
       o.plc_address.c_str(), o.plc_port, o.local_address.c_str(), o.local_port,
-      o.core.period_ns * 1e-6, o.lcm_url.c_str(), session, odd::plc::kVersion);
+      o.loop.period_ns * 1e-6, o.lcm_url.c_str(), session, odd::link::kVersion);
   std::printf(
       "plc_bridge: real-time: SCHED_FIFO %s (priority %d read back), mlockall %s, "
       "cpu_dma_latency %s%s%s\n",
@@ -374,14 +374,14 @@ void printStart(const Settings& o, std::uint32_t session, const RealtimeReport& 
 
 int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);  // its lines as they come, also into a file
-  Settings o;
+  BridgeSettings o;
   bool done = false;
   if (const int code = parseSettings(argc, argv, &o, &done); done) return code;
-  odd::udp::Socket socket;
+  odd::common::UdpSocket socket;
   sockaddr_in plc{};
   try {
-    plc = odd::udp::address(o.plc_address, o.plc_port);
-    socket = odd::udp::Socket::bound(o.local_address, o.local_port);
+    plc = odd::common::udpAddress(o.plc_address, o.plc_port);
+    socket = odd::common::UdpSocket::bound(o.local_address, o.local_port);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_bridge: configuration error: %s\n", e.what());
     return 2;
@@ -400,24 +400,24 @@ int main(int argc, char** argv) {
 
   Mailboxes mail;
   LcmSide side(lcm, o, mail);
-  odd::bridge::Core core(o.core, odd::plc::randomSession());
-  side.setSession(core.session());
-  odd::udp::MonotonicClock clock;
-  odd::udp::UdpLink link = odd::udp::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
+  odd::link::BridgeMachine machine(o.loop, odd::link::randomSession());
+  side.setSession(machine.session());
+  odd::common::MonotonicClock clock;
+  odd::common::UdpLink link = odd::common::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
   std::thread loop([&] {
-    const odd::realtime::ThreadReport thread_rt = odd::realtime::setUpThread(o.priority, o.cpu);
+    const odd::common::ThreadReport thread_rt = odd::common::setUpThread(o.priority, o.cpu);
     rt.fifo = thread_rt.fifo;
     rt.priority = thread_rt.priority;
     rt.notes += thread_rt.notes;
     setup_ok = (rt.fifo && rt.locked) || o.realtime != "required";
     setup_done = true;
-    if (setup_ok) odd::bridge::runLoop(core, clock, link, mail, g_stop, o.core.period_ns);
+    if (setup_ok) odd::link::runBridgeLoop(machine, clock, link, mail, g_stop, o.loop.period_ns);
     loop_done = true;
   });
   while (!setup_done) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   avoidCpu(o.cpu);
-  printStart(o, core.session(), rt, dma_fd >= 0);
+  printStart(o, machine.session(), rt, dma_fd >= 0);
   if (!setup_ok) {
     std::fprintf(stderr, "plc_bridge: real-time set-up required but not achieved; exiting\n");
     loop.join();

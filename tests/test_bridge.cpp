@@ -12,7 +12,7 @@
 
 #include "offset_diff_drive/link/bridge.h"
 
-namespace odd::bridge {
+namespace odd::link {
 namespace {
 
 constexpr std::int64_t kPeriod = 4'000'000;  // [ns]
@@ -20,8 +20,8 @@ constexpr std::uint32_t kSession = 0x5E55;   // the bridge's session in these te
 constexpr double kRateTolerance = 1e-12;     // [rad/s]
 constexpr double kRatioTolerance = 1e-9;     // [-] of the axis ratios during a ramp
 
-Config config() {
-  Config c;
+BridgeConfig config() {
+  BridgeConfig c;
   c.period_ns = kPeriod;
   c.command_timeout = 0.1;
   c.feedback_timeout = 0.1;
@@ -30,16 +30,16 @@ Config config() {
   return c;
 }
 
-bool enabled(const plc::CommandFrame& f) {
-  return f.flags & plc::kFlagEnable;
+bool enabled(const link::CommandFrame& f) {
+  return f.flags & link::kFlagEnable;
 }
-bool stopping(const plc::CommandFrame& f) {
-  return f.flags & plc::kFlagStopping;
+bool stopping(const link::CommandFrame& f) {
+  return f.flags & link::kFlagStopping;
 }
-bool faulted(const plc::CommandFrame& f) {
-  return f.flags & plc::kFlagFault;
+bool faulted(const link::CommandFrame& f) {
+  return f.flags & link::kFlagFault;
 }
-bool zero(const plc::CommandFrame& f) {
+bool zero(const link::CommandFrame& f) {
   return f.velocity == std::array<double, 3>{0.0, 0.0, 0.0};
 }
 
@@ -51,16 +51,16 @@ double ratioError(const std::array<double, 3>& a, const std::array<double, 3>& b
   return e;
 }
 
-// A fake PLC and publisher around one Core: each step the PLC answers the last frame (unless
-// told not to), then the core makes the next frame.
+// A fake PLC and publisher around one BridgeMachine: each step the PLC answers the last frame (unless
+// told not to), then the machine makes the next frame.
 struct Harness {
-  explicit Harness(Config c = config()) : core(c, kSession) {}
-  Core core;
+  explicit Harness(BridgeConfig c = config()) : machine(c, kSession) {}
+  BridgeMachine machine;
   std::int64_t t = 1'000'000'000;  // [ns]
-  std::uint32_t plc_session = 0xA1, plc_seq = 0, plc_status = plc::kStatusEnabled, faults = 0;
+  std::uint32_t plc_session = 0xA1, plc_seq = 0, plc_status = link::kStatusEnabled, faults = 0;
   std::int64_t cmd_session = 0xC0, cmd_seq = 0, resets = 0;
-  plc::CommandFrame last;
-  std::vector<plc::CommandFrame> sent;
+  link::CommandFrame last;
+  std::vector<link::CommandFrame> sent;
   // The axis rates the PLC measures: with lag > 0 they follow the frames as a first-order lag
   // (the fraction lag of the difference per period, as a drive's velocity loop), else as set.
   std::array<double, 3> measured{};
@@ -81,7 +81,7 @@ struct Harness {
     return command(left, right, platform);
   }
   std::vector<std::uint8_t> feedback() {
-    plc::FeedbackFrame f;
+    link::FeedbackFrame f;
     f.session = plc_session;
     f.sequence = ++plc_seq;
     f.echo_session = last.session;
@@ -92,22 +92,22 @@ struct Harness {
       for (int i = 0; i < 3; ++i) measured[i] += lag * (last.velocity[i] - measured[i]);
     }
     f.velocity = measured;
-    std::vector<std::uint8_t> b(plc::kFeedbackSize);
-    plc::encode(f, b.data());
+    std::vector<std::uint8_t> b(link::kFeedbackSize);
+    link::encode(f, b.data());
     return b;
   }
-  plc::CommandFrame step(const AxisCommand* cmd, bool with_feedback = true) {
+  link::CommandFrame step(const AxisCommand* cmd, bool with_feedback = true) {
     t += kPeriod;
     if (with_feedback) {
       const auto fb = feedback();
       FeedbackSample s;
-      core.onDatagram(t - kPeriod / 2, fb.data(), fb.size(), true, &s);
+      machine.onDatagram(t - kPeriod / 2, fb.data(), fb.size(), true, &s);
     }
-    last = core.tick(t, cmd);
+    last = machine.tick(t, cmd);
     sent.push_back(last);
     return last;
   }
-  plc::CommandFrame step(const AxisCommand& cmd, bool with_feedback = true) {
+  link::CommandFrame step(const AxisCommand& cmd, bool with_feedback = true) {
     return step(&cmd, with_feedback);
   }
   /// Keeps commanding (left, right, platform) for n periods.
@@ -132,7 +132,7 @@ int expectResumeRamp(Harness& h, const std::array<double, 3>& v, double decelera
     h.step(h.command(v[0], v[1], v[2]));
     const double fastest = std::max({std::abs(h.last.velocity[0]), std::abs(h.last.velocity[1]),
                                      std::abs(h.last.velocity[2])});
-    EXPECT_EQ(h.core.state(), State::kRunning);
+    EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
     EXPECT_LE(fastest - last, deceleration * 0.004 + kRateTolerance) << "a jump";
     EXPECT_LT(ratioError(h.last.velocity, v), kRatioTolerance);
     last = fastest;
@@ -144,15 +144,15 @@ int expectResumeRamp(Harness& h, const std::array<double, 3>& v, double decelera
   return periods;
 }
 
-TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
+TEST(BridgeMachine, SendsTheCommandedRatesInItsSession) {
   Harness h;
-  const plc::CommandFrame first = h.step(nullptr);
+  const link::CommandFrame first = h.step(nullptr);
   EXPECT_EQ(first.sequence, 1u);  // the session's first frame
   EXPECT_EQ(first.session, kSession);
-  EXPECT_EQ(h.core.state(), State::kStarting);
-  const plc::CommandFrame f = h.step(h.command(1.0, -2.0, 0.5));
-  EXPECT_EQ(h.core.state(), State::kRunning);
-  EXPECT_EQ(f.flags, plc::kFlagEnable);
+  EXPECT_EQ(h.machine.state(), BridgeState::kStarting);
+  const link::CommandFrame f = h.step(h.command(1.0, -2.0, 0.5));
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
+  EXPECT_EQ(f.flags, link::kFlagEnable);
   EXPECT_EQ(f.timeout_us, 20000u);
   EXPECT_EQ(f.sequence, 2u);
   // From standstill the command is reached by the resume ramp: 2 rad/s at 10 rad/s^2.
@@ -163,20 +163,20 @@ TEST(BridgeCore, SendsTheCommandedRatesInItsSession) {
 }
 
 // Finding 2: ENABLE only after a command that asked for it, never from a fault or a stop.
-TEST(BridgeCore, NoEnableWithoutAnEnablingCommand) {
+TEST(BridgeMachine, NoEnableWithoutAnEnablingCommand) {
   Harness h;
   for (int i = 0; i < 60; ++i) h.step(nullptr, /*with_feedback=*/false);  // well past 0.1 s
-  EXPECT_EQ(h.core.state(), State::kStarting);  // never heard from the PLC: not a fault
-  EXPECT_STREQ(h.core.reason(), "waiting for the PLC's first feedback");
+  EXPECT_EQ(h.machine.state(), BridgeState::kStarting);  // never heard from the PLC: not a fault
+  EXPECT_STREQ(h.machine.reason(), "waiting for the PLC's first feedback");
   for (int i = 0; i < 10; ++i) h.step(nullptr);
-  EXPECT_STREQ(h.core.reason(), "waiting for the first command");
+  EXPECT_STREQ(h.machine.reason(), "waiting for the first command");
   for (int i = 0; i < 10; ++i) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
-  EXPECT_EQ(h.core.state(), State::kDisabled);
+  EXPECT_EQ(h.machine.state(), BridgeState::kDisabled);
   for (int i = 0; i < 60; ++i) h.step(nullptr, /*with_feedback=*/false);  // feedback lost
-  EXPECT_EQ(h.core.state(), State::kFault);
-  h.core.requestStop();
-  while (!h.core.finished()) h.step(nullptr);
-  for (const plc::CommandFrame& f : h.sent) {
+  EXPECT_EQ(h.machine.state(), BridgeState::kFault);
+  h.machine.requestStop();
+  while (!h.machine.finished()) h.step(nullptr);
+  for (const link::CommandFrame& f : h.sent) {
     EXPECT_FALSE(enabled(f)) << "frame " << f.sequence << " flags " << f.flags;
     EXPECT_TRUE(zero(f)) << f.sequence;
   }
@@ -186,14 +186,14 @@ TEST(BridgeCore, NoEnableWithoutAnEnablingCommand) {
 
 // Finding 3: the stale ramp keeps the axis ratios, so the robot does not turn while it stops;
 // the drives stay enabled at zero (category 2) and STOPPING clears at zero (finding 7).
-TEST(BridgeCore, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
-  Config c = config();
+TEST(BridgeMachine, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
+  BridgeConfig c = config();
   c.deceleration = 20.0;
   Harness h(c);
   h.cruise(10.0, -8.0, 2.0);
   const std::array<double, 3> v0 = h.last.velocity;
   int periods = 0;
-  while (h.core.state() != State::kStale) {
+  while (h.machine.state() != BridgeState::kStale) {
     h.step(nullptr);
     ASSERT_LT(++periods, 40);
   }
@@ -213,24 +213,24 @@ TEST(BridgeCore, TheStaleRampKeepsTheDirectionAndHoldsEnabled) {
   h.step(nullptr);
   EXPECT_FALSE(stopping(h.last));
   EXPECT_TRUE(enabled(h.last));  // held at zero with the drives on
-  EXPECT_EQ(h.core.state(), State::kStale);
-  EXPECT_GE(h.core.counters().stale_periods, 125);
+  EXPECT_EQ(h.machine.state(), BridgeState::kStale);
+  EXPECT_GE(h.machine.counters().stale_periods, 125);
   h.step(h.command(1.0, 1.0, 0.0));
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
   expectResumeRamp(h, {1.0, 1.0, 0.0}, 20.0);  // from zero again, not a step
 }
 
 // Findings 3 and 7: SIGTERM ramps with the ratios kept, every stop frame carries STOPPING, the
 // zero frames keep ENABLE and the last one drops it.
-TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
+TEST(BridgeMachine, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   Harness h;
   h.cruise(3.0, 1.5, -1.0);
   const std::array<double, 3> v0 = h.last.velocity;
-  h.core.requestStop();
+  h.machine.requestStop();
   int ramp = 0;
   do {
     h.step(nullptr);
-    EXPECT_EQ(h.core.state(), State::kStopping);
+    EXPECT_EQ(h.machine.state(), BridgeState::kStopping);
     EXPECT_TRUE(stopping(h.last));
     EXPECT_TRUE(enabled(h.last));
     if (!zero(h.last)) {
@@ -243,39 +243,39 @@ TEST(BridgeCore, StopRampsKeepingTheDirectionThenZeroFramesThenADisable) {
   for (int i = 0; i < 4; ++i) {
     h.step(nullptr);
     EXPECT_TRUE(zero(h.last) && enabled(h.last) && stopping(h.last)) << i;
-    EXPECT_FALSE(h.core.finished());
+    EXPECT_FALSE(h.machine.finished());
   }
   h.step(nullptr);
   EXPECT_TRUE(zero(h.last));
-  EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
-  EXPECT_TRUE(h.core.finished());
+  EXPECT_EQ(h.last.flags, link::kFlagStopping);  // the disable frame
+  EXPECT_TRUE(h.machine.finished());
 }
 
-TEST(BridgeCore, ACommandWithoutEnableRampsThenDisables) {
+TEST(BridgeMachine, ACommandWithoutEnableRampsThenDisables) {
   Harness h;
   h.cruise(2.0, 2.0, 0.0);
   const auto before = std::count_if(h.sent.begin(), h.sent.end(), stopping);
   for (int i = 0; i < 60; ++i) h.step(h.command(2.0, 2.0, 0.0, /*enable=*/false));
-  EXPECT_EQ(h.core.state(), State::kDisabled);
+  EXPECT_EQ(h.machine.state(), BridgeState::kDisabled);
   EXPECT_TRUE(zero(h.last));
   EXPECT_EQ(h.last.flags, 0u);
   const auto ramp_frames = std::count_if(h.sent.begin(), h.sent.end(), stopping) - before;
   EXPECT_EQ(ramp_frames, 50);  // 2 rad/s at 10 rad/s^2, enabled throughout
   h.step(h.command(1.0, 1.0, 0.0));
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
 }
 
 // A category 1 stop (IEC 60204-1) removes power once the stop is achieved: after the ramp the
 // zero is held enabled until the feedback shows every axis below standstill_velocity, so that
 // drives lagging the ramp are braked to rest rather than left to roll unpowered.
-TEST(BridgeCore, ACategory1StopDisablesOnlyOnceTheFeedbackShowsTheAxesAtRest) {
+TEST(BridgeMachine, ACategory1StopDisablesOnlyOnceTheFeedbackShowsTheAxesAtRest) {
   for (const bool by_signal : {true, false}) {
     SCOPED_TRACE(by_signal ? "SIGTERM" : "a disabling command");
     Harness h;
     h.lag = 0.1;  // the drives follow with a 40 ms time constant
     h.cruise(3.0, 1.5, -1.0);
     for (int i = 0; i < 100; ++i) h.step(h.command(3.0, 1.5, -1.0));  // measured = commanded
-    if (by_signal) h.core.requestStop();
+    if (by_signal) h.machine.requestStop();
     int zeros = 0, periods = 0;
     while (enabled(h.last)) {
       const AxisCommand off = h.command(3.0, 1.5, -1.0, /*enable=*/false);
@@ -296,22 +296,22 @@ TEST(BridgeCore, ACategory1StopDisablesOnlyOnceTheFeedbackShowsTheAxesAtRest) {
     EXPECT_TRUE(zero(before) && enabled(before));
     EXPECT_GT(zeros, 10) << "disabled while the axes still turned";
     EXPECT_LT(zeros, 125) << "the hold ran into standstill_timeout";
-    EXPECT_EQ(h.core.finished(), by_signal);
+    EXPECT_EQ(h.machine.finished(), by_signal);
   }
 }
 
 // The hold is bounded: axes that never come to rest (the robot pushed, an encoder stuck) are
 // disabled standstill_timeout after the ramp ends.
-TEST(BridgeCore, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest) {
-  Config c = config();
+TEST(BridgeMachine, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest) {
+  BridgeConfig c = config();
   c.standstill_timeout = 0.2;
   Harness h(c);
   h.cruise(1.0, 1.0, 0.0);
   h.measured = {0.0, 0.3, 0.0};  // one wheel keeps turning
-  h.core.requestStop();
+  h.machine.requestStop();
   while (!zero(h.last)) h.step(nullptr);
   int held = 0;
-  while (!h.core.finished()) {
+  while (!h.machine.finished()) {
     h.step(nullptr);
     if (enabled(h.last)) ++held;
     ASSERT_LT(held, 200);
@@ -319,14 +319,14 @@ TEST(BridgeCore, ACategory1StopDisablesAfterStandstillTimeoutIfTheAxesNeverRest)
   // 50 held frames (0.2 s of 4 ms periods), the zero frame the first of them, counted in frames
   // rather than timed on the wake-ups: the disable frame goes out 0.2 s after the zero frame.
   EXPECT_EQ(held, 49);
-  EXPECT_EQ(h.last.flags, plc::kFlagStopping);  // the disable frame
+  EXPECT_EQ(h.last.flags, link::kFlagStopping);  // the disable frame
 }
 
 // Each stop's hold is timed from its own start: a second disabling command after running again
 // holds as long as the first; SIGTERM during a hold continues it (no second 0.2 s), and a PLC
 // fault during the stop ends it at once (the PLC's drives are off: nothing to hold).
-TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
-  Config c = config();
+TEST(BridgeMachine, EachHoldIsTimedFromItsOwnStart) {
+  BridgeConfig c = config();
   c.standstill_timeout = 0.2;
   Harness h(c);
   h.measured = {0.3, 0.0, 0.0};  // never at rest
@@ -346,9 +346,9 @@ TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
   while (!zero(h.last)) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
   for (int i = 0; i < 20; ++i) h.step(h.command(1.0, 1.0, 0.0, /*enable=*/false));
   ASSERT_TRUE(enabled(h.last));
-  h.core.requestStop();
+  h.machine.requestStop();
   int more = 0;
-  while (!h.core.finished()) {
+  while (!h.machine.finished()) {
     h.step(nullptr);
     ASSERT_LT(++more, 100);
   }
@@ -356,13 +356,13 @@ TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
   // A PLC fault during a stop: zero at once and no ENABLE from then on.
   Harness g;
   g.cruise(2.0, 2.0, 0.0);
-  g.core.requestStop();
+  g.machine.requestStop();
   g.step(nullptr);
   ASSERT_FALSE(zero(g.last));
-  g.plc_status = plc::kStatusFault;
+  g.plc_status = link::kStatusFault;
   g.step(nullptr);
   EXPECT_TRUE(zero(g.last) && !enabled(g.last) && faulted(g.last) && stopping(g.last));
-  while (!g.core.finished()) {
+  while (!g.machine.finished()) {
     g.step(nullptr);
     ASSERT_FALSE(enabled(g.last));
     ASSERT_LT(g.sent.size(), 2000u);
@@ -371,11 +371,11 @@ TEST(BridgeCore, EachHoldIsTimedFromItsOwnStart) {
 
 // Lost feedback: a category 1 stop (the ramp, the hold bounded by time, then disabled) with
 // FAULT, latched until a reset command arrives while feedback is back.
-TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
+TEST(BridgeMachine, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
   int silent = 0;
-  while (h.core.state() != State::kFault) {
+  while (h.machine.state() != BridgeState::kFault) {
     h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
     ASSERT_LT(++silent, 40);
   }
@@ -392,74 +392,74 @@ TEST(BridgeCore, LostFeedbackRampsThenDisablesAndLatchesUntilReset) {
   // 1 rad/s: 25 periods down at 10 rad/s^2, the first in the fault's own period.
   EXPECT_EQ(ramp, 24);
   EXPECT_EQ(hold, 125);  // the zero frame and the rest of 0.5 s of 4 ms periods
-  EXPECT_EQ(h.last.flags, plc::kFlagFault);
-  EXPECT_EQ(h.core.state(), State::kFault);
+  EXPECT_EQ(h.last.flags, link::kFlagFault);
+  EXPECT_EQ(h.machine.state(), BridgeState::kFault);
   EXPECT_TRUE(zero(h.last));
-  EXPECT_GT(h.core.counters().feedback_missed_periods, 50);
+  EXPECT_GT(h.machine.counters().feedback_missed_periods, 50);
   // Feedback back is not enough: the fault is latched until a command asks for a reset.
   h.drive(3, 1.0, 1.0, 0.0);
-  EXPECT_EQ(h.core.state(), State::kFault);
-  EXPECT_STREQ(h.core.reason(), "feedback back: waiting for a reset command");
+  EXPECT_EQ(h.machine.state(), BridgeState::kFault);
+  EXPECT_STREQ(h.machine.reason(), "feedback back: waiting for a reset command");
   h.step(h.reset(1.0, 1.0, 0.0));
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
   expectResumeRamp(h, {1.0, 1.0, 0.0}, 10.0);
 }
 
 // Finding 4: the PLC's FAULT is a state of the bridge's own, reported and latched; only a reset
 // (RESET sent to the PLC, and the PLC's answer to it clean) leaves it.
-TEST(BridgeCore, APlcFaultLatchesAndClearsOnlyThroughReset) {
+TEST(BridgeMachine, APlcFaultLatchesAndClearsOnlyThroughReset) {
   Harness h;
   h.drive(3, 5.0, -5.0, 1.0);
-  h.plc_status = plc::kStatusFault;
+  h.plc_status = link::kStatusFault;
   h.faults = 0xDEADBEEF;
   h.step(h.command(5.0, -5.0, 1.0));
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
   EXPECT_TRUE(zero(h.last));
-  EXPECT_EQ(h.last.flags, plc::kFlagFault);  // no ENABLE, at once
-  EXPECT_EQ(h.core.status(h.t).plc_faults, 0xDEADBEEFu);
+  EXPECT_EQ(h.last.flags, link::kFlagFault);  // no ENABLE, at once
+  EXPECT_EQ(h.machine.status(h.t).plc_faults, 0xDEADBEEFu);
   // The PLC clears its status by itself: the bridge stays latched.
   h.plc_status = 0;
   h.faults = 0;
   h.drive(5, 5.0, -5.0, 1.0);
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
   // A reset while the PLC still faults: RESET goes out once, the answer keeps the latch.
-  h.plc_status = plc::kStatusFault;
+  h.plc_status = link::kStatusFault;
   h.step(h.reset(5.0, -5.0, 1.0));
-  EXPECT_EQ(h.last.flags, plc::kFlagFault | plc::kFlagReset);
+  EXPECT_EQ(h.last.flags, link::kFlagFault | link::kFlagReset);
   h.step(h.command(5.0, -5.0, 1.0));
-  EXPECT_EQ(h.last.flags, plc::kFlagFault);
+  EXPECT_EQ(h.last.flags, link::kFlagFault);
   h.step(h.command(5.0, -5.0, 1.0));
-  EXPECT_STREQ(h.core.reason(), "the PLC still reports a fault after the reset");
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_STREQ(h.machine.reason(), "the PLC still reports a fault after the reset");
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
   // A reset the PLC answers clean: running again.
   h.plc_status = 0;
   h.step(h.reset(5.0, -5.0, 1.0));
-  EXPECT_TRUE(h.last.flags & plc::kFlagReset);
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_TRUE(h.last.flags & link::kFlagReset);
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
   h.step(h.command(5.0, -5.0, 1.0));
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
   EXPECT_LT(std::abs(h.last.velocity[0]), 0.1);  // no jump to the command after the reset
   expectResumeRamp(h, {5.0, -5.0, 1.0}, 10.0);
 }
 
-TEST(BridgeCore, APlcTimeoutLatchesLikeAFault) {
+TEST(BridgeMachine, APlcTimeoutLatchesLikeAFault) {
   Harness h;
   h.drive(3, 2.0, 2.0, 0.0);
-  h.plc_status = plc::kStatusTimeout;
+  h.plc_status = link::kStatusTimeout;
   h.step(h.command(2.0, 2.0, 0.0));
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
-  EXPECT_NE(std::string(h.core.reason()).find("TIMEOUT"), std::string::npos);
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
+  EXPECT_NE(std::string(h.machine.reason()).find("TIMEOUT"), std::string::npos);
   EXPECT_FALSE(enabled(h.last));  // the disabled frames clear the PLC's TIMEOUT
   h.plc_status = 0;
   h.drive(3, 2.0, 2.0, 0.0);
-  EXPECT_EQ(h.core.state(), State::kPlcFault);
+  EXPECT_EQ(h.machine.state(), BridgeState::kPlcFault);
   h.step(h.reset(2.0, 2.0, 0.0));
   h.step(h.command(2.0, 2.0, 0.0));
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
 }
 
 // Finding 1: a restarted PLC (new session, sequence back at 1) is followed at once, no fault.
-TEST(BridgeCore, APlcRestartResynchronisesAtOnce) {
+TEST(BridgeMachine, APlcRestartResynchronisesAtOnce) {
   Harness h;
   h.plc_seq = 0x21e3;
   h.cruise(1.0, 1.0, 0.0);
@@ -469,18 +469,18 @@ TEST(BridgeCore, APlcRestartResynchronisesAtOnce) {
   h.step(h.command(1.0, 1.0, 0.0));
   EXPECT_LT(h.last.velocity[0], 0.1);  // the command rises again from zero ...
   EXPECT_EQ(expectResumeRamp(h, {1.0, 1.0, 0.0}, 10.0), 24);  // ... by the resume ramp
-  EXPECT_EQ(h.core.state(), State::kRunning);
-  const Counters& k = h.core.counters();
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
+  const BridgeCounters& k = h.machine.counters();
   EXPECT_EQ(k.feedback.sessions, 2);
-  EXPECT_EQ(k.feedback.count(plc::Receipt::kAccepted), static_cast<std::int64_t>(h.sent.size()));
-  EXPECT_EQ(k.feedback.count(plc::Receipt::kOutOfOrder), 0);
+  EXPECT_EQ(k.feedback.count(link::Receipt::kAccepted), static_cast<std::int64_t>(h.sent.size()));
+  EXPECT_EQ(k.feedback.count(link::Receipt::kOutOfOrder), 0);
   EXPECT_EQ(k.feedback_missed_periods, 0);
-  EXPECT_EQ(h.core.status(h.t).plc_session, 0xB2u);
+  EXPECT_EQ(h.machine.status(h.t).plc_session, 0xB2u);
 }
 
 // Finding 6: missed periods and sequence gaps are separate, and follow their definitions.
-TEST(BridgeCore, MissedPeriodsAndSequenceGapsAreCountedSeparately) {
-  Config c = config();
+TEST(BridgeMachine, MissedPeriodsAndSequenceGapsAreCountedSeparately) {
+  BridgeConfig c = config();
   c.feedback_timeout = 1.0;
   Harness h(c);
   h.drive(5, 1.0, 1.0, 0.0);
@@ -489,49 +489,49 @@ TEST(BridgeCore, MissedPeriodsAndSequenceGapsAreCountedSeparately) {
     h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
     h.step(h.command(1.0, 1.0, 0.0));
   }
-  EXPECT_EQ(h.core.counters().feedback_missed_periods, 5);
-  EXPECT_EQ(h.core.counters().feedback.sequence_gaps, 5);
+  EXPECT_EQ(h.machine.counters().feedback_missed_periods, 5);
+  EXPECT_EQ(h.machine.counters().feedback.sequence_gaps, 5);
   // 300 ms of silence with the PLC not counting (it did not send): 75 missed periods, no gap.
   for (int i = 0; i < 75; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
   h.step(h.command(1.0, 1.0, 0.0));
-  EXPECT_EQ(h.core.counters().feedback_missed_periods, 80);
-  EXPECT_EQ(h.core.counters().feedback.sequence_gaps, 5);
-  EXPECT_EQ(h.core.state(), State::kRunning);  // within the 1 s timeout
+  EXPECT_EQ(h.machine.counters().feedback_missed_periods, 80);
+  EXPECT_EQ(h.machine.counters().feedback.sequence_gaps, 5);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);  // within the 1 s timeout
 }
 
-TEST(BridgeCore, BadDatagramsAreCountedByReasonAndNeverAccepted) {
-  Core core(config(), kSession);
+TEST(BridgeMachine, BadDatagramsAreCountedByReasonAndNeverAccepted) {
+  BridgeMachine machine(config(), kSession);
   FeedbackSample s;
-  plc::FeedbackFrame f;
+  link::FeedbackFrame f;
   f.session = 0xA1;
   f.sequence = 1;
-  std::vector<std::uint8_t> good(plc::kFeedbackSize);
-  plc::encode(f, good.data());
-  EXPECT_TRUE(core.onDatagram(1, good.data(), good.size(), true, &s));
-  EXPECT_FALSE(core.onDatagram(2, good.data(), good.size(), true, &s));  // duplicate
-  EXPECT_FALSE(core.onDatagram(3, good.data(), 0, true, &s));            // empty: short
+  std::vector<std::uint8_t> good(link::kFeedbackSize);
+  link::encode(f, good.data());
+  EXPECT_TRUE(machine.onDatagram(1, good.data(), good.size(), true, &s));
+  EXPECT_FALSE(machine.onDatagram(2, good.data(), good.size(), true, &s));  // duplicate
+  EXPECT_FALSE(machine.onDatagram(3, good.data(), 0, true, &s));            // empty: short
   std::vector<std::uint8_t> bad = good;
   bad[60] ^= 1;
-  EXPECT_FALSE(core.onDatagram(4, bad.data(), bad.size(), true, &s));
-  EXPECT_FALSE(core.onDatagram(5, good.data(), good.size(), false, &s));
-  const plc::ReceiverCounters& k = core.counters().feedback;
-  EXPECT_EQ(k.count(plc::Receipt::kAccepted), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kDuplicate), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kShort), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kBadCrc), 1);
-  EXPECT_EQ(k.count(plc::Receipt::kForeign), 1);
+  EXPECT_FALSE(machine.onDatagram(4, bad.data(), bad.size(), true, &s));
+  EXPECT_FALSE(machine.onDatagram(5, good.data(), good.size(), false, &s));
+  const link::ReceiverCounters& k = machine.counters().feedback;
+  EXPECT_EQ(k.count(link::Receipt::kAccepted), 1);
+  EXPECT_EQ(k.count(link::Receipt::kDuplicate), 1);
+  EXPECT_EQ(k.count(link::Receipt::kShort), 1);
+  EXPECT_EQ(k.count(link::Receipt::kBadCrc), 1);
+  EXPECT_EQ(k.count(link::Receipt::kForeign), 1);
 }
 
-TEST(BridgeCore, TheEchoGivesTheLatencyOnlyForOurOwnSession) {
+TEST(BridgeMachine, TheEchoGivesTheLatencyOnlyForOurOwnSession) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
   FeedbackSample s;
   auto fb = h.feedback();
-  ASSERT_TRUE(h.core.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
+  ASSERT_TRUE(h.machine.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
   EXPECT_NEAR(s.latency_ms, 1.0, 1e-9);  // a quarter period after the frame went out
   h.last.session = 0x0DD;                // the echo of another bridge's frame
   fb = h.feedback();
-  ASSERT_TRUE(h.core.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
+  ASSERT_TRUE(h.machine.onDatagram(h.t + kPeriod / 4, fb.data(), fb.size(), true, &s));
   EXPECT_EQ(s.latency_ms, -1.0);
 }
 
@@ -539,7 +539,7 @@ TEST(BridgeCore, TheEchoGivesTheLatencyOnlyForOurOwnSession) {
 // is refused while the first is live, a restarted publisher (new session, sequence from 1) is
 // not locked out once the old one is stale, and the age decides staleness.
 TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) {
-  Config c = config();
+  BridgeConfig c = config();
   CommandFilter filter(c);
   const std::int64_t now = 5'000'000'000;
   AxisCommand cmd;
@@ -594,13 +594,13 @@ TEST(CommandFilter, DropsDuplicatesAndOldCommandsAndFollowsARestartedPublisher) 
 
 // A reset survives being overwritten by a newer command before the loop reads it: the LCM side
 // (CommandFilter) counts the resets it accepts and every command carries the count.
-TEST(BridgeCore, AResetSurvivesBeingOverwrittenInTheHandOver) {
+TEST(BridgeMachine, AResetSurvivesBeingOverwrittenInTheHandOver) {
   Harness h;
   h.drive(3, 1.0, 1.0, 0.0);
   for (int i = 0; i < 40; ++i) h.step(h.command(1.0, 1.0, 0.0), /*with_feedback=*/false);
-  ASSERT_EQ(h.core.state(), State::kFault);
+  ASSERT_EQ(h.machine.state(), BridgeState::kFault);
   h.drive(2, 1.0, 1.0, 0.0);
-  ASSERT_EQ(h.core.state(), State::kFault);
+  ASSERT_EQ(h.machine.state(), BridgeState::kFault);
   CommandFilter filter(config());
   LatestValue<AxisCommand> mailbox;
   AxisCommand reset = h.command(1.0, 1.0, 0.0), after = h.command(1.0, 1.0, 0.0);
@@ -613,13 +613,13 @@ TEST(BridgeCore, AResetSurvivesBeingOverwrittenInTheHandOver) {
   ASSERT_TRUE(mailbox.read(&taken));
   EXPECT_EQ(taken.resets, 1);
   h.step(&taken);
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
 }
 
 // The flags follow the state table in every state, over random sequences of events: no ENABLE
 // before an enabling command, never ENABLE with a fault or stop alone, zero velocity without
 // ENABLE, FAULT exactly in the fault states, RESET only in plc_fault, ramps parallel.
-TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
+TEST(BridgeMachine, TheFlagsFollowTheStateTableInEveryState) {
   std::mt19937 gen(7);
   std::uniform_int_distribution<int> event(0, 11);
   std::uniform_real_distribution<double> rate(-6.0, 6.0);
@@ -629,58 +629,58 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
     if (run % 2) h.lag = 0.1;  // drives that lag the frames: the category 1 holds take time
     bool ever_enabled = false, feedback = true;
     std::array<double, 3> v{rate(gen), rate(gen), rate(gen)};
-    plc::CommandFrame prev;
-    State prev_state = State::kStarting;
+    link::CommandFrame prev;
+    BridgeState prev_state = BridgeState::kStarting;
     int last_reset = -10;
     for (int k = 0; k < 1500; ++k) {
       const int e = event(gen);
       // The stop sequence takes at most 150 periods of ramp (6 rad/s at 10 rad/s^2) and 126 of
       // hold (standstill_timeout) of the 300 left.
-      if (k == 1200) h.core.requestStop();
+      if (k == 1200) h.machine.requestStop();
       if (e == 0) v = {rate(gen), rate(gen), rate(gen)};
       if (k % 50 == 0 && event(gen) < 4) feedback = !feedback;
-      if (k % 97 == 0 && event(gen) < 4) h.plc_status ^= plc::kStatusFault;
-      if (k % 89 == 0 && event(gen) < 3) h.plc_status ^= plc::kStatusTimeout;
+      if (k % 97 == 0 && event(gen) < 4) h.plc_status ^= link::kStatusFault;
+      if (k % 89 == 0 && event(gen) < 3) h.plc_status ^= link::kStatusTimeout;
       AxisCommand cmd;
       const bool send = e < 9 && (k / 100) % 3 != 2;  // long gaps make commands stale
       if (send) cmd = e == 4 ? h.reset(v[0], v[1], v[2]) : h.command(v[0], v[1], v[2], e != 5);
       if (send && cmd.enable) ever_enabled = true;
       if (send && e == 4) last_reset = k;
-      const plc::CommandFrame f = h.step(send ? &cmd : nullptr, feedback);
-      const State s = h.core.state();
+      const link::CommandFrame f = h.step(send ? &cmd : nullptr, feedback);
+      const BridgeState s = h.machine.state();
       ++states_seen[static_cast<int>(s)];
       const std::string at = "run " + std::to_string(run) + " period " + std::to_string(k) +
                              " state " + toString(s) + " flags " + std::to_string(f.flags);
       if (enabled(f)) {
         ASSERT_TRUE(ever_enabled) << at;
-        ASSERT_TRUE(s == State::kRunning || enabled(prev)) << at;  // set only by running
+        ASSERT_TRUE(s == BridgeState::kRunning || enabled(prev)) << at;  // set only by running
       } else {
         ASSERT_TRUE(zero(f)) << at;
       }
-      if (s == State::kStopping) {
+      if (s == BridgeState::kStopping) {
         if (faulted(prev) && k - last_reset > 2) {
           ASSERT_TRUE(faulted(f)) << at;  // a latched fault persists unless reset
         }
       } else {
-        ASSERT_EQ(faulted(f), s == State::kFault || s == State::kPlcFault) << at;
+        ASSERT_EQ(faulted(f), s == BridgeState::kFault || s == BridgeState::kPlcFault) << at;
       }
-      if (f.flags & plc::kFlagReset) {
-        ASSERT_EQ(s, State::kPlcFault) << at;
+      if (f.flags & link::kFlagReset) {
+        ASSERT_EQ(s, BridgeState::kPlcFault) << at;
       }
-      if (s == State::kPlcFault) {
+      if (s == BridgeState::kPlcFault) {
         ASSERT_TRUE(zero(f) && !enabled(f)) << at;
       }
-      if (s == State::kStopping) {
+      if (s == BridgeState::kStopping) {
         ASSERT_TRUE(stopping(f)) << at;
       }
-      if (stopping(f) && s != State::kStopping) {
-        ASSERT_TRUE(s == State::kStale || s == State::kDisabled || s == State::kFault) << at;
+      if (stopping(f) && s != BridgeState::kStopping) {
+        ASSERT_TRUE(s == BridgeState::kStale || s == BridgeState::kDisabled || s == BridgeState::kFault) << at;
       }
       if (stopping(f) && !zero(f) && !zero(prev)) {
         ASSERT_LT(ratioError(f.velocity, prev.velocity), kRatioTolerance) << at;
       }
-      if (s == State::kRunning) {
-        ASSERT_EQ(f.flags, plc::kFlagEnable) << at;
+      if (s == BridgeState::kRunning) {
+        ASSERT_EQ(f.flags, link::kFlagEnable) << at;
       }
       // What a PLC may rely on: between two frames no rate changes by more than the larger of
       // acceleration (50 rad/s^2) and deceleration times the period, but to zero at once.
@@ -690,7 +690,7 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
         ASSERT_LE(change, 50.0 * 0.004 + 1e-9) << at;
       }
       // Out of any stop the output rises by the resume ramp, never in one step.
-      if (s == State::kRunning && prev_state != State::kRunning) {
+      if (s == BridgeState::kRunning && prev_state != BridgeState::kRunning) {
         auto fastest = [](const std::array<double, 3>& v) {
           return std::max({std::abs(v[0]), std::abs(v[1]), std::abs(v[2])});
         };
@@ -698,12 +698,12 @@ TEST(BridgeCore, TheFlagsFollowTheStateTableInEveryState) {
       }
       prev_state = s;
       prev = f;
-      if (h.core.finished()) break;
+      if (h.machine.finished()) break;
     }
-    ASSERT_TRUE(h.core.finished()) << "run " << run;
+    ASSERT_TRUE(h.machine.finished()) << "run " << run;
     ASSERT_FALSE(enabled(h.last));
   }
-  for (int i = 0; i < 7; ++i) EXPECT_GT(states_seen[i], 0) << toString(static_cast<State>(i));
+  for (int i = 0; i < 7; ++i) EXPECT_GT(states_seen[i], 0) << toString(static_cast<BridgeState>(i));
 }
 
 // Fakes for the loop: time advances only by sleeping; a chosen wake-up is late.
@@ -722,8 +722,8 @@ class FakeClock : public Clock {
 class FakeLink : public Link {
  public:
   void send(const std::uint8_t* d, std::size_t n) override {
-    plc::CommandFrame f;
-    ASSERT_EQ(plc::decode(d, n, &f), plc::Receipt::kAccepted);
+    link::CommandFrame f;
+    ASSERT_EQ(link::decode(d, n, &f), link::Receipt::kAccepted);
     sent.push_back(f);
     sent_at.push_back(clock->now());
   }
@@ -731,14 +731,14 @@ class FakeLink : public Link {
     return false;
   }
   FakeClock* clock = nullptr;
-  std::vector<plc::CommandFrame> sent;
+  std::vector<link::CommandFrame> sent;
   std::vector<std::int64_t> sent_at;
 };
 
 TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
-  Config c = config();
+  BridgeConfig c = config();
   c.feedback_timeout = 10.0;  // no feedback in this test
-  Core core(c, kSession);
+  BridgeMachine machine(c, kSession);
   FakeClock clock;
   clock.late_at_ = 10;
   clock.late_by_ = 3 * kPeriod + kPeriod / 2;  // wake 3.5 periods late once
@@ -755,8 +755,8 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
   } counting;
   counting.clock = &clock;
   counting.stop = &stop;
-  runLoop(core, clock, counting, mail, stop, kPeriod);
-  EXPECT_EQ(core.counters().deadline_misses, 3);
+  runBridgeLoop(machine, clock, counting, mail, stop, kPeriod);
+  EXPECT_EQ(machine.counters().deadline_misses, 3);
   // Every frame but the late one went out on the grid; none twice in one period.
   const std::int64_t start = counting.sent_at.front();
   for (size_t i = 1; i < counting.sent_at.size(); ++i) {
@@ -765,8 +765,8 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
       EXPECT_EQ((counting.sent_at[i] - start) % kPeriod, 0) << i;
     }
   }
-  EXPECT_TRUE(core.finished());
-  Status s;
+  EXPECT_TRUE(machine.finished());
+  BridgeStatus s;
   ASSERT_TRUE(mail.status.read(&s));
   EXPECT_EQ(s.counters.deadline_misses, 3);
   EXPECT_NEAR(s.lateness_total[4], 3.5 * kPeriod * 1e-3, 1.0);  // [us]
@@ -774,9 +774,9 @@ TEST(BridgeLoop, AMissedPeriodKeepsTheGridWithoutCatchUp) {
 }
 
 TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
-  Config c = config();
+  BridgeConfig c = config();
   c.feedback_timeout = 10.0;  // no feedback in this test
-  Core core(c, kSession);
+  BridgeMachine machine(c, kSession);
   FakeClock clock;
   Mailboxes mail;
   std::atomic<bool> stop{false};
@@ -785,9 +785,9 @@ TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
    public:
     std::atomic<bool>* stop = nullptr;
     Mailboxes* mail = nullptr;
-    std::vector<std::pair<size_t, State>> statuses;  // (frames sent before it, its state)
+    std::vector<std::pair<size_t, BridgeState>> statuses;  // (frames sent before it, its state)
     void send(const std::uint8_t* d, std::size_t n) override {
-      Status s;
+      BridgeStatus s;
       if (mail->status.read(&s)) statuses.emplace_back(sent.size(), s.state);
       FakeLink::send(d, n);
       if (sent.size() == 20) stop->store(true);
@@ -796,27 +796,27 @@ TEST(BridgeLoop, AStateChangeIsPublishedAtOnceNotOnTheSecond) {
   link.clock = &clock;
   link.stop = &stop;
   link.mail = &mail;
-  runLoop(core, clock, link, mail, stop, kPeriod);
-  ASSERT_TRUE(core.finished());
+  runBridgeLoop(machine, clock, link, mail, stop, kPeriod);
+  ASSERT_TRUE(machine.finished());
   // The first status goes out in the first period (a listener started with the bridge need not
   // wait a second); the stop request is seen at frame 21, whose tick enters STOPPING; its status
   // is handed over in that period and read before frame 22 goes out: 84 ms in.
   ASSERT_EQ(link.statuses.size(), 2u);
-  EXPECT_EQ(link.statuses[0].second, State::kStarting);
+  EXPECT_EQ(link.statuses[0].second, BridgeState::kStarting);
   EXPECT_EQ(link.statuses[0].first, 1u);
-  EXPECT_EQ(link.statuses[1].second, State::kStopping);
+  EXPECT_EQ(link.statuses[1].second, BridgeState::kStopping);
   EXPECT_EQ(link.statuses[1].first, 21u);
-  Status last;
+  BridgeStatus last;
   ASSERT_TRUE(mail.status.read(&last));  // and the final one, on finishing
-  EXPECT_EQ(last.state, State::kStopping);
+  EXPECT_EQ(last.state, BridgeState::kStopping);
 }
 
 // Finding 2 of version 2: two feedback frames in one period were both accepted but one was
 // published. Every accepted frame goes into the queue, in order; a full queue is counted.
 TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
-  Config c = config();
+  BridgeConfig c = config();
   c.feedback_timeout = 10.0;
-  Core core(c, kSession);
+  BridgeMachine machine(c, kSession);
   FakeClock clock;
   Mailboxes mail;
   std::atomic<bool> stop{false};
@@ -830,13 +830,13 @@ TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
     void send(const std::uint8_t* d, std::size_t n) override {
       FakeLink::send(d, n);
       for (int i = 0; i < 2; ++i) {
-        plc::FeedbackFrame f;
+        link::FeedbackFrame f;
         f.session = 0xA1;
         f.sequence = ++seq;
         f.echo_session = sent.back().session;
         f.echo_sequence = sent.back().sequence;
-        std::vector<std::uint8_t> b(plc::kFeedbackSize);
-        plc::encode(f, b.data());
+        std::vector<std::uint8_t> b(link::kFeedbackSize);
+        link::encode(f, b.data());
         waiting.push_back(b);
       }
       if (++periods == limit) stop->store(true);
@@ -855,18 +855,18 @@ TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
   } link;
   link.clock = &clock;
   link.stop = &stop;
-  runLoop(core, clock, link, mail, stop, kPeriod);
+  runBridgeLoop(machine, clock, link, mail, stop, kPeriod);
   std::vector<std::uint32_t> published;
   FeedbackSample fb;
   while (mail.feedback.pop(&fb)) published.push_back(fb.frame.sequence);
-  const std::int64_t accepted = core.counters().feedback.count(plc::Receipt::kAccepted);
+  const std::int64_t accepted = machine.counters().feedback.count(link::Receipt::kAccepted);
   ASSERT_GE(accepted, 40);
   EXPECT_EQ(static_cast<std::int64_t>(published.size()), accepted);
   for (size_t i = 0; i < published.size(); ++i) EXPECT_EQ(published[i], i + 1) << i;
-  EXPECT_EQ(core.counters().feedback_unpublished, 0);
+  EXPECT_EQ(machine.counters().feedback_unpublished, 0);
 
   // Nobody takes them (the LCM thread starved): the queue's capacity, the rest counted.
-  Core core2(c, kSession);
+  BridgeMachine core2(c, kSession);
   Mailboxes mail2;
   stop = false;
   link.sent.clear();
@@ -874,8 +874,8 @@ TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
   link.seq = 0;
   link.periods = 0;
   link.limit = 200;  // 400 replies for a queue of 256
-  runLoop(core2, clock, link, mail2, stop, kPeriod);
-  const std::int64_t accepted2 = core2.counters().feedback.count(plc::Receipt::kAccepted);
+  runBridgeLoop(core2, clock, link, mail2, stop, kPeriod);
+  const std::int64_t accepted2 = core2.counters().feedback.count(link::Receipt::kAccepted);
   EXPECT_EQ(core2.counters().feedback_unpublished,
             accepted2 - static_cast<std::int64_t>(kFeedbackQueue));
   EXPECT_EQ(mail2.feedback.refused(), static_cast<std::uint64_t>(accepted2) - kFeedbackQueue);
@@ -883,8 +883,8 @@ TEST(BridgeLoop, EveryAcceptedFeedbackFrameIsHandedOverInOrder) {
 
 // Hazard 5 of version 2: a step inside running went out as a step (1.5 -> 30 rad/s in one
 // period). The bridge bounds every change at `acceleration`, with one factor on the change.
-TEST(BridgeCore, AStepInTheCommandIsBoundedByTheAcceleration) {
-  Config c = config();
+TEST(BridgeMachine, AStepInTheCommandIsBoundedByTheAcceleration) {
+  BridgeConfig c = config();
   c.acceleration = 50.0;
   Harness h(c);
   h.cruise(1.5, 1.5, 0.0);
@@ -905,11 +905,11 @@ TEST(BridgeCore, AStepInTheCommandIsBoundedByTheAcceleration) {
 // The ambiguity of version 2: the resume ramp towards a command in another direction, or smaller
 // than where the ramp left the axes. The output moves there in a straight line at the
 // deceleration: never a jump.
-TEST(BridgeCore, TheResumeRampApproachesACommandInAnotherDirectionWithoutAJump) {
+TEST(BridgeMachine, TheResumeRampApproachesACommandInAnotherDirectionWithoutAJump) {
   Harness h;
   h.cruise(3.0, -2.0, 1.0);
   for (int i = 0; i < 40; ++i) h.step(nullptr);  // stale for a while: ramping down
-  ASSERT_EQ(h.core.state(), State::kStale);
+  ASSERT_EQ(h.machine.state(), BridgeState::kStale);
   ASSERT_FALSE(zero(h.last));
   const std::array<double, 3> from = h.last.velocity, to{-0.5, 0.5, 0.0};
   int periods = 0;
@@ -927,18 +927,18 @@ TEST(BridgeCore, TheResumeRampApproachesACommandInAnotherDirectionWithoutAJump) 
     prev = h.last.velocity;
     ASSERT_LT(++periods, 1000);
   }
-  EXPECT_EQ(h.core.state(), State::kRunning);
+  EXPECT_EQ(h.machine.state(), BridgeState::kRunning);
 }
 
 // Finding 5 of version 2: frames without ENABLE carried -0.0 on axes whose command was
 // negative. Every zero goes out as +0.0, its bits all clear.
-TEST(BridgeCore, ZeroIsSentAsPositiveZero) {
+TEST(BridgeMachine, ZeroIsSentAsPositiveZero) {
   Harness h;
   h.cruise(-2.0, -1.0, -0.5);
   for (int i = 0; i < 200; ++i) h.step(h.command(-2.0, -1.0, -0.5, /*enable=*/false));
   ASSERT_FALSE(enabled(h.last));
   int zero_frames = 0;
-  for (const plc::CommandFrame& f : h.sent) {
+  for (const link::CommandFrame& f : h.sent) {
     if (!zero(f)) continue;
     ++zero_frames;
     for (double v : f.velocity) {
@@ -953,7 +953,7 @@ TEST(BridgeCore, ZeroIsSentAsPositiveZero) {
 // The ambiguity of version 2: when the time-bounded hold ends (the bridge disabled 508 ms after
 // the zero frame once). It is counted in frames: ceil(0.5 s / 4 ms) = 125 held frames, the zero
 // frame the first, whatever the wake-ups' lateness; the disable frame is the 126th.
-TEST(BridgeCore, TheTimeBoundedHoldIsCountedInFramesNotWakeUps) {
+TEST(BridgeMachine, TheTimeBoundedHoldIsCountedInFramesNotWakeUps) {
   Harness h;
   h.measured = {0.3, 0.0, 0.0};  // never at rest
   h.cruise(1.0, 1.0, 0.0);
@@ -999,36 +999,23 @@ TEST(LatestValue, HandsOverWholeValuesWithoutTearing) {
   EXPECT_GT(reads, 0);
 }
 
-TEST(TimingStats, PercentilesOfAKnownDistribution) {
-  TimingStats t(1000);
-  for (int i = 0; i < 1000; ++i) t.record(i < 990 ? 10.2 : 500.0);
-  const Percentiles p = t.percentiles();
-  EXPECT_DOUBLE_EQ(p[0], 10.2);
-  EXPECT_DOUBLE_EQ(p[1], 11.0);  // bin upper edge
-  EXPECT_DOUBLE_EQ(p[2], 11.0);  // the 990th value
-  EXPECT_DOUBLE_EQ(p[3], 500.0);
-  EXPECT_DOUBLE_EQ(p[4], 500.0);
-  t.record(5e6);  // beyond the bins: still the exact maximum
-  EXPECT_DOUBLE_EQ(t.percentiles()[4], 5e6);
-}
-
 TEST(BridgeConfig, RejectsBadValues) {
-  Config c = config();
+  BridgeConfig c = config();
   c.deceleration = std::nan("");
-  EXPECT_THROW(c.validate(), ConfigError);
-  EXPECT_THROW(Core(config(), 0), std::invalid_argument);  // session 0 is never valid
+  EXPECT_THROW(c.validate(), config::Error);
+  EXPECT_THROW(BridgeMachine(config(), 0), std::invalid_argument);  // session 0 is never valid
   c = config();
   c.plc_timeout = 0.001;  // shorter than a period
-  EXPECT_THROW(c.validate(), ConfigError);
+  EXPECT_THROW(c.validate(), config::Error);
   c = config();
   c.standstill_velocity = 0.0;  // nothing would ever be at rest
-  EXPECT_THROW(c.validate(), ConfigError);
+  EXPECT_THROW(c.validate(), config::Error);
   c = config();
   c.standstill_timeout = -0.1;
-  EXPECT_THROW(c.validate(), ConfigError);
+  EXPECT_THROW(c.validate(), config::Error);
   c.standstill_timeout = 0.0;  // disable at the ramp's end: allowed
   EXPECT_NO_THROW(c.validate());
 }
 
 }  // namespace
-}  // namespace odd::bridge
+}  // namespace odd::link

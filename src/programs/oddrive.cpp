@@ -46,7 +46,7 @@ odd::RateFilter dynamicLimiter(const SimulateArgs& a, const odd::Scenario& sc,
     try {
       doc = YAML::LoadFile(a.drive);
     } catch (const YAML::Exception& e) {
-      throw odd::ConfigError(a.drive + ": " + e.what());
+      throw odd::config::Error(a.drive + ": " + e.what());
     }
     odd::settings::driveNodeSchema().apply(doc, &n, a.drive);
   }
@@ -149,7 +149,7 @@ int parameters(const FileArg& a) {
   if (node == "drive_node") table = driveNodeSchema().markdown();
   if (node == "planner_node") table = plannerNodeSchema().markdown();
   if (node == "physics_node") table = physicsNodeSchema().markdown();
-  if (node == "plc_bridge") table = odd::bridge::settingsSchema().markdown();
+  if (node == "plc_bridge") table = odd::link::bridgeSettingsSchema().markdown();
   if (node == "markers_node") table = markersOwnParameters();
   std::fputs(table.c_str(), stdout);
   return 0;
@@ -162,7 +162,7 @@ int summarize(const SummarizeArgs& a) {
   const odd::Scenario sc = odd::loadScenario(a.scenario);
   const odd::RobotParams p = sc.robot();
   const std::vector<odd::Sample> samples = odd::readTrajectory(csv);
-  if (samples.empty()) throw odd::ConfigError(csv + ": no rows");
+  if (samples.empty()) throw odd::config::Error(csv + ": no rows");
   const std::string text = odd::summaryJson(sc, p, odd::summarize(sc, p, samples));
   if (out.empty()) {
     std::fputs(text.c_str(), stdout);
@@ -176,7 +176,7 @@ int summarize(const SummarizeArgs& a) {
 int path(const PathArgs& a) {
   const odd::Scenario sc = odd::loadScenario(a.scenario);
   if (sc.command != odd::CommandKind::kPath) {
-    throw odd::ConfigError(a.scenario + ": its command is a velocity profile, not a path");
+    throw odd::config::Error(a.scenario + ": its command is a velocity profile, not a path");
   }
   if (a.step > 0) {
     std::printf("x,y\n");
@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
   }
   try {
     return run ? run() : 0;
-  } catch (const odd::ConfigError& e) {
+  } catch (const odd::config::Error& e) {
     std::fprintf(stderr, "oddrive: configuration error: %s\n", e.what());
     return 2;
   } catch (const std::exception& e) {

@@ -85,7 +85,7 @@ TEST(Scenarios, ExperimentCompensatedRecoversItsHeadingAfterEachHit) {
   EXPECT_LT(m.disturbances[1].final_deviation, deg2rad(1.0));
 }
 
-// Kinematically (the ODE model's runs are test_physics'); payload_turn, the dynamic limiter's
+// Kinematically (the ODE model's runs are test_ode_robot's); payload_turn, the dynamic limiter's
 // reference, turns its payload beyond the support's edge by design.
 TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
   int n = 0;
@@ -120,7 +120,7 @@ TEST(Scenarios, APayloadReplacesTheParameterSetsAndIsChecked) {
   try {
     loadScenario(typo);
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("hight"), std::string::npos) << e.what();
   }
   const std::string negative = test::editedCopy(base, "compensation:",
@@ -129,7 +129,7 @@ TEST(Scenarios, APayloadReplacesTheParameterSetsAndIsChecked) {
   try {
     loadScenario(negative).robot();
     ADD_FAILURE();
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("payload_mass"), std::string::npos) << e.what();
   }
   std::remove(ok.c_str());
@@ -146,7 +146,7 @@ class BadScenario : public ::testing::Test {
       Scenario sc = loadScenario(path_);
       sc.params_path = test::sourcePath("config/params/otbot1.yaml");
       simulate(sc, loadParams(sc.params_path));
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       return e.what();
     }
     return "";
@@ -207,7 +207,7 @@ TEST(Scenarios, ACopyElsewhereStillFindsItsParameterSet) {
   try {
     loadScenario(bad);
     ADD_FAILURE() << "params: otbot9 accepted";
-  } catch (const ConfigError& e) {
+  } catch (const config::Error& e) {
     EXPECT_NE(std::string(e.what()).find("no parameter set of that name"), std::string::npos)
         << e.what();
   }

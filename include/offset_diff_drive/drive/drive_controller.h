@@ -28,7 +28,7 @@ struct BodyLimits {
   double angular_accel = kInfinity;   ///< [rad/s^2] of angular.z
   double jerk = kInfinity;            ///< [m/s^3] of linear.x and of linear.y
   double angular_jerk = kInfinity;    ///< [rad/s^3] of angular.z
-  void validate() const;              ///< ConfigError naming the field: each > 0 (NaN fails)
+  void validate() const;              ///< config::Error naming the field: each > 0 (NaN fails)
 };
 
 /// The factor in (0, 1] that brings a twist within the body's speed limits: (vx, vy) in
@@ -47,7 +47,7 @@ struct DriveSettings {
   DynamicBounds dynamics;               ///< torque, traction and tip-over (off by default)
   double period = 0.004;                ///< [s] nominal command period
   OdometrySettings odometry;
-  /// Checks every value against the parameter set; ConfigError naming the field and value.
+  /// Checks every value against the parameter set; config::Error naming the field and value.
   void validate(const RobotParams& p) const;
   /// The defaults for a parameter set: its speed limits, compensation on in a band of
   /// +-25 deg around pure pull with 10 deg of hysteresis (why not the whole pull region:
@@ -81,17 +81,17 @@ struct DriveStep {
   bool limited() const { return acting != Bound::kNone; }
 };
 
-class DriveCore {
+class DriveController {
  public:
-  /// Throws ConfigError for bad parameters or settings.
-  DriveCore(const RobotParams& p, const DriveSettings& s);
+  /// Throws config::Error for bad parameters or settings.
+  DriveController(const RobotParams& p, const DriveSettings& s);
 
   CommandMux& mux() { return mux_; }
   Odometry& odometry() { return odometry_; }
   const Odometry& odometry() const { return odometry_; }
 
   /// New settings (dynamic_reconfigure) without losing the inputs, the odometry or the last
-  /// command; a bad value throws ConfigError and changes nothing.
+  /// command; a bad value throws config::Error and changes nothing.
   void reconfigure(const DriveSettings& s);
   const DriveSettings& settings() const { return s_; }
 
@@ -102,7 +102,7 @@ class DriveCore {
 
   /// A payload on the platform from now on: mass [kg], centre of mass (x, y) in the platform
   /// frame and height above the floor [m]; the dynamic limits and the reported margins follow at
-  /// once. Throws ConfigError naming the value (and changes nothing) if the parameter set
+  /// once. Throws config::Error naming the value (and changes nothing) if the parameter set
   /// refuses it.
   void setPayload(double mass, double x, double y, double height);
   const RobotParams& params() const { return p_; }

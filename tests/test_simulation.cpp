@@ -137,7 +137,7 @@ TEST(Dynamics, BadImpactsAndIntegratorsAreRejected) {
     std::string msg;
     try {
       loadScenario(path);
-    } catch (const ConfigError& e) {
+    } catch (const config::Error& e) {
       msg = e.what();
     }
     std::remove(path.c_str());

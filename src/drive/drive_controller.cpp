@@ -1,4 +1,4 @@
-#include "offset_diff_drive/drive/drive_core.h"
+#include "offset_diff_drive/drive/drive_controller.h"
 
 #include <cmath>
 #include <sstream>
@@ -16,7 +16,7 @@ void BodyLimits::validate() const {
                                 {jerk, "jerk"},
                                 {angular_jerk, "angular_jerk"}}) {
     if (!(v > 0.0)) {
-      throw ConfigError(std::string("drive: body limit '") + name + "' must be > 0, got " +
+      throw config::Error(std::string("drive: body limit '") + name + "' must be > 0, got " +
                         std::to_string(v));
     }
   }
@@ -44,7 +44,7 @@ void DriveSettings::validate(const RobotParams& p) const {
       std::ostringstream os;
       os << "drive: '" << name << "' must be in (0, " << hi << "] (the parameter set's), got "
          << v;
-      throw ConfigError(os.str());
+      throw config::Error(os.str());
     }
   };
   within(wheel_speed_max, p.wheel_speed_max, "wheel_speed_max");
@@ -52,13 +52,13 @@ void DriveSettings::validate(const RobotParams& p) const {
   for (int i = 0; i < 3; ++i) {
     requirePositive(accel_max[i], "drive", i < 2 ? "wheel_accel_max" : "platform_accel_max");
     if (!(jerk_max[i] > 0.0)) {
-      throw ConfigError(std::string("drive: '") + (i < 2 ? "wheel_jerk_max" : "platform_jerk_max") +
+      throw config::Error(std::string("drive: '") + (i < 2 ? "wheel_jerk_max" : "platform_jerk_max") +
                         "' must be > 0");
     }
   }
   body.validate();
   if (!(period > 0.0 && period <= 0.1)) {
-    throw ConfigError("drive: 'period' must be in (0, 0.1] s, got " + std::to_string(period));
+    throw config::Error("drive: 'period' must be in (0, 0.1] s, got " + std::to_string(period));
   }
 }
 
@@ -77,21 +77,21 @@ DriveSettings DriveSettings::defaults(const RobotParams& p) {
   return s;
 }
 
-DriveCore::DriveCore(const RobotParams& p, const DriveSettings& s)
+DriveController::DriveController(const RobotParams& p, const DriveSettings& s)
     : p_(p), s_(s), mux_(s.mux), odometry_(p, s.odometry) {
   p_.validate();
   s_.validate(p_);
   setParams(p_);
 }
 
-void DriveCore::setParams(const RobotParams& p) {
+void DriveController::setParams(const RobotParams& p) {
   p_ = p;
   limited_ = p;
   limited_.wheel_speed_max = s_.wheel_speed_max;
   limited_.platform_speed_max = s_.platform_speed_max;
 }
 
-void DriveCore::setPayload(double mass, double x, double y, double height) {
+void DriveController::setPayload(double mass, double x, double y, double height) {
   const RobotParams p = p_.withPayload(mass, x, y, height);
   // Where the robot stands it must not tip with it: a wheel already lifted has no traction to
   // limit, and no command could be judged against it.
@@ -100,19 +100,19 @@ void DriveCore::setPayload(double mass, double x, double y, double height) {
     std::ostringstream os;
     os << "drive: a payload of " << mass << " kg at (" << x << ", " << y
        << ") m tips the robot where it stands (static tip-over margin " << margin << " m)";
-    throw ConfigError(os.str());
+    throw config::Error(os.str());
   }
   setParams(p);
 }
 
-void DriveCore::reconfigure(const DriveSettings& s) {
+void DriveController::reconfigure(const DriveSettings& s) {
   s.validate(p_);
   s_ = s;
   mux_.setSettings(s.mux);
   setParams(p_);
 }
 
-DriveStep DriveCore::step(double t) {
+DriveStep DriveController::step(double t) {
   DriveStep d;
   d.t = t;
   const double dt = stepped_ ? std::clamp(t - last_.t, 1e-4, 10 * s_.period) : s_.period;
