@@ -27,10 +27,22 @@ def _last_before(msgs, t):
     return before[-1]
 
 
-def _wait_stopped(ctx, timeout=8.0):
-    ctx.live.wait("the robot to stand still (ground truth)",
-                  lambda: (ctx.live.truth_speed() or 1.0) < 0.002, timeout)
+def _wait_stopped(ctx, timeout=8.0, below=0.002):
+    """Until the ground truth's speed is below `below` [m/s], then a second more."""
+    ctx.live.wait(f"the robot to stand still (ground truth, below {1000 * below:.1f} mm/s)",
+                  lambda: (ctx.live.truth_speed() or 1.0) < below, timeout)
     time.sleep(1.0)
+
+
+def _at_rest_speed(ctx):
+    """[m/s] the most the platform may still move when the bridge calls the axes at rest: each
+    below standstill_velocity, so R w (1 + 2 d1 / d2) from the two wheels (moby). Disabled there,
+    the simulated robot rolls on at that speed: it has no rolling resistance (docs/physics.md,
+    "What it cannot represent")."""
+    with open(os.path.join(CONFIG, "params", "moby.yaml")) as f:
+        robot = yaml.safe_load(f)
+    return (_bridge(ctx)["standstill_velocity"] * robot["R"]
+            * (1.0 + 2.0 * robot["d1"] / robot["d2"]))
 
 
 def _log_events(text, pattern):
@@ -184,12 +196,13 @@ def bridge_sigterm(ctx):
     name = "drill_bridge_sigterm"
     stack = Stack(name, ctx.out, params="moby", launch_args=["bridge_required:=false"])
     ev = {}
+    at_rest = _at_rest_speed(ctx)
 
     def term():
         pid = stack.pid("plc_bridge")
         ev["term"] = time.time()
         os.kill(pid, signal.SIGTERM)
-        _wait_stopped(ctx)
+        _wait_stopped(ctx, below=at_rest)
         ev["bridge_gone"] = not os.path.exists(f"/proc/{pid}")
         return ev["term"]
 
@@ -205,27 +218,25 @@ def bridge_sigterm(ctx):
     v_at_disable = float(np.interp(t_dis, g["t"], speed)) if disabled else None
     _, fb = _last_before(log["ODD_AXIS_FEEDBACK"], t_term)
     _, t_ramp = stopping_prediction(_bridge(ctx), v0, max(abs(w) for w in fb["velocity"]))
-    measured = bag.distance_travelled(t_term, t_term + 5.0)
+    # The bridge's stop ends at the disable; what the robot rolls after it is the stand-in's
+    # missing rolling resistance, reported beside it.
+    measured = bag.distance_travelled(t_term, t_dis if disabled else t_term + 5.0)
+    coasted = bag.distance_travelled(t_dis, t_term + 5.0) if disabled else None
     summary_line = re.search(r"plc_bridge: stopped: .*", text)
     fig = {"speed_m_per_s": v0, "disable_after_sigterm_s": t_dis - t_term,
            "speed_at_disable_m_per_s": v_at_disable,
            "plc_timeout_after_sigterm_s": (timeouts[0] - t_term) if timeouts else None,
            "stopping_distance_m": measured, "ramp_prediction_m": v0 * t_ramp / 2.0,
+           "rolled_after_disable_m": coasted,
            "bridge_summary": summary_line.group(0) if summary_line else None,
            "link": link_summary(log)}
-    # The bridge disables once the measured axes are below standstill_velocity: the platform's
-    # speed is then at most R w (1 + 2 d1 / d2) from the two wheels.
-    with open(os.path.join(CONFIG, "params", "moby.yaml")) as f:
-        robot = yaml.safe_load(f)
-    at_rest = (_bridge(ctx)["standstill_velocity"] * robot["R"]
-               * (1.0 + 2.0 * robot["d1"] / robot["d2"]))
     checks = [
         Check("the disable frame reaches physics_node before its own TIMEOUT",
               bool(disabled) and (not timeouts or t_dis < timeouts[0]),
               f"drives disabled by the bridge's frames {t_dis - t_term:.3f} s after SIGTERM"
               + (f", TIMEOUT {timeouts[0] - t_term:.3f} s" if timeouts else "")),
         Check("physics_node stops", bool(disabled) and measured < 2 * v0 * t_ramp / 2 + 0.01,
-              f"stopping distance {100 * measured:.1f} cm (the ramp alone "
+              f"stopping distance to the disable {100 * measured:.1f} cm (the ramp alone "
               f"{100 * v0 * t_ramp / 2:.1f} cm; bound twice that + 1 cm), "
               f"{v_at_disable if v_at_disable is None else round(v_at_disable, 4)} m/s when the "
               "drives were disabled"),
