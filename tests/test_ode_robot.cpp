@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "offset_diff_drive/axis_loops.h"
 #include "offset_diff_drive/physics/ode_plant.h"
@@ -236,6 +237,25 @@ TEST(OdePhysics, ThePayloadTurnLiftsAWheelWithoutALimiter) {
   for (const Sample& s : r.samples) lifted += s.lifted[0] || s.lifted[1] || s.lifted[2];
   EXPECT_LT(r.summary.min_tipover_margin, -0.1);  // [m] static: the payload beyond the edge
   EXPECT_GT(lifted, static_cast<int>(r.samples.size()) / 2);
+}
+
+// The traction use of one contact by the friction ellipse, by hand: (F_r / mu_r, F_l / mu_l)
+// over N; a wheel touching the floor without load (the spring at zero as it leaves) uses
+// nothing when nothing is asked of it, and is beyond its budget when something is.
+TEST(OdePhysics, TheTractionUseOfAContactByHand) {
+  Contact k;
+  EXPECT_EQ(k.tractionUse(), 0.0);  // lifted
+  k.lifted = false;
+  k.mu_rolling = 0.8;
+  k.mu_lateral = 0.5;
+  k.normal_force = 100.0;
+  k.rolling_force = 48.0;   // 0.6 of its 80 N
+  k.lateral_force = -40.0;  // 0.8 of its 50 N
+  EXPECT_NEAR(k.tractionUse(), 1.0, 1e-12);
+  k.normal_force = 0.0;
+  EXPECT_EQ(k.tractionUse(), std::numeric_limits<double>::infinity());
+  k.rolling_force = k.lateral_force = 0.0;
+  EXPECT_EQ(k.tractionUse(), 0.0);
 }
 
 TEST(OdePhysics, BadInputIsRefusedByName) {

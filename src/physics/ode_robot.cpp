@@ -84,10 +84,13 @@ bool bodyFromString(const std::string& name, Body* b) {
 
 double Contact::tractionUse() const {
   if (lifted) return 0.0;
-  if (!(normal_force > 0.0)) return std::numeric_limits<double>::infinity();
   const double r = mu_rolling > 0 ? rolling_force / mu_rolling : 0.0;
   const double l = mu_lateral > 0 ? lateral_force / mu_lateral : 0.0;
-  return std::hypot(r, l) / normal_force;
+  const double demand = std::hypot(r, l);
+  // Touching but unloaded (the spring at zero as the wheel leaves the floor): nothing asked of
+  // it is nothing used; anything asked is beyond what it has.
+  if (!(normal_force > 0.0)) return demand > 0.0 ? std::numeric_limits<double>::infinity() : 0.0;
+  return demand / normal_force;
 }
 
 struct OdeRobot::Ode {

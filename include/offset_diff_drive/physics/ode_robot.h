@@ -35,7 +35,8 @@ struct Contact {
   double lateral_slip = 0;     ///< and across it [m/s]
   double mu_rolling = 0, mu_lateral = 0;  ///< the floor's there [-]
   double depth = 0;            ///< penetration [m]
-  /// |horizontal force| / the friction it may have, by the friction ellipse [-].
+  /// |horizontal force| / the friction it may have, by the friction ellipse [-]: 0 lifted, or
+  /// touching unloaded with no force; infinite unloaded with a force.
   double tractionUse() const;
 };
 
