@@ -133,10 +133,12 @@ demo-ros: build
 bench: build
 	@$(DEVEL)/bench_core --benchmark_counters_tabular=true
 
-# cmd_vel -> UDP frame latency and drive_node's CPU use, sim.launch in a private namespace (root).
+# cmd_vel -> UDP frame latency and drive_node's CPU use, sim.launch in a private namespace (root),
+# the dynamic limiter off, then on.
 BENCH_ROS_SECONDS ?= 60
 bench-ros: build
-	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/benchmarks/bench_ros.py --seconds $(BENCH_ROS_SECONDS)'
+	@bash -c 'source $(BUILD)/setup.bash && $(PY) tests/benchmarks/bench_ros.py --seconds $(BENCH_ROS_SECONDS) \
+	  && $(PY) tests/benchmarks/bench_ros.py --seconds $(BENCH_ROS_SECONDS) --dynamic-limits'
 
 # physics_node paced at 1 kHz beside plc_bridge (sim.launch plc:=physics, private namespace, root).
 bench-physics: build

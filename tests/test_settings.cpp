@@ -245,8 +245,29 @@ TEST(Settings, AScenariosNodeParametersStartTheNodesAsTheRunner) {
   for (const auto& e : std::filesystem::directory_iterator(std::string(ODD_SOURCE_DIR) +
                                                            "/config/scenarios")) {
     const Scenario sc = loadScenario(e.path().string());
-    const RobotParams robot = loadParams(sc.params_path);
+    const RobotParams robot = sc.robot();
     const YAML::Node doc = scenarioNodeParameters(sc, robot);
+    // A payload: the set both nodes load instead of the file's, read back as the runner's robot.
+    ASSERT_EQ(bool(doc["parameter_set"]), sc.payload.has_value()) << e.path();
+    if (sc.payload) {
+      const std::string file = (std::filesystem::temp_directory_path() / "odd_payload_set.yaml");
+      YAML::Emitter out;
+      out << doc["parameter_set"];
+      std::ofstream(file) << out.c_str();
+      const RobotParams back = loadParams(file);
+      for (const auto& [key, value] : paramValues(robot)) {
+        bool found = false;
+        for (const auto& [k, v] : paramValues(back)) {
+          if (k == key) {
+            EXPECT_EQ(v, value) << key;  // bit for bit: written at full precision
+            found = true;
+          }
+        }
+        EXPECT_TRUE(found) << key;
+      }
+      EXPECT_GT(back.payload_mass, 0.0);
+      std::filesystem::remove(file);
+    }
     PhysicsNode ph;
     physicsNodeSchema().apply(doc["physics_node"], &ph, e.path().filename().string());
     const Configuration want = sc.initialConfiguration(robot);

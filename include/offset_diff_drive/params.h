@@ -2,6 +2,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "offset_diff_drive/config/error.h"
 
@@ -85,5 +87,10 @@ struct RobotParams {
 /// required keys, non-numeric, non-finite or out-of-range values throw config::Error naming the
 /// file, the key and the value.
 RobotParams loadParams(const std::string& path);
+
+/// Every key of the set with its value, in loadParams' order: written out at full precision, a
+/// file loadParams reads back to the same set (the scenario's robot with its payload, for the
+/// closed loop's nodes: `oddrive nodes`).
+std::vector<std::pair<std::string, double>> paramValues(const RobotParams& p);
 
 }  // namespace odd

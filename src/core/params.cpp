@@ -105,6 +105,12 @@ void check(const Field& f, double v) {
 
 }  // namespace
 
+std::vector<std::pair<std::string, double>> paramValues(const RobotParams& p) {
+  std::vector<std::pair<std::string, double>> out;
+  for (const Field& f : fields()) out.emplace_back(f.key, p.*f.member);
+  return out;
+}
+
 double RobotParams::totalMass() const {
   return m_b + 2.0 * m_w + m_p + m_cf + m_cw + payload_mass;
 }

@@ -217,6 +217,11 @@ YAML::Node scenarioNodeParameters(const Scenario& sc, const RobotParams& p) {
   YAML::Node out;
   out["physics_node"] = physics;
   out["drive_node"] = drive;
+  if (sc.payload) {  // the set with the payload, which both nodes load instead of the file's
+    YAML::Node set;
+    for (const auto& [key, value] : paramValues(p)) set[key] = value;
+    out["parameter_set"] = set;
+  }
   return out;
 }
 

@@ -195,17 +195,17 @@ void BM_DrivePeriod(benchmark::State& state) {
   odd::drive::DriveSettings settings = odd::drive::DriveSettings::defaults(p);
   settings.dynamics.enabled = state.range(0) != 0;
   state.SetLabel(settings.dynamics.enabled ? "dynamic limiter on" : "dynamic limiter off");
-  odd::drive::DriveController core(p, settings);
-  core.setEnabled(true);
+  odd::drive::DriveController drive(p, settings);
+  drive.setEnabled(true);
   double t = 0;
   odd::Vector3 axes = odd::Vector3::Zero();
-  core.odometry().update(t, 1, axes, {});
+  drive.odometry().update(t, 1, axes, {});
   for (auto _ : state) {
     t += 0.004;
     axes += odd::Vector3(-2.0, -2.1, 0.01) * 0.004;  // pulling, turning slightly
-    core.odometry().update(t, 1, axes, {});
-    core.mux().setCmdVel(t, odd::Vector3(-0.2, 0.01, 0.0));
-    benchmark::DoNotOptimize(core.step(t));
+    drive.odometry().update(t, 1, axes, {});
+    drive.mux().setCmdVel(t, odd::Vector3(-0.2, 0.01, 0.0));
+    benchmark::DoNotOptimize(drive.step(t));
   }
 }
 BENCHMARK(BM_DrivePeriod)->Arg(0)->Arg(1);

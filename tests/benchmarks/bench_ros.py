@@ -8,6 +8,8 @@ within the acceleration limit), so the frame that carries it is the first one th
 records with that platform rate; its arrival is the kernel's receive stamp, on the same
 CLOCK_MONOTONIC as the publish time. The bridge holds the newest command and sends one frame per
 4 ms period, so the median cannot be below the time to the next period boundary (2 ms on average).
+With --dynamic-limits drive_node runs its dynamic limiter (config/drive.yaml with
+dynamic_limits: true): the CPU it adds per period is the limiter's inverse dynamics.
 """
 import argparse
 import os
@@ -27,10 +29,26 @@ from stack import start_roscore  # noqa: E402
 RECORD = "/tmp/odd_bench_ros.rec"
 
 
+def drive_config_with_limiter():
+    """config/drive.yaml with dynamic_limits: true, as a file of its own."""
+    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir,
+                          "config", "drive.yaml")
+    with open(source) as f:
+        text = f.read()
+    if "\ndynamic_limits: false" not in text:
+        sys.exit("bench-ros: config/drive.yaml has no 'dynamic_limits: false' line to turn on")
+    path = "/tmp/odd_bench_ros_drive.yaml"
+    with open(path, "w") as f:
+        f.write(text.replace("\ndynamic_limits: false", "\ndynamic_limits: true", 1))
+    return path
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=20.0, help="cmd_vel messages per second")
+    ap.add_argument("--dynamic-limits", action="store_true",
+                    help="drive_node with its dynamic limiter on")
     netns.enter()
     args = ap.parse_args()
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:11311", ROS_HOSTNAME="localhost",
@@ -40,9 +58,11 @@ def main():
     try:
         # Up before roslaunch: one started earlier declares a run_id of its own and then fails.
         procs.append(start_roscore(11311, subprocess.DEVNULL, env))
+        launch = ["roslaunch", "offset_diff_drive", "sim.launch", f"emulator_args:=--record {RECORD}"]
+        if args.dynamic_limits:
+            launch.append(f"drive_config:={drive_config_with_limiter()}")
         procs.append(subprocess.Popen(
-            ["roslaunch", "offset_diff_drive", "sim.launch",
-             f"emulator_args:=--record {RECORD}"], env=env, stdout=subprocess.DEVNULL,
+            launch, env=env, stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL, start_new_session=True))
         import rospy
         from geometry_msgs.msg import Twist
@@ -51,7 +71,8 @@ def main():
         time.sleep(6)
         pid = int(subprocess.check_output(["pgrep", "-n", "-x", "drive_node"]).split()[0])
         print(f"bench-ros: {args.seconds:.0f} s of cmd_vel at {args.rate:.0f} Hz, "
-              f"drive_node pid {pid}", flush=True)
+              f"drive_node pid {pid}, dynamic limiter {'on' if args.dynamic_limits else 'off'}",
+              flush=True)
         sent = []
         cpu0, wall0 = cpu_seconds(pid), time.monotonic()
         k = 0
@@ -88,7 +109,8 @@ def main():
     print(f"cmd_vel -> UDP frame: {len(latencies)} commands, median "
           f"{statistics.median(latencies):.2f} ms, p99 {p99:.2f} ms, max {latencies[-1]:.2f} ms "
           f"(period 4 ms)")
-    print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s")
+    print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s, dynamic limiter "
+          f"{'on' if args.dynamic_limits else 'off'}")
 
 
 if __name__ == "__main__":

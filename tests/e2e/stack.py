@@ -130,10 +130,11 @@ class Stack:
     """sim.launch plc:=physics with the configuration of one run, the bag and the LCM log.
 
     physics, drive and planner are overrides of config/physics.yaml, drive.yaml and planner.yaml;
-    params names a parameter set of config/params."""
+    params names a parameter set of config/params; params_set, when given, is the set both nodes
+    load instead (a mapping, `oddrive nodes`' parameter_set: the named one with a payload)."""
 
     def __init__(self, name, out_dir, params="moby", physics=None, drive=None, planner=None,
-                 launch_args=(), record=True):
+                 launch_args=(), record=True, params_set=None):
         self.name = name
         self.out_dir = out_dir = os.path.abspath(out_dir)  # handed to roslaunch's nodes
         self.params_name = params
@@ -149,6 +150,11 @@ class Stack:
                                       os.path.join(self.config_dir, "drive.yaml"))
         self.planner_cfg = write_config(os.path.join(CONFIG, "planner.yaml"), planner or {},
                                         os.path.join(self.config_dir, "planner.yaml"))
+        if params_set is not None:
+            self.params_name = f"{params}_with_payload"
+            self.params = os.path.join(self.config_dir, f"{self.params_name}.yaml")
+            with open(self.params, "w") as f:
+                yaml.safe_dump(params_set, f)
         self.launch_args = list(launch_args)
         self.record = record
         self.procs = {}

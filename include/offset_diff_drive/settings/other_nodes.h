@@ -81,7 +81,9 @@ const config::Schema<PhysicsNode>& physicsNodeSchema();
 /// initial_caster_deg; drive_node's compensation (enabled, gain, min_speed, hysteresis, bands)
 /// and the caster angle it assumes. A map {physics_node: {...}, drive_node: {...}} that each
 /// node's schema applies (`oddrive nodes SCENARIO`); the rest of each node's parameters are its
-/// own files'. The floor (the scenario's `physics:`) is physics_node's config/physics.yaml.
+/// own files'. The floor (the scenario's `physics:`) is physics_node's config/physics.yaml. With a
+/// payload, also `parameter_set`: every key of p (the scenario's robot, sc.robot()), the
+/// parameter set both nodes then load instead of the file's.
 YAML::Node scenarioNodeParameters(const Scenario& sc, const RobotParams& p);
 
 }  // namespace odd::settings
