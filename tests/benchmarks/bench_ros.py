@@ -58,7 +58,8 @@ def main():
     try:
         # Up before roslaunch: one started earlier declares a run_id of its own and then fails.
         procs.append(start_roscore(11311, subprocess.DEVNULL, env))
-        launch = ["roslaunch", "offset_diff_drive", "sim.launch", f"emulator_args:=--record {RECORD}"]
+        launch = ["roslaunch", "offset_diff_drive", "sim.launch",
+                  f"emulator_args:=--record {RECORD}"]
         if args.dynamic_limits:
             launch.append(f"drive_config:={drive_config_with_limiter()}")
         procs.append(subprocess.Popen(

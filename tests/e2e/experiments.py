@@ -842,7 +842,8 @@ def payload_turn(ctx, dynamic):
         # tip-over bound, and the robot still lifts a wheel, as the runner with it does) is in
         # the figures and docs/e2e.md, the check only that it acts on the bound the run is for.
         checks = [Check("the dynamic limiter acts on the tip-over bound",
-                        d is not None and d["limited_samples"]["tip-over"] + d["slowing_samples"] > 0,
+                        d is not None
+                        and d["limited_samples"]["tip-over"] + d["slowing_samples"] > 0,
                         f"limited in {d and d['limited_samples']} of {d and d['samples']} "
                         f"chassis_state samples, slowing down in {d and d['slowing_samples']}; "
                         f"a wheel off the floor in {lifted} of {int(np.sum(during))} contact "
