@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <random>
 #include <string>
@@ -25,6 +26,16 @@ constexpr double kG1Tolerance = 1e-9;        // [m] and [rad], gaps of a G1 path
 /// unit vectors [-] (0 when one is a positive multiple of the other: the axis ratios kept).
 inline double ratioError(const Vector3& a, const Vector3& b) {
   return (a.normalized() - b.normalized()).cwiseAbs().maxCoeff();
+}
+
+/// `call` throws config::Error, its message naming `words` (a key, a value, a file).
+inline void expectRefusedNaming(const std::function<void()>& call, const std::string& words) {
+  try {
+    call();
+    ADD_FAILURE() << "accepted; expected a refusal naming '" << words << "'";
+  } catch (const config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+  }
 }
 
 inline std::string sourcePath(const std::string& rel) {

@@ -8,22 +8,21 @@
 #include <string>
 
 #include "offset_diff_drive/physics_settings.h"
+#include "test_fixtures.h"
 
 namespace odd {
 namespace {
 
+// The default settings with one edit are refused, naming `named`.
 void expectRefused(const std::function<void(PhysicsSettings&)>& edit, const std::string& named) {
   PhysicsSettings s;
   edit(s);
-  try {
-    s.validate();
-    ADD_FAILURE() << "accepted; expected a refusal naming '" << named << "'";
-  } catch (const config::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
-  }
+  test::expectRefusedNaming([&] { s.validate(); }, named);
 }
 
-TEST(PhysicsSettings, TheDefaultsPass) { EXPECT_NO_THROW(PhysicsSettings{}.validate()); }
+TEST(PhysicsSettings, TheDefaultsPass) {
+  EXPECT_NO_THROW(PhysicsSettings{}.validate());
+}
 
 TEST(PhysicsSettings, EachBadValueIsRefusedByName) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -34,19 +33,24 @@ TEST(PhysicsSettings, EachBadValueIsRefusedByName) {
   expectRefused([](PhysicsSettings& s) { s.tyre_slip = 0.0; }, "tyre_slip");
   expectRefused([](PhysicsSettings& s) { s.max_speed = -2.0; }, "max_speed");
   expectRefused([&](PhysicsSettings& s) { s.mu_rolling = nan; }, "mu_rolling");
-  expectRefused([](PhysicsSettings& s) {
-    s.mu_lateral = std::numeric_limits<double>::infinity();
-  }, "mu_lateral");
-  expectRefused([](PhysicsSettings& s) {
-    s.patches.push_back({0.0, 1.0, 0.0, 1.0, 0.5, 0.5});
-    s.patches.push_back({2.0, 1.0, 0.0, 1.0, 0.5, 0.5});  // x_min > x_max
-  }, "physics patch 1");
-  expectRefused([](PhysicsSettings& s) {
-    s.patches.push_back({0.0, 1.0, 0.0, 1.0, -0.1, 0.5});
-  }, "mu_rolling");
-  expectRefused([](PhysicsSettings& s) {
-    s.patches.push_back({0.0, 1.0, 0.0, 1.0, 0.5, -0.1});
-  }, "mu_lateral");
+  expectRefused([](PhysicsSettings& s) { s.mu_lateral = std::numeric_limits<double>::infinity(); },
+                "mu_lateral");
+  expectRefused(
+      [](PhysicsSettings& s) {
+        s.patches.push_back({0.0, 1.0, 0.0, 1.0, 0.5, 0.5});
+        s.patches.push_back({2.0, 1.0, 0.0, 1.0, 0.5, 0.5});  // x_min > x_max
+      },
+      "physics patch 1");
+  expectRefused(
+      [](PhysicsSettings& s) {
+        s.patches.push_back({0.0, 1.0, 0.0, 1.0, -0.1, 0.5});
+      },
+      "mu_rolling");
+  expectRefused(
+      [](PhysicsSettings& s) {
+        s.patches.push_back({0.0, 1.0, 0.0, 1.0, 0.5, -0.1});
+      },
+      "mu_lateral");
 }
 
 TEST(PhysicsSettings, NegativeDefaultsAreTheParameterSetsMu) {

@@ -6,64 +6,62 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <string>
 
 #include "../src/core/yaml_util.h"
+#include "test_fixtures.h"
 
 namespace odd {
 namespace {
 
-void expectRefused(const std::function<void()>& call, const std::string& named) {
-  try {
-    call();
-    ADD_FAILURE() << "accepted; expected a refusal naming '" << named << "'";
-  } catch (const config::Error& e) {
-    EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
-  }
-}
+using test::expectRefusedNaming;
 
 TEST(YamlUtil, NumbersNonFiniteIncludedAndTextRefusedByKey) {
   const YAML::Node n = YAML::Load("{a: 1.5, b: .nan, c: -.inf, d: fast, e: [1, 2]}");
   EXPECT_DOUBLE_EQ(yaml::asDouble(n["a"], "a"), 1.5);
   EXPECT_TRUE(std::isnan(yaml::asDouble(n["b"], "b")));
   EXPECT_EQ(yaml::asDouble(n["c"], "c"), -INFINITY);
-  expectRefused([&] { yaml::asDouble(n["d"], "speed"); }, "'speed' = 'fast'");
-  expectRefused([&] { yaml::asDouble(n["e"], "list"); }, "'list' must be a number");
+  expectRefusedNaming([&] { yaml::asDouble(n["d"], "speed"); }, "'speed' = 'fast'");
+  expectRefusedNaming([&] { yaml::asDouble(n["e"], "list"); }, "'list' must be a number");
   EXPECT_DOUBLE_EQ(yaml::finiteDouble(n["a"], "a"), 1.5);
-  expectRefused([&] { yaml::finiteDouble(n["b"], "gain"); }, "'gain' = '.nan' must be finite");
-  expectRefused([&] { yaml::finiteDouble(n["c"], "gain"); }, "must be finite");
+  expectRefusedNaming([&] { yaml::finiteDouble(n["b"], "gain"); },
+                      "'gain' = '.nan' must be finite");
+  expectRefusedNaming([&] { yaml::finiteDouble(n["c"], "gain"); }, "must be finite");
 }
 
 TEST(YamlUtil, BooleansAndStrings) {
   const YAML::Node n = YAML::Load("{t: true, f: false, x: maybe, s: hello, m: {k: 1}}");
   EXPECT_TRUE(yaml::asBool(n["t"], "t"));
   EXPECT_FALSE(yaml::asBool(n["f"], "f"));
-  expectRefused([&] { yaml::asBool(n["x"], "enabled"); }, "'enabled' must be true or false");
-  expectRefused([&] { yaml::asBool(n["m"], "enabled"); }, "'enabled'");
+  expectRefusedNaming([&] { yaml::asBool(n["x"], "enabled"); }, "'enabled' must be true or false");
+  expectRefusedNaming([&] { yaml::asBool(n["m"], "enabled"); }, "'enabled'");
   EXPECT_EQ(yaml::asString(n["s"], "s"), "hello");
-  expectRefused([&] { yaml::asString(n["m"], "name"); }, "'name' must be a string");
+  expectRefusedNaming([&] { yaml::asString(n["m"], "name"); }, "'name' must be a string");
 }
 
 TEST(YamlUtil, UnknownAndMissingKeysAreNamedWithTheirSection) {
   const YAML::Node n = YAML::Load("{mass: 1, masss: 2}");
   EXPECT_NO_THROW(yaml::rejectUnknownKeys(YAML::Load("{mass: 1}"), {"mass", "x"}, "payload"));
-  expectRefused([&] { yaml::rejectUnknownKeys(n, {"mass", "x"}, "payload"); },
-                "unknown key 'masss' in 'payload'");
-  expectRefused([&] { yaml::rejectUnknownKeys(YAML::Load("[1]"), {"mass"}, "payload"); },
-                "'payload' must be a map");
+  expectRefusedNaming(
+      [&] {
+        yaml::rejectUnknownKeys(n, {"mass", "x"}, "payload");
+      },
+      "unknown key 'masss' in 'payload'");
+  expectRefusedNaming([&] { yaml::rejectUnknownKeys(YAML::Load("[1]"), {"mass"}, "payload"); },
+                      "'payload' must be a map");
   EXPECT_EQ(yaml::require(n, "mass", "payload").as<int>(), 1);
-  expectRefused([&] { yaml::require(n, "height", "payload"); },
-                "missing required key 'height' in 'payload'");
+  expectRefusedNaming([&] { yaml::require(n, "height", "payload"); },
+                      "missing required key 'height' in 'payload'");
 }
 
 TEST(YamlUtil, AMissingFileAndASyntaxErrorNameTheFile) {
   const std::string missing = (std::filesystem::temp_directory_path() / "odd_no_such.yaml");
-  expectRefused([&] { yaml::loadFile(missing, "parameter set"); },
-                "parameter set '" + missing + "' does not exist");
+  expectRefusedNaming([&] { yaml::loadFile(missing, "parameter set"); },
+                      "parameter set '" + missing + "' does not exist");
   const std::string broken = (std::filesystem::temp_directory_path() / "odd_broken.yaml");
   std::ofstream(broken) << "a: [1, 2\n";
-  expectRefused([&] { yaml::loadFile(broken, "parameter set"); }, broken + ": YAML syntax error");
+  expectRefusedNaming([&] { yaml::loadFile(broken, "parameter set"); },
+                      broken + ": YAML syntax error");
   std::filesystem::remove(broken);
 }
 
