@@ -66,10 +66,12 @@ class PlcClient {
   /// A frame's CRC made right again after an edit (so that a later check is what rejects it).
   static void reseal(std::vector<std::uint8_t>& b) {
     const std::uint32_t c = link::crc32(b.data(), link::kCommandSize - 4);
-    for (int i = 0; i < 4; ++i) b[link::kCommandSize - 4 + i] = static_cast<std::uint8_t>(c >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      b[link::kCommandSize - 4 + i] = static_cast<std::uint8_t>(c >> (8 * i));
   }
   /// Sends b and waits up to `wait_ms` for a reply (decoded; nullopt for none or a bad one).
-  std::optional<link::FeedbackFrame> exchange(const std::vector<std::uint8_t>& b, int wait_ms = 100) {
+  std::optional<link::FeedbackFrame> exchange(const std::vector<std::uint8_t>& b,
+                                              int wait_ms = 100) {
     drain();
     ::sendto(fd_, b.data(), b.size(), 0, reinterpret_cast<const sockaddr*>(&plc_), sizeof plc_);
     pollfd p{fd_, POLLIN, 0};
@@ -99,7 +101,7 @@ class PlcClient {
   }
   /// Commands every 4 ms for `seconds`; returns the last reply.
   std::optional<link::FeedbackFrame> drive(double seconds, std::uint32_t flags,
-                                          std::array<double, 3> v = {}) {
+                                           std::array<double, 3> v = {}) {
     std::optional<link::FeedbackFrame> last;
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
     auto next = std::chrono::steady_clock::now();

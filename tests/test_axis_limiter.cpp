@@ -14,13 +14,13 @@
 namespace odd::drive {
 namespace {
 
-constexpr double kPeriod = 0.004;           // [s]
-constexpr double kRatioTolerance = 1e-9;    // [-]
+constexpr double kPeriod = 0.004;         // [s]
+constexpr double kRatioTolerance = 1e-9;  // [-]
 
 TEST(AxisLimiter, WithinTheLimitsTheCommandPassesUnchanged) {
   const Vector3 accel(20, 20, 10);
-  const AccelLimited r = limitAxisAcceleration(Vector3(1.0, 1.05, 0.5), Vector3(0.95, 1.0, 0.48),
-                                               accel, kPeriod);
+  const AccelLimited r =
+      limitAxisAcceleration(Vector3(1.0, 1.05, 0.5), Vector3(0.95, 1.0, 0.48), accel, kPeriod);
   EXPECT_FALSE(r.limited);
   EXPECT_EQ(r.rates, Vector3(1.0, 1.05, 0.5));
 }
@@ -93,7 +93,6 @@ TEST(AxisLimiter, ATurnFasterThanTheAxesConvergesWithinTheLimits) {
                std::invalid_argument);
 }
 
-
 // The limits of acceleration and jerk, of the axes and of the body twist, over random commands
 // and states: never exceeded (the jerk only where jerk_relaxed does not say so), and the axis
 // ratios of the command kept to 1e-9 whenever the factor could be used.
@@ -127,7 +126,8 @@ TEST(RateLimiter, NoLimitIsEverExceededAndTheDirectionIsKept) {
         const double change = row.c.dot(r.rates - prev);
         ASSERT_LE(std::abs(change), row.accel * dt * (1 + 1e-9) + 1e-12) << run << " " << k;
         if (!r.jerk_relaxed) {
-          ASSERT_LE(std::abs(change - row.c.dot(accel) * dt), row.jerk * dt * dt * (1 + 1e-9) + 1e-12)
+          ASSERT_LE(std::abs(change - row.c.dot(accel) * dt),
+                    row.jerk * dt * dt * (1 + 1e-9) + 1e-12)
               << run << " " << k;
         }
       }
@@ -141,8 +141,10 @@ TEST(RateLimiter, NoLimitIsEverExceededAndTheDirectionIsKept) {
       prev = r.rates;
     }
   }
-  std::printf("rate limiter: %d limited periods with the direction kept, %d with the jerk "
-              "relaxed, %d turning\n", kept, relaxed, fallbacks);
+  std::printf(
+      "rate limiter: %d limited periods with the direction kept, %d with the jerk "
+      "relaxed, %d turning\n",
+      kept, relaxed, fallbacks);
   EXPECT_GT(kept, 10000);
 }
 

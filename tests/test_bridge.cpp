@@ -51,8 +51,8 @@ double ratioError(const std::array<double, 3>& a, const std::array<double, 3>& b
   return e;
 }
 
-// A fake PLC and publisher around one BridgeMachine: each step the PLC answers the last frame (unless
-// told not to), then the machine makes the next frame.
+// A fake PLC and publisher around one BridgeMachine: each step the PLC answers the last frame
+// (unless told not to), then the machine makes the next frame.
 struct Harness {
   explicit Harness(BridgeConfig c = config()) : machine(c, kSession) {}
   BridgeMachine machine;
@@ -674,7 +674,9 @@ TEST(BridgeMachine, TheFlagsFollowTheStateTableInEveryState) {
         ASSERT_TRUE(stopping(f)) << at;
       }
       if (stopping(f) && s != BridgeState::kStopping) {
-        ASSERT_TRUE(s == BridgeState::kStale || s == BridgeState::kDisabled || s == BridgeState::kFault) << at;
+        ASSERT_TRUE(s == BridgeState::kStale || s == BridgeState::kDisabled ||
+                    s == BridgeState::kFault)
+            << at;
       }
       if (stopping(f) && !zero(f) && !zero(prev)) {
         ASSERT_LT(ratioError(f.velocity, prev.velocity), kRatioTolerance) << at;

@@ -138,8 +138,9 @@ TEST(BridgeSettings, TheRulesAcrossKeys) {
 }
 
 TEST(BridgeSettings, TheFileThenTheFlagsAndUnknownKeys) {
-  const BridgeSettings s = loadBridgeSettings(ODD_SOURCE_DIR "/config/bridge.yaml",
-                                  {{"plc_timeout", {"0.03"}}, {"axis_limits", {"1", "2", "3"}}});
+  const BridgeSettings s =
+      loadBridgeSettings(ODD_SOURCE_DIR "/config/bridge.yaml",
+                         {{"plc_timeout", {"0.03"}}, {"axis_limits", {"1", "2", "3"}}});
   EXPECT_EQ(s.loop.plc_timeout, 0.03);
   EXPECT_EQ(s.loop.axis_limit, (std::array<double, 3>{1, 2, 3}));
   EXPECT_EQ(s.loop.period_ns, 4'000'000);

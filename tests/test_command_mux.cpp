@@ -67,7 +67,8 @@ TEST(CommandMux, TheCmdVelTurnRateIsAngularZPlusTheDirectionsRate) {
   const double direction_rate = 0.5, wz = 0.2;  // [rad/s]
   for (int i = 0; i <= 100; ++i) {              // 2 s at 50 Hz
     const double t = 0.02 * i;
-    mux.setCmdVel(t, Vector3(0.4 * std::cos(direction_rate * t), 0.4 * std::sin(direction_rate * t), wz));
+    mux.setCmdVel(
+        t, Vector3(0.4 * std::cos(direction_rate * t), 0.4 * std::sin(direction_rate * t), wz));
   }
   EXPECT_NEAR(mux.select(2.0, 0.0).command.omega, wz + direction_rate, 1e-6);
   // Stopped: no direction, no rate.

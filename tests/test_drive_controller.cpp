@@ -13,9 +13,9 @@
 namespace odd::drive {
 namespace {
 
-constexpr double kPeriod = 0.004;           // [s]
-constexpr double kRateTolerance = 1e-9;     // [rad/s]
-constexpr double kRatioTolerance = 1e-9;    // [-]
+constexpr double kPeriod = 0.004;         // [s]
+constexpr double kRateTolerance = 1e-9;   // [rad/s]
+constexpr double kRatioTolerance = 1e-9;  // [-]
 
 struct DriveTest : ::testing::Test {
   RobotParams p = test::otbot1();
@@ -41,7 +41,7 @@ TEST_F(DriveTest, APullCommandWithAHeadingErrorIsCorrectedAsEq25Says) {
   const DriveStep d = drive->step(0.0);
   EXPECT_EQ(d.source, Source::kCmdVel);
   ASSERT_EQ(d.comp.status, CompensationStatus::kApplied);
-  EXPECT_NEAR(d.comp.gamma_err, err, 1e-12);  // straight: gamma_goal = pi
+  EXPECT_NEAR(d.comp.gamma_err, err, 1e-12);          // straight: gamma_goal = pi
   const Vec2 expected = 0.5 * unit(err - 2.0 * err);  // Rot(-k gamma_err), k = 2
   const Vector3 rates = axesFromTwist(p, kPi, Vector3(expected.x(), expected.y(), 0.0));
   EXPECT_NEAR((d.axis_rates - rates).norm(), 0.0, kRateTolerance);

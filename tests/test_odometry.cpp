@@ -17,8 +17,8 @@ namespace {
 
 using test::kAngleTolerance;
 using test::kPositionTolerance;
-constexpr double kPeriod = 0.004;           // [s]
-constexpr double kCasterTolerance = 1e-6;   // [rad] RK4 against the closed form
+constexpr double kPeriod = 0.004;          // [s]
+constexpr double kCasterTolerance = 1e-6;  // [rad] RK4 against the closed form
 
 // Feeds constant axis rates at 250 Hz for `seconds` from the current readings.
 struct Encoders {
@@ -40,7 +40,9 @@ struct OdometryTest : ::testing::Test {
   OdometrySettings settings;
   Odometry odom{p, settings};
   Encoders enc{odom};
-  void SetUp() override { ASSERT_EQ(odom.update(0.0, 1, Vector3::Zero(), {}), SampleResult::kBaseline); }
+  void SetUp() override {
+    ASSERT_EQ(odom.update(0.0, 1, Vector3::Zero(), {}), SampleResult::kBaseline);
+  }
 };
 
 TEST_F(OdometryTest, StraightAlongTheChassisAxis) {
@@ -104,7 +106,7 @@ TEST_F(OdometryTest, TheWindowAveragesAQuantisedClockAndDelaysByHalfIt) {
   std::uniform_real_distribution<double> jitter(0.0, 0.001);
   double worst_window = 0, worst_single = 0;
   for (int k = 1; k <= 500; ++k) {
-    const double stamp = k * kPeriod + jitter(gen);         // when the frame arrived
+    const double stamp = k * kPeriod + jitter(gen);          // when the frame arrived
     const double sampled = std::floor(stamp * 1000) / 1000;  // the encoders' last 1 ms cycle
     const Vector3 axes = Vector3(w, w, 0.0) * sampled;
     ASSERT_NE(odom.update(stamp, 1, axes, {}), SampleResult::kSpike);
@@ -114,10 +116,11 @@ TEST_F(OdometryTest, TheWindowAveragesAQuantisedClockAndDelaysByHalfIt) {
       worst_single = std::max(worst_single, std::abs(single.twistBase().x() - p.R * w));
     }
   }
-  std::printf("twist error with a 1 ms encoder grid: one interval %.3f m/s, window of 10 %.3f m/s\n",
-              worst_single, worst_window);
-  EXPECT_GT(worst_single, 0.2);                  // the spikes of the issue
-  EXPECT_LT(worst_window, 0.2 * worst_single);   // a tenth of them, about
+  std::printf(
+      "twist error with a 1 ms encoder grid: one interval %.3f m/s, window of 10 %.3f m/s\n",
+      worst_single, worst_window);
+  EXPECT_GT(worst_single, 0.2);                 // the spikes of the issue
+  EXPECT_LT(worst_window, 0.2 * worst_single);  // a tenth of them, about
   // The pose is the encoders' exact arc whatever the window.
   EXPECT_NEAR(odom.configuration().q[kX], single.configuration().q[kX], 1e-12);
   // A step in speed reaches the twist over the window: half of it after half the window.
@@ -180,7 +183,7 @@ TEST_F(OdometryTest, ResetAndSetMoveThePoseWithoutAJumpInWhatFollows) {
   EXPECT_EQ(odom.configuration().p(), Vec2::Zero());
   EXPECT_EQ(odom.thetaP(), 0.0);
   EXPECT_NEAR(odom.thetaC(), -enc.axes[2], kAngleTolerance);  // theta_c = theta_p - phi
-  enc.run(Vector3(5.0, 5.0, 0.0), kPeriod);  // one period straight on
+  enc.run(Vector3(5.0, 5.0, 0.0), kPeriod);                   // one period straight on
   const double step = p.R * 5.0 * kPeriod;
   EXPECT_NEAR(odom.configuration().p().norm(), step, 1e-12);  // one period's motion, no more
   odom.set(2.0, -1.0, 0.5);
@@ -197,8 +200,10 @@ TEST_F(OdometryTest, SpikesAndNonFiniteSamplesAreRejectedAndCounted) {
   ref.run(Vector3(3.0, 4.0, 0.0), 0.48);
   enc.run(Vector3(3.0, 4.0, 0.0), 0.24);
   // One reading 100 rad off (an encoder glitch), then one NaN.
-  EXPECT_EQ(odom.update(enc.t + kPeriod, 1, enc.axes + Vector3(100.0, 0, 0), {}), SampleResult::kSpike);
-  EXPECT_EQ(odom.update(enc.t + kPeriod, 1, Vector3(std::nan(""), 0, 0), {}), SampleResult::kNonFinite);
+  EXPECT_EQ(odom.update(enc.t + kPeriod, 1, enc.axes + Vector3(100.0, 0, 0), {}),
+            SampleResult::kSpike);
+  EXPECT_EQ(odom.update(enc.t + kPeriod, 1, Vector3(std::nan(""), 0, 0), {}),
+            SampleResult::kNonFinite);
   EXPECT_EQ(odom.update(enc.t, 1, enc.axes, {}), SampleResult::kNotNewer);
   enc.run(Vector3(3.0, 4.0, 0.0), 0.24);
   EXPECT_NEAR((odom.configuration().p() - clean.configuration().p()).norm(), 0.0, 1e-9);

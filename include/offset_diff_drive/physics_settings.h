@@ -35,8 +35,8 @@ struct PhysicsSettings {
   std::vector<FrictionPatch> patches;
   double max_speed = 20.0;  ///< [m/s] any body faster: the plant faults (exploding state)
 
-  /// config::Error naming the field: a non-positive step, stiffness, damping or tyre slip, a patch with
-  /// min > max or negative friction.
+  /// config::Error naming the field: a non-positive step, stiffness, damping or tyre slip, a patch
+  /// with min > max or negative friction.
   void validate() const;
   /// The friction coefficients at (x, y) [m]: the first patch there, else the defaults.
   void frictionAt(const RobotParams& p, double x, double y, double* rolling, double* lateral) const;

@@ -35,7 +35,7 @@ struct PlannerSettings {
   double gamma_offset_max = 0.2617993877991494;  // 15 deg
   /// [m/s] moving slower than this, a sample does not count for the drive fraction.
   double moving_speed = 0.02;
-  void validate() const;           ///< config::Error naming the field
+  void validate() const;  ///< config::Error naming the field
   /// The smallest arc radius [m] a plan uses for a robot with this d1 [m]: the radius rule's
   /// radius_margin d1, or d1 / sin(gamma_offset_max) if larger.
   double minRadius(double d1) const;

@@ -94,7 +94,7 @@ inline bool enableReceiveTimestamps(int fd) {
 /// the kernel's stamp where enabled, so that a late reader does not mistake its own delay for
 /// the sender's; else the time of this call.
 inline ssize_t receiveDatagram(int fd, std::uint8_t* buf, std::size_t cap, sockaddr_in* from,
-                       std::int64_t* arrival_ns) {
+                               std::int64_t* arrival_ns) {
   iovec iov{buf, cap};
   alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
   msghdr msg{};

@@ -128,11 +128,12 @@ double number(const YAML::Node& v, const FieldInfo& f, const std::string& sectio
   double x = 0;
   if (!v.IsScalar() || !parseNumber(v.Scalar(), &x)) {
     throw config::Error(describe(section, path, v) + " must be a number" +
-                      (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
+                        (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
   }
   if (!std::isfinite(x) || !f.inRange(x)) {
     throw config::Error(describe(section, path, v) + " is out of range: it must be " +
-                      (std::isfinite(x) ? "" : "finite, ") + "in " + f.rangeText() + withUnit(f) + from(origin));
+                        (std::isfinite(x) ? "" : "finite, ") + "in " + f.rangeText() + withUnit(f) +
+                        from(origin));
   }
   return x;
 }
@@ -145,11 +146,11 @@ long long integer(const YAML::Node& v, const FieldInfo& f, const std::string& se
   const long long n = s.empty() ? 0 : std::strtoll(s.c_str(), &end, 10);
   if (s.empty() || !end || *end != '\0' || errno == ERANGE) {
     throw config::Error(describe(section, path, v) + " must be an integer" +
-                      (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
+                        (f.unit.empty() ? "" : " (" + f.unit + ")") + from(origin));
   }
   if (!f.inRange(static_cast<double>(n))) {
     throw config::Error(describe(section, path, v) + " is out of range: it must be in " +
-                      f.rangeText() + withUnit(f) + from(origin));
+                        f.rangeText() + withUnit(f) + from(origin));
   }
   return n;
 }
@@ -164,7 +165,8 @@ bool boolean(const YAML::Node& v, const std::string& section, const std::string&
 
 std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& section,
                  const std::string& path, const std::string& origin) {
-  if (!v.IsScalar()) throw config::Error(describe(section, path, v) + " must be a string" + from(origin));
+  if (!v.IsScalar())
+    throw config::Error(describe(section, path, v) + " must be a string" + from(origin));
   const std::string s = v.Scalar();
   if (f.non_empty && s.empty()) {
     throw config::Error(describe(section, path, v) + " must not be empty" + from(origin));
@@ -172,7 +174,8 @@ std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& sec
   if (!f.choices.empty()) {
     bool ok = false;
     for (const std::string& c : f.choices) ok = ok || s == c;
-    if (!ok) throw config::Error(describe(section, path, v) + " must be " + f.rangeText() + from(origin));
+    if (!ok)
+      throw config::Error(describe(section, path, v) + " must be " + f.rangeText() + from(origin));
   }
   return s;
 }

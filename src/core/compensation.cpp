@@ -60,11 +60,11 @@ void CompensationSettings::validate() const {
   }
   if (!(min_speed >= 0.0 && std::isfinite(min_speed))) {
     throw config::Error("compensation min_speed must be finite and >= 0, got " +
-                      std::to_string(min_speed));
+                        std::to_string(min_speed));
   }
   if (!(hysteresis >= 0.0 && hysteresis <= kPi / 2.0)) {
     throw config::Error("compensation hysteresis must be in [0, 90] deg, got " +
-                      std::to_string(rad2deg(hysteresis)) + " deg");
+                        std::to_string(rad2deg(hysteresis)) + " deg");
   }
 }
 

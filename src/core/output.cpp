@@ -122,7 +122,8 @@ std::vector<Sample> readTrajectory(const std::string& path) {
   for (size_t i = 0; i < names.size(); ++i) {
     const auto it = setters.find(names[i]);
     if (it == setters.end()) {
-      throw config::Error(path + ": unknown column '" + names[i] + "' (docs/scenarios.md lists them)");
+      throw config::Error(path + ": unknown column '" + names[i] +
+                          "' (docs/scenarios.md lists them)");
     }
     if (!index.emplace(names[i], i).second) {
       throw config::Error(path + ": column '" + names[i] + "' appears twice");
@@ -144,7 +145,7 @@ std::vector<Sample> readTrajectory(const std::string& path) {
     const std::string where = path + ": row " + std::to_string(row);
     if (cells.size() != names.size()) {
       throw config::Error(where + " has " + std::to_string(cells.size()) + " values for " +
-                        std::to_string(names.size()) + " columns");
+                          std::to_string(names.size()) + " columns");
     }
     Sample s;
     double th_c = 0;
@@ -155,7 +156,7 @@ std::vector<Sample> readTrajectory(const std::string& path) {
       const auto r = std::from_chars(b, e, v);
       if (r.ec != std::errc() || r.ptr != e) {
         throw config::Error(where + ", column '" + names[i] + "': '" + cells[i] +
-                          "' is not a number");
+                            "' is not a number");
       }
       (*columns[i])(s, v);
       if (i == theta_c) th_c = v;

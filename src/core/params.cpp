@@ -14,14 +14,14 @@ namespace odd {
 void requirePositive(double value, const char* where, const char* name) {
   if (!(value > 0.0 && std::isfinite(value))) {
     throw config::Error(std::string(where) + ": '" + name + "' must be finite and > 0, got " +
-                      std::to_string(value));
+                        std::to_string(value));
   }
 }
 
 void requireNonNegative(double value, const char* where, const char* name) {
   if (!(value >= 0.0 && std::isfinite(value))) {
     throw config::Error(std::string(where) + ": '" + name + "' must be finite and >= 0, got " +
-                      std::to_string(value));
+                        std::to_string(value));
   }
 }
 namespace {
@@ -99,7 +99,7 @@ void check(const Field& f, double v) {
   }
   if (!ok) {
     throw config::Error(std::string("parameter '") + f.key + "' = " + describe(v) + ": must be " +
-                      need);
+                        need);
   }
 }
 
@@ -131,12 +131,12 @@ void RobotParams::validate() const {
   // degenerates.
   if (!(h_caster_swivel > Rc)) {
     throw config::Error("parameters 'h_caster_swivel' = " + describe(h_caster_swivel) +
-                      " and 'Rc' = " + describe(Rc) +
-                      ": the caster's swivel must be above its wheel's centre");
+                        " and 'Rc' = " + describe(Rc) +
+                        ": the caster's swivel must be above its wheel's centre");
   }
   if (!(d3 < d4)) {
     throw config::Error("parameters 'd3' = " + describe(d3) + " and 'd4' = " + describe(d4) +
-                      ": the caster fork must be shorter than its offset (d3 < d4)");
+                        ": the caster fork must be shorter than its offset (d3 < d4)");
   }
 }
 

@@ -40,7 +40,7 @@ void PlannerSettings::validate() const {
   requireNonNegative(moving_speed, "planner", "moving_speed");
   if (!(gamma_offset_max > 0.0 && gamma_offset_max < kPi / 2.0)) {
     throw config::Error("planner: 'gamma_offset_max' must be in (0, 90) deg, got " +
-                      std::to_string(rad2deg(gamma_offset_max)) + " deg");
+                        std::to_string(rad2deg(gamma_offset_max)) + " deg");
   }
 }
 

@@ -174,7 +174,7 @@ Impact loadImpact(const YAML::Node& n, const std::string& where) {
       im.direction = Impact::Direction::kChassisRight;
     } else {
       throw config::Error("'" + where + ".direction' = '" + d +
-                        "': expected chassis_left, chassis_right (or direction_deg)");
+                          "': expected chassis_left, chassis_right (or direction_deg)");
     }
   }
   return im;
@@ -269,7 +269,7 @@ Scenario loadScenario(const std::string& file) {
         sc.params_path = builtin.string();
       } else {
         throw config::Error("'params' = " + params + ": no parameter set of that name in " +
-                          beside.parent_path().string() + " or " + ODD_PARAMS_DIR);
+                            beside.parent_path().string() + " or " + ODD_PARAMS_DIR);
       }
     }
     if (root["model"]) sc.model = parseModel(yaml::asString(root["model"], "model"));
@@ -307,7 +307,8 @@ Scenario loadScenario(const std::string& file) {
       } else {
         throw config::Error("'initial.align' = '" + a + "': expected pull_tangent or gamma_goal");
       }
-      if (init["theta_c_deg"]) throw config::Error("'initial': give theta_c_deg or align, not both");
+      if (init["theta_c_deg"])
+        throw config::Error("'initial': give theta_c_deg or align, not both");
     } else {
       sc.theta_c0 = deg2rad(finiteDouble(require(init, "theta_c_deg", "initial"), "theta_c_deg"));
     }

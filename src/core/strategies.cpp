@@ -38,11 +38,11 @@ VelocityProfile::VelocityProfile(std::vector<Breakpoint> points, const Vec2& p0)
     const Breakpoint& b = points_[i];
     if (!std::isfinite(b.t) || !b.v.allFinite() || !std::isfinite(b.wp)) {
       throw config::Error("velocity profile: breakpoint " + std::to_string(i) +
-                        " has a non-finite value");
+                          " has a non-finite value");
     }
     if (i > 0 && !(b.t >= points_[i - 1].t)) {
       throw config::Error("velocity profile: breakpoint times must not decrease (breakpoint " +
-                        std::to_string(i) + ")");
+                          std::to_string(i) + ")");
     }
   }
   if (!(points_.back().t > 0.0)) throw config::Error("velocity profile: duration must be > 0");
@@ -123,7 +123,7 @@ void StrategyLimits::validate() const {
   requirePositive(dt, "strategy", "dt");
   if (!(radius_margin >= 1.0 && std::isfinite(radius_margin))) {
     throw config::Error("strategy: 'radius_margin' must be >= 1 (radii not below d1), got " +
-                      std::to_string(radius_margin));
+                        std::to_string(radius_margin));
   }
 }
 

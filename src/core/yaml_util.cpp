@@ -59,7 +59,8 @@ void rejectUnknownKeys(const YAML::Node& map, std::initializer_list<const char*>
 
 YAML::Node require(const YAML::Node& map, const char* key, const std::string& section) {
   const YAML::Node n = map[key];
-  if (!n) throw config::Error("missing required key '" + std::string(key) + "' in '" + section + "'");
+  if (!n)
+    throw config::Error("missing required key '" + std::string(key) + "' in '" + section + "'");
   return n;
 }
 

@@ -17,7 +17,7 @@ void BodyLimits::validate() const {
                                 {angular_jerk, "angular_jerk"}}) {
     if (!(v > 0.0)) {
       throw config::Error(std::string("drive: body limit '") + name + "' must be > 0, got " +
-                        std::to_string(v));
+                          std::to_string(v));
     }
   }
 }
@@ -52,8 +52,8 @@ void DriveSettings::validate(const RobotParams& p) const {
   for (int i = 0; i < 3; ++i) {
     requirePositive(accel_max[i], "drive", i < 2 ? "wheel_accel_max" : "platform_accel_max");
     if (!(jerk_max[i] > 0.0)) {
-      throw config::Error(std::string("drive: '") + (i < 2 ? "wheel_jerk_max" : "platform_jerk_max") +
-                        "' must be > 0");
+      throw config::Error(std::string("drive: '") +
+                          (i < 2 ? "wheel_jerk_max" : "platform_jerk_max") + "' must be > 0");
     }
   }
   body.validate();

@@ -14,27 +14,54 @@ const config::Schema<BridgeConfig>& bridgeConfigSchema() {
     config::Schema<BridgeConfig> s("plc_bridge");
     s.number(
          "period_ms", [](const BridgeConfig& c) { return c.period_ns * 1e-6; },
-         [](BridgeConfig& c, double ms) { c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6)); })
-        .unit("ms").range(0.5, 100.0).doc("command period: one frame to the PLC per period");
-    s.number("command_timeout", &BridgeConfig::command_timeout).unit("s").range(0.001, 10.0)
+         [](BridgeConfig& c, double ms) {
+           c.period_ns = static_cast<std::int64_t>(std::llround(ms * 1e6));
+         })
+        .unit("ms")
+        .range(0.5, 100.0)
+        .doc("command period: one frame to the PLC per period");
+    s.number("command_timeout", &BridgeConfig::command_timeout)
+        .unit("s")
+        .range(0.001, 10.0)
         .doc("a command older than this is stale: ramp to zero, drives kept enabled");
-    s.number("feedback_timeout", &BridgeConfig::feedback_timeout).unit("s").range(0.001, 10.0)
+    s.number("feedback_timeout", &BridgeConfig::feedback_timeout)
+        .unit("s")
+        .range(0.001, 10.0)
         .doc("no valid feedback for this long: fault (ramp, hold, disabled; latched until reset)");
-    s.number("plc_timeout", &BridgeConfig::plc_timeout).unit("s").range(0.001, 10.0)
+    s.number("plc_timeout", &BridgeConfig::plc_timeout)
+        .unit("s")
+        .range(0.001, 10.0)
         .doc("sent in every frame: the PLC stops the axes (TIMEOUT) without frames for this long");
-    s.number("deceleration", &BridgeConfig::deceleration).unit("rad/s^2").range(0.0, 1000.0).openLow()
+    s.number("deceleration", &BridgeConfig::deceleration)
+        .unit("rad/s^2")
+        .range(0.0, 1000.0)
+        .openLow()
         .doc("of the fastest axis in every ramp, the others in ratio; also the resume ramp's");
-    s.number("acceleration", &BridgeConfig::acceleration).unit("rad/s^2").range(0.0, 10000.0).openLow()
+    s.number("acceleration", &BridgeConfig::acceleration)
+        .unit("rad/s^2")
+        .range(0.0, 10000.0)
+        .openLow()
         .doc("the largest change per second of any axis while running (the last line)");
-    s.numbers<3>("axis_limits", &BridgeConfig::axis_limit).unit("rad/s").range(0.0, 1000.0).openLow()
+    s.numbers<3>("axis_limits", &BridgeConfig::axis_limit)
+        .unit("rad/s")
+        .range(0.0, 1000.0)
+        .openLow()
         .doc("left, right, platform: commands beyond are rejected (range)");
-    s.integer<int>("stop_periods", &BridgeConfig::stop_periods).range(1, 10000)
-        .doc("held zero frames at least, the zero frame included, before the disable frame on "
-             "SIGINT/SIGTERM");
-    s.number("standstill_velocity", &BridgeConfig::standstill_velocity).unit("rad/s").range(0.0, 100.0)
-        .openLow().doc("every measured axis rate below this: at rest (a category 1 stop disables)");
-    s.number("standstill_timeout", &BridgeConfig::standstill_timeout).unit("s").range(0.0, 10.0)
-        .doc("a category 1 stop disables after ceil(this / period) held frames even if not at rest");
+    s.integer<int>("stop_periods", &BridgeConfig::stop_periods)
+        .range(1, 10000)
+        .doc(
+            "held zero frames at least, the zero frame included, before the disable frame on "
+            "SIGINT/SIGTERM");
+    s.number("standstill_velocity", &BridgeConfig::standstill_velocity)
+        .unit("rad/s")
+        .range(0.0, 100.0)
+        .openLow()
+        .doc("every measured axis rate below this: at rest (a category 1 stop disables)");
+    s.number("standstill_timeout", &BridgeConfig::standstill_timeout)
+        .unit("s")
+        .range(0.0, 10.0)
+        .doc(
+            "a category 1 stop disables after ceil(this / period) held frames even if not at rest");
     s.rule([](const BridgeConfig& c) -> std::string {
       const double period = c.period_ns * 1e-9;
       for (const auto& [name, v] : {std::pair<const char*, double>{"command_timeout", c.command_timeout},
@@ -192,8 +219,8 @@ void BridgeMachine::onPlcStatus(const link::FeedbackFrame& f) {
   }
 }
 
-bool BridgeMachine::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n, bool from_peer,
-                      FeedbackSample* out) {
+bool BridgeMachine::onDatagram(std::int64_t now_ns, const std::uint8_t* data, std::size_t n,
+                               bool from_peer, FeedbackSample* out) {
   link::FeedbackFrame f;
   const link::Receipt r = receiver_.receive(now_ns, data, n, from_peer, &f);
   counters_.feedback = receiver_.counters();
@@ -298,7 +325,8 @@ link::CommandFrame BridgeMachine::tick(std::int64_t now_ns, const AxisCommand* c
   std::uint32_t flags = 0;
   held_ = false;
   if (stop_requested_) {
-    setState(BridgeState::kStopping, "stop requested: ramp, zero frames until at rest, then disable");
+    setState(BridgeState::kStopping,
+             "stop requested: ramp, zero frames until at rest, then disable");
     if (plc_fault_) {  // the PLC has stopped its drives itself: nothing to ramp or to hold
       output_ = {};
       enabled_ = false;
@@ -313,8 +341,8 @@ link::CommandFrame BridgeMachine::tick(std::int64_t now_ns, const AxisCommand* c
       finished_ = true;
     }
   } else if (plc_fault_) {
-    setState(BridgeState::kPlcFault, reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC"
-                                                             : plc_fault_reason_);
+    setState(BridgeState::kPlcFault,
+             reset_sent_ || reset_request_ ? "reset sent: waiting for the PLC" : plc_fault_reason_);
     output_ = {};
     enabled_ = false;
     flags = link::kFlagFault;
@@ -326,7 +354,7 @@ link::CommandFrame BridgeMachine::tick(std::int64_t now_ns, const AxisCommand* c
     }
   } else if (feedback_fault_) {
     setState(BridgeState::kFault, feedback_ok ? "feedback back: waiting for a reset command"
-                                        : "feedback lost: ramp to zero, then disable");
+                                              : "feedback lost: ramp to zero, then disable");
     flags = ramp(now_ns, dt, /*disable_at_zero=*/true) | link::kFlagFault;
   } else if (!have_feedback_) {
     setState(BridgeState::kStarting, "waiting for the PLC's first feedback");
@@ -367,8 +395,8 @@ link::CommandFrame BridgeMachine::tick(std::int64_t now_ns, const AxisCommand* c
   return f;
 }
 
-void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
-             std::int64_t period_ns) {
+void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail,
+                   const std::atomic<bool>& stop, std::int64_t period_ns) {
   TimingStats total, second;  // allocated here, before the loop
   std::uint8_t rx[512];
   std::uint8_t tx[link::kCommandSize];

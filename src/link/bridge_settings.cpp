@@ -9,29 +9,41 @@ namespace rules = config::rules;
 const config::Schema<BridgeSettings>& bridgeSettingsSchema() {
   static const config::Schema<BridgeSettings> schema = [] {
     config::Schema<BridgeSettings> s("plc_bridge");
-    s.text("plc_address", &BridgeSettings::plc_address).check(rules::ipv4())
+    s.text("plc_address", &BridgeSettings::plc_address)
+        .check(rules::ipv4())
         .doc("the PLC's IPv4 address (or plc_emulator's, physics_node's)");
-    s.integer<int>("plc_port", &BridgeSettings::plc_port).range(1, 65535)
+    s.integer<int>("plc_port", &BridgeSettings::plc_port)
+        .range(1, 65535)
         .doc("the PLC's UDP port; it answers from this port");
-    s.text("local_address", &BridgeSettings::local_address).check(rules::ipv4())
+    s.text("local_address", &BridgeSettings::local_address)
+        .check(rules::ipv4())
         .doc("the bridge's own IPv4 address to bind");
-    s.integer<int>("local_port", &BridgeSettings::local_port).range(1, 65535)
+    s.integer<int>("local_port", &BridgeSettings::local_port)
+        .range(1, 65535)
         .doc("the bridge's own UDP port; the PLC answers to it");
     s.text("lcm_url", &BridgeSettings::lcm_url).nonEmpty().doc("LCM provider URL");
     s.include(bridgeConfigSchema(), [](BridgeSettings& t) { return &t.loop; });
-    s.integer<int>("priority", &BridgeSettings::priority).range(1, 99)
+    s.integer<int>("priority", &BridgeSettings::priority)
+        .range(1, 99)
         .doc("SCHED_FIFO priority of the loop");
-    s.integer<int>("cpu", &BridgeSettings::cpu).range(-1, 1023)
+    s.integer<int>("cpu", &BridgeSettings::cpu)
+        .range(-1, 1023)
         .doc("the CPU to pin the loop to, one of this machine's (-1: no pinning)");
-    s.integer<int>("cpu_dma_latency_us", &BridgeSettings::cpu_dma_latency_us).unit("us")
-        .range(-1, 100000).doc("PM QoS request on /dev/cpu_dma_latency, as cyclictest makes (-1: none)");
-    s.text("realtime", &BridgeSettings::realtime).choices({"required", "best_effort"})
+    s.integer<int>("cpu_dma_latency_us", &BridgeSettings::cpu_dma_latency_us)
+        .unit("us")
+        .range(-1, 100000)
+        .doc("PM QoS request on /dev/cpu_dma_latency, as cyclictest makes (-1: none)");
+    s.text("realtime", &BridgeSettings::realtime)
+        .choices({"required", "best_effort"})
         .doc("required: refuse to run without SCHED_FIFO and mlockall; best_effort: warn and run");
-    s.text("channel_command", &BridgeSettings::channel_command).check(rules::lcmChannel())
+    s.text("channel_command", &BridgeSettings::channel_command)
+        .check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (in)");
-    s.text("channel_feedback", &BridgeSettings::channel_feedback).check(rules::lcmChannel())
+    s.text("channel_feedback", &BridgeSettings::channel_feedback)
+        .check(rules::lcmChannel())
         .doc("LCM channel of axis_feedback_t (out)");
-    s.text("channel_status", &BridgeSettings::channel_status).check(rules::lcmChannel())
+    s.text("channel_status", &BridgeSettings::channel_status)
+        .check(rules::lcmChannel())
         .doc("LCM channel of bridge_status_t (out)");
     s.rule([](const BridgeSettings& t) -> std::string {
       const int cpus = static_cast<int>(std::thread::hardware_concurrency());

@@ -17,7 +17,7 @@ bool inWindow(double t, double start, double length) {
 void EmulatorSettings::validate() const {
   if (!(deceleration > 0 && std::isfinite(deceleration))) {
     throw config::Error("plc_emulator: '--deceleration' must be finite and > 0, got " +
-                      std::to_string(deceleration));
+                        std::to_string(deceleration));
   }
   if (twice_every < 0) throw config::Error("plc_emulator: '--twice-every' must be >= 0");
   faults.validate("plc_emulator");

@@ -32,7 +32,7 @@ void ReplyFaults::validate(const char* section) const {
   }
   if (!(delay_ms >= 0.0 && std::isfinite(delay_ms))) {
     throw config::Error(where + "'delay_ms' must be finite and >= 0, got " +
-                      std::to_string(delay_ms));
+                        std::to_string(delay_ms));
   }
   if (!std::isfinite(silent_after) || !std::isfinite(silent_for)) {
     throw config::Error(where + "'silent_after' and 'silent_for' must be finite");

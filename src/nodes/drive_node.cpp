@@ -2,7 +2,8 @@
 // from plc_bridge, or every period by itself while feedback is absent; and at once on a new
 // cmd_vel) an axis command out on LCM; from
 // the PLC's feedback, odometry (odom, tf odom -> base_link), joint_states, chassis_state and
-// /diagnostics. The logic is odd::drive::DriveController (ROS-free, tested with gtest); this is glue.
+// /diagnostics. The logic is odd::drive::DriveController (ROS-free, tested with gtest); this is
+// glue.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -132,8 +133,8 @@ class DriveNode {
         lcm_(np_.node.lcm_url),
         session_(odd::link::randomSession()),  // the LCM publisher's, new at every start
         updater_(nh, pnh, ros::this_node::getName()),
-        reconfigure_(pnh, odd::settings::driveNodeSchema(), odd::settings::driveReconfigurableKeys(),
-                     shown(np_.node, np_.drive),
+        reconfigure_(pnh, odd::settings::driveNodeSchema(),
+                     odd::settings::driveReconfigurableKeys(), shown(np_.node, np_.drive),
                      [this](const odd::settings::DriveNode& n) { onReconfigure(n); }) {
     if (!lcm_.good()) throw odd::config::Error("cannot open LCM at '" + np_.node.lcm_url + "'");
     core_.setEnabled(np_.node.start_enabled);

@@ -39,10 +39,10 @@
 namespace {
 
 using odd::Configuration;
+using odd::link::Receipt;
 using odd::physics::Body;
 using odd::physics::PlcStandin;
 using odd::physics::Vec3;
-using odd::link::Receipt;
 
 // Everything read from the parameter server, checked once (settings/other_nodes.h's schema).
 struct NodeParams {
@@ -88,13 +88,14 @@ class PhysicsNode {
  public:
   PhysicsNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
       : np_(loadNodeParams(pnh)),
-        standin_(np_.robot, np_.node.physics, np_.node.standin, np_.start, odd::link::randomSession()),
+        standin_(np_.robot, np_.node.physics, np_.node.standin, np_.start,
+                 odd::link::randomSession()),
         updater_(nh, pnh) {
     try {
       socket_ = odd::common::UdpSocket::bound(np_.node.address, np_.node.port);
     } catch (const std::exception& e) {
       throw odd::config::Error(std::string("the PLC's socket (parameters ~address, ~port): ") +
-                             e.what());
+                               e.what());
     }
     odd::common::enableReceiveTimestamps(socket_.fd());
     publish(standin_);
@@ -158,8 +159,7 @@ class PhysicsNode {
  private:
   // ---- the simulation thread -----------------------------------------------------------------
   void setUpThread() {
-    const odd::common::ThreadReport r =
-        odd::common::setUpThread(np_.node.realtime_priority, -1);
+    const odd::common::ThreadReport r = odd::common::setUpThread(np_.node.realtime_priority, -1);
     if (!r.notes.empty()) {
       ROS_WARN("physics_node: %sstepping without all of it", r.notes.c_str());
     }
@@ -443,8 +443,8 @@ class PhysicsNode {
     } else if (s.receiver.count(Receipt::kAccepted) == 0) {
       st.summary(Status::WARN, "no command from the bridge yet");
     } else {
-      st.summary(Status::OK, (s.status & odd::link::kStatusEnabled) ? "enabled, following"
-                                                                   : "drives disabled");
+      st.summary(Status::OK,
+                 (s.status & odd::link::kStatusEnabled) ? "enabled, following" : "drives disabled");
     }
   }
   void diagModel(Status& st) {

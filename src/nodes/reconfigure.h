@@ -67,7 +67,7 @@ class Reconfigure {
       for (const auto& [key, value] : changed) {
         if (std::find(keys_.begin(), keys_.end(), key) == keys_.end()) {
           throw config::Error(schema_.section() + ": '" + key +
-                            "' cannot change at run time (dynamic_reconfigure)");
+                              "' cannot change at run time (dynamic_reconfigure)");
         }
         schema_.applyKey(key, value, &next, "dynamic_reconfigure");
       }

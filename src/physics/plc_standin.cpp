@@ -81,8 +81,9 @@ Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
   } else {
     standstill_ = 0;
   }
-  const bool powered = !(status & link::kStatusFault) &&
-                       ((status & link::kStatusEnabled) || ((status & link::kStatusTimeout) && !stopped_));
+  const bool powered =
+      !(status & link::kStatusFault) &&
+      ((status & link::kStatusEnabled) || ((status & link::kStatusTimeout) && !stopped_));
   if (!powered) {  // disabled, or at once on FAULT (category 0)
     loops_.reset();
     return Vector3::Zero();

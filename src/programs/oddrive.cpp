@@ -249,7 +249,8 @@ void addSubcommands(CLI::App& app, Runner* run) {
       ->get_option("node")
       ->check(CLI::IsMember(
           {"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
-  file("nodes", "print physics_node's and drive_node's parameters that start a scenario (YAML; with a "
+  file("nodes",
+       "print physics_node's and drive_node's parameters that start a scenario (YAML; with a "
        "payload, the parameter set they load: parameter_set)",
        "scenario", "scenario YAML", &nodes)
       ->get_option("scenario")

@@ -174,7 +174,8 @@ class LcmSide {
     m.faults = s.frame.faults;
     lcm_.publish(o_.channel_feedback, &m);
   }
-  odd_lcm::bridge_status_t publishStatus(const odd::link::BridgeStatus& s, const RealtimeReport& rt) {
+  odd_lcm::bridge_status_t publishStatus(const odd::link::BridgeStatus& s,
+                                         const RealtimeReport& rt) {
     using odd::link::Receipt;
     using V = odd::link::CommandVerdict;
     odd_lcm::bridge_status_t m;
@@ -354,7 +355,8 @@ void avoidCpu(int cpu) {
   if (CPU_COUNT(&others) > 0) pthread_setaffinity_np(pthread_self(), sizeof others, &others);
 }
 
-void printStart(const BridgeSettings& o, std::uint32_t session, const RealtimeReport& rt, bool dma) {
+void printStart(const BridgeSettings& o, std::uint32_t session, const RealtimeReport& rt,
+                bool dma) {
   std::printf(
       "plc_bridge: PLC %s:%d, local %s:%d, period %.1f ms, LCM %s, session 0x%08x (protocol "
       "version %d)\n",
@@ -403,7 +405,8 @@ int main(int argc, char** argv) {
   odd::link::BridgeMachine machine(o.loop, odd::link::randomSession());
   side.setSession(machine.session());
   odd::common::MonotonicClock clock;
-  odd::common::UdpLink link = odd::common::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
+  odd::common::UdpLink link =
+      odd::common::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
   std::atomic<bool> loop_done{false}, setup_done{false}, setup_ok{true};
   std::thread loop([&] {
     const odd::common::ThreadReport thread_rt = odd::common::setUpThread(o.priority, o.cpu);

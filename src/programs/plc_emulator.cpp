@@ -131,7 +131,8 @@ int main(int argc, char** argv) {
     plc = std::make_unique<odd::link::EmulatedPlc>(o.plc, odd::common::monotonicNs(), printNotice);
     sock = odd::common::UdpSocket::bound(o.address, o.port);
     odd::common::enableReceiveTimestamps(sock.fd());
-    if (o.plc.faults.foreign_every > 0) foreign = odd::common::UdpSocket::bound(o.address, o.foreign_port);
+    if (o.plc.faults.foreign_every > 0)
+      foreign = odd::common::UdpSocket::bound(o.address, o.foreign_port);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "plc_emulator: %s\n", e.what());
     return 2;

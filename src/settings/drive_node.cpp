@@ -135,8 +135,8 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   auto atMostTheSets = [&](const std::optional<double>& v, double set, const char* key) {
     if (v && !(*v <= set)) {
       throw config::Error(std::string("drive_node: '") + key + "' = " +
-                        config::detail::formatNumber(*v) + " rad/s is above the parameter set " +
-                        robot.name + "'s " + config::detail::formatNumber(set) + " rad/s");
+                          config::detail::formatNumber(*v) + " rad/s is above the parameter set " +
+                          robot.name + "'s " + config::detail::formatNumber(set) + " rad/s");
     }
     return v.value_or(set);
   };

@@ -54,14 +54,14 @@ PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot) 
   const double v_limit = robot.wheel_speed_max * robot.R;
   if (!(n.v_max <= v_limit)) {
     throw config::Error("planner_node: 'v_max' = " + config::detail::formatNumber(n.v_max) +
-                      " m/s is above what the wheels of " + robot.name + " reach, " +
-                      config::detail::formatNumber(v_limit) + " m/s");
+                        " m/s is above what the wheels of " + robot.name + " reach, " +
+                        config::detail::formatNumber(v_limit) + " m/s");
   }
   if (!(n.platform_rate_max <= robot.platform_speed_max)) {
-    throw config::Error("planner_node: 'platform_rate_max' = " +
-                      config::detail::formatNumber(n.platform_rate_max) +
-                      " rad/s is above the platform joint's limit of " + robot.name + ", " +
-                      config::detail::formatNumber(robot.platform_speed_max) + " rad/s");
+    throw config::Error(
+        "planner_node: 'platform_rate_max' = " + config::detail::formatNumber(n.platform_rate_max) +
+        " rad/s is above the platform joint's limit of " + robot.name + ", " +
+        config::detail::formatNumber(robot.platform_speed_max) + " rad/s");
   }
   s.limits.v_max = n.v_max;
   s.limits.a_max = n.a_max;

@@ -1,9 +1,9 @@
 // libFuzzer target for the PLC protocol, version 3 (make fuzz; see the README). Any input must be
 // rejected with a reason or decoded into a frame that re-encodes to the same bytes (but for the
 // reserved bits, which the receiver clears). The input is then read as a script of events for
-// the bridge's state machine (BridgeMachine), a live PLC (PlcSide) answering its frames, and a second PLC side: raw
-// datagrams, frames sealed with a valid header and CRC (so that the session rules are reached,
-// not only the checks before them), LCM commands and periods. After every event:
+// the bridge's state machine (BridgeMachine), a live PLC (PlcSide) answering its frames, and a
+// second PLC side: raw datagrams, frames sealed with a valid header and CRC (so that the session
+// rules are reached, not only the checks before them), LCM commands and periods. After every event:
 // - every datagram is counted exactly once, under one reason;
 // - the bridge never sends ENABLE without an accepted enabling command, a frame without ENABLE
 //   carries +0.0 on every axis, and no rate changes between frames by more than the larger of

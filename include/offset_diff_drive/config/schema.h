@@ -285,7 +285,7 @@ class Schema {
                    const std::string& path, const std::string& origin) {
       if (!v.IsSequence() || v.size() != N) {
         throw config::Error(detail::describe(section, path, v) + " must be a list of " +
-                          std::to_string(N) + " numbers" + detail::from(origin));
+                            std::to_string(N) + " numbers" + detail::from(origin));
       }
       std::array<double, N> out{};
       for (std::size_t i = 0; i < N; ++i) {
@@ -350,7 +350,7 @@ class Schema {
     if (!doc || doc.IsNull()) return;
     if (!doc.IsMap()) {
       throw config::Error(section_ + ": " + origin + " must be a map of keys, got " +
-                        detail::written(doc));
+                          detail::written(doc));
     }
     for (const auto& kv : doc) {
       const std::string key = kv.first.as<std::string>();
@@ -360,8 +360,8 @@ class Schema {
       } else if (unknown == Unknown::kReport && unknown_keys) {
         unknown_keys->push_back(key);
       } else {
-        throw config::Error(section_ + ": unknown key '" + key + "'" + detail::from(origin) + "; keys: " +
-                          keyList());
+        throw config::Error(section_ + ": unknown key '" + key + "'" + detail::from(origin) +
+                            "; keys: " + keyList());
       }
     }
   }
@@ -446,14 +446,14 @@ class Schema {
                 const std::string& origin) const {
     if (!v.IsMap()) {
       throw config::Error(detail::describe(section, path, v) + " must be a map with keys " +
-                        keyList() + detail::from(origin));
+                          keyList() + detail::from(origin));
     }
     for (const auto& kv : v) {
       const std::string key = kv.first.as<std::string>();
       const Field* f = find(key);
       if (!f) {
         throw config::Error(section + ": unknown key '" + path + "/" + key + "'" +
-                          detail::from(origin) + "; keys: " + keyList());
+                            detail::from(origin) + "; keys: " + keyList());
       }
       read(*f, *out, kv.second, section, path + "/" + key, origin);
     }
@@ -461,7 +461,8 @@ class Schema {
     if (finish_) finish_(*out, v);
     for (const auto& r : rules_) {
       const std::string e = r(*out);
-      if (!e.empty()) throw config::Error(section + ": '" + path + "': " + e + detail::from(origin));
+      if (!e.empty())
+        throw config::Error(section + ": '" + path + "': " + e + detail::from(origin));
     }
   }
 
@@ -487,7 +488,8 @@ class Schema {
     f.read_(t, v, f, section, path, origin);
     if (f.extra_) {
       const std::string e = f.extra_(v);
-      if (!e.empty()) throw config::Error(detail::describe(section, path, v) + " " + e + detail::from(origin));
+      if (!e.empty())
+        throw config::Error(detail::describe(section, path, v) + " " + e + detail::from(origin));
     }
   }
   void requireKeys(const YAML::Node& doc, const std::string& section, const std::string& path,
@@ -495,7 +497,7 @@ class Schema {
     for (const auto& f : fields_) {
       if (f->info_.required && !(doc && doc.IsMap() && doc[f->info_.key])) {
         throw config::Error(section + ": missing key '" + path + (path.empty() ? "" : "/") +
-                          f->info_.key + "'" + detail::from(origin) + "; keys: " + keyList());
+                            f->info_.key + "'" + detail::from(origin) + "; keys: " + keyList());
       }
     }
   }
@@ -514,8 +516,8 @@ std::vector<S> loadItems(const Schema<S>& item, const YAML::Node& v, const std::
                          std::size_t min_items) {
   if (!v.IsSequence() || v.size() < min_items) {
     throw config::Error(detail::describe(section, path, v) + " must be a list of " +
-                      (min_items ? "at least " + std::to_string(min_items) + " " : "") +
-                      "maps with keys " + item.keyList() + detail::from(origin));
+                        (min_items ? "at least " + std::to_string(min_items) + " " : "") +
+                        "maps with keys " + item.keyList() + detail::from(origin));
   }
   std::vector<S> out;
   for (std::size_t i = 0; i < v.size(); ++i) {

@@ -30,7 +30,7 @@ struct OdometrySettings {
   double wheel_radius_multiplier = 1.0, wheel_separation_multiplier = 1.0;
   /// The pose from the commanded axis rates rather than the encoders (diff_drive's open_loop).
   bool open_loop = false;
-  void validate() const;             ///< config::Error naming the field
+  void validate() const;  ///< config::Error naming the field
 };
 
 enum class SampleResult { kBaseline, kAccepted, kNonFinite, kSpike, kNotNewer, kRebaselined };

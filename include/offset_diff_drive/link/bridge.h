@@ -42,7 +42,8 @@ struct BridgeConfig {
   void validate() const;
 };
 
-/// The keys of BridgeConfig with their ranges (used by BridgeConfig::validate() and plc_bridge's settings).
+/// The keys of BridgeConfig with their ranges (used by BridgeConfig::validate() and plc_bridge's
+/// settings).
 const config::Schema<BridgeConfig>& bridgeConfigSchema();
 
 /// A command as the LCM thread hands it to the loop.
@@ -111,7 +112,7 @@ struct BridgeCounters {
   std::int64_t frames_sent = 0;
   /// Accepted feedback frames the loop could not hand to the LCM thread (its queue was full).
   std::int64_t feedback_unpublished = 0;
-  link::ReceiverCounters feedback;  ///< per receiver rule, PLC sessions, sequence gaps
+  link::ReceiverCounters feedback;           ///< per receiver rule, PLC sessions, sequence gaps
   std::int64_t feedback_missed_periods = 0;  ///< periods after the first feedback without one
   std::int64_t feedback_late = 0;  ///< accepted with the echoed frame sent over a period before
   std::int64_t stale_periods = 0;  ///< periods in the stale state
@@ -236,11 +237,12 @@ struct Mailboxes {
 };
 
 /// The real-time loop: absolute deadlines on the period grid; each period it drains the link
-/// (every accepted feedback frame into mail.feedback), takes the newest command, sends one frame. A period that starts after its deadline has
-/// passed (a miss) is counted and the grid kept: the next deadline is the next grid point in the
-/// future, never a burst of catch-up frames. Returns when the machine has finished (after `stop`
-/// is set: the stop sequence, then a disable frame). No allocation, locking or logging inside.
-void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail, const std::atomic<bool>& stop,
-             std::int64_t period_ns);
+/// (every accepted feedback frame into mail.feedback), takes the newest command, sends one frame. A
+/// period that starts after its deadline has passed (a miss) is counted and the grid kept: the next
+/// deadline is the next grid point in the future, never a burst of catch-up frames. Returns when
+/// the machine has finished (after `stop` is set: the stop sequence, then a disable frame). No
+/// allocation, locking or logging inside.
+void runBridgeLoop(BridgeMachine& machine, Clock& clock, Link& link, Mailboxes& mail,
+                   const std::atomic<bool>& stop, std::int64_t period_ns);
 
 }  // namespace odd::link

@@ -19,7 +19,7 @@ struct BridgeSettings {
   std::string local_address = "127.0.0.1";
   int local_port = 30002;  ///< the bridge's UDP port (the PLC answers to it)
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0";
-  BridgeConfig loop;  ///< the real-time loop's own keys
+  BridgeConfig loop;            ///< the real-time loop's own keys
   int priority = 80;            ///< SCHED_FIFO priority of the loop
   int cpu = -1;                 ///< CPU to pin the loop to (-1: none)
   int cpu_dma_latency_us = 0;   ///< PM QoS request [us] (-1: none)

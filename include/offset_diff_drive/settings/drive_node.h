@@ -63,8 +63,9 @@ struct DriveNode {
 
 const config::Schema<DriveNode>& driveNodeSchema();
 
-/// The DriveController's settings for the robot: the set's speed limits where none are given. Throws
-/// config::Error naming the key for a value the parameter set forbids (a speed above its limit).
+/// The DriveController's settings for the robot: the set's speed limits where none are given.
+/// Throws config::Error naming the key for a value the parameter set forbids (a speed above its
+/// limit).
 drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot);
 
 /// The keys dynamic_reconfigure may change (cfg/Drive.cfg has exactly these, with the schema's
