@@ -84,6 +84,23 @@ TEST(DynamicLimiter, IsTheIdentityFarFromTheBounds) {
   EXPECT_TRUE(keeps(p, c, d.demand, on()));
 }
 
+// Off (dynamic_limits false), the same prediction for chassis_state and nothing limited, where on
+// it would slow down.
+TEST(DynamicLimiter, OffItOnlyPredicts) {
+  const RobotParams p = loaded();
+  const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
+  const Vector3 previous(0.0, 0.0, 8.0), next(0.0, 0.0, 8.04);
+  ASSERT_TRUE(limitDynamics(p, c, previous, next, kAccel, kDt, on()).slowing);
+  const DynamicLimited d = limitDynamics(p, c, previous, next, kAccel, kDt, DynamicBounds{});
+  EXPECT_FALSE(d.limited);
+  EXPECT_EQ(d.rates, next);
+  const DynamicDemand demand = predictDemand(p, c, previous, (next - previous) / kDt);
+  EXPECT_NEAR(d.demand.margin, demand.margin, 1e-12);
+  EXPECT_LT((d.demand.torque - demand.torque).norm(), 1e-9);
+  const Vector3 braking = brakingDeceleration(p, c, previous, next, kAccel, DynamicBounds{});
+  EXPECT_NEAR(d.stop_margin, stopMargin(p, c, next, braking), 1e-12);
+}
+
 TEST(DynamicLimiter, AtRestTheDemandIsTheStaticOne) {
   const RobotParams p = loaded();
   const Configuration c = Configuration::fromPose(0, 0, 0.7, 0.2, -kPi / 2);
@@ -123,7 +140,7 @@ TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
     }
     // The demand predicted anew from the rates returned.
     const DynamicDemand again = predictDemand(p, c, previous, (d.rates - previous) / kDt);
-    const Vector3 braking = brakingDeceleration(p, c, target, kAccel, b);
+    const Vector3 braking = brakingDeceleration(p, c, previous, target, kAccel, b);
     EXPECT_TRUE(keeps(p, c, again, b, &d.rates, &braking)) << n << ": " << toString(d.acting);
     EXPECT_NEAR(d.stop_margin, stopMargin(p, c, d.rates, braking), 1e-12);
     EXPECT_NEAR(again.margin, d.demand.margin, 1e-9);
@@ -157,7 +174,7 @@ TEST(DynamicLimiter, AStepBetweenTwoDirectionsIsScaledNotTurned) {
     const Vector3 step = target - previous, taken = d.rates - previous;
     EXPECT_LT((taken - d.scale * step).norm(), 1e-9 * (1.0 + step.norm())) << n;
     EXPECT_LT(taken.cross(step).norm(), 1e-9 * (1.0 + step.squaredNorm())) << n;
-    const Vector3 braking = brakingDeceleration(p, c, target, kAccel, b);
+    const Vector3 braking = brakingDeceleration(p, c, previous, target, kAccel, b);
     EXPECT_TRUE(keeps(p, c, predictDemand(p, c, previous, taken / kDt), b, &d.rates, &braking))
         << n;
   }
@@ -180,6 +197,27 @@ TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
   EXPECT_EQ(d.acting, Bound::kTipover);
   EXPECT_NEAR(d.rates[2], 8.0 - 10.0 * kDt, 1e-12);  // down at the platform's 10 rad/s^2
   EXPECT_NEAR(d.rates[0], 0.0, 1e-12);
+}
+
+// The same with the motors' own limits: they cannot brake the payload at the platform's
+// 10 rad/s^2, and the command comes down only as fast as they can (a faster one would leave the
+// platform turning on past it), their torques predicted within the bound.
+TEST(DynamicLimiter, SlowingComesDownAtWhatTheMotorsCanBrake) {
+  const RobotParams p = loaded();
+  const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
+  const Vector3 previous(0.0, 0.0, 8.0);
+  ASSERT_LT(predictDemand(p, c, previous, Vector3::Zero()).margin, 0.02);
+  const Vector3 braking = brakingDeceleration(p, c, previous, previous, kAccel, on());
+  ASSERT_LT(braking[2], 0.9 * kAccel[2]) << "the payload must be more than the motor can brake";
+  EXPECT_NEAR(braking[0] / kAccel[0], braking[2] / kAccel[2], 1e-12) << "one share for all axes";
+  const DynamicLimited d = limitDynamics(p, c, previous, previous, kAccel, kDt, on());
+  ASSERT_TRUE(d.slowing);
+  EXPECT_NEAR(d.rates[2], 8.0 - braking[2] * kDt, 1e-12);
+  EXPECT_LE(std::abs(d.demand.torque[2]), on().torqueMax(p)[2] * (1 + 1e-9));
+  // The platform's torque is what binds: braking any faster would cross it.
+  const Vector3 faster = previous - 1.01 * braking[2] * kDt * Vector3::UnitZ();
+  EXPECT_GT(std::abs(predictDemand(p, c, previous, (faster - previous) / kDt).torque[2]),
+            on().torqueMax(p)[2]);
 }
 
 TEST(DynamicLimiter, ARobotLoadedBeyondTheMarginAtRestMayMoveWhereThatDoesNotLessenIt) {

@@ -199,6 +199,45 @@ TEST(Dynamics, InverseDynamicsFedToForwardReproducesTheMotion) {
   EXPECT_THROW(inverseDynamics(p, c, Vector8::Zero(), bad, Vector8::Zero()), std::invalid_argument);
 }
 
+// One state, several accelerations (the dynamic limiter's three a period): each as the forward
+// dynamics has it, and the torques and forces affine in the axis accelerations, which the
+// limiter's closed-form scale relies on.
+TEST(Dynamics, InverseDynamicsAtOneStateServesEveryAccelerationAffinely) {
+  const RobotParams p = withPayload();
+  RandomStates rnd(39);
+  for (int i = 0; i < 100; ++i) {
+    const Configuration c = rnd.configuration();
+    const Vector8 qd = consistentRates(p, c, rnd);
+    const Vector8 ext = jointFriction(p, qd);
+    const InverseDynamicsAt at(p, c, qd, ext);
+    const Vector3 a1 = rnd.vector3(30.0), a2 = rnd.vector3(30.0);
+    const double s = rnd.uniform(-2.0, 2.0);
+    InverseSolution inv[4];
+    const Vector3 accels[4] = {Vector3::Zero(), a1, a2, a1 + s * (a2 - a1)};
+    for (int k = 0; k < 4; ++k) {
+      const Vector8 qdd = at.acceleration(accels[k]);
+      EXPECT_LT((qdd - constrainedAcceleration(p, c, qd, accels[k])).norm(),
+                1e-12 * (1.0 + qdd.norm()));
+      inv[k] = at.solve(qdd);
+      const DynamicsSolution fwd = forwardDynamics(p, c, qd, inv[k].u, ext);
+      EXPECT_LT((fwd.qdd - qdd).norm(), 1e-9 * (1.0 + qdd.norm()));
+    }
+    const Vector3 u_blend = inv[1].u + s * (inv[2].u - inv[1].u);
+    const Vector5 l_blend = inv[1].lambda + s * (inv[2].lambda - inv[1].lambda);
+    EXPECT_LT((inv[3].u - u_blend).norm(), 1e-9 * (1.0 + inv[3].u.norm()));
+    EXPECT_LT((inv[3].lambda - l_blend).norm(), 1e-8 * (1.0 + inv[3].lambda.norm()));
+  }
+  const Configuration c = rnd.configuration();
+  Vector8 nan = Vector8::Zero();
+  nan[kX] = std::nan("");
+  EXPECT_THROW(InverseDynamicsAt(p, c, nan, Vector8::Zero()), std::invalid_argument);
+  const InverseDynamicsAt at(p, c, Vector8::Zero(), Vector8::Zero());
+  EXPECT_THROW(at.acceleration(Vector3(0.0, std::nan(""), 0.0)), std::invalid_argument);
+  Vector8 bad = Vector8::Zero();
+  bad[kX] = 1.0;
+  EXPECT_THROW(at.solve(bad), std::invalid_argument);
+}
+
 // Newton for the whole robot: the ground's horizontal forces (plus any external force) equal
 // the total mass times the acceleration of the centre of mass, computed here from the geometry.
 TEST(Dynamics, HeldRateAccelerationsKeepTheConstraints) {

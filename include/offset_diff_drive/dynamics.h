@@ -5,6 +5,8 @@
 
 #include <array>
 
+#include <Eigen/LU>
+
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/stability.h"
 
@@ -72,6 +74,39 @@ InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, co
 /// A q_ddot + A_dot q_dot = 0.
 Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                 const Vector3& qdd_axes);
+
+/// The inverse dynamics at one state (c, q_dot, q_ext) for any number of accelerations: the
+/// factorisations are made once, and each acceleration costs a few products (the dynamic
+/// limiter asks three a period). constrainedAcceleration and inverseDynamics are its one-shot
+/// forms. Throws std::invalid_argument on non-finite input.
+class InverseDynamicsAt {
+ public:
+  InverseDynamicsAt(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                    const Vector8& q_ext)
+      : InverseDynamicsAt(p, c, qd, q_ext, true) {}
+  /// constrainedAcceleration's q_ddot of the axis accelerations [rad/s^2].
+  Vector8 acceleration(const Vector3& qdd_axes) const;
+  /// inverseDynamics' torques and constraint forces of q_ddot (std::invalid_argument where it
+  /// violates the constraints).
+  InverseSolution solve(const Vector8& qdd) const;
+
+ private:
+  // inverseDynamics' one solve needs no accelerations: without their factorisation.
+  friend InverseSolution inverseDynamics(const RobotParams&, const Configuration&, const Vector8&,
+                                         const Vector8&, const Vector8&);
+  InverseDynamicsAt(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                    const Vector8& q_ext, bool accelerations);
+
+  Matrix8 mb_;       // the mass matrix on body rates
+  Vector8 rhs0_;     // the Coriolis forces less q_ext, on body rates
+  Matrix58 ab_;      // the constraints on body rates
+  Matrix53 a_axes_;  // the constraints' columns of the axes (coordinates)
+  Vector5 a_bias_;   // A_dot q_dot
+  // The factorisations: the constraints' columns of the passive coordinates, and
+  // [T^-T T_u, Ab^T] of the torques and multipliers.
+  Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>> passive_;
+  Eigen::PartialPivLU<Matrix8> k_;
+};
 
 /// Forward dynamics in the constraints' null space: with q_dot = N(q) nu, nu the axis rates
 /// (alpha_L, alpha_R, phi) and N = [I; J_dir], the accelerations nu_dot [rad/s^2] from

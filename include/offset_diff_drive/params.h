@@ -75,6 +75,8 @@ struct RobotParams {
 
   /// Total mass including payload [kg].
   double totalMass() const;
+  /// The platform's inertia about its axis [kg m^2]: I_p and the payload's m (x^2 + y^2).
+  double platformInertia() const;
 
   /// Checks every value; throws config::Error naming the first bad key and its value.
   void validate() const;

@@ -130,8 +130,7 @@ BodyMass bodyMass(const RobotParams& p, const Configuration& c, const Frame& fr)
   out.terms.wf = m.s1 * fr.g;
   out.terms.wp = p.payload_mass * perp(r);
   out.terms.cf = m.s1 * p.d4 * fr.sb;
-  out.diag << m.m_tot, m.m_tot, m.jc, m.jf, p.I_p + p.payload_mass * r.squaredNorm(), p.I_w_ax,
-      p.I_w_ax, p.I_cw_ax;
+  out.diag << m.m_tot, m.m_tot, m.jc, m.jf, p.platformInertia(), p.I_w_ax, p.I_w_ax, p.I_cw_ax;
   out.d_tc.wc = -m.mu * fr.e1;
   out.d_tc.wf = -m.s1 * fr.f;
   out.d_b.wf = -m.s1 * fr.f;
@@ -402,35 +401,67 @@ DynamicsSolution forwardDynamics(const RobotParams& p, const Configuration& c, c
   return solveConstrained(b, forcesToBody(q) - b.bias);
 }
 
-InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
-                                const Vector8& qdd, const Vector8& q_ext) {
-  requireFinite(c.q.allFinite() && qd.allFinite() && qdd.allFinite() && q_ext.allFinite(),
-                "inverseDynamics");
-  const BodyState b = bodyState(p, c, qd);
-  const Vector8 udd = toBodyRates(qdd);  // T is constant
-  const Vector5 residual = b.ab * udd + b.a_bias;
-  const double scale = 1.0 + (b.ab.cwiseAbs() * udd.cwiseAbs()).maxCoeff();
-  if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
-    throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
-  }
+InverseDynamicsAt::InverseDynamicsAt(const RobotParams& p, const Configuration& c,
+                                     const Vector8& qd, const Vector8& q_ext,
+                                     bool accelerations) {
+  requireFinite(c.q.allFinite() && qd.allFinite() && q_ext.allFinite(), "inverseDynamics");
+  const Frame fr = Frame::of(c);
+  const BodyMass m = bodyMass(p, c, fr);
+  mb_ = m.dense();
+  rhs0_ = coriolisBody(m, toBodyRates(qd), qd) - forcesToBody(q_ext);
+  const Matrix58 a = constraintMatrix(p, fr);
+  ab_ = constraintsOnBodyRates(a);
+  a_axes_ = a.leftCols<3>();
+  a_bias_ = constraintBias(p, fr, qd);
+  if (accelerations) passive_.compute(a.rightCols<5>());
   // In body rates: [T^-T T_u, Ab^T] [u; lambda] = Mb u_ddot + bias - T^-T q_ext (eq. 30 with
   // the multipliers kept).
   Matrix8 k = Matrix8::Zero();
   for (int i = 0; i < 3; ++i) k.col(i) = forcesToBody(Vector8::Unit(i));
-  k.rightCols<5>() = b.ab.transpose();
-  const Vector8 rhs = b.mb * udd + b.bias - forcesToBody(q_ext);
-  const Vector8 sol = k.partialPivLu().solve(rhs);
+  k.rightCols<5>() = ab_.transpose();
+  k_.compute(k);
+}
+
+namespace {
+
+// The q_ddot of the axes' accelerations with the passive part from the constraints,
+// A_passive q_ddot_passive = -A_dot q_dot - A_axes q_ddot_axes.
+Vector8 withPassive(const Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>>& passive,
+                    const Matrix53& a_axes, const Vector5& a_bias, const Vector3& qdd_axes) {
+  Vector8 qdd;
+  qdd << qdd_axes, passive.solve(-a_bias - a_axes * qdd_axes);
+  return qdd;
+}
+
+}  // namespace
+
+Vector8 InverseDynamicsAt::acceleration(const Vector3& qdd_axes) const {
+  requireFinite(qdd_axes.allFinite(), "constrainedAcceleration");
+  return withPassive(passive_, a_axes_, a_bias_, qdd_axes);
+}
+
+InverseSolution InverseDynamicsAt::solve(const Vector8& qdd) const {
+  requireFinite(qdd.allFinite(), "inverseDynamics");
+  const Vector8 udd = toBodyRates(qdd);  // T is constant
+  const Vector5 residual = ab_ * udd + a_bias_;
+  const double scale = 1.0 + (ab_.cwiseAbs() * udd.cwiseAbs()).maxCoeff();
+  if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
+    throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
+  }
+  const Vector8 sol = k_.solve(mb_ * udd + rhs0_);
   return {sol.head<3>(), sol.tail<5>()};
+}
+
+InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
+                                const Vector8& qdd, const Vector8& q_ext) {
+  return InverseDynamicsAt(p, c, qd, q_ext, false).solve(qdd);
 }
 
 Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                 const Vector3& qdd_axes) {
   const Matrix58 a = constraintMatrix(p, c);
-  const Eigen::Matrix<double, 5, 5> ap = a.rightCols<5>();
-  const Vector5 rhs = -constraintBias(p, c, qd) - a.leftCols<3>() * qdd_axes;
-  Vector8 qdd;
-  qdd << qdd_axes, ap.partialPivLu().solve(rhs);
-  return qdd;
+  const Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>> passive(a.rightCols<5>());
+  return withPassive(passive, a.leftCols<3>(), constraintBias(p, c, qd), qdd_axes);
 }
 
 Vector3 axisAccelerations(const RobotParams& p, const Configuration& c, const Vector3& nu,

@@ -115,6 +115,10 @@ double RobotParams::totalMass() const {
   return m_b + 2.0 * m_w + m_p + m_cf + m_cw + payload_mass;
 }
 
+double RobotParams::platformInertia() const {
+  return I_p + payload_mass * (payload_x * payload_x + payload_y * payload_y);
+}
+
 RobotParams RobotParams::withPayload(double mass, double x, double y, double height) const {
   RobotParams p = *this;
   p.payload_mass = mass;

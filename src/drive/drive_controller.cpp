@@ -163,21 +163,13 @@ DriveStep DriveController::step(double t) {
   // What the step asks of the motors, friction and the support, at the odometry's estimate of
   // the configuration; the dynamic limiter scales it back where it would cross a bound.
   const Configuration& q = odometry_.configuration();
-  if (s_.dynamics.enabled) {
-    d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt,
-                               s_.dynamics);
-    if (d.dynamics.limited) {
-      d.acting = d.dynamics.acting;
-      const double n2 = d.axis_rates.squaredNorm();
-      d.dynamic_factor = n2 > 0.0 ? d.dynamics.rates.dot(d.axis_rates) / n2 : 1.0;
-      d.axis_rates = d.dynamics.rates;
-    }
-  } else {
-    d.dynamics.rates = d.axis_rates;
-    d.dynamics.demand = predictDemand(p_, q, last_.axis_rates, (d.axis_rates - last_.axis_rates) / dt);
-    d.dynamics.stop_margin = stoppingMargin(
-        p_, q, d.axis_rates,
-        brakingDeceleration(p_, q, d.axis_rates, s_.accel_max, s_.dynamics), dt);
+  // (Off, the same prediction for chassis_state, without limiting.)
+  d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt, s_.dynamics);
+  if (d.dynamics.limited) {
+    d.acting = d.dynamics.acting;
+    const double n2 = d.axis_rates.squaredNorm();
+    d.dynamic_factor = n2 > 0.0 ? d.dynamics.rates.dot(d.axis_rates) / n2 : 1.0;
+    d.axis_rates = d.dynamics.rates;
   }
   if (!d.axis_rates.allFinite()) throw std::runtime_error("drive: non-finite axis rates");
   d.twist_out = jacobian(p_, theta_c) * d.axis_rates;

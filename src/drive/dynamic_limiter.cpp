@@ -45,11 +45,24 @@ struct Prediction {
   Support support;
 };
 
-Prediction predict(const RobotParams& p, const Configuration& c, const Vector8& qd,
-                   const Vector3& axis_accel) {
-  const Vector8 qdd = constrainedAcceleration(p, c, qd, axis_accel);
-  const InverseSolution inv = inverseDynamics(p, c, qd, qdd, jointFriction(p, qd));
-  return {inv.u, inv.lambda, dynamicSupport(p, c, qd, qdd)};
+// The robot at c moving at qd, whose demand the limiter predicts for several accelerations.
+struct State {
+  State(const RobotParams& p, const Configuration& c, const Vector8& qd)
+      : p(p), c(c), qd(qd), dynamics(p, c, qd, jointFriction(p, qd)) {}
+  const RobotParams& p;
+  const Configuration& c;
+  Vector8 qd;
+  InverseDynamicsAt dynamics;
+};
+
+Vector3 torques(const State& s, const Vector3& axis_accel) {
+  return s.dynamics.solve(s.dynamics.acceleration(axis_accel)).u;
+}
+
+Prediction predict(const State& s, const Vector3& axis_accel) {
+  const Vector8 qdd = s.dynamics.acceleration(axis_accel);
+  const InverseSolution inv = s.dynamics.solve(qdd);
+  return {inv.u, inv.lambda, dynamicSupport(s.p, s.c, s.qd, qdd)};
 }
 
 DynamicDemand demandOf(const RobotParams& p, const Configuration& c, const Prediction& x) {
@@ -86,6 +99,26 @@ double upTo(double v0, double v1, double bound, double hi) {
   return dv > 0.0 ? std::min(hi, (bound - v0) / dv) : hi;
 }
 
+// brakingDeceleration along `rates` for the robot in state s.
+Vector3 braking(const State& s, const Vector3& rates, const Vector3& accel_max,
+                const DynamicBounds& b) {
+  const double t = rampTime(rates, accel_max);  // at the axes' full deceleration
+  if (t == 0.0) return accel_max;
+  const Vector3 hold = torques(s, Vector3::Zero());
+  const Vector3 full = torques(s, -rates / t);
+  // The torques are affine in the share x of that deceleration: the largest x within the bound
+  // (at least 5 %: a motor already beyond its bound at constant speed still brakes).
+  const Vector3 torque_max = b.torqueMax(s.p);
+  double x = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(hold[i]) < torque_max[i]) {
+      x = std::min({x, upTo(hold[i], full[i], torque_max[i], 1.0),
+                    upTo(-hold[i], -full[i], torque_max[i], 1.0)});
+    }
+  }
+  return std::max(x, 0.05) * accel_max;
+}
+
 }  // namespace
 
 DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
@@ -93,7 +126,7 @@ DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const 
   if (!c.q.allFinite() || !nu.allFinite() || !axis_accel.allFinite()) {
     throw std::invalid_argument("predictDemand: non-finite input");
   }
-  return demandOf(p, c, predict(p, c, ratesFromAxes(p, c, nu), axis_accel));
+  return demandOf(p, c, predict(State(p, c, ratesFromAxes(p, c, nu)), axis_accel));
 }
 
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
@@ -108,24 +141,13 @@ double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector
   return tipoverMargin(p, at_rest);
 }
 
-Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& rates,
-                            const Vector3& accel_max, const DynamicBounds& b) {
-  const double t = rampTime(rates, accel_max);  // at the axes' full deceleration
-  if (t == 0.0) return accel_max;
-  const Vector8 qd = ratesFromAxes(p, c, rates);
-  const Vector3 hold = predict(p, c, qd, Vector3::Zero()).u;
-  const Vector3 full = predict(p, c, qd, -rates / t).u;
-  // The torques are affine in the share s of that deceleration: the largest s within the bound
-  // (at least 5 %: a motor already beyond its bound at constant speed still brakes).
-  const Vector3 torque_max = b.torqueMax(p);
-  double s = 1.0;
-  for (int i = 0; i < 3; ++i) {
-    if (std::abs(hold[i]) < torque_max[i]) {
-      s = std::min({s, upTo(hold[i], full[i], torque_max[i], 1.0),
-                    upTo(-hold[i], -full[i], torque_max[i], 1.0)});
-    }
+Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                            const Vector3& along, const Vector3& accel_max,
+                            const DynamicBounds& b) {
+  if (!c.q.allFinite() || !nu.allFinite() || !along.allFinite()) {
+    throw std::invalid_argument("brakingDeceleration: non-finite input");
   }
-  return std::max(s, 0.05) * accel_max;
+  return braking(State(p, c, ratesFromAxes(p, c, nu)), along, accel_max, b);
 }
 
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
@@ -159,45 +181,48 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     return Bound::kNone;
   };
 
+  // Every prediction is made at the rates the period starts from: one factorisation of the
+  // dynamics serves them all.
+  const State now(p, c, ratesFromAxes(p, c, previous));
   // A platform turning a payload towards an edge, or a turn into one, is stopped before the
   // margin would be crossed, not after.
   // How fast it can brake: the axes' deceleration, as far as the motors' torque bound allows
   // it (a heavy payload on the platform brakes at a fraction of platform_accel_max).
-  const Vector3 braking =
-      brakingDeceleration(p, c, limited.isZero() ? previous : limited, accel_max, b);
-  auto stopMargin = [&](const Vector3& rates) {
-    return stoppingMargin(p, c, rates, braking, dt);
-  };
+  const Vector3 decel = braking(now, limited.isZero() ? previous : limited, accel_max, b);
+  auto stopMargin = [&](const Vector3& rates) { return stoppingMargin(p, c, rates, decel, dt); };
 
-  const Vector8 qd = ratesFromAxes(p, c, previous);
-  const Prediction step = predict(p, c, qd, (limited - previous) / dt);
+  const Prediction step = predict(now, (limited - previous) / dt);
   DynamicLimited out;
   out.rates = limited;
   out.demand = demandOf(p, c, step);
   out.stop_margin = stopMargin(limited);
+  if (!b.enabled) return out;  // the prediction only
   if (crossed(out.demand) == Bound::kNone &&
       !(out.stop_margin < b.margin && out.stop_margin < marginBound())) {
     return out;  // the identity: nothing acts
   }
   out.limited = true;
-  const Prediction hold = predict(p, c, qd, Vector3::Zero());
+  const Prediction hold = predict(now, Vector3::Zero());
   const DynamicDemand at_hold = demandOf(p, c, hold);
   Bound hold_crossed = crossed(at_hold);
   if (hold_crossed == Bound::kNone && stopMargin(previous) < marginBound()) {
     hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
   }
   if (hold_crossed != Bound::kNone) {
-    // The speed is the cause: down along the rates' own direction at the axes' deceleration.
-    // The braking is not limited in turn: it adds its own inertial forces, but holding on keeps
-    // the robot where the bound is crossed (in the uncompensated reversal, braking as gently as
-    // crosses the bounds least left the odometry 0.93 m off the truth, braking at the axes'
-    // deceleration 0.25 m; docs/model.md#the-dynamic-limiter).
+    // The speed is the cause: down along the rates' own direction at the deceleration the
+    // motors' torque bound allows (brakingDeceleration: accel_max where they can; a command
+    // faster than the motors can follow would leave the robot turning on past it, and predict
+    // torques it cannot have). The braking is not limited in turn: it adds its own inertial
+    // forces, but holding on keeps the robot where the bound is crossed (in the uncompensated
+    // reversal, braking as gently as crosses the bounds least left the odometry 0.93 m off the
+    // truth, braking at the axes' deceleration 0.25 m; docs/model.md#the-dynamic-limiter).
     out.slowing = true;
     out.acting = hold_crossed;
-    const double t = rampTime(previous, accel_max);  // > 0: holding crossed a bound
+    const Vector3 slow = limited.isZero() ? decel : braking(now, previous, accel_max, b);
+    const double t = rampTime(previous, slow);  // > 0: holding crossed a bound
     out.rates = (1.0 - std::min(1.0, dt / t)) * previous;
     out.scale = 0.0;  // the step is replaced
-    out.demand = demandOf(p, c, predict(p, c, qd, (out.rates - previous) / dt));
+    out.demand = demandOf(p, c, predict(now, (out.rates - previous) / dt));
     out.stop_margin = stopMargin(out.rates);
     return out;
   }

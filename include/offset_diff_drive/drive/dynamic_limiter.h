@@ -53,11 +53,12 @@ struct DynamicDemand {
 DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
                             const Vector3& axis_accel);
 
-/// The deceleration [rad/s^2] per axis the robot can brake from the axis rates [rad/s] with,
-/// along their direction: accel_max, scaled down by the share the motors' torque bound allows
-/// (by the inverse dynamics at c; at least 5 % of it).
-Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& rates,
-                            const Vector3& accel_max, const DynamicBounds& b);
+/// The deceleration [rad/s^2] per axis the robot at c moving at axis rates nu [rad/s] can brake
+/// with along the direction of the axis rates `along` (a ramp of the rates `along` to rest):
+/// accel_max, scaled down by the share the motors' torque bound allows (by the inverse dynamics
+/// at c and nu; at least 5 % of it).
+Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                            const Vector3& along, const Vector3& accel_max, const DynamicBounds& b);
 
 /// The static tip-over margin [m] where the robot would come to rest holding the axis rates
 /// [rad/s] for a period dt [s], then braking at `braking` [rad/s^2] per axis along their
@@ -83,13 +84,17 @@ struct DynamicLimited {
 
 /// Limits the step from `previous` to `limited` axis rates [rad/s] over dt [s] at configuration
 /// c (the odometry's estimate) so that the predicted demand keeps the bounds, and so that
-/// braking from the new rates (brakingDeceleration of accel_max [rad/s^2]) would end with the
-/// static margin kept
-/// (looking ahead: a payload turned towards an edge stops in time): a scale in [0, 1] of the step
-/// that does (the largest for the torques and the margins, to 1e-6 for the margin at rest; for
-/// traction one that keeps it, found by bisection), the step unchanged (scale 1, the same
-/// numbers) when it keeps them already. When even scale 0 does not, the rates are brought down
-/// along their own direction at accel_max per axis (slowing; the braking itself is not limited).
+/// braking from the new rates (brakingDeceleration of accel_max [rad/s^2] along `limited`, or
+/// along `previous` when that is zero, from the state at `previous`) would end with the static
+/// margin kept (looking ahead: a payload turned towards an edge stops in time): a scale in
+/// [0, 1] of the step that does (the largest for the torques and the margins, to 1e-6 for the
+/// margin at rest; for traction one that keeps it, found by bisection), the step unchanged
+/// (scale 1, the same numbers) when it keeps them already. When even scale 0 does not, the rates
+/// are brought down along their own direction at brakingDeceleration along `previous` (slowing;
+/// the braking itself is not limited). Every prediction of a period is made at the rates
+/// `previous`, with one factorisation of the dynamics (InverseDynamicsAt). With b.enabled false
+/// it predicts only: the step unchanged, its demand and the margin at rest (drive_node's
+/// chassis_state with dynamic_limits off).
 /// Throws std::invalid_argument on non-finite input, accel_max <= 0 or dt <= 0.
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
