@@ -10,6 +10,7 @@
 #include "offset_diff_drive/config/error.h"
 #include "offset_diff_drive/drive/dynamic_limiter.h"
 #include "offset_diff_drive/output.h"
+#include "offset_diff_drive/physics/ode_plant.h"
 #include "test_fixtures.h"
 
 namespace odd::drive {
@@ -283,6 +284,34 @@ TEST(DynamicLimiter, APayloadTurnedTowardsAnEdgeStopsBeforeTheMargin) {
   EXPECT_GE(on_margin, 0.02 - 2e-3) << "with it the margin is kept (to the ramp's discreteness)";
   // Stopped, to the nanometre of margin a period that rounding is allowed (about 1e-6 rad/s).
   EXPECT_LT(on_rates.norm(), 1e-5) << "and the platform has stopped";
+}
+
+// payload_turn in the ODE robot with the limiter as the runner's filter: no contact lifts and
+// the static margin stays positive, where without it a wheel lifts (test_ode_robot). The
+// limiter assumes the axes follow the command: with the platform loop's unloaded gains
+// (damping 0.17 at 3.4 rad/s with the payload's 26.5 kg m^2) the platform runs on past the stop
+// it is commanded and a wheel lifts all the same.
+TEST(DynamicLimiter, InTheOdeRobotThePayloadTurnKeepsItsWheelsOnTheFloor) {
+  const Scenario sc = loadScenario(test::sourcePath("config/scenarios/payload_turn.yaml"));
+  ASSERT_TRUE(sc.payload && sc.payload->retune_platform_loop);
+  auto lifted = [](const SimulationResult& r) {
+    int n = 0;
+    for (const Sample& s : r.samples) n += s.lifted[0] || s.lifted[1] || s.lifted[2];
+    return n;
+  };
+  const RobotParams p = sc.robot();
+  const SimulationResult r =
+      simulate(sc, p, physics::odePlantFactory(), runnerFilter(p, DynamicBounds{}, kAccel));
+  EXPECT_GT(r.summary.rate_limited_steps, 1000);
+  EXPECT_EQ(lifted(r), 0);
+  EXPECT_GT(r.summary.min_tipover_margin, 0.0);
+  Scenario unloaded_loop = sc;
+  unloaded_loop.payload->retune_platform_loop = false;
+  const RobotParams q = unloaded_loop.robot();
+  ASSERT_EQ(q.platform_kp, loadParams(sc.params_path).platform_kp);
+  const SimulationResult u = simulate(unloaded_loop, q, physics::odePlantFactory(),
+                                      runnerFilter(q, DynamicBounds{}, kAccel));
+  EXPECT_GT(lifted(u), 100);
 }
 
 // The limiter in the scenario runner (oddrive simulate --dynamic-limits): the identity where it

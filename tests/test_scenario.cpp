@@ -114,6 +114,35 @@ TEST(Scenarios, APayloadReplacesTheParameterSetsAndIsChecked) {
   EXPECT_EQ(p.payload_x, 0.1);
   EXPECT_EQ(p.h_payload, 0.5);
   EXPECT_NEAR(p.totalMass(), test::otbot1().totalMass() + 20.0, 1e-12);
+  EXPECT_EQ(p.platform_kp, test::otbot1().platform_kp) << "the loops are the set's unless retuned";
+  // Retuned for the payload: the platform loop's gains times the inertia ratio (the poles of
+  // I s^2 + kp s + ki kept), the wheels' untouched.
+  const std::string retuned = test::editedCopy(
+      base, "compensation:",
+      "payload: {mass: 20.0, x: 0.1, y: 0.2, height: 0.5, retune_platform_loop: true}\n"
+      "compensation:",
+      "odd_payload_retuned.yaml");
+  const RobotParams r = loadScenario(retuned).robot();
+  const RobotParams bare = test::otbot1();
+  const double ratio = (bare.I_p + 20.0 * (0.1 * 0.1 + 0.2 * 0.2)) / bare.I_p;
+  EXPECT_NEAR(r.platformInertia(), bare.I_p * ratio, 1e-12);
+  EXPECT_NEAR(r.platform_kp, bare.platform_kp * ratio, 1e-12);
+  EXPECT_NEAR(r.platform_ki, bare.platform_ki * ratio, 1e-12);
+  EXPECT_EQ(r.wheel_kp, bare.wheel_kp);
+  EXPECT_EQ(r.wheel_ki, bare.wheel_ki);
+  std::remove(retuned.c_str());
+  const std::string not_bool = test::editedCopy(
+      base, "compensation:",
+      "payload: {mass: 20.0, x: 0.1, y: 0.0, height: 0.5, retune_platform_loop: 2.0}\n"
+      "compensation:",
+      "odd_payload_bad.yaml");
+  try {
+    loadScenario(not_bool);
+    ADD_FAILURE();
+  } catch (const config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("retune_platform_loop"), std::string::npos) << e.what();
+  }
+  std::remove(not_bool.c_str());
   const std::string typo = test::editedCopy(base, "compensation:",
                                             "payload: {mass: 20.0, x: 0.1, y: 0.0, hight: 0.5}\n"
                                             "compensation:", "odd_payload.yaml");

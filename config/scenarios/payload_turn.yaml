@@ -5,7 +5,10 @@ description: >-
   otbot1 carrying 120 kg 0.45 m off the platform's axis, its centre of mass 0.45 m high. The
   platform turns up to 2 rad/s while the robot pulls along +x at 0.3 m/s (1 s ramps, 3 s
   hold), ODE model. Turned far enough the payload stands outside the support triangle (a
-  static margin of -0.12 m): without a limiter the robot lifts a wheel.
+  static margin of -0.12 m): without a limiter the robot lifts a wheel. The platform's velocity
+  loop is retuned for the payload (its gains times the inertia ratio, 11.9): with the unloaded
+  gains it is a lightly damped loop (damping 0.17 at 3.4 rad/s) that runs on past any stop the
+  limiter commands (docs/model.md#the-dynamic-limiter).
 paper: "beyond the paper (section 9's next step): no wheel may lift"
 params: otbot1
 model: ode
@@ -17,7 +20,7 @@ initial:
   theta_p_deg: 0.0
   theta_c_deg: 149.0
   beta_deg: 0.0
-payload: {mass: 120.0, x: 0.45, y: 0.0, height: 0.45}
+payload: {mass: 120.0, x: 0.45, y: 0.0, height: 0.45, retune_platform_loop: true}
 command:
   profile:                      # [t s, vx m/s, vy m/s, wp rad/s]
     - [0.0, 0.0, 0.0, 0.0]

@@ -91,9 +91,13 @@ struct Scenario {
   CompensationSettings compensation;
   PhysicsSettings physics;  ///< the ode model's (section `physics:`)
   /// A payload on the platform (section `payload:`): mass [kg], x, y [m] in the platform frame,
-  /// height [m] of its centre of mass; replaces the parameter set's.
+  /// height [m] of its centre of mass; replaces the parameter set's. With
+  /// retune_platform_loop the platform's velocity loop gains (platform_kp, platform_ki) are
+  /// multiplied by the platform's inertia ratio, loaded to unloaded, as a servo drive's
+  /// load-inertia setting does: the loop keeps the poles it had without the payload.
   struct Payload {
     double mass = 0, x = 0, y = 0, height = 0;
+    bool retune_platform_loop = false;
   };
   std::optional<Payload> payload;
 

@@ -350,12 +350,15 @@ Scenario loadScenario(const std::string& file) {
     sc.compensation = loadCompensation(root["compensation"]);
     if (const YAML::Node ph = root["physics"]) sc.physics = loadPhysics(ph);
     if (const YAML::Node pl = root["payload"]) {
-      rejectUnknownKeys(pl, {"mass", "x", "y", "height"}, "payload");
+      rejectUnknownKeys(pl, {"mass", "x", "y", "height", "retune_platform_loop"}, "payload");
       Scenario::Payload q;
       q.mass = finiteDouble(require(pl, "mass", "payload"), "mass");
       q.x = finiteDouble(require(pl, "x", "payload"), "x");
       q.y = finiteDouble(require(pl, "y", "payload"), "y");
       q.height = finiteDouble(require(pl, "height", "payload"), "height");
+      if (pl["retune_platform_loop"]) {
+        q.retune_platform_loop = yaml::asBool(pl["retune_platform_loop"], "retune_platform_loop");
+      }
       sc.payload = q;
     }
   } catch (const config::Error& e) {
@@ -367,11 +370,18 @@ Scenario loadScenario(const std::string& file) {
 RobotParams Scenario::robot() const {
   const RobotParams p = loadParams(params_path);
   if (!payload) return p;
+  RobotParams loaded;
   try {
-    return p.withPayload(payload->mass, payload->x, payload->y, payload->height);
+    loaded = p.withPayload(payload->mass, payload->x, payload->y, payload->height);
   } catch (const config::Error& e) {
     throw config::Error(name + ": payload: " + e.what());
   }
+  if (payload->retune_platform_loop) {
+    const double ratio = loaded.platformInertia() / p.platformInertia();
+    loaded.platform_kp *= ratio;
+    loaded.platform_ki *= ratio;
+  }
+  return loaded;
 }
 
 Configuration Scenario::initialConfiguration(const RobotParams& p) const {

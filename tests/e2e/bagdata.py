@@ -42,7 +42,10 @@ class BagData:
                     use = max([c.traction_use for c in m.contacts if not c.lifted] or [0.0])
                     slip = max(math.hypot(c.rolling_slip, c.lateral_slip) for c in m.contacts)
                     lifted = sum(c.lifted for c in m.contacts)
-                    ct.append((m.header.stamp.to_sec(), use, slip, lifted))
+                    # The least normal load: positive exactly while the zero-moment point is
+                    # inside the support triangle (the margin by ground truth is positive).
+                    normal = min(0.0 if c.lifted else c.normal_force for c in m.contacts)
+                    ct.append((m.header.stamp.to_sec(), use, slip, lifted, normal))
                 elif topic == "/diagnostics":
                     for s in m.status:
                         self.diagnostics.append((m.header.stamp.to_sec(), s.name, s.level,
@@ -61,7 +64,7 @@ class BagData:
         self.cs = self._columns(cs, names)
         self.gt = self._columns(gt, "t x y theta_p vx vy wz".split())
         self.odom = self._columns(od, "t x y theta_p vx vy wz".split())  # twist in base_link
-        self.contacts = self._columns(ct, "t traction_use slip lifted".split())
+        self.contacts = self._columns(ct, "t traction_use slip lifted normal_min".split())
         if len(self.cs["t"]) == 0 or len(self.gt["t"]) == 0:
             raise ValueError(f"{path}: no chassis_state or no ground truth recorded")
         # The chassis heading by ground truth: the platform's true heading plus the measured

@@ -342,7 +342,7 @@ def reversal(ctx, compensated, dynamic=False):
            "peak_traction_use_ground_truth": float(np.max(ct["traction_use"][during])),
            "lifted_samples": int(np.sum(ct["lifted"][during] > 0)),
            "distance_travelled_m": bag.distance_travelled(t0, t0 + T),
-           "dynamic_limiter": dynamic_summary(bag, t0, T),
+           "dynamic_limiter": dynamic_summary(bag, t0, T, stack),
            "link": link_summary(log, t0, t0 + T)}
     checks = []
     if compensated:
@@ -430,17 +430,31 @@ def dynamic_bounds(params):
             "margin_m": drive["dynamic_margin_min"]}
 
 
-def dynamic_summary(bag, t0, T):
+def dynamic_summary(bag, t0, T, stack):
     """What drive_node predicted and limited (chassis_state) during the run: the samples each
     dynamic bound decided, those slowing down, the largest predicted wheel torque and traction
-    use (a lifted wheel's is infinite), the smallest predicted dynamic margin."""
+    use (a lifted wheel's is infinite), the smallest predicted dynamic margin; and with the
+    limiter off, the samples where it would have acted: the prediction beyond the run's bounds
+    (drive.yaml's dynamic_* and the parameter set's torque limits)."""
     cs = bag.cs
     sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T)
     if not np.any(sel):
         return None
+    with open(stack.drive_cfg) as f:
+        drive = yaml.safe_load(f)
+    with open(stack.params) as f:
+        params = yaml.safe_load(f)
+    torque_max = drive["dynamic_torque_fraction"] * np.array(
+        [params["wheel_torque_max"], params["platform_torque_max"]])
+    beyond = ((np.maximum(np.abs(cs["torque_left"][sel]), np.abs(cs["torque_right"][sel]))
+               > torque_max[0] * (1 + 1e-9))
+              | (np.abs(cs["torque_platform"][sel]) > torque_max[1] * (1 + 1e-9))
+              | (cs["traction_use_predicted"][sel] > drive["dynamic_traction_use_max"] + 1e-9)
+              | (cs["tipover_margin_dynamic"][sel] < drive["dynamic_margin_min"] - 1e-9))
     limit = cs["limit"][sel]
     torque = np.abs(np.concatenate([cs["torque_left"][sel], cs["torque_right"][sel]]))
     return {"samples": int(np.sum(sel)),
+            "would_act_samples": None if drive["dynamic_limits"] else int(np.sum(beyond)),
             "limited_samples": {n: int(np.sum(limit == k))
                                 for k, n in ((7, "torque"), (8, "traction"), (9, "tip-over"))},
             "slowing_samples": int(np.sum(cs["dynamic_slowing"][sel] > 0)),
@@ -477,7 +491,8 @@ def experiment(ctx, compensated):
     # Each hit's swing from the undisturbed heading, by the runner's own summary of both runs.
     ours = closed_loop_summary(scn, ctx, name, bag, t0, T)["disturbances"]
     runner = scn.summary.get("disturbances", [])
-    fig = {"hits": ours, "runner_hits": runner, "link": link_summary(log, t0, t0 + T)}
+    fig = {"hits": ours, "runner_hits": runner, "link": link_summary(log, t0, t0 + T),
+           "dynamic_limiter": dynamic_summary(bag, t0, T, stack)}
     checks = []
     if compensated:
         for i, (h, r) in enumerate(zip(ours, runner), 1):
@@ -807,7 +822,9 @@ def finish(ctx, name, stack, bag, t0, T, figures, checks, plots, moments):
 def payload_turn(ctx, dynamic):
     """The loaded robot turning its platform as it pulls (config/scenarios/payload_turn.yaml);
     dynamic: with drive_node's dynamic limiter. Judged by the ground truth's contacts: a wheel
-    off the floor is a lifted sample."""
+    off the floor is a lifted sample, and the least normal load is positive exactly while the
+    tip-over margin is. The time the limiter costs: how far the platform turned and the robot
+    travelled in the same command, against the run without it when it is in the same folder."""
     name = "payload_turn"
     run = name + ("_dynamic" if dynamic else "")
     scn, stack, t0, bag, log = play_scenario(ctx, name, run,
@@ -820,12 +837,17 @@ def payload_turn(ctx, dynamic):
     tr = scn.traj
     runner_lifted = int(np.sum((tr["lifted_left"] + tr["lifted_right"] + tr["lifted_caster"]) > 0))
     since = f"from {first[0] - t0:.2f} s" if len(first) else "never"
+    normal_min = float(np.min(ct["normal_min"][during]))
+    g = bag.gt
+    turned = np.unwrap(g["theta_p"][(g["t"] >= t0) & (g["t"] <= t0 + T)])
     fig = {"lifted_samples": lifted, "contact_samples": int(np.sum(during)),
            "first_lift_s": float(first[0] - t0) if len(first) else None,
+           "min_normal_load_n": normal_min,
+           "platform_turned_deg": float(np.degrees(turned[-1] - turned[0])),
            "runner_lifted_steps": runner_lifted, "runner_steps": len(tr["t"]),
            "runner_min_static_margin_m": scn.summary["min_tipover_margin_m"],
            "distance_travelled_m": bag.distance_travelled(t0, t0 + T),
-           "dynamic_limiter": dynamic_summary(bag, t0, T),
+           "dynamic_limiter": dynamic_summary(bag, t0, T, stack),
            "physics_node_summary": physics_summary(stack),
            "link": link_summary(log, t0, t0 + T)}
     if dynamic:
@@ -838,16 +860,30 @@ def payload_turn(ctx, dynamic):
                                         + lt["lifted_caster"]) > 0)),
             "min_static_margin_m": limited.summary["min_tipover_margin_m"]}
         d = fig["dynamic_limiter"]
-        # Issue 17 asks for no lifted wheel; what the limiter does today (it acts on the
-        # tip-over bound, and the robot still lifts a wheel, as the runner with it does) is in
-        # the figures and docs/e2e.md, the check only that it acts on the bound the run is for.
+        off = os.path.join(ctx.out, f"{name}.json")
+        if os.path.exists(off):  # the run without the limiter, side by side
+            with open(off) as f:
+                o = json.load(f)["figures"]
+            fig["without_the_limiter"] = {k: o.get(k) for k in (
+                "lifted_samples", "first_lift_s", "min_normal_load_n", "platform_turned_deg",
+                "distance_travelled_m")}
         checks = [Check("the dynamic limiter acts on the tip-over bound",
                         d is not None
                         and d["limited_samples"]["tip-over"] + d["slowing_samples"] > 0,
                         f"limited in {d and d['limited_samples']} of {d and d['samples']} "
                         f"chassis_state samples, slowing down in {d and d['slowing_samples']}; "
+                        f"the smallest predicted dynamic margin "
+                        f"{d and d['min_predicted_margin_m']:.3f} m"),
+                  Check("no contact lifts and every normal load stays positive",
+                        lifted == 0 and normal_min > 0.0,
                         f"a wheel off the floor in {lifted} of {int(np.sum(during))} contact "
-                        f"samples ({since})")]
+                        f"samples ({since}); the least normal load by ground truth "
+                        f"{normal_min:.1f} N; the runner with the limiter: "
+                        f"{fig['runner_with_the_limiter']['lifted_steps']} lifted steps, its "
+                        f"static margin down to "
+                        f"{fig['runner_with_the_limiter']['min_static_margin_m']:.3f} m; the "
+                        f"platform turned {fig['platform_turned_deg']:.0f} deg, the robot "
+                        f"travelled {fig['distance_travelled_m']:.2f} m")]
     else:
         checks = [Check("a wheel lifts without a limiter, as in the runner",
                         lifted > 0 and runner_lifted > 0,
