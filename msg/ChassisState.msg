@@ -63,7 +63,7 @@ bool dynamic_slowing         # holding the speed alone would cross a bound: slow
 float64[3] torque_predicted  # left wheel, right wheel, platform [N m]
 float64[3] traction_use_predicted  # |F| / (mu N): left wheel, right wheel, caster [-] (inf: N <= 0)
 float64 tipover_margin_dynamic     # of the zero-moment point [m] (< 0: a wheel lifts)
-float64 tipover_margin_at_stop     # static, where braking now at the axes' deceleration ends [m]
+float64 tipover_margin_at_stop     # static, where braking now ends (at the axes' deceleration as far as the torque bound allows) [m]
 geometry_msgs/Point zmp      # the zero-moment point in base_link [m] (z = 0)
 float64 payload_mass         # the payload the drive assumes [kg] (~set_payload)
 geometry_msgs/Point payload  # its centre of mass in base_link [m] (z: its height above the floor)
