@@ -92,6 +92,8 @@ add_library(${PROJECT_NAME}_core
   src/core/strategies.cpp
   src/core/stability.cpp
   src/core/dynamics.cpp
+  src/core/demand.cpp
+  src/core/path_dynamics.cpp
   src/core/scenario.cpp
   src/core/simulation.cpp
   src/core/output.cpp
@@ -266,7 +268,8 @@ endif()
 if(CATKIN_ENABLE_TESTING)
   set(ODD_TEST_DEFS ODD_SOURCE_DIR="${ODD_TREE}")
   # One file per module: tests/test_<module>.cpp (test_references checks that each has one).
-  foreach(t params yaml_util kinematics regions compensation stability dynamics axis_loops path
+  foreach(t params yaml_util kinematics regions compensation stability dynamics demand axis_loops path
+            path_dynamics
             speed_profile strategies planner scenario simulation physics_settings
             command_mux axis_limiter odometry dynamic_limiter drive_controller robot_description
             markers plc_protocol plc_side reply_faults emulated_plc bridge bridge_settings
@@ -286,6 +289,7 @@ if(CATKIN_ENABLE_TESTING)
   # (and the ODE robot: the payload's turn closed in the runner)
   target_link_libraries(test_dynamic_limiter ${PROJECT_NAME}_drive ${PROJECT_NAME}_physics)
   target_link_libraries(test_planner ${PROJECT_NAME}_drive)
+  target_link_libraries(test_path_dynamics ${PROJECT_NAME}_drive)  # the limiter in the runner
   target_link_libraries(test_reply_faults ${PROJECT_NAME}_link)
   target_link_libraries(test_emulated_plc ${PROJECT_NAME}_link)
   target_link_libraries(test_bridge ${PROJECT_NAME}_link Threads::Threads)

@@ -1,7 +1,8 @@
 // The dynamic limiter (drive/dynamic_limiter.h): the identity far from the bounds; on random
 // states and commands the demand after limiting, predicted anew, keeps every bound, the step's
 // direction is kept to 1e-9 and the scale is the largest that keeps them; the speed as the cause
-// (slowing); a robot loaded beyond the margin at rest; refused settings and input.
+// (slowing); a robot loaded beyond the margin at rest; refused settings and input (the demand
+// itself: test_demand.cpp).
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>  // cross
@@ -19,15 +20,6 @@ namespace {
 using test::RandomStates;
 
 constexpr double kDt = 0.004;  // [s]
-
-RobotParams loaded() {
-  RobotParams p = test::otbot1();
-  p.payload_mass = 60.0;  // [kg]
-  p.payload_x = 0.15;     // [m]
-  p.payload_y = 0.05;
-  p.h_payload = 0.7;
-  return p;
-}
 
 DynamicBounds on() {
   DynamicBounds b;
@@ -88,7 +80,7 @@ TEST(DynamicLimiter, IsTheIdentityFarFromTheBounds) {
 // Off (dynamic_limits false), the same prediction for chassis_state and nothing limited, where on
 // it would slow down.
 TEST(DynamicLimiter, OffItOnlyPredicts) {
-  const RobotParams p = loaded();
+  const RobotParams p = test::otbot1Loaded();
   const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
   const Vector3 previous(0.0, 0.0, 8.0), next(0.0, 0.0, 8.04);
   ASSERT_TRUE(limitDynamics(p, c, previous, next, kAccel, kDt, on()).slowing);
@@ -102,19 +94,8 @@ TEST(DynamicLimiter, OffItOnlyPredicts) {
   EXPECT_NEAR(d.stop_margin, stopMargin(p, c, next, braking), 1e-12);
 }
 
-TEST(DynamicLimiter, AtRestTheDemandIsTheStaticOne) {
-  const RobotParams p = loaded();
-  const Configuration c = Configuration::fromPose(0, 0, 0.7, 0.2, -kPi / 2);
-  const DynamicDemand d = predictDemand(p, c, Vector3::Zero(), Vector3::Zero());
-  EXPECT_LT(d.torque.norm(), 1e-9);
-  EXPECT_LT(d.traction_use_max, 1e-9);
-  const std::array<double, 3> n = staticNormalLoads(p, c);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(d.normal[i], n[i], 1e-9);
-  EXPECT_NEAR(d.margin, tipoverMargin(p, c), 1e-12);
-}
-
 TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
-  const RobotParams p = loaded();
+  const RobotParams p = test::otbot1Loaded();
   const DynamicBounds b = on();
   RandomStates rnd(11);
   int limited = 0, slowing = 0, tight = 0;
@@ -161,7 +142,7 @@ TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
 // While the kinematic limiter turns towards a new direction, previous and limited are not on one
 // ray: the step between them is scaled, never turned, and the bounds are kept.
 TEST(DynamicLimiter, AStepBetweenTwoDirectionsIsScaledNotTurned) {
-  const RobotParams p = loaded();
+  const RobotParams p = test::otbot1Loaded();
   const DynamicBounds b = on();
   RandomStates rnd(12);
   int limited = 0;
@@ -183,7 +164,7 @@ TEST(DynamicLimiter, AStepBetweenTwoDirectionsIsScaledNotTurned) {
 }
 
 TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
-  RobotParams p = loaded();
+  RobotParams p = test::otbot1Loaded();
   p.wheel_torque_max = p.platform_torque_max = 1000.0;  // [N m]: the support decides
   const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
   // The platform spinning fast with the payload high and off its axis: its centripetal force
@@ -204,7 +185,7 @@ TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
 // 10 rad/s^2, and the command comes down only as fast as they can (a faster one would leave the
 // platform turning on past it), their torques predicted within the bound.
 TEST(DynamicLimiter, SlowingComesDownAtWhatTheMotorsCanBrake) {
-  const RobotParams p = loaded();
+  const RobotParams p = test::otbot1Loaded();
   const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
   const Vector3 previous(0.0, 0.0, 8.0);
   ASSERT_LT(predictDemand(p, c, previous, Vector3::Zero()).margin, 0.02);
@@ -348,23 +329,7 @@ TEST(DynamicLimiter, InTheRunnerTheInverseModelsTorquesKeepItsBound) {
 }
 
 TEST(DynamicLimiter, RefusesBadBoundsAndInput) {
-  DynamicBounds b = on();
-  EXPECT_NO_THROW(b.validate());
-  b.torque_fraction = 0.0;
-  EXPECT_THROW(b.validate(), config::Error);
-  b = on();
-  b.traction_use = 1.01;
-  EXPECT_THROW(b.validate(), config::Error);
-  b = on();
-  b.margin = -0.001;
-  EXPECT_THROW(b.validate(), config::Error);
-  b.margin = std::nan("");
-  try {
-    b.validate();
-    ADD_FAILURE() << "NaN accepted";
-  } catch (const config::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("'dynamic_margin_min'"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW(runnerFilter(test::otbot1(), DynamicBounds{0, 0.0}, kAccel), config::Error);
   const RobotParams p = test::otbot1();
   const Configuration c;
   const Vector3 z = Vector3::Zero();

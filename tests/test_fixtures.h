@@ -65,6 +65,16 @@ inline RobotParams otbot1() {
 inline RobotParams moby() {
   return loadParams(sourcePath("config/params/moby.yaml"));
 }
+/// otbot1 with 60 kg at (0.15, 0.05) m on the platform, 0.7 m high: a robot that reaches the
+/// dynamic bounds in an ordinary motion.
+inline RobotParams otbot1Loaded() {
+  RobotParams p = otbot1();
+  p.payload_mass = 60.0;  // [kg]
+  p.payload_x = 0.15;     // [m]
+  p.payload_y = 0.05;
+  p.h_payload = 0.7;
+  return p;
+}
 
 // The paper's Fig. 10 path: a left arc, a right arc, a line; radii 5 and 8 m times scale.
 inline Path fig10Path(double scale = 1.0) {

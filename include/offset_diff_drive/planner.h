@@ -35,6 +35,9 @@ struct PlannerSettings {
   double gamma_offset_max = 0.2617993877991494;  // 15 deg
   /// [m/s] moving slower than this, a sample does not count for the drive fraction.
   double moving_speed = 0.02;
+  /// Enabled: the speed profiles keep these bounds of the robot's dynamics too, with the
+  /// parameter set's payload (path_dynamics.h), so that drive_node's limiter rarely acts.
+  DynamicBounds dynamics;
   void validate() const;  ///< config::Error naming the field
   /// The smallest arc radius [m] a plan uses for a robot with this d1 [m]: the radius rule's
   /// radius_margin d1, or d1 / sin(gamma_offset_max) if larger.

@@ -2,12 +2,14 @@
 // strategies of paper section 5 (A: tangent arcs with replanning; B: axle ICR).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/path.h"
+#include "offset_diff_drive/path_dynamics.h"
 #include "offset_diff_drive/speed_profile.h"
 
 namespace odd {
@@ -82,7 +84,10 @@ struct StrategyLimits {
   double a_max = 0.5;          ///< [m/s^2]
   double dt = 0.004;           ///< command period [s]
   double radius_margin = 1.5;  ///< arcs must have radius >= radius_margin * d1 (rule 2)
-  void validate() const;       ///< config::Error on non-finite or non-positive values, margin < 1
+  /// The robot's dynamic bounds on the speed profile (path_dynamics.h); none: v_max and a_max
+  /// alone (a trapezoid).
+  std::shared_ptr<const PathDynamics> dynamics;
+  void validate() const;  ///< config::Error on non-finite or non-positive values, margin < 1
 };
 
 /// Strategy B (Figs. 10, 11): every command is an arc whose centre lies on the wheel-axle line
@@ -91,14 +96,16 @@ struct StrategyLimits {
 /// kappa the path curvature ramped linearly over `ramp_length` [m] around each junction of the
 /// reference. The velocity jumps where the curvature changes; the position error grows with
 /// tighter turns because the direction of motion follows the chassis, not the reference.
-/// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa).
+/// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa). With limits.dynamics the
+/// speed profile is bounded by the dynamics along the driven track, from the chassis and
+/// platform headings of the first setpoint's configuration.
 class AxleIcrStrategy : public CommandSource {
  public:
   /// Throws config::Error when the reference breaks the radius rule or a value is invalid.
   AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits,
                   Drive drive = Drive::kPull);
 
-  double duration() const override { return profile_.duration(); }
+  double duration() const override { return profile_->duration(); }
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
   double referenceError(double t, const Vec2& p) const override;
   std::vector<Vec2> referencePolyline() const override { return reference_.polyline(0.05); }
@@ -106,6 +113,7 @@ class AxleIcrStrategy : public CommandSource {
 
   /// The commanded curvature [1/m] at arc length s [m] (with the ramps).
   double curvature(double s) const;
+  const SpeedProfile& profile() const { return *profile_; }
   const Path& reference() const { return reference_; }
   /// The track p follows when the robot follows the commands exactly from p0 [m] with the
   /// chassis heading theta_c0 [rad]: the chassis turns with the commanded curvature kappa(s)
@@ -120,15 +128,17 @@ class AxleIcrStrategy : public CommandSource {
   double ramp_length_;
   StrategyLimits limits_;
   Drive drive_;
-  TrapezoidalProfile profile_;
+  std::shared_ptr<const SpeedProfile> profile_;
+  bool profiled_ = false;  // the dynamic profile made (at the first setpoint)
 };
 
 /// Strategy A (rules 1 and 2 of section 5): the robot follows a G1 chain of arcs and lines. The
-/// first plan starts tangent to the chassis' pure pull direction (pure push when pushing); every `replan_period` [s] a
-/// biarc from the robot's actual position, tangent to its actual direction of motion, merges
-/// back into the reference `lookahead` [m] ahead of the closest point (doubled, up to 5 times,
-/// until both arcs keep radius >= radius_margin * d1). The chain is time-parameterised with a
-/// trapezoidal profile under v_max and a_max, starting from the speed being commanded.
+/// first plan starts tangent to the chassis' pure pull direction (pure push when pushing); every
+/// `replan_period` [s] a biarc from the robot's actual position, tangent to its actual direction of
+/// motion, merges back into the reference `lookahead` [m] ahead of the closest point (doubled, up
+/// to 5 times, until both arcs keep radius >= radius_margin * d1). The chain is time-parameterised
+/// with a trapezoidal profile under v_max and a_max, starting from the speed being commanded (with
+/// limits.dynamics, bounded by the dynamics too, the platform at its heading when planned).
 class TangentArcStrategy : public CommandSource {
  public:
   TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits, double replan_period,
@@ -140,12 +150,14 @@ class TangentArcStrategy : public CommandSource {
   std::vector<Vec2> referencePolyline() const override { return reference_.polyline(0.05); }
   SourceStats stats() const override { return stats_; }
 
-  /// Plans from a pose: position [m], heading of motion [rad], current speed [m/s] at time t.
+  /// Plans from a pose: position [m], heading of motion [rad], current speed [m/s] at time t
+  /// (the platform's heading that of the last setpoint's configuration, 0 before any).
   /// Returns false (and keeps the current plan) if no merge meets the radius rule.
   bool plan(double t, const Vec2& position, double heading, double speed);
   const Path& currentPlan() const { return plan_; }
   /// The current plan sampled every dt from its start, open loop.
   std::vector<Setpoint> plannedStream() const;
+  const SpeedProfile& profile() const { return *profile_; }  ///< the current plan's (planned)
 
  private:
   Setpoint sample(double tau) const;
@@ -156,7 +168,8 @@ class TangentArcStrategy : public CommandSource {
   double replan_period_, lookahead_;
   Drive drive_;
   Path plan_;
-  TrapezoidalProfile profile_;
+  std::shared_ptr<const SpeedProfile> profile_;
+  double theta_p_ = 0.0;      // the platform's heading [rad], for the dynamic profile
   double t_plan_ = 0.0;       // start time of the current plan [s]
   double next_replan_ = 0.0;  // [s]
   double last_speed_ = 0.0;

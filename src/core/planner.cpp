@@ -38,6 +38,7 @@ void PlannerSettings::validate() const {
   }
   requireNonNegative(ramp_length, "planner", "ramp_length");
   requireNonNegative(moving_speed, "planner", "moving_speed");
+  dynamics.validate("planner");
   if (!(gamma_offset_max > 0.0 && gamma_offset_max < kPi / 2.0)) {
     throw config::Error("planner: 'gamma_offset_max' must be in (0, 90) deg, got " +
                         std::to_string(rad2deg(gamma_offset_max)) + " deg");
@@ -74,6 +75,13 @@ Planner::Planner(const RobotParams& p, const PlannerSettings& s) : p_(p), s_(s) 
   // One radius for every arc a strategy plans or checks (the merges of A, the reference of B):
   // the radius rule with gamma_offset_max folded in.
   s_.limits.radius_margin = s_.minRadius(p_.d1) / p_.d1;
+  if (s_.dynamics.enabled) {
+    auto d = std::make_shared<PathDynamics>();
+    d->robot = p_;
+    d->bounds = s_.dynamics;
+    d->drive = s_.drive;
+    s_.limits.dynamics = std::move(d);
+  }
 }
 
 void Planner::fail(const std::string& why) {

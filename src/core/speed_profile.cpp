@@ -61,3 +61,93 @@ double TrapezoidalProfile::s(double t) const {
 }
 
 }  // namespace odd
+
+namespace odd {
+namespace {
+
+double checked(double x, double s) {
+  if (!(x > 0.0 && std::isfinite(x))) {
+    throw std::invalid_argument("BoundedProfile: a limit at s = " + std::to_string(s) +
+                                " m is not positive and finite");
+  }
+  return x;
+}
+
+}  // namespace
+
+BoundedProfile::BoundedProfile(double length, double v0, double ds, const SpeedAt& v_max,
+                               const AccelerationsAt& accelerations) {
+  if (!(length >= 0.0 && std::isfinite(length) && v0 >= 0.0 && std::isfinite(v0) && ds > 0.0 &&
+        std::isfinite(ds))) {
+    throw std::invalid_argument("BoundedProfile: needs length >= 0, v0 >= 0, ds > 0, all finite");
+  }
+  const size_t n = length > 0.0 ? static_cast<size_t>(std::ceil(length / ds)) : 0;
+  const double h = n > 0 ? length / n : 0.0;
+  s_.resize(n + 1);
+  for (size_t i = 0; i <= n; ++i) s_[i] = i == n ? length : i * h;
+  std::vector<double> cap(n + 1), fwd(n + 1), bwd(n + 1), accel(n + 1), decel(n + 1);
+  for (size_t i = 0; i <= n; ++i) cap[i] = checked(v_max(s_[i]), s_[i]);
+  // Forward from v0 at the acceleration allowed at each sample's speed; backward from rest.
+  fwd[0] = v0;
+  for (size_t i = 0; i < n; ++i) {
+    accel[i] = checked(accelerations(s_[i], fwd[i]).accel, s_[i]);
+    fwd[i + 1] = std::min(cap[i + 1], std::sqrt(fwd[i] * fwd[i] + 2.0 * accel[i] * h));
+  }
+  bwd[n] = 0.0;
+  for (size_t i = n; i-- > 0;) {
+    decel[i] = checked(accelerations(s_[i + 1], bwd[i + 1]).decel, s_[i + 1]);
+    bwd[i] = std::min(cap[i], std::sqrt(bwd[i + 1] * bwd[i + 1] + 2.0 * decel[i] * h));
+  }
+  v_.resize(n + 1);
+  v_[0] = v0;
+  for (size_t i = 1; i <= n; ++i) v_[i] = std::min(fwd[i], bwd[i]);
+  within_limits_ = !(v0 > cap[0]) && !(v0 > bwd[0]);
+  t_.assign(1, 0.0);
+  steps_.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const double w0 = v_[i], w1 = v_[i + 1];
+    Step st;
+    st.a = accel[i];
+    // Too fast to slow down within the step (from v0 only): braking harder than allowed.
+    st.d = std::max(decel[i], (w0 * w0 - w1 * w1) / (2.0 * h));
+    // v^2 is the least of the rise from w0, the fall to w1 and the larger of the ends' limits.
+    const double x =
+        std::clamp((w1 * w1 - w0 * w0 + 2.0 * st.d * h) / (2.0 * (st.a + st.d)), 0.0, h);
+    const double top2 =
+        std::min(std::pow(std::max({cap[i], cap[i + 1], w0, w1}), 2), w0 * w0 + 2.0 * st.a * x);
+    st.top = std::sqrt(std::max({top2, w0 * w0, w1 * w1}));
+    st.x1 = (st.top * st.top - w0 * w0) / (2.0 * st.a);
+    const double x3 = (st.top * st.top - w1 * w1) / (2.0 * st.d);
+    st.x2 = std::max(0.0, h - st.x1 - x3);
+    st.t1 = (st.top - w0) / st.a;
+    st.t2 = st.x2 / st.top;
+    st.t3 = (st.top - w1) / st.d;
+    steps_.push_back(st);
+    t_.push_back(t_.back() + st.t1 + st.t2 + st.t3);
+  }
+}
+
+double BoundedProfile::at(size_t i, double tau, bool speed) const {
+  const Step& st = steps_[i];
+  const double w0 = v_[i];
+  if (tau < st.t1) return speed ? w0 + st.a * tau : w0 * tau + 0.5 * st.a * tau * tau;
+  tau -= st.t1;
+  if (tau < st.t2) return speed ? st.top : st.x1 + st.top * tau;
+  tau = std::min(tau - st.t2, st.t3);
+  return speed ? st.top - st.d * tau : st.x1 + st.x2 + st.top * tau - 0.5 * st.d * tau * tau;
+}
+
+double BoundedProfile::s(double t) const {
+  if (t <= 0.0) return 0.0;
+  if (t >= duration()) return length();
+  const size_t i = std::upper_bound(t_.begin(), t_.end(), t) - t_.begin() - 1;
+  return std::clamp(s_[i] + at(i, t - t_[i], false), s_[i], s_[i + 1]);
+}
+
+double BoundedProfile::v(double t) const {
+  if (t < 0.0 || t >= duration()) return 0.0;
+  const size_t i = std::upper_bound(t_.begin(), t_.end(), t) - t_.begin() - 1;
+  return std::max(0.0, at(i, t - t_[i], true));
+}
+
+}  // namespace odd

@@ -14,7 +14,7 @@ constexpr double kTiny = 1e-12;
 
 // Commanded speed over [t, t + dt): the distance the profile covers divided by dt, so that the
 // distance travelled per period is exactly the profile's.
-double periodSpeed(const TrapezoidalProfile& p, double t, double dt) {
+double periodSpeed(const SpeedProfile& p, double t, double dt) {
   return (p.s(t + dt) - p.s(t)) / dt;
 }
 
@@ -25,6 +25,15 @@ void checkRadiusRule(const Path& path, double d1, double margin, const char* wha
        << " m breaks the radius rule (>= " << margin << " x d1 = " << margin * d1 << " m)";
     throw config::Error(os.str());
   }
+}
+
+// The profile of a path of `length` from v0 under the limits: the trapezoid, or bounded by the
+// dynamics along the driven path.
+std::shared_ptr<const SpeedProfile> profileFor(const StrategyLimits& l, const DrivenPath& path,
+                                               double length, double v0, double theta_p) {
+  if (!l.dynamics) return std::make_shared<TrapezoidalProfile>(length, v0, l.v_max, l.a_max);
+  return std::make_shared<BoundedProfile>(
+      dynamicProfile(*l.dynamics, path, length, v0, theta_p, l.v_max, l.a_max));
 }
 
 }  // namespace
@@ -144,7 +153,8 @@ AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
     }
   }
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy B");
-  profile_ = TrapezoidalProfile(reference_.length(), 0.0, limits_.v_max, limits_.a_max);
+  profile_ =
+      std::make_shared<TrapezoidalProfile>(reference_.length(), 0.0, limits_.v_max, limits_.a_max);
 }
 
 double AxleIcrStrategy::curvature(double s) const {
@@ -161,10 +171,26 @@ double AxleIcrStrategy::curvature(double s) const {
 }
 
 Setpoint AxleIcrStrategy::next(double t, const Configuration& c, const Vec2&) {
+  if (!profiled_ && limits_.dynamics) {
+    // The chassis turns with the commanded curvature from its heading now (drivenTrack's
+    // midpoint rule on 1 cm steps, tabled once).
+    const double length = reference_.length();
+    const int n = std::max(1, static_cast<int>(std::ceil(length / 0.01)));
+    const double h = length / n;
+    std::vector<double> theta_c(n + 1, c.thetaC());
+    for (int i = 0; i < n; ++i) theta_c[i + 1] = theta_c[i] + h * curvature((i + 0.5) * h);
+    auto path = [this, theta_c, h, n](double s) {
+      const int i = std::clamp(static_cast<int>(s / h), 0, n);
+      const double kappa = curvature(s);
+      return DrivenPoint{theta_c[i] + (s - i * h) * curvature(0.5 * (i * h + s)), kappa};
+    };
+    profile_ = profileFor(limits_, path, length, 0.0, c.q[kThetaP]);
+  }
+  profiled_ = true;
   Setpoint sp;
-  const double speed = periodSpeed(profile_, t, limits_.dt);
+  const double speed = periodSpeed(*profile_, t, limits_.dt);
   if (speed <= 0.0) return sp;
-  const double kappa = curvature(0.5 * (profile_.s(t) + profile_.s(t + limits_.dt)));
+  const double kappa = curvature(0.5 * (profile_->s(t) + profile_->s(t + limits_.dt)));
   // Centre of the arc on the axle line: gamma = gamma_goal (eq. 22 with omega = c kappa);
   // |d1 kappa| < 1 by the radius rule checked at construction.
   const double gamma = gammaForCurvature(d1_, kappa, drive_);
@@ -222,7 +248,7 @@ TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const Strategy
 }
 
 double TangentArcStrategy::duration() const {
-  return planned_ ? t_plan_ + profile_.duration()
+  return planned_ ? t_plan_ + profile_->duration()
                   : TrapezoidalProfile(reference_.length(), 0.0, limits_.v_max, limits_.a_max)
                         .duration();
 }
@@ -258,7 +284,13 @@ bool TangentArcStrategy::plan(double t, const Vec2& position, double heading, do
     return false;
   }
   plan_ = std::move(next);
-  profile_ = TrapezoidalProfile(plan_.length(), speed, limits_.v_max, limits_.a_max);
+  // The chassis at gamma_goal from the plan's tangent (compensated).
+  auto path = [this](double s) {
+    const PathPose pose = plan_.at(s);
+    return DrivenPoint{pose.heading - gammaForCurvature(d1_, pose.curvature, drive_),
+                       pose.curvature};
+  };
+  profile_ = profileFor(limits_, path, plan_.length(), speed, theta_p_);
   t_plan_ = t;
   planned_ = true;
   ++stats_.replans;
@@ -268,7 +300,7 @@ bool TangentArcStrategy::plan(double t, const Vec2& position, double heading, do
 
 Setpoint TangentArcStrategy::sample(double tau) const {
   Setpoint sp;
-  const double s0 = profile_.s(tau), s1 = profile_.s(tau + limits_.dt);
+  const double s0 = profile_->s(tau), s1 = profile_->s(tau + limits_.dt);
   const double speed = (s1 - s0) / limits_.dt;
   if (speed <= 0.0) return sp;
   const PathPose pose = plan_.at(0.5 * (s0 + s1));
@@ -280,6 +312,7 @@ Setpoint TangentArcStrategy::sample(double tau) const {
 Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& v_last) {
   // Rule 1: the first plan is tangent to the chassis' pure pull (or push) direction.
   const double start_heading = driveHeading(c.thetaC(), drive_);
+  theta_p_ = c.q[kThetaP];
   if (!planned_) {
     if (!plan(t, c.p(), start_heading, 0.0)) {
       throw config::Error(
@@ -303,7 +336,7 @@ Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& 
 
 std::vector<Setpoint> TangentArcStrategy::plannedStream() const {
   std::vector<Setpoint> out;
-  const int n = static_cast<int>(std::ceil(profile_.duration() / limits_.dt));
+  const int n = static_cast<int>(std::ceil(profile_->duration() / limits_.dt));
   out.reserve(n);
   for (int i = 0; i < n; ++i) out.push_back(sample(i * limits_.dt));
   return out;

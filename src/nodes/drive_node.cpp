@@ -324,11 +324,12 @@ class DriveNode {
   // no longer acting) in the log: at most one line a second, and the state at the end of a
   // quieter second always told, so the last line is never stale.
   void noteDynamics(const DriveStep& d) {
-    const odd::drive::DynamicDemand& dd = d.dynamics.demand;
+    const odd::DynamicDemand& dd = d.dynamics.demand;
     const odd::RobotParams& p = core_.params();
-    const odd::drive::DynamicBounds& b = core_.settings().dynamics;
-    torque_share_max_ = std::max(
-        torque_share_max_, dd.torque.cwiseAbs().cwiseQuotient(odd::drive::motorTorqueLimits(p)).maxCoeff());
+    const odd::DynamicBounds& b = core_.settings().dynamics;
+    torque_share_max_ =
+        std::max(torque_share_max_,
+                 dd.torque.cwiseAbs().cwiseQuotient(odd::motorTorqueLimits(p)).maxCoeff());
     if (std::isfinite(dd.traction_use_max)) {
       traction_use_max_ = std::max(traction_use_max_, dd.traction_use_max);
     }
@@ -464,7 +465,7 @@ class DriveNode {
     }
     const odd::RobotParams& robot = core_.params();  // with the payload of ~set_payload
     s.tipover_margin = odd::tipoverMargin(robot, q);
-    const odd::drive::DynamicDemand& dd = d.dynamics.demand;
+    const odd::DynamicDemand& dd = d.dynamics.demand;
     s.dynamic_limits = core_.settings().dynamics.enabled;
     s.dynamic_slowing = d.dynamics.slowing;
     for (int i = 0; i < 3; ++i) {
@@ -677,7 +678,7 @@ class DriveNode {
     min_scale_ = 1.0;
   }
   void diagDynamics(Status& st) {
-    const odd::drive::DynamicBounds& b = core_.settings().dynamics;
+    const odd::DynamicBounds& b = core_.settings().dynamics;
     st.add("dynamic limiter", b.enabled ? "on" : "off");
     st.add("largest predicted torque [% of the limit]", 100.0 * torque_share_max_);
     st.add("largest predicted traction use", traction_use_max_);

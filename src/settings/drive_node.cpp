@@ -4,6 +4,33 @@ namespace odd::settings {
 
 namespace rules = config::rules;
 
+const config::Schema<DynamicBounds>& dynamicBoundsSchema() {
+  static const config::Schema<DynamicBounds> schema = [] {
+    using B = DynamicBounds;
+    config::Schema<B> s("dynamic bounds");
+    s.boolean("dynamic_limits", &B::enabled)
+        .doc(
+            "keep the bounds below: drive_node scales the command's step so that the predicted "
+            "torques, traction and tip-over margins keep them and slows down where the speed "
+            "alone crosses them (docs/model.md#the-dynamic-limiter); planner_node times its "
+            "plans within them (docs/model.md#the-planners-speed-profile)");
+    s.number("dynamic_torque_fraction", &B::torque_fraction)
+        .range(0.0, 1.0)
+        .openLow()
+        .doc("of the parameter set's wheel_torque_max and platform_torque_max");
+    s.number("dynamic_traction_use_max", &B::traction_use)
+        .range(0.0, 1.0)
+        .openLow()
+        .doc("each contact's friction force over mu times its normal load");
+    s.number("dynamic_margin_min", &B::margin)
+        .unit("m")
+        .range(0.0, 0.5)
+        .doc("the dynamic tip-over margin kept (less only where the robot has less at rest)");
+    return s;
+  }();
+  return schema;
+}
+
 const config::Schema<DriveNode>& driveNodeSchema() {
   static const config::Schema<DriveNode> schema = [] {
     using D = DriveNode;
@@ -65,16 +92,7 @@ const config::Schema<DriveNode>& driveNodeSchema() {
             "of linear.x and of linear.y (diff_drive: linear/x/max_jerk)");
     noLimit("body_angular_jerk_max", &D::body_angular_jerk_max, "rad/s^3", 1e5,
             "of angular.z (diff_drive: angular/z/max_jerk)");
-    s.boolean("dynamic_limits", &D::dynamic_limits)
-        .doc("scale the command's step so that the predicted torques, traction and tip-over "
-             "margins keep the bounds below; slow down where the speed alone crosses them "
-             "(docs/model.md#the-dynamic-limiter)");
-    s.number("dynamic_torque_fraction", &D::dynamic_torque_fraction).range(0.0, 1.0).openLow()
-        .doc("of the parameter set's wheel_torque_max and platform_torque_max");
-    s.number("dynamic_traction_use_max", &D::dynamic_traction_use_max).range(0.0, 1.0)
-        .openLow().doc("each contact's friction force over mu times its normal load");
-    s.number("dynamic_margin_min", &D::dynamic_margin_min).unit("m").range(0.0, 0.5)
-        .doc("the dynamic tip-over margin kept (less only where the robot has less at rest)");
+    s.include(dynamicBoundsSchema(), [](D& d) { return &d.dynamics; });
     s.number("encoder_spike_factor", &D::encoder_spike_factor).range(1.0, 100.0).openLow()
         .doc("an encoder sample faster than this times the axis' speed limit is a spike");
     s.number("initial_caster_deg", &D::initial_caster_deg).unit("deg").range(-360.0, 360.0)
@@ -155,10 +173,7 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.body.angular_accel = n.body_angular_accel_max.value_or(none);
   d.body.jerk = n.body_jerk_max.value_or(none);
   d.body.angular_jerk = n.body_angular_jerk_max.value_or(none);
-  d.dynamics.enabled = n.dynamic_limits;
-  d.dynamics.torque_fraction = n.dynamic_torque_fraction;
-  d.dynamics.traction_use = n.dynamic_traction_use_max;
-  d.dynamics.margin = n.dynamic_margin_min;
+  d.dynamics = n.dynamics;
   d.odometry.velocity_window = n.velocity_rolling_window_size;
   d.odometry.open_loop = n.open_loop;
   d.odometry.wheel_radius_multiplier = n.wheel_radius_multiplier;

@@ -42,6 +42,7 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
     s.text("odom_frame", &P::odom_frame).check(rules::frameName())
         .doc("the frame goals are planned in; goals in others are turned into it by tf's "
              "latest transform");
+    s.include(dynamicBoundsSchema(), [](P& p) { return &p.dynamics; });
     return s;
   }();
   return schema;
@@ -75,6 +76,7 @@ PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot) 
   s.platform_rate_max = n.platform_rate_max;
   s.odom_timeout = n.odom_timeout;
   s.gamma_offset_max = deg2rad(n.gamma_offset_max_deg);
+  s.dynamics = n.dynamics;
   s.validate();
   return s;
 }

@@ -5,6 +5,7 @@
 #include "offset_diff_drive/drive/drive_controller.h"
 #include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/path_dynamics.h"
 #include "offset_diff_drive/physics/ode_plant.h"
 #include "offset_diff_drive/physics/ode_robot.h"
 #include "offset_diff_drive/scenario.h"
@@ -177,7 +178,7 @@ void BM_DynamicLimiter(benchmark::State& state) {
   const odd::Vector3 previous(-8.0, -9.0, 0.5);
   const double accel = state.range(0) ? 400.0 : 5.0;  // [rad/s^2]
   const odd::Vector3 limited = previous + accel * 0.004 * previous.normalized();
-  odd::drive::DynamicBounds b;
+  odd::DynamicBounds b;
   b.enabled = true;
   for (auto _ : state) {
     benchmark::DoNotOptimize(
@@ -209,6 +210,31 @@ void BM_DrivePeriod(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_DrivePeriod)->Arg(0)->Arg(1);
+
+// A plan's speed profile along 5 m (a line, an arc of 1.2 m radius, a line; 250 samples),
+// with the trapezoid's limits alone (Arg 0) and bounded by the dynamics of otbot1 with a
+// payload (Arg 1): what strategy A's replanning costs planner_node.
+void BM_PlanProfile(benchmark::State& state) {
+  odd::PathDynamics d;
+  d.robot = otbot1();
+  d.robot.payload_mass = 60.0;
+  d.robot.h_payload = 0.7;
+  d.bounds.enabled = state.range(0) != 0;
+  odd::Path path(odd::Vec2::Zero(), 0.0);
+  path.append(0.0, 1.5);
+  path.append(1.0 / 1.2, 2.0);
+  path.append(0.0, 1.5);
+  const odd::DrivenPath driven = [&](double s) {
+    const odd::PathPose pose = path.at(s);
+    return odd::DrivenPoint{pose.heading - odd::gammaForCurvature(d.robot.d1, pose.curvature),
+                            pose.curvature};
+  };
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(odd::dynamicProfile(d, driven, path.length(), 0.0, 0.0, 1.5, 1.0));
+  }
+  state.SetLabel(d.bounds.enabled ? "bounded by the dynamics" : "v_max and a_max alone");
+}
+BENCHMARK(BM_PlanProfile)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

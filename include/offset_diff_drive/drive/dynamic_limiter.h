@@ -6,52 +6,13 @@
 // and a turn towards a new direction is slowed (docs/model.md#the-dynamic-limiter).
 #pragma once
 
-#include <array>
 #include <limits>
 
+#include "offset_diff_drive/demand.h"
 #include "offset_diff_drive/drive/axis_limiter.h"
-#include "offset_diff_drive/dynamics.h"
 #include "offset_diff_drive/simulation.h"
 
 namespace odd::drive {
-
-/// The bounds the dynamic limiter keeps (drive_node's dynamic_* parameters).
-struct DynamicBounds {
-  bool enabled = false;          ///< dynamic_limits
-  double torque_fraction = 0.9;  ///< [-] of wheel_torque_max and platform_torque_max, (0, 1]
-  double traction_use = 0.8;     ///< [-] of each contact's mu N, (0, 1]
-  double margin = 0.02;          ///< [m] dynamic tip-over margin kept, [0, 0.5]
-  void validate() const;         ///< config::Error naming drive_node's key
-
-  /// The torque bound of each motor [N m]: torque_fraction of motorTorqueLimits(p).
-  Vector3 torqueMax(const RobotParams& p) const;
-  /// The margin kept at configuration c [m]: `margin`, or the static margin less a nanometre
-  /// (rounding) where that is smaller: a robot loaded beyond the bound at rest may still move
-  /// where that does not lessen its margin. (A micrometre let it creep towards the edge: each
-  /// period's look-ahead lessened the margin by less than that.)
-  double marginBound(const RobotParams& p, const Configuration& c) const;
-};
-
-/// The motors' torque limits [N m]: left wheel, right wheel, platform (the parameter set's).
-Vector3 motorTorqueLimits(const RobotParams& p);
-
-/// What a motion asks of the robot at one instant (rigid contacts, docs/model.md).
-struct DynamicDemand {
-  Vector3 torque = Vector3::Zero();      ///< [N m] left wheel, right wheel, platform
-  std::array<double, 3> normal{};        ///< [N] left, right, caster, with the load transfer
-  std::array<double, 3> traction_use{};  ///< [-] |F| / (mu N) per contact (+inf where N <= 0)
-  double traction_use_max = 0.0;         ///< [-]
-  /// [m] dynamic tip-over margin (of the zero-moment point); NaN until predicted
-  double margin = std::numeric_limits<double>::quiet_NaN();
-  /// [m] zero-moment point, in the frame of c (odom) and in the platform's (base_link)
-  Vec2 zmp = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
-  Vec2 zmp_base = Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
-};
-
-/// The demand of the axis accelerations [rad/s^2] from the axis rates nu [rad/s] at c, with the
-/// parameter set's joint friction. Throws std::invalid_argument on non-finite input.
-DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
-                            const Vector3& axis_accel);
 
 /// The deceleration [rad/s^2] per axis the robot at c moving at axis rates nu [rad/s] can brake
 /// with along the direction of the axis rates `along` (a ramp of the rates `along` to rest):

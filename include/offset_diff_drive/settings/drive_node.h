@@ -37,10 +37,7 @@ struct DriveNode {
   std::optional<double> body_turn_rate_max;                               ///< [rad/s]
   std::optional<double> body_accel_max, body_angular_accel_max;  ///< [m/s^2], [rad/s^2]
   std::optional<double> body_jerk_max, body_angular_jerk_max;    ///< [m/s^3], [rad/s^3]
-  bool dynamic_limits = false;           ///< the dynamic limiter (drive/dynamic_limiter.h)
-  double dynamic_torque_fraction = 0.9;  ///< of each motor's torque limit
-  double dynamic_traction_use_max = 0.8;  ///< of each contact's mu N
-  double dynamic_margin_min = 0.02;       ///< [m] dynamic tip-over margin kept
+  DynamicBounds dynamics;             ///< dynamic_*: the dynamic limiter (drive/dynamic_limiter.h)
   double encoder_spike_factor = 3.0;  ///< a sample faster than this x the speed limit: a spike
   double initial_caster_deg = -90.0;  ///< [deg] the caster's assumed angle until measured
   int velocity_rolling_window_size = 10;  ///< feedback intervals the odometry's twist averages
@@ -67,6 +64,10 @@ const config::Schema<DriveNode>& driveNodeSchema();
 /// Throws config::Error naming the key for a value the parameter set forbids (a speed above its
 /// limit).
 drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot);
+
+/// The dynamic bounds' keys (dynamic_limits, dynamic_torque_fraction, dynamic_traction_use_max,
+/// dynamic_margin_min), for drive_node's limiter and planner_node's profiles alike.
+const config::Schema<DynamicBounds>& dynamicBoundsSchema();
 
 /// The keys dynamic_reconfigure may change (cfg/Drive.cfg has exactly these, with the schema's
 /// ranges and defaults: tests/test_settings.cpp checks it).

@@ -35,6 +35,7 @@ struct PlannerNode {
   double gamma_offset_max_deg = 15.0;  ///< [deg] the plans' largest gamma_goal offset
   double feedback_rate = 10.0;      ///< [Hz] of the move_base action's feedback
   std::string odom_frame = "odom";
+  DynamicBounds dynamics;  ///< dynamic_*: the plans' speed profiles bounded by the dynamics
 };
 const config::Schema<PlannerNode>& plannerNodeSchema();
 /// The planner's settings; config::Error naming the key for a value the robot cannot reach

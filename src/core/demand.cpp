@@ -1,0 +1,146 @@
+#include "offset_diff_drive/demand.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "offset_diff_drive/config/error.h"
+
+namespace odd {
+
+void DynamicBounds::validate(const std::string& owner) const {
+  auto in = [&](double v, double lo, double hi, bool open_lo, const char* name) {
+    if (!(open_lo ? v > lo : v >= lo) || !(v <= hi)) {
+      std::ostringstream os;
+      os << owner << ": '" << name << "' must be in " << (open_lo ? "(" : "[") << lo << ", " << hi
+         << "], got " << v;
+      throw config::Error(os.str());
+    }
+  };
+  in(torque_fraction, 0.0, 1.0, true, "dynamic_torque_fraction");
+  in(traction_use, 0.0, 1.0, true, "dynamic_traction_use_max");
+  in(margin, 0.0, 0.5, false, "dynamic_margin_min");
+}
+
+Vector3 motorTorqueLimits(const RobotParams& p) {
+  return Vector3(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
+}
+
+Vector3 DynamicBounds::torqueMax(const RobotParams& p) const {
+  return torque_fraction * motorTorqueLimits(p);
+}
+
+double DynamicBounds::marginBound(const RobotParams& p, const Configuration& c) const {
+  return std::min(margin, tipoverMargin(p, c) - 1e-9);
+}
+
+double affineUpTo(double v0, double v1, double bound, double hi) {
+  const double dv = v1 - v0;
+  return dv > 0.0 ? std::min(hi, (bound - v0) / dv) : hi;
+}
+
+namespace {
+
+const Configuration& finite(const Configuration& c, const Vector3& nu) {
+  if (!c.q.allFinite() || !nu.allFinite())
+    throw std::invalid_argument("DemandAt: non-finite input");
+  return c;
+}
+
+}  // namespace
+
+DemandAt::DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu)
+    : p_(p),
+      c_(finite(c, nu)),
+      qd_(ratesFromAxes(p, c, nu)),
+      dynamics_(p, c, qd_, jointFriction(p, qd_)) {}
+
+DemandAt::Prediction DemandAt::predict(const Vector3& axis_accel) const {
+  const Vector8 qdd = dynamics_.acceleration(axis_accel);
+  const InverseSolution inv = dynamics_.solve(qdd);
+  return {inv.u, inv.lambda, dynamicSupport(p_, c_, qd_, qdd)};
+}
+
+Vector3 DemandAt::torques(const Vector3& axis_accel) const {
+  return dynamics_.solve(dynamics_.acceleration(axis_accel)).u;
+}
+
+DynamicDemand DemandAt::demand(const Prediction& x) const {
+  const ContactForces f = contactForces(p_, c_, x.lambda, x.support);
+  DynamicDemand d;
+  d.torque = x.u;
+  d.normal = f.normal;
+  d.traction_use = f.traction_use;
+  d.traction_use_max = f.traction_use_max;
+  d.margin = x.support.tipoverMargin();
+  d.zmp = x.support.zmp;
+  d.zmp_base = rotate(d.zmp - c_.p(), -c_.q[kThetaP]);
+  return d;
+}
+
+DemandAt::Prediction DemandAt::blend(const Prediction& x0, const Prediction& x1, double s) {
+  Prediction x = x0;
+  x.u += s * (x1.u - x0.u);
+  x.lambda += s * (x1.lambda - x0.lambda);
+  x.support.zmp += s * (x1.support.zmp - x0.support.zmp);
+  return x;
+}
+
+double DemandAt::marginBound(const DynamicBounds& b) const {
+  if (std::isnan(static_margin_)) static_margin_ = tipoverMargin(p_, c_);
+  return std::min(b.margin, static_margin_ - 1e-9);
+}
+
+DemandBound DemandAt::crossed(const DynamicDemand& d, const DynamicBounds& b) const {
+  if ((d.torque.cwiseAbs() - b.torqueMax(p_)).maxCoeff() > 0.0) return DemandBound::kTorque;
+  if (d.margin < b.margin && d.margin < marginBound(b)) return DemandBound::kTipover;
+  if (std::isfinite(d.traction_use_max) && d.traction_use_max > b.traction_use) {
+    return DemandBound::kTraction;
+  }
+  return DemandBound::kNone;
+}
+
+DemandAt::Share DemandAt::largestShare(const Prediction& from, const Prediction& to,
+                                       const DynamicBounds& b) const {
+  Share out;
+  auto narrow = [&](double s, DemandBound bound) {
+    if (s < out.s) {
+      out.s = std::max(0.0, s);
+      out.acting = bound;
+    }
+  };
+  const Vector3 torque_max = b.torqueMax(p_);
+  for (int i = 0; i < 3; ++i) {
+    const double u0 = from.u[i], u1 = to.u[i];
+    narrow(
+        std::min(affineUpTo(u0, u1, torque_max[i], 1.0), affineUpTo(-u0, -u1, torque_max[i], 1.0)),
+        DemandBound::kTorque);
+  }
+  const std::array<double, 3> e0 = from.support.edgeDistances(), e1 = to.support.edgeDistances();
+  for (int k = 0; k < 3; ++k) {
+    narrow(affineUpTo(-e0[k], -e1[k], -marginBound(b), 1.0), DemandBound::kTipover);
+  }
+  auto slides = [&](double s) {
+    const double use = demand(blend(from, to, s)).traction_use_max;
+    return std::isfinite(use) && use > b.traction_use;
+  };
+  if (slides(out.s)) {
+    double lo = 0.0, hi = out.s;  // `from` keeps the bound
+    while (hi - lo > 1e-6) {
+      const double mid = 0.5 * (lo + hi);
+      (slides(mid) ? hi : lo) = mid;
+    }
+    out.s = lo;
+    out.acting = DemandBound::kTraction;
+  }
+  return out;
+}
+
+DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                            const Vector3& axis_accel) {
+  if (!axis_accel.allFinite()) throw std::invalid_argument("predictDemand: non-finite input");
+  return DemandAt(p, c, nu).demand(axis_accel);
+}
+
+}  // namespace odd
