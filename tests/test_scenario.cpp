@@ -2,6 +2,7 @@
 // scenario files fail with a message that names the problem.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -101,7 +102,44 @@ TEST(Scenarios, AllBuiltInScenariosRunCleanly) {
     EXPECT_EQ(r.summary.min_limit_scale, 1.0);  // no scenario needs the speed limits
     ++n;
   }
-  EXPECT_EQ(n, 9);
+  EXPECT_EQ(n, 10);
+}
+
+// command.dynamic_profile: the strategy's speed profile bounded by the dynamics (planner_node's
+// dynamic_limits), slower where the arcs with the payload ask for it; a bool, for a path only.
+TEST(Scenarios, ADynamicProfileBoundsTheStrategysSpeed) {
+  const std::string base = "config/scenarios/arcs_loaded.yaml";
+  const Scenario plain = loadScenario(test::sourcePath(base));
+  ASSERT_FALSE(plain.dynamic_profile);
+  const std::string on = test::editedCopy(base, "dynamic_profile: false", "dynamic_profile: true",
+                                          "odd_dynamic_profile.yaml");
+  const Scenario bounded = loadScenario(on);
+  std::remove(on.c_str());
+  ASSERT_TRUE(bounded.dynamic_profile);
+  const SimulationResult a = simulate(plain, plain.robot()), b = simulate(bounded, bounded.robot());
+  EXPECT_GT(b.summary.duration, a.summary.duration + 0.2);
+  double fastest_a = 0.0, fastest_b = 0.0;  // on the first arc (s in [1.2, 2.3] m)
+  for (const Sample& x : a.samples) {
+    if (x.q.q[kY] > 0.05 && x.q.q[kY] < 0.6) fastest_a = std::max(fastest_a, x.v.norm());
+  }
+  for (const Sample& x : b.samples) {
+    if (x.q.q[kY] > 0.05 && x.q.q[kY] < 0.6) fastest_b = std::max(fastest_b, x.v.norm());
+  }
+  EXPECT_NEAR(fastest_a, 1.5, 1e-6);
+  EXPECT_LT(fastest_b, 1.4);
+  auto refused = [](const std::string& file, const std::string& from, const std::string& to) {
+    const std::string bad = test::editedCopy(file, from, to, "odd_dynamic_profile_bad.yaml");
+    try {
+      loadScenario(bad);
+      ADD_FAILURE() << to;
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("dynamic_profile"), std::string::npos) << e.what();
+    }
+    std::remove(bad.c_str());
+  };
+  refused(base, "dynamic_profile: false", "dynamic_profile: 1.5");
+  refused("config/scenarios/reversal_compensated.yaml", "compensation:",
+          "  dynamic_profile: true\ncompensation:");  // a velocity profile has no strategy
 }
 
 TEST(Scenarios, APayloadReplacesTheParameterSetsAndIsChecked) {

@@ -292,7 +292,7 @@ TEST(Settings, AScenariosNodeParametersStartTheNodesAsTheRunner) {
     EXPECT_NEAR(deg2rad(dn.initial_caster_deg), want.beta(), 1e-15);
     ++files;
   }
-  EXPECT_EQ(files, 9);
+  EXPECT_EQ(files, 10);
 }
 
 // Unknown top-level keys are reported to the caller (a node warns once); inside lists refused.

@@ -85,6 +85,9 @@ struct Scenario {
   double ramp_length = 0.0;    ///< axle ICR [m]
   double replan_period = 1.0;  ///< tangent arcs [s]
   double lookahead = 1.0;      ///< tangent arcs [m]
+  /// The strategy's speed profile bounded by the robot's dynamics (planner_node's
+  /// dynamic_limits, its default bounds: path_dynamics.h).
+  bool dynamic_profile = false;
 
   std::vector<Hit> hits;
   std::vector<Impact> impacts;

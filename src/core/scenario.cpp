@@ -71,7 +71,7 @@ Path loadPath(const YAML::Node& n) {
 void loadCommand(const YAML::Node& n, Scenario& sc) {
   rejectUnknownKeys(n,
                     {"trapezoid", "profile", "path", "strategy", "v_max", "a_max", "radius_margin",
-                     "ramp_length", "replan_period", "lookahead"},
+                     "ramp_length", "replan_period", "lookahead", "dynamic_profile"},
                     "command");
   const int kinds = (n["trapezoid"] ? 1 : 0) + (n["profile"] ? 1 : 0) + (n["path"] ? 1 : 0);
   if (kinds != 1) throw config::Error("'command' needs exactly one of trapezoid, profile, path");
@@ -118,10 +118,13 @@ void loadCommand(const YAML::Node& n, Scenario& sc) {
     sc.ramp_length = optional(n, "ramp_length", 0.0);
     sc.replan_period = optional(n, "replan_period", sc.replan_period);
     sc.lookahead = optional(n, "lookahead", sc.lookahead);
+    if (const YAML::Node d = n["dynamic_profile"]) {
+      sc.dynamic_profile = yaml::asBool(d, "command.dynamic_profile");
+    }
   }
   if (sc.command == CommandKind::kProfile) {
     for (const char* k : {"strategy", "v_max", "a_max", "radius_margin", "ramp_length",
-                          "replan_period", "lookahead"}) {
+                          "replan_period", "lookahead", "dynamic_profile"}) {
       if (n[k]) throw config::Error(std::string("'command.") + k + "' applies only to a path");
     }
   }
@@ -404,6 +407,12 @@ std::unique_ptr<CommandSource> Scenario::makeSource(const RobotParams& p) const 
   }
   StrategyLimits l = limits;
   l.dt = dt;
+  if (dynamic_profile) {  // planner_node's dynamic_limits with its default bounds
+    auto d = std::make_shared<PathDynamics>();
+    d->robot = p;
+    d->bounds.enabled = true;
+    l.dynamics = std::move(d);
+  }
   if (strategy == StrategyKind::kAxleIcr) {
     return std::make_unique<AxleIcrStrategy>(p.d1, path, ramp_length, l);
   }

@@ -686,11 +686,28 @@ def strategy_a_goal(ctx):
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, {"end": T})
 
 
-def strategy_b_arcs(ctx):
+def drive_path(ctx, name, scn):
+    """Publishes the scenario's path (its junction poses) to planner_node and waits until it has
+    been driven: (t0 [wall clock of the publication], the time it took, the last status)."""
     from geometry_msgs.msg import PoseStamped
     from nav_msgs.msg import Path
     import rospy
 
+    p = Path()
+    p.header.frame_id = "odom"
+    p.header.stamp = rospy.Time.now()
+    for x, y, h in scn.poses():
+        q = PoseStamped()
+        q.header = p.header
+        q.pose.position.x, q.pose.position.y = x, y
+        q.pose.orientation.z, q.pose.orientation.w = math.sin(h / 2), math.cos(h / 2)
+        p.poses.append(q)
+    t0 = time.time()
+    ctx.live.path.publish(p)
+    return (t0,) + wait_arrival(ctx, name, 120.0, end_states="the path ended")
+
+
+def strategy_b_arcs(ctx):
     name = "strategy_b_arcs"
     scn = Scenario("arcs", ctx.oddrive, ctx.out)
     cmd = scn.spec["command"]
@@ -705,21 +722,7 @@ def strategy_b_arcs(ctx):
                   drive=scn.drive_overrides(), planner=planner)
     ref = scn.reference
 
-    def body():
-        p = Path()
-        p.header.frame_id = "odom"
-        p.header.stamp = rospy.Time.now()
-        for x, y, h in scn.poses():
-            q = PoseStamped()
-            q.header = p.header
-            q.pose.position.x, q.pose.position.y = x, y
-            q.pose.orientation.z, q.pose.orientation.w = math.sin(h / 2), math.cos(h / 2)
-            p.poses.append(q)
-        t0 = time.time()
-        ctx.live.path.publish(p)
-        return (t0,) + wait_arrival(ctx, name, 120.0, end_states="the path ended")
-
-    (t0, T, status) = run_stack(ctx, name, stack, body)
+    (t0, T, status) = run_stack(ctx, name, stack, lambda: drive_path(ctx, name, scn))
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
     g = bag.gt
     sel = (g["t"] >= t0) & (g["t"] <= t0 + T)
@@ -749,6 +752,85 @@ def strategy_b_arcs(ctx):
                     f"from the same start {ref_err:.3f} m (bound + 0.1 m), from the file's "
                     f"aligned start {runner:.3f} m")]
     return finish(ctx, name, stack, bag, t0, T, fig, checks, {}, {"end": T})
+
+
+def strategy_b_loaded(ctx, dynamic):
+    """config/scenarios/arcs_loaded.yaml through planner_node (strategy B) and drive_node with
+    its dynamic limiter on; dynamic: planner_node's dynamic_limits too, the plan timed within
+    the same bounds. Judged by how often drive_node's limiter acts on the plan (chassis_state),
+    what the plan costs in time, and the path followed; the run without the dynamic profile
+    side by side when it is in the same folder."""
+    name = "strategy_b_loaded"
+    run = name + ("_dynamic" if dynamic else "")
+    with open(os.path.join(SCENARIOS, "arcs_loaded.yaml")) as f:
+        command = dict(yaml.safe_load(f)["command"], dynamic_profile=dynamic)
+    scn = Scenario("arcs_loaded", ctx.oddrive, ctx.out, variant={"command": command}, tag=run)
+    cmd = scn.spec["command"]
+    nodes = scn.node_parameters()
+    planner = {"strategy": "B", "v_max": cmd["v_max"], "a_max": cmd["a_max"],
+               "ramp_length": cmd["ramp_length"], "radius_margin": cmd["radius_margin"],
+               "dynamic_limits": dynamic}
+    # Pulling along the path's first heading (a line: gamma_goal is pure pull).
+    physics = dict(nodes["physics_node"],
+                   initial_chassis_yaw=math.radians(cmd["path"].get("heading_deg", 0.0)) + math.pi)
+    stack = Stack(run, ctx.out, params=scn.spec["params"], physics=physics,
+                  drive=dict(nodes["drive_node"], dynamic_limits=True), planner=planner,
+                  params_set=nodes.get("parameter_set"))
+    (t0, T, status) = run_stack(ctx, run, stack, lambda: drive_path(ctx, run, scn))
+    bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)
+    g = bag.gt
+    sel = (g["t"] >= t0) & (g["t"] <= t0 + T)
+    err = polyline_distance(np.stack([g["x"][sel], g["y"][sel]], axis=1), scn.reference)
+    d = dynamic_summary(bag, t0, T, stack)
+    cs = bag.cs
+    mv = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["speed_measured"] > 0.05)
+    acting = mv & (cs["limit"] >= 7)  # LIMIT_TORQUE, LIMIT_TRACTION, LIMIT_TIPOVER
+    scale = cs["limit_scale"]
+    # How far the limiter held the plan back: the command's share it took off, over the moving
+    # samples (limit_scale is the kinematic limits' and the dynamic one's together).
+    held = float(np.mean(1.0 - np.minimum(scale[mv], 1.0))) if np.any(mv) else math.nan
+    p5 = float(np.percentile(scale[acting], 5)) if np.any(acting) else 1.0
+    runner = Scenario("arcs_loaded", ctx.oddrive, ctx.out, tag=run + ".limited",
+                      variant={"command": command},
+                      args=["--dynamic-limits", "--drive", stack.drive_cfg]).summary
+    fig = {"ended_after_s": T, "planner_status": status.reason or "arrived",
+           "max_path_error_m": float(np.max(err)), "final_path_error_m": float(err[-1]),
+           "moving_samples": int(np.sum(mv)), "limiter_acting_samples": int(np.sum(acting)),
+           "held_back_mean": held, "scale_p5_where_acting": p5,
+           "peak_predicted_traction_use_not_acting": float(np.max(
+               cs["traction_use_predicted"][mv & ~acting])) if np.any(mv & ~acting) else None,
+           "dynamic_limiter": d, "runner_duration_s": scn.duration,
+           "runner_rate_limited_steps": runner["rate_limited_steps"],
+           "runner_max_path_error_m": runner["max_path_error_m"],
+           "link": link_summary(log, t0, t0 + T)}
+    acted = (f"acting in {fig['limiter_acting_samples']} of {fig['moving_samples']} moving "
+             f"chassis_state samples, taking {100 * held:.2f} % of the command on average, at "
+             f"most {100 * (1 - p5):.0f} % in 95 % of them; the runner with the same limiter: "
+             f"{runner['rate_limited_steps']} periods limited")
+    if dynamic:
+        off = os.path.join(ctx.out, f"{name}.json")
+        if os.path.exists(off):  # the run with the trapezoid, side by side
+            with open(off) as f:
+                o = json.load(f)["figures"]
+            fig["with_the_trapezoid"] = {k: o.get(k) for k in (
+                "ended_after_s", "planner_status", "limiter_acting_samples", "moving_samples",
+                "held_back_mean", "scale_p5_where_acting", "max_path_error_m")}
+        checks = [Check("drive_node's limiter holds the plan back by little",
+                        held < 0.01 and p5 > 0.9, acted + " (bounds: 1 % on average, 10 %)"),
+                  Check("follows the path and arrives",
+                        np.max(err) < 0.3 and fig["planner_status"].startswith("arrived"),
+                        f"at most {np.max(err):.3f} m off the reference by ground truth (bound "
+                        f"0.3 m; the runner {runner['max_path_error_m']:.3f} m), "
+                        f"{fig['planner_status']} after {T:.1f} s")]
+    else:
+        checks = [Check("on the trapezoid's plan drive_node's limiter holds the command back",
+                        held > 0.03 and p5 < 0.8, acted + f" ({d and d['limited_samples']})"),
+                  Check("held back, the open-loop strategy B leaves the path",
+                        np.max(err) > 0.3,
+                        f"at most {np.max(err):.3f} m off the reference by ground truth (the "
+                        f"runner with the limiter {runner['max_path_error_m']:.3f} m), "
+                        f"{fig['planner_status']} after {T:.1f} s")]
+    return finish(ctx, run, stack, bag, t0, T, fig, checks, {}, {"end": T})
 
 
 def wait_arrival(ctx, name, timeout, end_states=None):
@@ -909,4 +991,6 @@ EXPERIMENTS = {
     "impact_slip": lambda ctx: impact(ctx, True),
     "strategy_a_goal": strategy_a_goal,
     "strategy_b_arcs": strategy_b_arcs,
+    "strategy_b_loaded": lambda ctx: strategy_b_loaded(ctx, False),
+    "strategy_b_loaded_dynamic": lambda ctx: strategy_b_loaded(ctx, True),
 }
