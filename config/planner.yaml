@@ -15,10 +15,11 @@ odom_timeout: 0.25     # older odometry stops the robot
 gamma_offset_max_deg: 15  # arcs no tighter than keeps gamma_goal within this of pure pull:
                           # inside drive_node's compensation band (+-25 deg), with margin
 feedback_rate: 10      # [Hz] move_base action feedback
-# The plans' speed profiles bounded by the robot's dynamics (the parameter set's payload): the
-# largest speed and accelerations along each plan whose predicted motor torques, traction use
-# and tip-over margin keep these bounds, with 5 % headroom for drive_node's own limiter (the same
-# keys and ranges as drive_node's; docs/model.md#the-planners-speed-profile).
+# The plans' speed profiles bounded by the robot's dynamics (with the payload drive_node
+# assumes, from chassis_state): the largest speed and accelerations along each plan whose
+# predicted motor torques, traction use and tip-over margin keep these bounds, with 5 % headroom
+# for drive_node's own limiter (the same keys and ranges as drive_node's;
+# docs/model.md#the-planners-speed-profile).
 dynamic_limits: false
 dynamic_torque_fraction: 0.9   # (0, 1] of the parameter set's wheel_torque_max, platform_torque_max
 dynamic_traction_use_max: 0.8  # (0, 1] of mu times each contact's normal load

@@ -5,9 +5,11 @@
 // tolerance; the plans' gamma_goal within gamma_offset_max; cancel brakes; failures say why.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <iostream>
 #include <vector>
 
 #include "offset_diff_drive/drive/drive_controller.h"
@@ -34,8 +36,10 @@ struct DriveLoop {
   double gamma_err_max = 0;
   double goal_offset_max = 0;  // the largest |gamma_goal - pi| the drive was asked for
   bool compensation_dropped = false;  // it stopped while moving in pull
+  std::vector<double> setpoint_speeds;  // [m/s] of the planner's setpoints, every period
 
-  explicit DriveLoop(double theta_c) {
+  explicit DriveLoop(double theta_c) : DriveLoop(theta_c, test::moby()) {}
+  DriveLoop(double theta_c, const RobotParams& params) : p(params) {
     robot = Configuration::fromPose(0, 0, 0, theta_c, -kPi / 2);
     core.setEnabled(true);
     core.odometry().update(0.0, 1, robot.q.head<3>(), robot.q[kBeta]);
@@ -45,6 +49,7 @@ struct DriveLoop {
 
   void step(Planner& planner) {
     const Setpoint sp = planner.next(t, odom(), t, core.odometry().velocity());
+    setpoint_speeds.push_back(sp.v.norm());
     if (planner.status().state == PlannerStatus::State::kDriving || sp.v.norm() > 0) {
       core.mux().setSetpoint(t, {sp.v, sp.wp, sp.omega}, true);
     }
@@ -217,13 +222,70 @@ TEST(Planner, AtTheGoalOnlyThePlatformTurns) {
   EXPECT_LT(std::abs(wrapAngle(loop.robot.q[kThetaP] - 1.0)), 0.1);
 }
 
+// With dynamic_limits the plans are timed within the dynamic bounds of the robot with the payload
+// the drive assumes: the next plan after a payload high up takes longer on the same curved path,
+// the one being driven keeps its own; a payload the parameter set refuses leaves the robot as it
+// was.
+// With dynamic_limits the plans are timed within the dynamic bounds of the robot with the payload
+// the drive assumes: after a payload high up the next plan is slower on the same arc (the outer
+// wheel's friction with the load transfer); a payload the parameter set refuses leaves the robot
+// as it was; without dynamic_limits the payload changes nothing.
+TEST(Planner, TheNextPlanIsTimedWithThePayloadTheDriveAssumes) {
+  PlannerSettings s = settings(PlannerSettings::Strategy::kB);
+  s.limits.v_max = 1.5;  // config/scenarios/arcs_loaded.yaml's
+  s.limits.a_max = 1.0;
+  s.dynamics.enabled = true;
+  // 1 m straight, then a left arc of radius 1.2 m turning 2.5 rad, pulling along +x.
+  const double r = 1.2, turn = 2.5;
+  const std::vector<Pose2> poses{
+      {0, 0, 0},
+      {1, 0, 0},
+      {1 + r * std::sin(turn / 2), r * (1 - std::cos(turn / 2)), turn / 2},
+      {1 + r * std::sin(turn), r * (1 - std::cos(turn)), turn}};
+  const RobotParams bare = test::otbot1();
+  // The fastest setpoint on the arc's middle third (1.5 to 2.5 s of arc at about 1.4 m/s after
+  // the line's 1.4 s): where the speed is the arc's limit.
+  auto onTheArc = [&](Planner& planner) {
+    DriveLoop loop(kPi, bare);  // the robot's kinematics: the payload does not change them
+    EXPECT_TRUE(planner.setPath(0, loop.odom(), poses)) << planner.status().reason;
+    loop.run(planner, 60);
+    const auto& v = loop.setpoint_speeds;
+    const size_t from = static_cast<size_t>(2.4 / kDt), to = static_cast<size_t>(3.4 / kDt);
+    EXPECT_GT(v.size(), to);
+    return *std::max_element(v.begin() + from, v.begin() + std::min(to, v.size()));
+  };
+  Planner planner(bare, s);
+  const double unloaded = onTheArc(planner);
+  EXPECT_FALSE(
+      planner.followPayload(bare.payload_mass, bare.payload_x, bare.payload_y, bare.h_payload))
+      << "the parameter set's, planned with already";
+  const RobotParams l = test::otbot1Loaded();
+  EXPECT_TRUE(planner.followPayload(l.payload_mass, l.payload_x, l.payload_y, l.h_payload));
+  EXPECT_EQ(planner.robot().payload_mass, l.payload_mass);
+  EXPECT_FALSE(planner.followPayload(l.payload_mass, l.payload_x, l.payload_y, l.h_payload));
+  const double loaded = onTheArc(planner);
+  EXPECT_LT(loaded, unloaded - 0.1) << "slower on the arc with the payload high up";
+  EXPECT_THROW(planner.followPayload(-1.0, 0.0, 0.0, 0.5), config::Error);
+  EXPECT_EQ(planner.robot().payload_mass, l.payload_mass) << "a refused payload changes nothing";
+  s.dynamics.enabled = false;
+  Planner kinematic(bare, s);
+  const double before = onTheArc(kinematic);
+  EXPECT_NEAR(before, 1.5, 1e-9);
+  kinematic.followPayload(l.payload_mass, l.payload_x, l.payload_y, l.h_payload);
+  EXPECT_NEAR(onTheArc(kinematic), before, 1e-12);
+  std::cout << "on the arc: " << unloaded << " m/s bare, " << loaded << " m/s loaded, " << before
+            << " m/s with the trapezoid\n";
+}
+
 TEST(Planner, BadSettingsAreRefusedByName) {
   for (const auto& [edit, name] :
        std::vector<std::pair<std::function<void(PlannerSettings&)>, std::string>>{
            {[](PlannerSettings& s) { s.xy_tolerance = -1; }, "xy_tolerance"},
            {[](PlannerSettings& s) { s.gamma_offset_max = 0; }, "gamma_offset_max"},
            {[](PlannerSettings& s) { s.gamma_offset_max = kPi / 2; }, "gamma_offset_max"},
-           {[](PlannerSettings& s) { s.moving_speed = std::nan(""); }, "moving_speed"}}) {
+           {[](PlannerSettings& s) { s.moving_speed = std::nan(""); }, "moving_speed"},
+           {[](PlannerSettings& s) { s.dynamics.traction_use = 1.5; },
+            "planner: 'dynamic_traction_use_max'"}}) {
     PlannerSettings s;
     edit(s);
     try {

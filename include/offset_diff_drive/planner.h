@@ -36,7 +36,8 @@ struct PlannerSettings {
   /// [m/s] moving slower than this, a sample does not count for the drive fraction.
   double moving_speed = 0.02;
   /// Enabled: the speed profiles keep these bounds of the robot's dynamics too, with the
-  /// parameter set's payload (path_dynamics.h), so that drive_node's limiter rarely acts.
+  /// payload the drive assumes (followPayload; path_dynamics.h), so that drive_node's limiter
+  /// rarely acts.
   DynamicBounds dynamics;
   void validate() const;  ///< config::Error naming the field
   /// The smallest arc radius [m] a plan uses for a robot with this d1 [m]: the radius rule's
@@ -80,6 +81,13 @@ class Planner {
   /// Follows a reference path given as poses (position and tangent heading) in odom, the
   /// platform's heading held; G1 between the poses by biarcs.
   bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses);
+  /// The payload the drive assumes (drive_node's ~set_payload, as chassis_state carries it):
+  /// mass [kg], x, y [m] in the platform frame, height [m]. The next goal or path is planned
+  /// with it (with `dynamics` enabled, its speed profile); the plan being driven keeps its own.
+  /// Returns false when it is the one planned with already; config::Error for one the parameter
+  /// set's checks refuse (the planner's robot unchanged).
+  bool followPayload(double mass, double x, double y, double height);
+  const RobotParams& robot() const { return p_; }
   /// Stops (zero setpoints) with this reason; the status says failed.
   void abort(const std::string& why);
   /// A goal refused before the planner saw it (no transform, no odometry): failed, this reason.
@@ -103,6 +111,7 @@ class Planner {
   void fail(const std::string& why);
   void startStatus(const std::string& reason);  // driving, counts reset
   void observeRegion(const Configuration& q, const Vec2& v);
+  void useRobot(const RobotParams& p);  // p_, and the dynamics the strategies are given
 
   RobotParams p_;
   PlannerSettings s_;

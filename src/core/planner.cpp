@@ -69,12 +69,17 @@ const char* toString(PlannerStatus::State s) {
   return "?";
 }
 
-Planner::Planner(const RobotParams& p, const PlannerSettings& s) : p_(p), s_(s) {
-  p_.validate();
+Planner::Planner(const RobotParams& p, const PlannerSettings& s) : s_(s) {
+  p.validate();
   s_.validate();
+  useRobot(p);
   // One radius for every arc a strategy plans or checks (the merges of A, the reference of B):
   // the radius rule with gamma_offset_max folded in.
   s_.limits.radius_margin = s_.minRadius(p_.d1) / p_.d1;
+}
+
+void Planner::useRobot(const RobotParams& p) {
+  p_ = p;
   if (s_.dynamics.enabled) {
     auto d = std::make_shared<PathDynamics>();
     d->robot = p_;
@@ -82,6 +87,14 @@ Planner::Planner(const RobotParams& p, const PlannerSettings& s) : p_(p), s_(s) 
     d->drive = s_.drive;
     s_.limits.dynamics = std::move(d);
   }
+}
+
+bool Planner::followPayload(double mass, double x, double y, double height) {
+  if (mass == p_.payload_mass && x == p_.payload_x && y == p_.payload_y && height == p_.h_payload) {
+    return false;
+  }
+  useRobot(p_.withPayload(mass, x, y, height));
+  return true;
 }
 
 void Planner::fail(const std::string& why) {

@@ -101,6 +101,19 @@ class PlannerNode {
     std::lock_guard<std::mutex> lock(mutex_);
     q_.q[odd::kPhi] = m->phi;
     have_phi_ = true;
+    // The payload the drive assumes (~set_payload): the next plan is timed with it.
+    try {
+      if (planner_.followPayload(m->payload_mass, m->payload.x, m->payload.y, m->payload.z)) {
+        ROS_INFO(
+            "planner_node: payload %.3g kg at (%.3g, %.3g) m, %.3g m high, from "
+            "chassis_state: the next plan is %s",
+            m->payload_mass, m->payload.x, m->payload.y, m->payload.z,
+            settings_.dynamics.enabled ? "timed with it (dynamic_limits)"
+                                       : "not affected (dynamic_limits is off)");
+      }
+    } catch (const odd::config::Error& e) {
+      ROS_WARN_THROTTLE(10.0, "planner_node: chassis_state's payload ignored: %s", e.what());
+    }
   }
 
   // Why a goal cannot start now, or nothing.

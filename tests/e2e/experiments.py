@@ -430,6 +430,16 @@ def dynamic_bounds(params):
             "margin_m": drive["dynamic_margin_min"]}
 
 
+def side_by_side(ctx, other, fig, key, keys):
+    """fig[key]: the figures `keys` of the run `other` when its JSON is in the same folder (the
+    same experiment without what this run adds, run before it)."""
+    path = os.path.join(ctx.out, f"{other}.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            o = json.load(f)["figures"]
+        fig[key] = {k: o.get(k) for k in keys}
+
+
 def dynamic_summary(bag, t0, T, stack):
     """What drive_node predicted and limited (chassis_state) during the run: the samples each
     dynamic bound decided, those slowing down, the largest predicted wheel torque and traction
@@ -808,13 +818,9 @@ def strategy_b_loaded(ctx, dynamic):
              f"most {100 * (1 - p5):.0f} % in 95 % of them; the runner with the same limiter: "
              f"{runner['rate_limited_steps']} periods limited")
     if dynamic:
-        off = os.path.join(ctx.out, f"{name}.json")
-        if os.path.exists(off):  # the run with the trapezoid, side by side
-            with open(off) as f:
-                o = json.load(f)["figures"]
-            fig["with_the_trapezoid"] = {k: o.get(k) for k in (
-                "ended_after_s", "planner_status", "limiter_acting_samples", "moving_samples",
-                "held_back_mean", "scale_p5_where_acting", "max_path_error_m")}
+        side_by_side(ctx, name, fig, "with_the_trapezoid", (
+            "ended_after_s", "planner_status", "limiter_acting_samples", "moving_samples",
+            "held_back_mean", "scale_p5_where_acting", "max_path_error_m"))
         checks = [Check("drive_node's limiter holds the plan back by little",
                         held < 0.01 and p5 > 0.9, acted + " (bounds: 1 % on average, 10 %)"),
                   Check("follows the path and arrives",
@@ -942,13 +948,9 @@ def payload_turn(ctx, dynamic):
                                         + lt["lifted_caster"]) > 0)),
             "min_static_margin_m": limited.summary["min_tipover_margin_m"]}
         d = fig["dynamic_limiter"]
-        off = os.path.join(ctx.out, f"{name}.json")
-        if os.path.exists(off):  # the run without the limiter, side by side
-            with open(off) as f:
-                o = json.load(f)["figures"]
-            fig["without_the_limiter"] = {k: o.get(k) for k in (
-                "lifted_samples", "first_lift_s", "min_normal_load_n", "platform_turned_deg",
-                "distance_travelled_m")}
+        side_by_side(ctx, name, fig, "without_the_limiter", (
+            "lifted_samples", "first_lift_s", "min_normal_load_n", "platform_turned_deg",
+            "distance_travelled_m"))
         checks = [Check("the dynamic limiter acts on the tip-over bound",
                         d is not None
                         and d["limited_samples"]["tip-over"] + d["slowing_samples"] > 0,
