@@ -230,8 +230,10 @@ TEST(Planner, AtTheGoalOnlyThePlatformTurns) {
 // the drive assumes: after a payload high up the next plan is slower on the same arc (the outer
 // wheel's friction with the load transfer); a payload the parameter set refuses leaves the robot
 // as it was; without dynamic_limits the payload changes nothing.
-TEST(Planner, TheNextPlanIsTimedWithThePayloadTheDriveAssumes) {
-  PlannerSettings s = settings(PlannerSettings::Strategy::kB);
+class Payload : public ::testing::TestWithParam<PlannerSettings::Strategy> {};
+
+TEST_P(Payload, TheNextPlanIsTimedWithThePayloadTheDriveAssumes) {
+  PlannerSettings s = settings(GetParam());
   s.limits.v_max = 1.5;  // config/scenarios/arcs_loaded.yaml's
   s.limits.a_max = 1.0;
   s.dynamics.enabled = true;
@@ -276,6 +278,11 @@ TEST(Planner, TheNextPlanIsTimedWithThePayloadTheDriveAssumes) {
   std::cout << "on the arc: " << unloaded << " m/s bare, " << loaded << " m/s loaded, " << before
             << " m/s with the trapezoid\n";
 }
+
+INSTANTIATE_TEST_SUITE_P(Planner, Payload,
+                         ::testing::Values(PlannerSettings::Strategy::kA,
+                                           PlannerSettings::Strategy::kB),
+                         [](const auto& info) { return std::string(toString(info.param)); });
 
 TEST(Planner, BadSettingsAreRefusedByName) {
   for (const auto& [edit, name] :

@@ -237,11 +237,11 @@ TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
   EXPECT_EQ(sc.physics.patches[0].mu_lateral, 0.2);
 }
 
-// `oddrive nodes`: each scenario's parameters for physics_node and drive_node pass the nodes'
-// own schemas and start them as the runner starts: the same configuration, the same
-// compensation.
+// `oddrive nodes`: each scenario's parameters for physics_node and drive_node (and for a path
+// planner_node) pass the nodes' own schemas and start them as the runner starts: the same
+// configuration, the same compensation, the same strategy and limits.
 TEST(Settings, AScenariosNodeParametersStartTheNodesAsTheRunner) {
-  int files = 0;
+  int files = 0, paths = 0;
   for (const auto& e : std::filesystem::directory_iterator(std::string(ODD_SOURCE_DIR) +
                                                            "/config/scenarios")) {
     const Scenario sc = loadScenario(e.path().string());
@@ -290,9 +290,31 @@ TEST(Settings, AScenariosNodeParametersStartTheNodesAsTheRunner) {
       EXPECT_NEAR(a.offset_max, b.offset_max, 1e-15);
     }
     EXPECT_NEAR(deg2rad(dn.initial_caster_deg), want.beta(), 1e-15);
+    // A path: planner_node drives the scenario's strategy with its limits.
+    ASSERT_EQ(static_cast<bool>(doc["planner_node"]), sc.command == CommandKind::kPath) << e.path();
+    if (sc.command == CommandKind::kPath) {
+      PlannerNode pn;
+      plannerNodeSchema().apply(doc["planner_node"], &pn, e.path().filename().string());
+      const PlannerSettings ps = plannerSettings(pn, robot);
+      EXPECT_EQ(ps.strategy == PlannerSettings::Strategy::kA,
+                sc.strategy == StrategyKind::kTangentArcs);
+      EXPECT_EQ(ps.limits.v_max, sc.limits.v_max);
+      EXPECT_EQ(ps.limits.a_max, sc.limits.a_max);
+      EXPECT_EQ(ps.limits.dt, sc.dt);
+      EXPECT_EQ(ps.limits.radius_margin, sc.limits.radius_margin);
+      EXPECT_EQ(ps.dynamics.enabled, sc.dynamic_profile);
+      if (sc.strategy == StrategyKind::kTangentArcs) {
+        EXPECT_EQ(ps.replan_period, sc.replan_period);
+        EXPECT_EQ(ps.lookahead, sc.lookahead);
+      } else {
+        EXPECT_EQ(ps.ramp_length, sc.ramp_length);
+      }
+      ++paths;
+    }
     ++files;
   }
   EXPECT_EQ(files, 10);
+  EXPECT_EQ(paths, 3);  // arcs, arcs_loaded, arcs_tangent
 }
 
 // Unknown top-level keys are reported to the caller (a node warns once); inside lists refused.

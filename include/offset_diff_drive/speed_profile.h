@@ -16,7 +16,7 @@ class SpeedProfile {
   virtual double s(double t) const = 0;  ///< arc length at time t [m], clamped to [0, length]
   virtual double v(double t) const = 0;  ///< speed [m/s] (0 before 0 and after the end)
   /// False when the profile had to break its limits: it could not stop (or slow to a limit) in
-  /// time from its initial speed, or a limit allowed no motion at all.
+  /// time from its initial speed.
   virtual bool withinLimits() const = 0;
 };
 
@@ -51,7 +51,8 @@ class TrapezoidalProfile : public SpeedProfile {
 /// at each sample (every ds at most) that a forward pass from v0 at the allowed acceleration and
 /// a backward pass from rest at the end at the allowed deceleration both reach, and each point's
 /// speed limit; v^2 is piecewise linear in s between the samples (constant accelerations: the
-/// sample's, then a cruise at the larger end's speed, then the next sample's deceleration), so
+/// sample's, then a cruise no faster than the larger of the ends' limits, then the next sample's
+/// deceleration), so
 /// that constant limits give TrapezoidalProfile's motion exactly. The accelerations are taken at
 /// the start of each step (at its end for the deceleration): limits varying within a step of ds
 /// are met to first order in ds.

@@ -5,8 +5,9 @@
 //   oddrive parameters <node>        a node's parameters: type, unit, range, default (Markdown)
 //   oddrive summarize <trajectory.csv> --scenario <scenario.yaml>   summary.json of any run
 //   oddrive path <scenario.yaml> [--step M]   the path's junction poses, or its polyline
-//   oddrive nodes <scenario.yaml>    physics_node's and drive_node's parameters for it (YAML),
-//                                    and with a payload the parameter set they load
+//   oddrive nodes <scenario.yaml>    physics_node's, drive_node's (for a path planner_node's)
+//                                    parameters for it (YAML), and with a payload the
+//                                    parameter set they load
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -250,8 +251,8 @@ void addSubcommands(CLI::App& app, Runner* run) {
       ->check(CLI::IsMember(
           {"drive_node", "planner_node", "markers_node", "physics_node", "plc_bridge"}));
   file("nodes",
-       "print physics_node's and drive_node's parameters that start a scenario (YAML; with a "
-       "payload, the parameter set they load: parameter_set)",
+       "print physics_node's, drive_node's (and for a path planner_node's) parameters that "
+       "start a scenario (YAML; with a payload, the parameter set they load: parameter_set)",
        "scenario", "scenario YAML", &nodes)
       ->get_option("scenario")
       ->check(CLI::ExistingFile);

@@ -9,22 +9,15 @@ const config::Schema<DynamicBounds>& dynamicBoundsSchema() {
     using B = DynamicBounds;
     config::Schema<B> s("dynamic bounds");
     s.boolean("dynamic_limits", &B::enabled)
-        .doc(
-            "keep the bounds below: drive_node scales the command's step so that the predicted "
-            "torques, traction and tip-over margins keep them and slows down where the speed "
-            "alone crosses them (docs/model.md#the-dynamic-limiter); planner_node times its "
-            "plans within them (docs/model.md#the-planners-speed-profile)");
-    s.number("dynamic_torque_fraction", &B::torque_fraction)
-        .range(0.0, 1.0)
-        .openLow()
+        .doc("keep the bounds below: drive_node scales the command's step so that the predicted "
+             "torques, traction and tip-over margins keep them and slows down where the speed "
+             "alone crosses them (docs/model.md#the-dynamic-limiter); planner_node times its "
+             "plans within them (docs/model.md#the-planners-speed-profile)");
+    s.number("dynamic_torque_fraction", &B::torque_fraction).range(0.0, 1.0).openLow()
         .doc("of the parameter set's wheel_torque_max and platform_torque_max");
-    s.number("dynamic_traction_use_max", &B::traction_use)
-        .range(0.0, 1.0)
-        .openLow()
+    s.number("dynamic_traction_use_max", &B::traction_use).range(0.0, 1.0).openLow()
         .doc("each contact's friction force over mu times its normal load");
-    s.number("dynamic_margin_min", &B::margin)
-        .unit("m")
-        .range(0.0, 0.5)
+    s.number("dynamic_margin_min", &B::margin).unit("m").range(0.0, 0.5)
         .doc("the dynamic tip-over margin kept (less only where the robot has less at rest)");
     return s;
   }();

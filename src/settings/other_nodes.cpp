@@ -219,6 +219,23 @@ YAML::Node scenarioNodeParameters(const Scenario& sc, const RobotParams& p) {
   YAML::Node out;
   out["physics_node"] = physics;
   out["drive_node"] = drive;
+  if (sc.command == CommandKind::kPath) {  // the strategy, as planner_node drives it
+    YAML::Node planner;
+    const bool a = sc.strategy == StrategyKind::kTangentArcs;
+    planner["strategy"] = a ? "A" : "B";
+    planner["v_max"] = sc.limits.v_max;
+    planner["a_max"] = sc.limits.a_max;
+    planner["period"] = sc.dt;
+    planner["radius_margin"] = sc.limits.radius_margin;
+    if (a) {
+      planner["replan_period"] = sc.replan_period;
+      planner["lookahead"] = sc.lookahead;
+    } else {
+      planner["ramp_length"] = sc.ramp_length;
+    }
+    planner["dynamic_limits"] = sc.dynamic_profile;
+    out["planner_node"] = planner;
+  }
   if (sc.payload) {  // the set with the payload, which both nodes load instead of the file's
     YAML::Node set;
     for (const auto& [key, value] : paramValues(p)) set[key] = value;

@@ -721,15 +721,14 @@ def strategy_b_arcs(ctx):
     name = "strategy_b_arcs"
     scn = Scenario("arcs", ctx.oddrive, ctx.out)
     cmd = scn.spec["command"]
-    planner = {"strategy": "B", "v_max": cmd["v_max"], "a_max": cmd["a_max"],
-               "ramp_length": cmd["ramp_length"], "radius_margin": cmd["radius_margin"]}
+    nodes = scn.node_parameters()
     # Lined up with the path as a user does it: pulling along its first heading (the runner
     # aligns the chassis to gamma_goal, 2.9 deg off; the planner would need a biarc from the
     # robot to the path's first pose, where it already is).
-    physics = dict(scn.physics_overrides(),
+    physics = dict(nodes["physics_node"],
                    initial_chassis_yaw=math.radians(cmd["path"].get("heading_deg", 0.0)) + math.pi)
     stack = Stack(name, ctx.out, params=scn.spec["params"], physics=physics,
-                  drive=scn.drive_overrides(), planner=planner)
+                  drive=nodes["drive_node"], planner=nodes["planner_node"])
     ref = scn.reference
 
     (t0, T, status) = run_stack(ctx, name, stack, lambda: drive_path(ctx, name, scn))
@@ -776,15 +775,13 @@ def strategy_b_loaded(ctx, dynamic):
         command = dict(yaml.safe_load(f)["command"], dynamic_profile=dynamic)
     scn = Scenario("arcs_loaded", ctx.oddrive, ctx.out, variant={"command": command}, tag=run)
     cmd = scn.spec["command"]
-    nodes = scn.node_parameters()
-    planner = {"strategy": "B", "v_max": cmd["v_max"], "a_max": cmd["a_max"],
-               "ramp_length": cmd["ramp_length"], "radius_margin": cmd["radius_margin"],
-               "dynamic_limits": dynamic}
+    nodes = scn.node_parameters()  # planner_node's dynamic_limits: the variant's dynamic_profile
     # Pulling along the path's first heading (a line: gamma_goal is pure pull).
     physics = dict(nodes["physics_node"],
                    initial_chassis_yaw=math.radians(cmd["path"].get("heading_deg", 0.0)) + math.pi)
     stack = Stack(run, ctx.out, params=scn.spec["params"], physics=physics,
-                  drive=dict(nodes["drive_node"], dynamic_limits=True), planner=planner,
+                  drive=dict(nodes["drive_node"], dynamic_limits=True),
+                  planner=nodes["planner_node"],
                   params_set=nodes.get("parameter_set"))
     (t0, T, status) = run_stack(ctx, run, stack, lambda: drive_path(ctx, run, scn))
     bag, log = BagData(stack.bag), lcmlog.read(stack.lcm_log)

@@ -80,8 +80,11 @@ const config::Schema<PhysicsNode>& physicsNodeSchema();
 /// and the scenario runner's run of one file are on the same terms: physics_node's initial_pose,
 /// initial_chassis_yaw (the chassis alignment resolved against the path) and
 /// initial_caster_deg; drive_node's compensation (enabled, gain, min_speed, hysteresis, bands)
-/// and the caster angle it assumes. A map {physics_node: {...}, drive_node: {...}} that each
-/// node's schema applies (`oddrive nodes SCENARIO`); the rest of each node's parameters are its
+/// and the caster angle it assumes; for a path, planner_node's strategy (A for tangent_arcs, B
+/// for axle_icr), v_max, a_max, period, radius_margin, its replanning or ramps and
+/// dynamic_limits (the scenario's dynamic_profile). A map {physics_node: {...}, drive_node:
+/// {...}[, planner_node: {...}]} that each node's schema applies (`oddrive nodes SCENARIO`); the
+/// rest of each node's parameters are its
 /// own files'. The floor (the scenario's `physics:`) is physics_node's config/physics.yaml. With a
 /// payload, also `parameter_set`: every key of p (the scenario's robot, sc.robot()), the
 /// parameter set both nodes then load instead of the file's.
