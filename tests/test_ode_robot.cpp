@@ -277,6 +277,100 @@ TEST(OdePhysics, BadInputIsRefusedByName) {
   }
 }
 
+// The drives as servos (AxisServos, ODE's joint motors): each step's torque is the PI law with
+// the rate at the step's end, saturated at the limit, and the integral advances as the explicit
+// loop's does.
+TEST(OdeServos, TheirTorqueIsTheLoopsLawAtTheStepsEnd) {
+  const RobotParams p = test::otbot1();
+  OdeRobot r(p, PhysicsSettings{}, rest());
+  AxisLoops loops;
+  const Vector3 target(3.0, -2.0, 1.5);
+  int saturated = 0, within = 0;
+  double worst = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const AxisServos s = loops.servos(p, target);
+    r.step(0.001, s);
+    ASSERT_TRUE(r.healthy()) << r.fault();
+    const Vector3 w = r.rates().head<3>();
+    for (int i = 0; i < 3; ++i) {
+      const double raw = s.gain[i] * (s.rate[i] - w[i]) + s.bias[i];
+      const double law = std::clamp(raw, -s.limit[i], s.limit[i]);
+      worst = std::max(worst, std::abs(r.driveTorque()[i] - law) / s.limit[i]);
+      ++(std::abs(raw) > s.limit[i] ? saturated : within);
+    }
+    loops.advance(p, target - w, 0.001);
+  }
+  std::printf(
+      "servos: torque against the law at the step's end within %.2e of the limit "
+      "(%d saturated, %d within)\n",
+      worst, saturated, within);
+  EXPECT_LT(worst, 1e-3);    // ODE's step: the axis turns within it
+  EXPECT_GT(saturated, 10);  // the start from rest
+  EXPECT_GT(within, 1000);
+  EXPECT_LT((r.rates().head<3>() - target).cwiseAbs().maxCoeff(), 1e-3);  // reached, held
+}
+
+// On the floor a wheel carries the robot's inertia and the explicit loop is stable: ramped up
+// within the tyres' grip, the two give the same motion. On a floor too slippery to grip (mu
+// 0.02) a wheel's own inertia is all the loop meets: kp h / I_w_ax = 2.9 > 2, and the explicit
+// loop's torque chatters between its limits, while the servo's settles.
+TEST(OdeServos, TheyMoveTheRobotAsTheExplicitLoopAndSettleWhereItChatters) {
+  const RobotParams p = test::otbot1();
+  const Vector3 target(4.0, 2.0, 1.0);
+  struct Run {
+    std::vector<Vector3> rate;
+    double chatter = 0;  // [N m] the mean change of the left wheel's torque per step, last 0.5 s
+  };
+  auto drive = [&](const PhysicsSettings& ps, bool servo, double ramp) {
+    OdeRobot r(p, ps, rest());
+    AxisLoops loops;
+    Run out;
+    double last = 0;
+    for (int k = 0; k < 1500; ++k) {
+      const Vector3 w = target * std::min(1.0, 0.001 * (k + 1) / ramp);
+      if (servo) {
+        r.step(0.001, loops.servos(p, w));
+        loops.advance(p, w - r.rates().head<3>(), 0.001);
+      } else {
+        r.step(0.001, loops.torque(p, w - r.rates().head<3>(), 0.001));
+      }
+      EXPECT_TRUE(r.healthy()) << r.fault();
+      out.rate.push_back(r.rates().head<3>());
+      if (k >= 1000) out.chatter += std::abs(r.driveTorque()[0] - last) / 500.0;
+      last = r.driveTorque()[0];
+    }
+    return out;
+  };
+  const Run explicit_floor = drive({}, false, 0.5), servo_floor = drive({}, true, 0.5);
+  double diff = 0;
+  for (size_t k = 0; k < explicit_floor.rate.size(); ++k) {
+    diff = std::max(diff, (explicit_floor.rate[k] - servo_floor.rate[k]).cwiseAbs().maxCoeff());
+  }
+  PhysicsSettings slippery;
+  slippery.mu_rolling = slippery.mu_lateral = 0.02;
+  const Run explicit_ice = drive(slippery, false, 1e-3), servo_ice = drive(slippery, true, 1e-3);
+  std::printf(
+      "servo against explicit, ramped on the floor: rates within %.4f rad/s; torque "
+      "chatter on the floor %.3f / %.3f N m per step, slippery %.2f / %.4f (explicit / "
+      "servo)\n",
+      diff, explicit_floor.chatter, servo_floor.chatter, explicit_ice.chatter, servo_ice.chatter);
+  EXPECT_LT(diff, 0.02);  // [rad/s]: 0.5 % of the target
+  EXPECT_GT(explicit_ice.chatter, 10.0);
+  EXPECT_LT(servo_ice.chatter, 0.1);
+}
+
+TEST(OdeServos, APoweredServoWithoutGainIsRefused) {
+  OdeRobot r(test::otbot1(), PhysicsSettings{}, rest());
+  AxisServos s;
+  r.step(0.001, s);  // all unpowered: fine
+  ASSERT_TRUE(r.healthy()) << r.fault();
+  EXPECT_EQ(r.driveTorque(), Vector3::Zero());
+  s.limit = Vector3(40, 40, 20);  // powered, gain 0
+  r.step(0.001, s);
+  EXPECT_FALSE(r.healthy());
+  EXPECT_NE(r.fault().find("gain"), std::string::npos) << r.fault();
+}
+
 TEST(OdePhysics, AnExplodingSimulationIsAFaultNotNaN) {
   OdeRobot r(test::otbot1(), PhysicsSettings{}, rest());
   for (int i = 0; i < 200 && r.healthy(); ++i) r.step(0.001, Vector3(1e7, -1e7, 1e7));

@@ -3,18 +3,49 @@
 #include <algorithm>
 
 namespace odd {
+namespace {
+
+Vector3 gains(const RobotParams& p) {
+  return Vector3(p.wheel_kp, p.wheel_kp, p.platform_kp);
+}
+
+Vector3 integralGains(const RobotParams& p) {
+  return Vector3(p.wheel_ki, p.wheel_ki, p.platform_ki);
+}
+
+Vector3 limits(const RobotParams& p) {
+  return Vector3(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
+}
+
+}  // namespace
 
 Vector3 AxisLoops::torque(const RobotParams& p, const Vector3& error, double h) {
-  const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
-  const Vector3 ki(p.wheel_ki, p.wheel_ki, p.platform_ki);
-  const Vector3 limit(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
-  Vector3 tau;
+  const Vector3 raw =
+      gains(p).cwiseProduct(error) + integralGains(p).cwiseProduct(integral_ + error * h);
+  const Vector3 limit = limits(p);
+  integrate(raw, error, limit, h);
+  return raw.cwiseMax(-limit).cwiseMin(limit);
+}
+
+AxisServos AxisLoops::servos(const RobotParams& p, const Vector3& target) const {
+  AxisServos s;
+  s.rate = target;
+  s.gain = gains(p);
+  s.bias = integralGains(p).cwiseProduct(integral_);
+  s.limit = limits(p);
+  return s;
+}
+
+void AxisLoops::advance(const RobotParams& p, const Vector3& error, double h) {
+  integrate(gains(p).cwiseProduct(error) + integralGains(p).cwiseProduct(integral_), error,
+            limits(p), h);
+}
+
+void AxisLoops::integrate(const Vector3& raw, const Vector3& error, const Vector3& limit,
+                          double h) {
   for (int i = 0; i < 3; ++i) {
-    const double raw = kp[i] * error[i] + ki[i] * (integral_[i] + error[i] * h);
-    tau[i] = std::clamp(raw, -limit[i], limit[i]);
-    if (tau[i] == raw || raw * error[i] < 0.0) integral_[i] += error[i] * h;
+    if (std::abs(raw[i]) <= limit[i] || raw[i] * error[i] < 0.0) integral_[i] += error[i] * h;
   }
-  return tau;
 }
 
 }  // namespace odd

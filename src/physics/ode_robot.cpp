@@ -98,7 +98,8 @@ struct OdeRobot::Ode {
   dJointGroupID contacts = nullptr;
   std::array<dBodyID, kBodyCount> body{};
   std::array<dJointID, kHingeCount> hinge{};
-  std::array<dJointFeedback, 3> feedback{};
+  std::array<dJointFeedback, 3> feedback{};        // of the contacts
+  std::array<dJointFeedback, 3> hinge_feedback{};  // of the driven joints
   std::array<dJointID, 3> contact{};
   ~Ode() {
     if (contacts) dJointGroupDestroy(contacts);
@@ -189,12 +190,14 @@ void OdeRobot::build(const Configuration& c) {
   hinge(kPlatformJoint, Body::kPlatform, Body::kChassis, P + (p.h_chassis - z_sink) * Z, Z);
   hinge(kSwivel, Body::kCasterFork, Body::kChassis, C - 0.5 * (sink(0) + sink(1)) * Z, Z);
   hinge(kCasterAxle, Body::kCasterWheel, Body::kCasterFork, K, fork_rot * Vec3::UnitX());
+  for (int j = 0; j < 3; ++j) dJointSetFeedback(o.hinge[j], &o.hinge_feedback[j]);
 
   q_ = c;
   qd_.setZero();
   theta_c_ = tc;
   for (int h = 0; h < kHingeCount; ++h) last_angle_[h] = dJointGetHingeAngle(o.hinge[h]);
   contacts_ = Contacts{};
+  drive_torque_.setZero();
   t_ = 0;
   fault_.clear();
 }
@@ -215,9 +218,30 @@ void OdeRobot::addForce(Body b, const Vec3& x, const Vec3& f) {
 }
 
 void OdeRobot::step(double h, const Vector3& u) {
+  if (!u.allFinite()) {
+    if (healthy()) fault_ = "step refused: the torques must be finite";
+    return;
+  }
+  advance(h, u, nullptr);
+}
+
+void OdeRobot::step(double h, const AxisServos& s) {
+  bool valid =
+      s.rate.allFinite() && s.gain.allFinite() && s.bias.allFinite() && s.limit.allFinite();
+  for (int i = 0; i < 3; ++i) {
+    valid = valid && s.limit[i] >= 0 && (s.limit[i] == 0 || s.gain[i] > 0);
+  }
+  if (!valid) {
+    if (healthy()) fault_ = "step refused: the servos must be finite, powered ones with a gain > 0";
+    return;
+  }
+  advance(h, Vector3::Zero(), &s);
+}
+
+void OdeRobot::advance(double h, const Vector3& u, const AxisServos* servos) {
   if (!healthy()) return;
-  if (!(h > 0.0) || !u.allFinite()) {
-    fault_ = "step refused: h must be > 0 and the torques finite";
+  if (!(h > 0.0)) {
+    fault_ = "step refused: h must be > 0";
     return;
   }
   Ode& o = *ode_;
@@ -229,6 +253,15 @@ void OdeRobot::step(double h, const Vector3& u) {
   for (int j = 0; j < kHingeCount; ++j) {
     dJointAddHingeTorque(o.hinge[j],
                          drive[j] - damping[j] * dJointGetHingeAngleRate(o.hinge[j]));
+  }
+  // The servos as ODE's joint motors: the row (rate - w) / CFM = gain (rate - w) + bias with
+  // w at the step's end, within +-FMax; FMax 0 turns a motor off.
+  for (int j = 0; j < 3; ++j) {
+    const bool on = servos && servos->limit[j] > 0;
+    dJointSetHingeParam(o.hinge[j], dParamFMax, on ? servos->limit[j] : 0.0);
+    if (!on) continue;
+    dJointSetHingeParam(o.hinge[j], dParamVel, servos->rate[j] + servos->bias[j] / servos->gain[j]);
+    dJointSetHingeParam(o.hinge[j], dParamCFM, 1.0 / servos->gain[j]);
   }
   // The ground: a contact per wheel under its centre, remade every step.
   const double erp = h * s_.contact_stiffness / (h * s_.contact_stiffness + s_.contact_damping);
@@ -301,6 +334,18 @@ void OdeRobot::step(double h, const Vector3& u) {
     k.lateral_slip = v.dot(lat);
   }
   dJointGroupEmpty(o.contacts);
+  // The motors' torques: the joint's torque on its first body about the axis through the
+  // anchor (the positional rows act at the anchor, the angular ones across the axis).
+  drive_torque_ = u;
+  for (int j = 0; j < 3; ++j) {
+    if (!servos || !(servos->limit[j] > 0)) continue;  // off: no motor row
+    dVector3 anchor, axis;
+    dJointGetHingeAnchor(o.hinge[j], anchor);
+    dJointGetHingeAxis(o.hinge[j], axis);
+    const dJointFeedback& f = o.hinge_feedback[j];
+    const Vec3 arm = v3(anchor) - v3(dBodyGetPosition(dJointGetBody(o.hinge[j], 0)));
+    drive_torque_[j] = (v3(f.t1) - arm.cross(v3(f.f1))).dot(v3(axis));
+  }
   read(h);
   check();
 }

@@ -66,7 +66,7 @@ std::size_t PlcStandin::onDatagram(std::int64_t arrival_ns, const std::uint8_t* 
   return out.front().bytes.size();
 }
 
-Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
+AxisServos PlcStandin::drives(const std::array<double, 3>& target) {
   const std::uint32_t status = plc_.status();
   const Vector3 rate = robot_.rates().head<3>();
   // On TIMEOUT the PLC's own stop (category 1): powered while the target ramps down and until
@@ -86,9 +86,9 @@ Vector3 PlcStandin::driveTorque(const std::array<double, 3>& target) {
       ((status & link::kStatusEnabled) || ((status & link::kStatusTimeout) && !stopped_));
   if (!powered) {  // disabled, or at once on FAULT (category 0)
     loops_.reset();
-    return Vector3::Zero();
+    return AxisServos{};
   }
-  return loops_.torque(p_, Vector3(target[0], target[1], target[2]) - rate, robot_.settings().step);
+  return loops_.servos(p_, Vector3(target[0], target[1], target[2]));
 }
 
 void PlcStandin::step(std::int64_t now_ns) {
@@ -99,7 +99,7 @@ void PlcStandin::step(std::int64_t now_ns) {
     torque_.setZero();
     return;
   }
-  torque_ = driveTorque(target);
+  const AxisServos servos = drives(target);
   plc_.setAxesAtRest(stopped_);  // its own stop done: TIMEOUT may clear (docs/plc_protocol.md)
   const double t = robot_.time();
   for (size_t i = 0; i < forces_.size();) {
@@ -111,7 +111,11 @@ void PlcStandin::step(std::int64_t now_ns) {
     robot_.addForce(f.body, robot_.position(f.body) + f.offset, f.force);
     ++i;
   }
-  robot_.step(robot_.settings().step, torque_);
+  robot_.step(robot_.settings().step, servos);
+  torque_ = robot_.driveTorque();
+  if (servos.limit != Vector3::Zero()) {
+    loops_.advance(p_, servos.rate - robot_.rates().head<3>(), robot_.settings().step);
+  }
   if (!robot_.healthy()) {
     torque_.setZero();
     plc_.setFaultCause(kFaultPhysicsModel);

@@ -146,15 +146,26 @@ void BM_PlanArcsStrategyA(benchmark::State& state) {
 BENCHMARK(BM_PlanArcsStrategyA)->Unit(benchmark::kMicrosecond);
 
 // One step of the ODE model: contacts rebuilt, dWorldStep (the exact LCP), read back, checked.
+// Arg 0 with torques given (the runner's --model ode), Arg 1 with the drives as servos
+// following rates (physics_node's PLC stand-in: three motor rows more in the LCP).
 void BM_OdeStep(benchmark::State& state) {
-  odd::physics::OdeRobot robot(otbot1(), odd::PhysicsSettings{},
+  const odd::RobotParams& p = otbot1();
+  odd::physics::OdeRobot robot(p, odd::PhysicsSettings{},
                                odd::Configuration::fromPose(0, 0, 0, odd::kPi, odd::kPi / 2));
+  odd::AxisLoops loops;
+  const odd::Vector3 target(20.0, 20.0, 0.0);  // pulling away, then rolling on
   for (auto _ : state) {
-    robot.step(0.001, odd::Vector3(2.0, 2.0, 0.0));  // pulling away, then rolling on
+    if (state.range(0)) {
+      robot.step(0.001, loops.servos(p, target));
+      loops.advance(p, target - robot.rates().head<3>(), 0.001);
+    } else {
+      robot.step(0.001, odd::Vector3(2.0, 2.0, 0.0));
+    }
     benchmark::DoNotOptimize(robot.configuration());
   }
+  state.SetLabel(state.range(0) ? "servos" : "torques");
 }
-BENCHMARK(BM_OdeStep);
+BENCHMARK(BM_OdeStep)->Arg(0)->Arg(1);
 
 // The 6.6 s compensated reversal through the runner with the ODE model at 1 ms steps.
 void BM_ReversalScenarioOde(benchmark::State& state) {

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 
+#include "offset_diff_drive/axis_loops.h"
 #include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/physics_settings.h"
 
@@ -58,6 +59,14 @@ class OdeRobot {
   /// the joints' viscous friction. A non-finite or exploding state is a fault: the step is
   /// refused from then on (healthy() false, fault() says why); it never yields NaN.
   void step(double h, const Vector3& u);
+  /// One step of h [s] with the drives as velocity servos (AxisServos: their proportional term
+  /// at the step's end, solved by ODE's joint motors within the step, so that a stiff loop on a
+  /// light axis, a wheel off the floor or sliding, is stable at any step) and the joints'
+  /// viscous friction. driveTorque() then tells the torques they gave.
+  void step(double h, const AxisServos& servos);
+  /// The drives' torques (left, right, platform) [N m] in the last step: the ones given, or the
+  /// servos', read back from the joints' constraint torques about their axes.
+  const Vector3& driveTorque() const { return drive_torque_; }
   /// Back to rest in configuration c (the same bodies and joints).
   void reset(const Configuration& c);
   /// A floor patch of other friction from now on, ahead of the earlier ones (config::Error when
@@ -87,6 +96,8 @@ class OdeRobot {
  private:
   struct Ode;
   void build(const Configuration& c);
+  // A step with the torques u (and the servos, where given).
+  void advance(double h, const Vector3& u, const AxisServos* servos);
   void read(double h);
   void check();
 
@@ -96,6 +107,7 @@ class OdeRobot {
   Configuration q_;
   Vector8 qd_ = Vector8::Zero();
   Contacts contacts_{};
+  Vector3 drive_torque_ = Vector3::Zero();
   std::array<double, 5> last_angle_{};  // the hinges' wrapped angles at the last read
   double theta_c_ = 0;                  // unwrapped chassis heading [rad]
   double t_ = 0;

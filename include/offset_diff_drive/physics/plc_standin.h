@@ -1,8 +1,9 @@
 // The PLC and its robot, simulated (physics_node, docs/physics.md): the PLC's end of the protocol
 // (odd::link::PlcSide: the same codec, receiver rules, counters, TIMEOUT and FAULT latches) in
-// front of the ODE robot, whose axes the drives' PI loops (odd::AxisLoops) turn as the PLC
-// commands. Feedback frames carry the simulated encoders. No sockets and no clock here: the
-// caller passes CLOCK_MONOTONIC times and owns the pacing (StepPacer).
+// front of the ODE robot, whose axes the drives' PI loops (odd::AxisLoops, their proportional
+// term solved within each physics step) turn as the PLC commands. Feedback frames carry the
+// simulated encoders. No sockets and no clock here: the caller passes CLOCK_MONOTONIC times and
+// owns the pacing (StepPacer).
 #pragma once
 
 #include <array>
@@ -85,8 +86,9 @@ class PlcStandin {
   std::uint64_t corrupted() const { return link_.corrupted(); }
 
  private:
-  /// Whether the drives are powered, and then the torques that follow the PLC's target.
-  Vector3 driveTorque(const std::array<double, 3>& target);
+  /// The drives' servos that follow the PLC's target; unpowered ones (limit 0) where the PLC
+  /// has them off.
+  AxisServos drives(const std::array<double, 3>& target);
 
   RobotParams p_;
   StandinSettings st_;
