@@ -82,9 +82,9 @@ class DemandAt {
 
   /// The largest share s in [0, 1] of the step from the acceleration of `from` (which keeps b)
   /// to that of `to` whose demand keeps b, and the bound that decided (kNone when s = 1): in
-  /// closed form for the torques and the edges' distances (affine in s), by bisection to 1e-6
-  /// for traction (the normal loads move with s; the largest where traction use is quasi-convex
-  /// in s, as the caster's is).
+  /// closed form for the torques and the edges' distances (affine in s), by the Illinois method
+  /// to 1e-6 for traction (the normal loads move with s; the largest where traction use is
+  /// quasi-convex in s, as the caster's is).
   struct Share {
     double s = 1.0;
     DemandBound acting = DemandBound::kNone;

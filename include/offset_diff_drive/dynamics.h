@@ -139,6 +139,17 @@ ContactForces contactForces(const RobotParams& p, const Configuration& c, const 
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda,
                             const Support& sup);
 
+/// The directions the multipliers act along at one configuration: the chassis axis e1 and its
+/// left e2 (the wheels' rolling and axle forces), the caster's lateral g and its fork f.
+struct ContactDirections {
+  Vec2 e1, e2, g, f;
+};
+ContactDirections contactDirections(const Configuration& c);
+/// The contact forces of the multipliers against given normal loads [N]: the one formula the
+/// others use, for callers that evaluate many multipliers at one configuration.
+ContactForces contactForces(const RobotParams& p, const ContactDirections& d, const Vector5& lambda,
+                            const std::array<double, 3>& normal);
+
 /// Time integrators for the forward dynamics.
 enum class Integrator {
   kEuler,  ///< forward Euler, as the paper's simulations (first order)

@@ -121,15 +121,41 @@ DemandAt::Share DemandAt::largestShare(const Prediction& from, const Prediction&
   for (int k = 0; k < 3; ++k) {
     narrow(affineUpTo(-e0[k], -e1[k], -marginBound(b), 1.0), DemandBound::kTipover);
   }
-  auto slides = [&](double s) {
-    const double use = demand(blend(from, to, s)).traction_use_max;
-    return std::isfinite(use) && use > b.traction_use;
+  // Traction use along the step: the multipliers and the normal loads (the weight times the
+  // zero-moment point's barycentric coordinates) are affine in s, the directions fixed.
+  const ContactDirections dirs = contactDirections(c_);
+  const std::array<double, 3> n0 = normalLoads(p_, from.support), n1 = normalLoads(p_, to.support);
+  // How far beyond the bound traction use is at s (> 0: it slides; a contact without load,
+  // whose use is infinite, is the margin's to judge, as in crossed()).
+  auto excess = [&](double s) {
+    const std::array<double, 3> n = {n0[0] + s * (n1[0] - n0[0]), n0[1] + s * (n1[1] - n0[1]),
+                                     n0[2] + s * (n1[2] - n0[2])};
+    const double use =
+        contactForces(p_, dirs, from.lambda + s * (to.lambda - from.lambda), n).traction_use_max;
+    return std::isfinite(use) ? use - b.traction_use : -b.traction_use;
   };
-  if (slides(out.s)) {
-    double lo = 0.0, hi = out.s;  // `from` keeps the bound
+  double hi = out.s, g_hi = excess(hi);
+  if (g_hi > 0.0) {
+    // The crossing in [0, hi] (`from` keeps the bound) to 1e-6 by the Illinois method: the
+    // secant through the bracket's ends, the end that stays halved in weight so that both ends
+    // close in (a bracket like bisection's, in a third of its evaluations here).
+    double lo = 0.0, g_lo = excess(lo);
+    int kept = 0;  // which end the last step kept: -1 lo, +1 hi
     while (hi - lo > 1e-6) {
-      const double mid = 0.5 * (lo + hi);
-      (slides(mid) ? hi : lo) = mid;
+      double mid = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+      if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+      const double g = excess(mid);
+      if (g > 0.0) {
+        hi = mid;
+        g_hi = g;
+        if (kept == -1) g_lo *= 0.5;
+        kept = -1;
+      } else {
+        lo = mid;
+        g_lo = g;
+        if (kept == 1) g_hi *= 0.5;
+        kept = 1;
+      }
     }
     out.s = lo;
     out.acting = DemandBound::kTraction;

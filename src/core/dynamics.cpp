@@ -512,16 +512,28 @@ ContactForces contactForces(const RobotParams& p, const Configuration& c, const 
 
 ContactForces contactForces(const RobotParams& p, const Configuration& c, const Vector5& lambda,
                             const Support& sup) {
+  return contactForces(p, contactDirections(c), lambda, normalLoads(p, sup));
+}
+
+ContactDirections contactDirections(const Configuration& c) {
   const double tc = c.thetaC(), b = c.beta();
-  const Vec2 e1 = chassisAxis(tc), e2 = perp(e1);
-  const Vec2 g = casterLateral(tc, b), f = -perp(g);
+  ContactDirections d;
+  d.e1 = chassisAxis(tc);
+  d.e2 = perp(d.e1);
+  d.g = casterLateral(tc, b);
+  d.f = -perp(d.g);
+  return d;
+}
+
+ContactForces contactForces(const RobotParams& p, const ContactDirections& d, const Vector5& lambda,
+                            const std::array<double, 3>& normal) {
   ContactForces out;
-  out.normal = normalLoads(p, sup);
+  out.normal = normal;
   const double nl = std::max(out.normal[0], 0.0), nr = std::max(out.normal[1], 0.0);
   const double share_l = nl + nr > 0.0 ? nl / (nl + nr) : 0.5;
-  out.left = lambda[0] * e1 + share_l * lambda[2] * e2;
-  out.right = lambda[1] * e1 + (1.0 - share_l) * lambda[2] * e2;
-  out.caster = lambda[3] * g + lambda[4] * f;
+  out.left = lambda[0] * d.e1 + share_l * lambda[2] * d.e2;
+  out.right = lambda[1] * d.e1 + (1.0 - share_l) * lambda[2] * d.e2;
+  out.caster = lambda[3] * d.g + lambda[4] * d.f;
   const std::array<double, 3> mag = {out.left.norm(), out.right.norm(), out.caster.norm()};
   out.friction_demand = mag[0] + mag[1] + mag[2];
   out.traction_use_max = 0.0;

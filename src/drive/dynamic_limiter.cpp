@@ -50,18 +50,25 @@ Vector3 braking(const RobotParams& p, const DemandAt& s, const Vector3& rates,
   return std::max(x, 0.05) * accel_max;
 }
 
-}  // namespace
-
+// stoppingMargin with the coordinates' rates qd = N(c) rates given (linear in the rates: the
+// limiter blends them along its step instead of computing N for each).
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
-                      const Vector3& braking, double dt) {
+                      const Vector8& qd, const Vector3& braking, double dt) {
   // The rates hold for the period; then the direction-keeping ramp lasts the slowest axis' time,
   // over which the coordinates move by their rates times half of it. (Without the period, a
   // creep slow enough to stop at once would never be seen to lessen the margin.)
   const double t = rampTime(rates, braking);
   if (t == 0.0) return tipoverMargin(p, c);
   Configuration at_rest = c;
-  at_rest.q += (dt + 0.5 * t) * ratesFromAxes(p, c, rates);
+  at_rest.q += (dt + 0.5 * t) * qd;
   return tipoverMargin(p, at_rest);
+}
+
+}  // namespace
+
+double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
+                      const Vector3& braking, double dt) {
+  return stoppingMargin(p, c, rates, ratesFromAxes(p, c, rates), braking, dt);
 }
 
 Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const Vector3& nu,
@@ -89,13 +96,18 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   // How fast it can brake: the axes' deceleration, as far as the motors' torque bound allows
   // it (a heavy payload on the platform brakes at a fraction of platform_accel_max).
   const Vector3 decel = braking(p, now, limited.isZero() ? previous : limited, accel_max, b);
-  auto stopMargin = [&](const Vector3& rates) { return stoppingMargin(p, c, rates, decel, dt); };
+  // The margin at rest after braking from previous + s (limited - previous).
+  const Vector8 qd_limited = ratesFromAxes(p, c, limited);
+  auto stopMarginAt = [&](double s) {
+    return stoppingMargin(p, c, previous + s * (limited - previous),
+                          now.rates() + s * (qd_limited - now.rates()), decel, dt);
+  };
 
   const Prediction step = now.predict((limited - previous) / dt);
   DynamicLimited out;
   out.rates = limited;
   out.demand = now.demand(step);
-  out.stop_margin = stopMargin(limited);
+  out.stop_margin = stopMarginAt(1.0);
   if (!b.enabled) return out;  // the prediction only
   if (now.crossed(out.demand, b) == DemandBound::kNone &&
       !(out.stop_margin < b.margin && out.stop_margin < now.marginBound(b))) {
@@ -104,7 +116,7 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   out.limited = true;
   const Prediction hold = now.predict(Vector3::Zero());
   Bound hold_crossed = toBound(now.crossed(now.demand(hold), b));
-  if (hold_crossed == Bound::kNone && stopMargin(previous) < now.marginBound(b)) {
+  if (hold_crossed == Bound::kNone && stopMarginAt(0.0) < now.marginBound(b)) {
     hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
   }
   if (hold_crossed != Bound::kNone) {
@@ -122,7 +134,7 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     out.rates = (1.0 - std::min(1.0, dt / t)) * previous;
     out.scale = 0.0;  // the step is replaced
     out.demand = now.demand((out.rates - previous) / dt);
-    out.stop_margin = stopMargin(out.rates);
+    out.stop_margin = stoppingMargin(p, c, out.rates, decel, dt);
     return out;
   }
   // The torques, the edges' distances and traction use of the step's share (DemandAt::
@@ -131,21 +143,28 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   const DemandAt::Share share = now.largestShare(hold, step, b);
   double hi = share.s;
   Bound acting = toBound(share.acting);
-  auto rates = [&](double s) { return (previous + s * (limited - previous)).eval(); };
-  if (stopMargin(rates(hi)) < now.marginBound(b)) {
+  double stop_margin = hi == 1.0 ? out.stop_margin : stopMarginAt(hi);
+  if (stop_margin < now.marginBound(b)) {
     double lo = 0.0;
+    stop_margin = stopMarginAt(0.0);  // keeps the bound, as checked above
     while (hi - lo > 1e-6) {
       const double mid = 0.5 * (lo + hi);
-      (stopMargin(rates(mid)) < now.marginBound(b) ? hi : lo) = mid;
+      const double m = stopMarginAt(mid);
+      if (m < now.marginBound(b)) {
+        hi = mid;
+      } else {
+        lo = mid;
+        stop_margin = m;
+      }
     }
     hi = lo;
     acting = Bound::kTipover;
   }
   out.scale = hi;
   out.acting = acting;
-  out.rates = rates(hi);
+  out.rates = previous + hi * (limited - previous);
   out.demand = now.demand(DemandAt::blend(hold, step, hi));
-  out.stop_margin = stopMargin(out.rates);
+  out.stop_margin = stop_margin;
   return out;
 }
 

@@ -49,10 +49,10 @@ struct DynamicLimited {
 /// along `previous` when that is zero, from the state at `previous`) would end with the static
 /// margin kept (looking ahead: a payload turned towards an edge stops in time): a scale in
 /// [0, 1] of the step that does (the largest for the torques and the margins, to 1e-6 for the
-/// margin at rest; for traction one that keeps it, found by bisection), the step unchanged
-/// (scale 1, the same numbers) when it keeps them already. When even scale 0 does not, the rates
-/// are brought down along their own direction at brakingDeceleration along `previous` (slowing;
-/// the braking itself is not limited). Every prediction of a period is made at the rates
+/// margin at rest; for traction one that keeps it, found by the Illinois method), the step
+/// unchanged (scale 1, the same numbers) when it keeps them already. When even scale 0 does not,
+/// the rates are brought down along their own direction at brakingDeceleration along `previous`
+/// (slowing; the braking itself is not limited). Every prediction of a period is made at the rates
 /// `previous`, with one factorisation of the dynamics (InverseDynamicsAt). With b.enabled false
 /// it predicts only: the step unchanged, its demand and the margin at rest (drive_node's
 /// chassis_state with dynamic_limits off).
