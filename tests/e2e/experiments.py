@@ -291,7 +291,8 @@ def play_scenario(ctx, name, run=None, drive=None):
 
 
 def reversal(ctx, compensated, dynamic=False):
-    """The reversal; dynamic: the uncompensated one with drive_node's dynamic limiter on."""
+    """The reversal; dynamic: with drive_node's dynamic limiter on (its figures beside those of
+    the run without, when that ran before in the same folder)."""
     name = "reversal_compensated" if compensated else "reversal_uncompensated"
     run = name + ("_dynamic" if dynamic else "")
     scn, stack, t0, bag, log = play_scenario(ctx, name, run,
@@ -367,6 +368,10 @@ def reversal(ctx, compensated, dynamic=False):
                             f"{p99_model:.2f} N m (bound 25 %); peaks {peak_fb:.2f} and "
                             f"{peak_model:.2f} N m; {excluded} samples after {len(stalls)} "
                             "simulation stalls left out (at most 20 %)"))
+        if dynamic:
+            # Issue 17: the paper's compensated reversal keeps the bounds (the prediction of the
+            # run without the limiter never crosses one), so the limiter must leave it alone.
+            checks.append(limiter_idle_check(fig["dynamic_limiter"]))
     elif dynamic:
         # Issue 17: without the limiter the flip slides the left wheel (traction use 1.7) and
         # the odometry ends about 0.33 m off. With it, drive_node's
@@ -413,6 +418,12 @@ def reversal(ctx, compensated, dynamic=False):
     checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
                         f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
     checks.append(lcm_log_check(log, bag))
+    if dynamic:
+        side_by_side(ctx, run.replace("_dynamic", ""), fig, "without_the_limiter", (
+            "t_left_pull_s", "theta_c_final_deg", "max_abs_gamma_err_deg",
+            "p99_wheel_torque_feedback_nm", "peak_wheel_torque_feedback_nm",
+            "odometry_off_ground_truth_at_the_end_m", "peak_traction_use_ground_truth",
+            "dynamic_limiter"))
     plots = {"torque": (t_fb, tau, tr["t"], np.stack([tr["tau_l"], tr["tau_r"]], axis=1))}
     return finish(ctx, name, stack, bag, t0, T, fig, checks, plots,
                   moments={"start": 0.3, "middle": T / 2, "end": T + 1.0})
@@ -493,9 +504,25 @@ def odometry_twist_error(bag, t_from, t_to):
 # --------------------------------------------------------------------------------------------
 # The MOBY experiments (paper 7.3, 7.4): forward, reverse, two hits.
 
-def experiment(ctx, compensated):
+def limiter_idle_check(d):
+    """A run the limiter must leave alone: it limits no sample and never slows down."""
+    limited = sum(d["limited_samples"].values())
+    return Check("the dynamic limiter does not act", limited == 0 and d["slowing_samples"] == 0,
+                 f"limited in {d['limited_samples']} of {d['samples']} chassis_state samples, "
+                 f"slowing down in {d['slowing_samples']}; predicted wheel torque at most "
+                 f"{d['peak_predicted_wheel_torque_nm']:.1f} N m, traction use "
+                 f"{d['peak_predicted_traction_use']:.2f}, dynamic margin at least "
+                 f"{d['min_predicted_margin_m']:.3f} m")
+
+
+def experiment(ctx, compensated, dynamic=False):
+    """The hits of Figs. 10-11; dynamic: with drive_node's dynamic limiter on, beside the run
+    without it."""
     name = "experiment_compensated" if compensated else "experiment_uncompensated"
-    scn, stack, t0, bag, log = play_scenario(ctx, name)
+    run = name + ("_dynamic" if dynamic else "")
+    scn, stack, t0, bag, log = play_scenario(ctx, name, run,
+                                             {"dynamic_limits": True} if dynamic else None)
+    name = run
     hits = scn.spec["hits"]
     T = scn.duration
     # Each hit's swing from the undisturbed heading, by the runner's own summary of both runs.
@@ -522,6 +549,28 @@ def experiment(ctx, compensated):
                             f"{h['final_heading_deviation_deg']:.1f} deg when hit 2 comes, "
                             f"largest {h['max_heading_deviation_deg']:.1f} (runner "
                             f"{runner[0]['final_heading_deviation_deg']:.1f})"))
+    if dynamic:
+        d = fig["dynamic_limiter"]
+        side_by_side(ctx, run.replace("_dynamic", ""), fig, "without_the_limiter",
+                     ("hits", "dynamic_limiter"))
+        if compensated:
+            # The compensation's turn back after each hit's largest swing asks up to 0.9 of
+            # the traction the bounds allow 0.8 of (the run without the limiter, 9 of 4000
+            # samples): the limiter trims that turn, there and nowhere else.
+            cs = bag.cs
+            sel = (cs["t"] >= t0) & (cs["t"] <= t0 + T) & (cs["limit"] >= 7)
+            at = cs["t"][sel] - t0
+            near = [min(abs(t - h["t_max_heading_deviation_s"]) for h in ours) for t in at]
+            limited = sum(d["limited_samples"].values())
+            checks.append(Check(
+                "the dynamic limiter acts only on the turn back after a hit",
+                limited <= 0.01 * d["samples"] and d["slowing_samples"] == 0
+                and all(x <= 1.0 for x in near),
+                f"limited in {d['limited_samples']} of {d['samples']} chassis_state samples "
+                f"(bound 1 %), at most {max(near, default=0.0):.2f} s from a hit's largest "
+                f"swing (bound 1 s), slowing down in {d['slowing_samples']}"))
+        else:
+            checks.append(limiter_idle_check(d))
     checks.append(Check("the link stayed up", fig["link"]["bridge_states"] == [1],
                         f"bridge states {fig['link']['bridge_states']} (1: RUNNING)"))
     moments = {"before_hit": hits[0]["start"] - 1.0,
@@ -982,8 +1031,11 @@ EXPERIMENTS = {
     "reversal_uncompensated": lambda ctx: reversal(ctx, False),
     "reversal_compensated": lambda ctx: reversal(ctx, True),
     "reversal_uncompensated_dynamic": lambda ctx: reversal(ctx, False, dynamic=True),
+    "reversal_compensated_dynamic": lambda ctx: reversal(ctx, True, dynamic=True),
     "experiment_uncompensated": lambda ctx: experiment(ctx, False),
     "experiment_compensated": lambda ctx: experiment(ctx, True),
+    "experiment_uncompensated_dynamic": lambda ctx: experiment(ctx, False, dynamic=True),
+    "experiment_compensated_dynamic": lambda ctx: experiment(ctx, True, dynamic=True),
     "impact": impact,
     "payload_turn": lambda ctx: payload_turn(ctx, False),
     "payload_turn_dynamic": lambda ctx: payload_turn(ctx, True),
