@@ -181,6 +181,41 @@ TEST(DynamicLimiter, TheSpeedAsTheCauseSlowsAlongTheDirection) {
   EXPECT_NEAR(d.rates[0], 0.0, 1e-12);
 }
 
+// Slowing down goes the way the command now asks (the kinematic limiter's rates), not on along
+// the present rates: their time to rest at the braking deceleration, one period shorter. Where
+// the command itself slows faster, it passes. (The uncompensated reversal's swing: braking
+// along the present rates kept the robot on their circle, and the wheels slid 3 times as far.)
+// The step is at most the axes' accel_max (the runner's commands have no acceleration limits).
+TEST(DynamicLimiter, SlowingFollowsTheCommandsDirection) {
+  RobotParams p = test::otbot1Loaded();
+  p.wheel_torque_max = p.platform_torque_max = 1000.0;  // [N m]: the support decides
+  const Configuration c = Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2);
+  const Vector3 previous(0.0, 0.0, 8.0);   // holding crosses the margin (the test above)
+  const Vector3 turning(0.05, 0.07, 8.0);  // the command turns towards driving as well
+  const Vector3 braking = brakingDeceleration(p, c, previous, previous, kAccel, on());
+  const DynamicLimited d = limitDynamics(p, c, previous, turning, kAccel, kDt, on());
+  ASSERT_TRUE(d.slowing);
+  const double along = d.rates.dot(turning) / turning.squaredNorm();
+  EXPECT_LT((d.rates - along * turning).norm(), 1e-12) << d.rates.transpose();
+  const double t_rest = (previous.cwiseAbs().cwiseQuotient(braking)).maxCoeff();
+  EXPECT_NEAR(d.rates.cwiseAbs().cwiseQuotient(braking).maxCoeff(), t_rest - kDt, 1e-12);
+  EXPECT_LT(along, 1.0);
+  // A turn beyond the axes' acceleration is taken at it, along the step.
+  const Vector3 sharp(1.0, 1.4, 8.0);
+  const DynamicLimited e = limitDynamics(p, c, previous, sharp, kAccel, kDt, on());
+  ASSERT_TRUE(e.slowing);
+  EXPECT_NEAR((e.rates - previous).cwiseAbs().cwiseQuotient(kAccel * kDt).maxCoeff(), 1.0, 1e-12);
+  // With the motors' own limits the payload brakes at less than accel_max: a command that comes
+  // down faster than that (within accel_max) is the rates themselves.
+  const RobotParams q = test::otbot1Loaded();
+  const Vector3 slow = brakingDeceleration(q, c, previous, previous, kAccel, on());
+  ASSERT_LT(slow[2], 0.9 * kAccel[2]);
+  const Vector3 stopping = previous - 0.95 * kAccel[2] * kDt * Vector3::UnitZ();
+  const DynamicLimited s = limitDynamics(q, c, previous, stopping, kAccel, kDt, on());
+  ASSERT_TRUE(s.slowing);
+  EXPECT_EQ(s.rates, stopping);
+}
+
 // The same with the motors' own limits: they cannot brake the payload at the platform's
 // 10 rad/s^2, and the command comes down only as fast as they can (a faster one would leave the
 // platform turning on past it), their torques predicted within the bound.

@@ -120,18 +120,27 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
   }
   if (hold_crossed != Bound::kNone) {
-    // The speed is the cause: down along the rates' own direction at the deceleration the
-    // motors' torque bound allows (brakingDeceleration: accel_max where they can; a command
-    // faster than the motors can follow would leave the robot turning on past it, and predict
-    // torques it cannot have). The braking is not limited in turn: it adds its own inertial
-    // forces, but holding on keeps the robot where the bound is crossed (in the uncompensated
-    // reversal, braking as gently as crosses the bounds least left the odometry 0.93 m off the
-    // truth, braking at the axes' deceleration 0.25 m; docs/model.md#the-dynamic-limiter).
+    // The speed is the cause: it comes down at the deceleration the motors' torque bound allows
+    // (brakingDeceleration: accel_max where they can; a command faster than the motors can
+    // follow would leave the robot turning on past it, and predict torques it cannot have),
+    // in the direction the command now asks for: the new rates are the kinematic limiter's,
+    // scaled to a time to rest shorter by the period than the present rates' (or theirs, where
+    // the command slows faster). The braking is not limited in turn: it adds its own inertial
+    // forces, but holding on keeps the robot where the bound is crossed. Braking along the
+    // present rates instead, the uncompensated reversal's swing went on at the rates it had
+    // when holding crossed the traction bound, and the wheels slid 3 times as far (odometry
+    // 0.22 m off the truth at the end, against 0.03 m; docs/model.md#the-dynamic-limiter).
     out.slowing = true;
     out.acting = hold_crossed;
     const Vector3 slow = limited.isZero() ? decel : braking(p, now, previous, accel_max, b);
     const double t = rampTime(previous, slow);  // > 0: holding crossed a bound
-    out.rates = (1.0 - std::min(1.0, dt / t)) * previous;
+    const double t_new = std::max(0.0, t - dt), t_limited = rampTime(limited, slow);
+    const Vector3 target = t_limited > t_new ? (limited * (t_new / t_limited)).eval() : limited;
+    // The step there at most the axes' accel_max (drive_node's kinematic limiter has kept the
+    // command within them; the runner's pipeline has no acceleration limits).
+    const Vector3 step = target - previous;
+    const double k = std::min(1.0, (accel_max * dt).cwiseQuotient(step.cwiseAbs()).minCoeff());
+    out.rates = k < 1.0 ? (previous + k * step).eval() : target;
     out.scale = 0.0;  // the step is replaced
     out.demand = now.demand((out.rates - previous) / dt);
     out.stop_margin = stoppingMargin(p, c, out.rates, decel, dt);

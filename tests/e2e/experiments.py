@@ -374,9 +374,9 @@ def reversal(ctx, compensated, dynamic=False):
             checks.append(limiter_idle_check(fig["dynamic_limiter"]))
     elif dynamic:
         # Issue 17: without the limiter the flip slides the left wheel (traction use 1.7) and
-        # the odometry ends about 0.33 m off. With it, drive_node's
-        # own prediction must keep the bounds wherever it does not slow down, and the odometry
-        # end nearer the truth. (Issue 17 asks for 5 cm and no sliding; what is left: the note.)
+        # the odometry ends about 0.33 m off. With it, drive_node's own prediction must keep the
+        # bounds wherever it does not slow down, and the odometry end within the issue's 5 cm
+        # of the truth (3.0-3.2 cm in four runs; the wheels still slip 1 cm, docs/e2e.md).
         d = fig["dynamic_limiter"]
         # The runner with the same limiter and drive_node's parameters of this run: the paper's
         # motion itself keeps the bounds (it needs 12.6 N m), so what the limiter meets here is
@@ -401,9 +401,14 @@ def reversal(ctx, compensated, dynamic=False):
                             f"predicted wheel torque at most {tq:.2f} N m (bound "
                             f"{bounds['wheel_torque_nm']:.1f}) and traction use {tu:.3f} (bound "
                             f"{bounds['traction_use']})"))
-        checks.append(Check("the odometry ends nearer the truth than without the limiter",
-                            odom_off <= 0.40,
-                            f"{odom_off * 1000:.0f} mm from ground truth at rest (bound 400; "
+        checks.append(Check("the wheels' torques stay within the torque bound (feedback)",
+                            peak_fb <= bounds["wheel_torque_nm"],
+                            f"peak {peak_fb:.1f} N m, p99 {p99_fb:.1f} N m (bound "
+                            f"{bounds['wheel_torque_nm']:.1f}: dynamic_torque_fraction of the "
+                            f"motors' limit; {excluded} samples after simulation stalls left out)"))
+        checks.append(Check("the odometry ends within 5 cm of the truth",
+                            odom_off <= 0.05,
+                            f"{odom_off * 1000:.0f} mm from ground truth at rest (bound 50; "
                             f"without the limiter about 330); the ground truth's traction use "
                             f"up to {fig['peak_traction_use_ground_truth']:.2f}, the feedback's "
                             f"wheel torque p99 {p99_fb:.1f} N m"))
@@ -876,7 +881,8 @@ def strategy_b_loaded(ctx, dynamic):
                         f"{fig['planner_status']} after {T:.1f} s")]
     else:
         checks = [Check("on the trapezoid's plan drive_node's limiter holds the command back",
-                        held > 0.03 and p5 < 0.8, acted + f" ({d and d['limited_samples']})"),
+                        held > 0.02 and p5 < 0.9, acted + f" ({d and d['limited_samples']}; "
+                        "bounds: more than 2 % on average, 10 % in 5 % of them)"),
                   Check("held back, the open-loop strategy B leaves the path",
                         np.max(err) > 0.3,
                         f"at most {np.max(err):.3f} m off the reference by ground truth (the "

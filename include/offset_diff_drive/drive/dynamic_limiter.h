@@ -35,7 +35,8 @@ struct DynamicLimited {
   bool limited = false;         ///< a bound acted
   Bound acting = Bound::kNone;  ///< kTorque, kTraction or kTipover (kNone when none acted)
   /// Holding the rates already crosses a bound (the speed is the cause: centripetal and Coriolis
-  /// terms in a turn, a payload high up): the rates come down at the axes' deceleration.
+  /// terms in a turn, a payload high up): the speed comes down at the axes' deceleration, in
+  /// the command's direction.
   bool slowing = false;
   DynamicDemand demand;  ///< of the rates returned
   /// [m] the static tip-over margin where the robot would come to rest, braking from the rates
@@ -51,8 +52,10 @@ struct DynamicLimited {
 /// [0, 1] of the step that does (the largest for the torques and the margins, to 1e-6 for the
 /// margin at rest; for traction one that keeps it, found by the Illinois method), the step
 /// unchanged (scale 1, the same numbers) when it keeps them already. When even scale 0 does not,
-/// the rates are brought down along their own direction at brakingDeceleration along `previous`
-/// (slowing; the braking itself is not limited). Every prediction of a period is made at the rates
+/// the speed comes down at brakingDeceleration along `previous` in the direction of `limited`
+/// (slowing: `limited` scaled to a time to rest one period shorter than `previous`'s, or
+/// `limited` where that slows faster, the step at most accel_max; the braking itself is not
+/// limited). Every prediction of a period is made at the rates
 /// `previous`, with one factorisation of the dynamics (InverseDynamicsAt). With b.enabled false
 /// it predicts only: the step unchanged, its demand and the margin at rest (drive_node's
 /// chassis_state with dynamic_limits off).
