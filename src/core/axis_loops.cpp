@@ -1,6 +1,9 @@
 #include "offset_diff_drive/axis_loops.h"
 
 #include <algorithm>
+#include <cmath>
+
+#include "offset_diff_drive/demand.h"
 
 namespace odd {
 namespace {
@@ -13,16 +16,12 @@ Vector3 integralGains(const RobotParams& p) {
   return Vector3(p.wheel_ki, p.wheel_ki, p.platform_ki);
 }
 
-Vector3 limits(const RobotParams& p) {
-  return Vector3(p.wheel_torque_max, p.wheel_torque_max, p.platform_torque_max);
-}
-
 }  // namespace
 
 Vector3 AxisLoops::torque(const RobotParams& p, const Vector3& error, double h) {
   const Vector3 raw =
       gains(p).cwiseProduct(error) + integralGains(p).cwiseProduct(integral_ + error * h);
-  const Vector3 limit = limits(p);
+  const Vector3 limit = motorTorqueLimits(p);
   integrate(raw, error, limit, h);
   return raw.cwiseMax(-limit).cwiseMin(limit);
 }
@@ -32,13 +31,13 @@ AxisServos AxisLoops::servos(const RobotParams& p, const Vector3& target) const 
   s.rate = target;
   s.gain = gains(p);
   s.bias = integralGains(p).cwiseProduct(integral_);
-  s.limit = limits(p);
+  s.limit = motorTorqueLimits(p);
   return s;
 }
 
 void AxisLoops::advance(const RobotParams& p, const Vector3& error, double h) {
   integrate(gains(p).cwiseProduct(error) + integralGains(p).cwiseProduct(integral_), error,
-            limits(p), h);
+            motorTorqueLimits(p), h);
 }
 
 void AxisLoops::integrate(const Vector3& raw, const Vector3& error, const Vector3& limit,

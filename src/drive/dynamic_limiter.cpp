@@ -116,7 +116,9 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   out.limited = true;
   const Prediction hold = now.predict(Vector3::Zero());
   Bound hold_crossed = toBound(now.crossed(now.demand(hold), b));
-  if (hold_crossed == Bound::kNone && stopMarginAt(0.0) < now.marginBound(b)) {
+  // The margin at rest braking from the present rates (NaN where holding crosses already).
+  const double stop_hold = hold_crossed == Bound::kNone ? stopMarginAt(0.0) : std::nan("");
+  if (stop_hold < now.marginBound(b)) {
     hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
   }
   if (hold_crossed != Bound::kNone) {
@@ -155,7 +157,7 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   double stop_margin = hi == 1.0 ? out.stop_margin : stopMarginAt(hi);
   if (stop_margin < now.marginBound(b)) {
     double lo = 0.0;
-    stop_margin = stopMarginAt(0.0);  // keeps the bound, as checked above
+    stop_margin = stop_hold;  // keeps the bound, as checked above
     while (hi - lo > 1e-6) {
       const double mid = 0.5 * (lo + hi);
       const double m = stopMarginAt(mid);
