@@ -217,6 +217,16 @@ TEST_F(DriveTest, BadSettingsAreRefusedNamingTheField) {
     EXPECT_NE(std::string(e.what()).find("wheel_speed_max"), std::string::npos);
   }
   EXPECT_EQ(drive->settings().wheel_speed_max, p.wheel_speed_max);  // unchanged
+  for (const double lookahead : {-1e-3, 1.0 + 1e-3}) {
+    DriveSettings far = s;
+    far.lookahead = lookahead;
+    try {
+      drive->reconfigure(far);
+      FAIL() << lookahead;
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("dynamic_lookahead"), std::string::npos);
+    }
+  }
 }
 
 }  // namespace

@@ -139,6 +139,55 @@ TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
   EXPECT_EQ(tight, limited - slowing) << "each scale is the largest that keeps the bounds";
 }
 
+// With a look-ahead (drive_node's, while its kinematic limits hold the axes back), a speed whose
+// demand crosses a bound where holding it leads is slowed before it crosses here. On random
+// states: the limiter slows for the look-ahead (`ahead`) only where holding keeps the bounds now
+// and the demand of holding at the configuration reached, predicted anew, crosses one; it then
+// keeps every bound now and lessens the speed along the step's ray; where that demand keeps the
+// bounds the result is the one without the look-ahead, to the bit.
+TEST(DynamicLimiter, TheLookAheadSlowsWhereHoldingCrossesSoon) {
+  const RobotParams p = test::otbot1Loaded();
+  const DynamicBounds b = on();
+  constexpr double kAhead = 0.04;  // [s]
+  RandomStates rnd(13);
+  int ahead = 0, unchanged = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const Configuration c = rnd.configuration();
+    const Vector3 dir = rnd.vector3(1.0).normalized();
+    const double speed = rnd.uniform(0.0, 15.0);
+    const Vector3 previous = speed * dir;
+    const Vector3 target = speed * rnd.uniform(0.98, 1.02) * dir;
+    const DynamicLimited without = limitDynamics(p, c, previous, target, kAccel, kDt, b);
+    const DynamicLimited d = limitDynamics(p, c, previous, target, kAccel, kDt, b, kAhead);
+    Configuration later = c;
+    later.q += kAhead * ratesFromAxes(p, c, previous);
+    const bool crosses_later =
+        !keeps(p, later, predictDemand(p, later, previous, Vector3::Zero()), b);
+    const bool holding_keeps = keeps(p, c, predictDemand(p, c, previous, Vector3::Zero()), b);
+    if (d.ahead) {
+      ++ahead;
+      EXPECT_TRUE(crosses_later && holding_keeps) << n;
+      EXPECT_TRUE(d.slowing && d.limited) << n;
+      EXPECT_TRUE(keeps(p, c, predictDemand(p, c, previous, (d.rates - previous) / kDt), b)) << n;
+      EXPECT_LE(d.rates.norm(), previous.norm() * (1 + 1e-12)) << n;
+      EXPECT_LT((d.rates - d.rates.dot(dir) * dir).norm(), 1e-9 * (1.0 + d.rates.norm())) << n;
+    } else if (!crosses_later) {
+      ++unchanged;
+      EXPECT_EQ(d.rates, without.rates) << n;
+      EXPECT_EQ(d.limited, without.limited) << n;
+    } else if (holding_keeps && speed > 0.0) {
+      // Crossing later but not now: slowing for the margin at rest instead.
+      EXPECT_TRUE(d.slowing) << n;
+      EXPECT_EQ(d.acting, Bound::kTipover) << n;
+    }
+  }
+  EXPECT_GT(ahead, 20) << "the states must reach the bounds ahead often";
+  EXPECT_GT(unchanged, 1000);
+  const Vector3 previous = 5.0 * Vector3::UnitX();
+  EXPECT_THROW(limitDynamics(p, rnd.configuration(), previous, previous, kAccel, kDt, b, -1e-3),
+               std::invalid_argument);
+}
+
 // While the kinematic limiter turns towards a new direction, previous and limited are not on one
 // ray: the step between them is scaled, never turned, and the bounds are kept.
 TEST(DynamicLimiter, AStepBetweenTwoDirectionsIsScaledNotTurned) {

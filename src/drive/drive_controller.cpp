@@ -39,6 +39,10 @@ void DriveSettings::validate(const RobotParams& p) const {
   compensation.validate();
   odometry.validate();
   dynamics.validate();
+  if (!(lookahead >= 0.0 && lookahead <= 1.0)) {
+    throw config::Error("drive: 'dynamic_lookahead' must be in [0, 1] s, got " +
+                        std::to_string(lookahead));
+  }
   auto within = [](double v, double hi, const char* name) {
     if (!(v > 0.0 && v <= hi)) {
       std::ostringstream os;
@@ -164,7 +168,11 @@ DriveStep DriveController::step(double t) {
   // the configuration; the dynamic limiter scales it back where it would cross a bound.
   const Configuration& q = odometry_.configuration();
   // (Off, the same prediction for chassis_state, without limiting.)
-  d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt, s_.dynamics);
+  // Where the kinematic limits held the axes back, their rates cannot follow the command's turn
+  // and change slowly: holding them is where the robot goes next, and the limiter looks there.
+  const double lookahead = d.accel.limited ? s_.lookahead : 0.0;
+  d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt, s_.dynamics,
+                             lookahead);
   if (d.dynamics.limited) {
     d.acting = d.dynamics.acting;
     const double n2 = d.axis_rates.squaredNorm();

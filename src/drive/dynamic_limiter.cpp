@@ -64,6 +64,17 @@ double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector
   return tipoverMargin(p, at_rest);
 }
 
+// The first bound of b the demand of holding the axis rates nu (coordinate rates qd at c)
+// crosses at the configuration they reach in `lookahead` [s] (kNone for none, or at rest).
+Bound crossedAhead(const RobotParams& p, const Configuration& c, const Vector3& nu,
+                   const Vector8& qd, double lookahead, const DynamicBounds& b) {
+  if (!(lookahead > 0.0) || nu.isZero()) return Bound::kNone;
+  Configuration later = c;
+  later.q += lookahead * qd;
+  const DemandAt there(p, later, nu);
+  return toBound(there.crossed(there.demand(Vector3::Zero()), b));
+}
+
 }  // namespace
 
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
@@ -82,11 +93,12 @@ Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const 
 
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
-                             const DynamicBounds& b) {
-  if (!c.q.allFinite() || !previous.allFinite() || !limited.allFinite() ||
-      !accel_max.allFinite() || !(accel_max.minCoeff() > 0.0) || !(dt > 0.0) ||
-      !std::isfinite(dt)) {
-    throw std::invalid_argument("limitDynamics: non-finite input, accel_max <= 0 or dt <= 0");
+                             const DynamicBounds& b, double lookahead) {
+  if (!c.q.allFinite() || !previous.allFinite() || !limited.allFinite() || !accel_max.allFinite() ||
+      !(accel_max.minCoeff() > 0.0) || !(dt > 0.0) || !std::isfinite(dt) || !(lookahead >= 0.0) ||
+      !std::isfinite(lookahead)) {
+    throw std::invalid_argument(
+        "limitDynamics: non-finite input, accel_max <= 0, dt <= 0 or lookahead < 0");
   }
   // Every prediction is made at the rates the period starts from: one factorisation of the
   // dynamics serves them all.
@@ -109,7 +121,11 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   out.demand = now.demand(step);
   out.stop_margin = stopMarginAt(1.0);
   if (!b.enabled) return out;  // the prediction only
-  if (now.crossed(out.demand, b) == DemandBound::kNone &&
+  // Where holding the present rates leads within the look-ahead: the demand of a speed grows as
+  // the configuration turns under it (the chassis swinging round in pull while the axes' limits
+  // hold them back), and found only once holding crosses, the braking comes too late.
+  const Bound ahead = crossedAhead(p, c, previous, now.rates(), lookahead, b);
+  if (ahead == Bound::kNone && now.crossed(out.demand, b) == DemandBound::kNone &&
       !(out.stop_margin < b.margin && out.stop_margin < now.marginBound(b))) {
     return out;  // the identity: nothing acts
   }
@@ -120,6 +136,10 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   const double stop_hold = hold_crossed == Bound::kNone ? stopMarginAt(0.0) : std::nan("");
   if (stop_hold < now.marginBound(b)) {
     hold_crossed = Bound::kTipover;  // even braking now ends beyond the margin: brake now
+  }
+  if (hold_crossed == Bound::kNone && ahead != Bound::kNone) {
+    hold_crossed = ahead;  // holding crosses within the look-ahead: the speed is the cause
+    out.ahead = true;
   }
   if (hold_crossed != Bound::kNone) {
     // The speed is the cause: it comes down at the deceleration the motors' torque bound allows
@@ -144,7 +164,13 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     const double k = std::min(1.0, (accel_max * dt).cwiseQuotient(step.cwiseAbs()).minCoeff());
     out.rates = k < 1.0 ? (previous + k * step).eval() : target;
     out.scale = 0.0;  // the step is replaced
-    out.demand = now.demand((out.rates - previous) / dt);
+    Prediction braking_step = now.predict((out.rates - previous) / dt);
+    if (out.ahead) {  // holding keeps the bounds now: so does the braking, as far as it can
+      const double s = now.largestShare(hold, braking_step, b).s;
+      out.rates = previous + s * (out.rates - previous);
+      braking_step = DemandAt::blend(hold, braking_step, s);
+    }
+    out.demand = now.demand(braking_step);
     out.stop_margin = stoppingMargin(p, c, out.rates, decel, dt);
     return out;
   }

@@ -340,16 +340,21 @@ class DriveNode {
                                    d.dynamics.stop_margin - bound});
     margin_min_ = std::min(margin_min_, dd.margin);
     if (d.dynamics.slowing) ++slowing_periods_;
+    if (d.dynamics.ahead) ++ahead_periods_;
     const bool acting = d.dynamics.limited;
     const double now = monotonic();
     if (acting != logged_acting_ && now - logged_at_ >= 1.0) {
       logged_acting_ = acting;
       logged_at_ = now;
       if (acting) {
-        ROS_INFO("drive_node: the dynamic limiter acts (%s%s): predicted torques %.1f %.1f %.1f "
-                 "N m, traction use %.2f, margin %.3f m", odd::drive::toString(d.dynamics.acting),
-                 d.dynamics.slowing ? ", slowing down" : "", dd.torque[0], dd.torque[1],
-                 dd.torque[2], dd.traction_use_max, dd.margin);
+        ROS_INFO(
+            "drive_node: the dynamic limiter acts (%s%s): predicted torques %.1f %.1f %.1f "
+            "N m, traction use %.2f, margin %.3f m",
+            odd::drive::toString(d.dynamics.acting),
+            d.dynamics.ahead     ? ", slowing down: crossed within the look-ahead"
+            : d.dynamics.slowing ? ", slowing down"
+                                 : "",
+            dd.torque[0], dd.torque[1], dd.torque[2], dd.traction_use_max, dd.margin);
       } else {
         ROS_INFO("drive_node: the dynamic limiter no longer acts");
       }
@@ -684,6 +689,7 @@ class DriveNode {
     st.add("largest predicted traction use", traction_use_max_);
     st.add("smallest predicted dynamic margin [m]", margin_min_);
     st.add("periods slowing down", slowing_periods_);
+    st.add("of them for the look-ahead", ahead_periods_);
     std::string beyond;
     auto note = [&](bool crossed, const char* what) {
       if (crossed) beyond += (beyond.empty() ? "" : ", ") + std::string(what);
@@ -702,6 +708,7 @@ class DriveNode {
     torque_share_max_ = traction_use_max_ = 0.0;
     margin_min_ = margin_excess_min_ = std::numeric_limits<double>::infinity();
     slowing_periods_ = 0;
+    ahead_periods_ = 0;
   }
   void diagCompensation(Status& st) {
     st.add("enabled", core_.settings().compensation.enabled ? "yes" : "no");
@@ -756,6 +763,7 @@ class DriveNode {
   double margin_min_ = std::numeric_limits<double>::infinity();
   double margin_excess_min_ = std::numeric_limits<double>::infinity();  // margin - its bound
   std::int64_t slowing_periods_ = 0;
+  std::int64_t ahead_periods_ = 0;  // slowing for the look-ahead
   bool logged_acting_ = false;  // the limiter's state as the log last said it
   double logged_at_ = -1e9;     // [s] monotonic
 };

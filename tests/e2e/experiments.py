@@ -376,7 +376,8 @@ def reversal(ctx, compensated, dynamic=False):
         # Issue 17: without the limiter the flip slides the left wheel (traction use 1.7) and
         # the odometry ends about 0.33 m off. With it, drive_node's own prediction must keep the
         # bounds wherever it does not slow down, and the odometry end within the issue's 5 cm
-        # of the truth (2.8-3.2 cm in five runs; the wheels still slip 1 cm, docs/e2e.md).
+        # of the truth (2-3 mm in four runs with the look-ahead, 2.8-3.2 cm without; the truth's
+        # traction use still reaches about 1 near the end, docs/e2e.md).
         d = fig["dynamic_limiter"]
         # The runner with the same limiter and drive_node's parameters of this run: the paper's
         # motion itself keeps the bounds (it needs 12.6 N m), so what the limiter meets here is

@@ -45,6 +45,9 @@ struct DriveSettings {
   Vector3 jerk_max = Vector3::Constant(kInfinity);  ///< [rad/s^3] left, right, platform
   BodyLimits body;
   DynamicBounds dynamics;               ///< torque, traction and tip-over (off by default)
+  /// [s] the dynamic limiter's look-ahead while the kinematic limits hold the axes back
+  /// (limitDynamics' lookahead), [0, 1]; 0: none
+  double lookahead = 0.04;
   double period = 0.004;                ///< [s] nominal command period
   OdometrySettings odometry;
   /// Checks every value against the parameter set; config::Error naming the field and value.

@@ -38,6 +38,9 @@ struct DynamicLimited {
   /// terms in a turn, a payload high up): the speed comes down at the axes' deceleration, in
   /// the command's direction.
   bool slowing = false;
+  /// Slowing because holding the rates for the look-ahead would cross `acting` where they lead
+  /// (holding them now does not yet).
+  bool ahead = false;
   DynamicDemand demand;  ///< of the rates returned
   /// [m] the static tip-over margin where the robot would come to rest, braking from the rates
   /// returned at the axes' deceleration (kept at the margin bound too); NaN until predicted
@@ -55,14 +58,20 @@ struct DynamicLimited {
 /// the speed comes down at brakingDeceleration along `previous` in the direction of `limited`
 /// (slowing: `limited` scaled to a time to rest one period shorter than `previous`'s, or
 /// `limited` where that slows faster, the step at most accel_max; the braking itself is not
-/// limited). Every prediction of a period is made at the rates
-/// `previous`, with one factorisation of the dynamics (InverseDynamicsAt). With b.enabled false
+/// limited). With a lookahead [s] > 0 (drive_node's, where its kinematic limits held the axes
+/// back, so that their rates change slowly: the runner's pipeline has no such limits and passes
+/// 0), it slows down too where holding `previous` that long would cross a bound at the
+/// configuration it leads to (c moved by their coordinate rates; `ahead`) though holding them
+/// now does not, and then only as fast as keeps the bounds now (the braking step's largest
+/// share). Every prediction of a period is made at the rates `previous`, with one
+/// factorisation of the dynamics at c (InverseDynamicsAt), and one at the look-ahead's
+/// configuration where it is looked at. With b.enabled false
 /// it predicts only: the step unchanged, its demand and the margin at rest (drive_node's
 /// chassis_state with dynamic_limits off).
-/// Throws std::invalid_argument on non-finite input, accel_max <= 0 or dt <= 0.
+/// Throws std::invalid_argument on non-finite input, accel_max <= 0, dt <= 0 or lookahead < 0.
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
-                             const DynamicBounds& b);
+                             const DynamicBounds& b, double lookahead = 0.0);
 
 /// The limiter as the scenario runner's rate filter (oddrive simulate --dynamic-limits), so that
 /// a run of the runner and drive_node's closed loop limit on the same terms: limitDynamics from
