@@ -139,6 +139,19 @@ TEST(DynamicLimiter, RandomCommandsKeepEveryBoundAndTheDirection) {
   EXPECT_EQ(tight, limited - slowing) << "each scale is the largest that keeps the bounds";
 }
 
+// A random configuration, and a direction and speed [rad/s] of the axis rates along which the
+// kinematic limiter hands a step over.
+struct RayState {
+  Configuration c;
+  Vector3 dir;
+  double speed;
+};
+RayState rayState(RandomStates& rnd, double speed_max) {
+  const Configuration c = rnd.configuration();
+  const Vector3 dir = rnd.vector3(1.0).normalized();
+  return {c, dir, rnd.uniform(0.0, speed_max)};
+}
+
 // With a look-ahead (drive_node's, while its kinematic limits hold the axes back), a speed whose
 // demand crosses a bound where holding it leads is slowed before it crosses here. On random
 // states: the limiter slows for the look-ahead (`ahead`) only where holding keeps the bounds now
@@ -152,9 +165,7 @@ TEST(DynamicLimiter, TheLookAheadSlowsWhereHoldingCrossesSoon) {
   RandomStates rnd(13);
   int ahead = 0, unchanged = 0;
   for (int n = 0; n < 2000; ++n) {
-    const Configuration c = rnd.configuration();
-    const Vector3 dir = rnd.vector3(1.0).normalized();
-    const double speed = rnd.uniform(0.0, 15.0);
+    const auto [c, dir, speed] = rayState(rnd, 15.0);
     const Vector3 previous = speed * dir;
     const Vector3 target = speed * rnd.uniform(0.98, 1.02) * dir;
     const DynamicLimited without = limitDynamics(p, c, previous, target, kAccel, kDt, b);
@@ -185,6 +196,50 @@ TEST(DynamicLimiter, TheLookAheadSlowsWhereHoldingCrossesSoon) {
   EXPECT_GT(unchanged, 1000);
   const Vector3 previous = 5.0 * Vector3::UnitX();
   EXPECT_THROW(limitDynamics(p, rnd.configuration(), previous, previous, kAccel, kDt, b, -1e-3),
+               std::invalid_argument);
+}
+
+// With the PLC's feedback, the step is also held to what its loops will do with it: the
+// measured torques plus kp times the step, through the forward dynamics (here the null-space
+// form, axisAccelerations, not the prediction's inverse). On random states and measured
+// torques: where holding the command keeps the bounds under the loops, the returned step's
+// response keeps them too, the scale is at most the one without feedback and the direction is
+// kept; often the loops decide.
+TEST(DynamicLimiter, TheLoopsResponseToTheStepKeepsTheBounds) {
+  const RobotParams p = test::otbot1Loaded();
+  const DynamicBounds b = on();
+  const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
+  RandomStates rnd(14);
+  int decided = 0, checked = 0;
+  for (int n = 0; n < 6000; ++n) {
+    const auto [c, dir, speed] = rayState(rnd, 10.0);
+    const Vector3 previous = speed * dir;
+    const Vector3 target = (speed + rnd.uniform(-0.1, 0.1)) * dir;  // up to 25 rad/s^2
+    // The loops catching up: the torques of a random acceleration where the robot is.
+    DriveFeedback fb;
+    fb.torque = predictDemand(p, c, previous, rnd.vector3(15.0)).torque;
+    const DynamicLimited without = limitDynamics(p, c, previous, target, kAccel, kDt, b);
+    const DynamicLimited d = limitDynamics(p, c, previous, target, kAccel, kDt, b, 0.0, &fb);
+    EXPECT_LT((d.rates - d.rates.dot(dir) * dir).norm(), 1e-9 * (1.0 + d.rates.norm())) << n;
+    if (d.slowing || without.slowing) continue;
+    const Vector8 q_ext = jointFriction(p, ratesFromAxes(p, c, previous));
+    auto response = [&](const Vector3& rates) {
+      const Vector3 u = fb.torque + kp.cwiseProduct(rates - previous);
+      return predictDemand(p, c, previous, axisAccelerations(p, c, previous, u, q_ext));
+    };
+    if (!keeps(p, c, response(previous), b)) continue;  // beyond what one step can change
+    ++checked;
+    EXPECT_TRUE(keeps(p, c, response(d.rates), b)) << n;
+    EXPECT_TRUE(keeps(p, c, predictDemand(p, c, previous, (d.rates - previous) / kDt), b)) << n;
+    EXPECT_LE(d.scale, without.scale + 1e-12) << n;
+    if (d.scale < without.scale - 1e-6) ++decided;
+  }
+  EXPECT_GT(checked, 800);
+  EXPECT_GT(decided, 15) << "the loops' response must decide often";
+  DriveFeedback bad;
+  bad.torque = Vector3(0.0, std::nan(""), 0.0);
+  EXPECT_THROW(limitDynamics(p, Configuration(), Vector3::Zero(), Vector3::Zero(), kAccel, kDt, b,
+                             0.0, &bad),
                std::invalid_argument);
 }
 

@@ -109,6 +109,14 @@ void DriveController::setPayload(double mass, double x, double y, double height)
   setParams(p);
 }
 
+void DriveController::setDriveFeedback(const Vector3& torque) {
+  if (torque.allFinite() && !torque.isZero()) {
+    feedback_ = DriveFeedback{torque};
+  } else {
+    feedback_.reset();
+  }
+}
+
 void DriveController::reconfigure(const DriveSettings& s) {
   s.validate(p_);
   s_ = s;
@@ -172,7 +180,7 @@ DriveStep DriveController::step(double t) {
   // and change slowly: holding them is where the robot goes next, and the limiter looks there.
   const double lookahead = d.accel.limited ? s_.lookahead : 0.0;
   d.dynamics = limitDynamics(p_, q, last_.axis_rates, d.axis_rates, s_.accel_max, dt, s_.dynamics,
-                             lookahead);
+                             lookahead, s_.loop_response && feedback_ ? &*feedback_ : nullptr);
   if (d.dynamics.limited) {
     d.acting = d.dynamics.acting;
     const double n2 = d.axis_rates.squaredNorm();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/LU>
+
 namespace odd::drive {
 
 namespace {
@@ -75,6 +77,24 @@ Bound crossedAhead(const RobotParams& p, const Configuration& c, const Vector3& 
   return toBound(there.crossed(there.demand(Vector3::Zero()), b));
 }
 
+// The largest share s of the step from `previous` to `limited` whose response of the PLC's loops
+// keeps b: torques u_measured + s kp (limited - previous), their accelerations by the forward
+// dynamics at `now` (the prediction's affine map u = A a + u0 inverted). Share 1 (no bound)
+// where even s = 0 crosses one.
+DemandAt::Share loopShare(const RobotParams& p, const DemandAt& now, const Vector3& previous,
+                          const Vector3& limited, const DriveFeedback& feedback,
+                          const DynamicBounds& b) {
+  const Vector3 u0 = now.torques(Vector3::Zero());
+  Matrix3 A;
+  for (int i = 0; i < 3; ++i) A.col(i) = now.torques(Vector3::Unit(i)) - u0;
+  const Eigen::PartialPivLU<Matrix3> lu(A);
+  const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
+  const Prediction held = now.predict(lu.solve(feedback.torque - u0));
+  if (now.crossed(now.demand(held), b) != DemandBound::kNone) return {};
+  const Vector3 u1 = feedback.torque + kp.cwiseProduct(limited - previous);
+  return now.largestShare(held, now.predict(lu.solve(u1 - u0)), b);
+}
+
 }  // namespace
 
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
@@ -93,10 +113,11 @@ Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const 
 
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
-                             const DynamicBounds& b, double lookahead) {
+                             const DynamicBounds& b, double lookahead,
+                             const DriveFeedback* feedback) {
   if (!c.q.allFinite() || !previous.allFinite() || !limited.allFinite() || !accel_max.allFinite() ||
       !(accel_max.minCoeff() > 0.0) || !(dt > 0.0) || !std::isfinite(dt) || !(lookahead >= 0.0) ||
-      !std::isfinite(lookahead)) {
+      !std::isfinite(lookahead) || (feedback && !feedback->torque.allFinite())) {
     throw std::invalid_argument(
         "limitDynamics: non-finite input, accel_max <= 0, dt <= 0 or lookahead < 0");
   }
@@ -125,7 +146,11 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   // the configuration turns under it (the chassis swinging round in pull while the axes' limits
   // hold them back), and found only once holding crosses, the braking comes too late.
   const Bound ahead = crossedAhead(p, c, previous, now.rates(), lookahead, b);
-  if (ahead == Bound::kNone && now.crossed(out.demand, b) == DemandBound::kNone &&
+  // What the PLC's loops will do with the step: the largest share whose response keeps the
+  // bounds (1 without feedback, or where holding the command crosses under the loops already).
+  const DemandAt::Share loops =
+      feedback ? loopShare(p, now, previous, limited, *feedback, b) : DemandAt::Share{};
+  if (ahead == Bound::kNone && loops.s == 1.0 && now.crossed(out.demand, b) == DemandBound::kNone &&
       !(out.stop_margin < b.margin && out.stop_margin < now.marginBound(b))) {
     return out;  // the identity: nothing acts
   }
@@ -178,8 +203,8 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
   // largestShare); then the margin at rest after braking, by bisection too (holding keeps it,
   // as checked above).
   const DemandAt::Share share = now.largestShare(hold, step, b);
-  double hi = share.s;
-  Bound acting = toBound(share.acting);
+  double hi = std::min(share.s, loops.s);
+  Bound acting = toBound(share.s <= loops.s ? share.acting : loops.acting);
   double stop_margin = hi == 1.0 ? out.stop_margin : stopMarginAt(hi);
   if (stop_margin < now.marginBound(b)) {
     double lo = 0.0;

@@ -241,6 +241,7 @@ class DriveNode {
     last_feedback_ = monotonic();
     const std::optional<double> caster =
         m->caster_valid ? std::optional<double>(m->caster_angle) : std::nullopt;
+    core_.setDriveFeedback(Vector3(m->torque[0], m->torque[1], m->torque[2]));
     const auto r = core_.odometry().update(
         m->plc_timestamp_ns * 1e-9, static_cast<std::uint32_t>(m->plc_session),
         Vector3(m->position[0], m->position[1], m->position[2]), caster);
@@ -373,6 +374,7 @@ class DriveNode {
       std::lock_guard<std::mutex> lock(mutex_);
       const double t = monotonic();
       if (t - last_feedback_ > 1.5 * np_.drive.period && t - core_.last().t >= np_.drive.period) {
+        core_.setDriveFeedback(Vector3::Zero());  // no torques measured now: none to predict from
         period(t);
       }
     }

@@ -89,6 +89,10 @@ const config::Schema<DriveNode>& driveNodeSchema() {
     s.number("dynamic_lookahead", &D::dynamic_lookahead).unit("s").range(0.0, 1.0)
         .doc("while the acceleration or jerk limits hold the axes back, the limiter also slows "
              "down where holding their rates this long would cross a bound; 0: never");
+    s.boolean("dynamic_loop_response", &D::dynamic_loop_response)
+        .doc("the limiter also holds each step to what the PLC's velocity loops will do with it, "
+             "from the feedback's torques; a loaded robot whose loops lag is then held back more "
+             "(docs/model.md#the-dynamic-limiter)");
     s.number("encoder_spike_factor", &D::encoder_spike_factor).range(1.0, 100.0).openLow()
         .doc("an encoder sample faster than this times the axis' speed limit is a spike");
     s.number("initial_caster_deg", &D::initial_caster_deg).unit("deg").range(-360.0, 360.0)
@@ -171,6 +175,7 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.body.angular_jerk = n.body_angular_jerk_max.value_or(none);
   d.dynamics = n.dynamics;
   d.lookahead = n.dynamic_lookahead;
+  d.loop_response = n.dynamic_loop_response;
   d.odometry.velocity_window = n.velocity_rolling_window_size;
   d.odometry.open_loop = n.open_loop;
   d.odometry.wheel_radius_multiplier = n.wheel_radius_multiplier;

@@ -182,26 +182,30 @@ void BM_ReversalScenarioOde(benchmark::State& state) {
 BENCHMARK(BM_ReversalScenarioOde)->Unit(benchmark::kMillisecond);
 
 // The dynamic limiter alone: a step within the bounds (the identity: two inverse dynamics and
-// the check) and one it scales back (the closed forms, and the bisection for traction); Args 2
-// and 3 the same looking 40 ms ahead (drive_node's while its kinematic limits act: one more
-// inverse dynamics).
+// the check) and one it scales back (the closed forms, and the bisection for traction); bit 1
+// of the Arg looks 40 ms ahead (drive_node's while its kinematic limits act: one more inverse
+// dynamics), bit 2 adds the PLC's feedback (the loops' response to the step: four more
+// predictions and their share).
 void BM_DynamicLimiter(benchmark::State& state) {
   const odd::RobotParams& p = otbot1();
   const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0.3, 2.9, -1.2);
   const odd::Vector3 previous(-8.0, -9.0, 0.5);
-  const bool limiting = state.range(0) % 2 == 1, ahead = state.range(0) >= 2;
+  const bool limiting = state.range(0) & 1, ahead = state.range(0) & 2, loops = state.range(0) & 4;
   const double accel = limiting ? 400.0 : 5.0;  // [rad/s^2]
   const odd::Vector3 limited = previous + accel * 0.004 * previous.normalized();
   odd::DynamicBounds b;
   b.enabled = true;
+  odd::drive::DriveFeedback fb;  // the loops catching up at 2 rad/s^2
+  fb.torque = odd::predictDemand(p, c, previous, odd::Vector3(2.0, 2.0, 0.0)).torque;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(odd::drive::limitDynamics(
-        p, c, previous, limited, odd::Vector3(20, 20, 10), 0.004, b, ahead ? 0.04 : 0.0));
+    benchmark::DoNotOptimize(odd::drive::limitDynamics(p, c, previous, limited,
+                                                       odd::Vector3(20, 20, 10), 0.004, b,
+                                                       ahead ? 0.04 : 0.0, loops ? &fb : nullptr));
   }
   state.SetLabel(std::string(limiting ? "limiting" : "within the bounds") +
-                 (ahead ? ", looking ahead" : ""));
+                 (ahead ? ", looking ahead" : "") + (loops ? ", the loops' response" : ""));
 }
-BENCHMARK(BM_DynamicLimiter)->Arg(0)->Arg(1)->Arg(2)->Arg(3);
+BENCHMARK(BM_DynamicLimiter)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Arg(4)->Arg(5)->Arg(6)->Arg(7);
 
 // drive_node's work per 4 ms period: one feedback sample into the odometry (exact arc and
 // the caster's RK4), then a step: the mux, compensation, the speed and acceleration limits, IK,

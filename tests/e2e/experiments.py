@@ -295,8 +295,11 @@ def reversal(ctx, compensated, dynamic=False):
     the run without, when that ran before in the same folder)."""
     name = "reversal_compensated" if compensated else "reversal_uncompensated"
     run = name + ("_dynamic" if dynamic else "")
-    scn, stack, t0, bag, log = play_scenario(ctx, name, run,
-                                             {"dynamic_limits": True} if dynamic else None)
+    # Dynamic: the limiter with the loops' response (the uncompensated reversal's end needs it
+    # to keep its wheels rolling, docs/model.md#the-dynamic-limiter).
+    scn, stack, t0, bag, log = play_scenario(
+        ctx, name, run,
+        {"dynamic_limits": True, "dynamic_loop_response": True} if dynamic else None)
     name = run
     cs = bag.cs
     T = scn.duration
@@ -376,8 +379,7 @@ def reversal(ctx, compensated, dynamic=False):
         # Issue 17: without the limiter the flip slides the left wheel (traction use 1.7) and
         # the odometry ends about 0.33 m off. With it, drive_node's own prediction must keep the
         # bounds wherever it does not slow down, and the odometry end within the issue's 5 cm
-        # of the truth (2-3 mm in four runs with the look-ahead, 2.8-3.2 cm without; the truth's
-        # traction use still reaches about 1 near the end, docs/e2e.md).
+        # of the truth (2-3 mm with the look-ahead, 2.8-3.2 cm without, docs/e2e.md).
         d = fig["dynamic_limiter"]
         # The runner with the same limiter and drive_node's parameters of this run: the paper's
         # motion itself keeps the bounds (it needs 12.6 N m), so what the limiter meets here is
@@ -413,6 +415,15 @@ def reversal(ctx, compensated, dynamic=False):
                             f"without the limiter about 330); the ground truth's traction use "
                             f"up to {fig['peak_traction_use_ground_truth']:.2f}, the feedback's "
                             f"wheel torque p99 {p99_fb:.1f} N m"))
+        # The wheels roll (issue 17): the look-ahead slows the swing down before it, the loops'
+        # response to each step keeps the reversal's end within the bound (0.78-0.85 in three
+        # runs; 1.67-1.69 with neither, 0.96-1.04 with the look-ahead alone, docs/e2e.md).
+        checks.append(Check("the wheels roll: the ground truth's traction use stays below 1",
+                            fig["peak_traction_use_ground_truth"] < 1.0,
+                            f"peak {fig['peak_traction_use_ground_truth']:.2f} by ground truth "
+                            f"(bound 1; the limiter keeps {bounds['traction_use']} in its "
+                            f"prediction; without the limiter about 1.7); {len(stalls)} simulation "
+                            "stalls"))
     else:
         checks.append(Check("switches to push", left is not None and abs(wrap_deg(th_end)) < 30,
                             f"left pull at {left} s (runner {s.get('t_left_pull_s')}), theta_c "

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <limits>
+#include <optional>
 
 #include "offset_diff_drive/compensation.h"
 #include "offset_diff_drive/drive/axis_limiter.h"
@@ -48,6 +49,10 @@ struct DriveSettings {
   /// [s] the dynamic limiter's look-ahead while the kinematic limits hold the axes back
   /// (limitDynamics' lookahead), [0, 1]; 0: none
   double lookahead = 0.04;
+  /// The dynamic limiter also holds each step to the PLC's loops' response, from the feedback's
+  /// torques (setDriveFeedback; limitDynamics' feedback). Off by default: see
+  /// dynamic_loop_response.
+  bool loop_response = false;
   double period = 0.004;                ///< [s] nominal command period
   OdometrySettings odometry;
   /// Checks every value against the parameter set; config::Error naming the field and value.
@@ -110,6 +115,12 @@ class DriveController {
   void setPayload(double mass, double x, double y, double height);
   const RobotParams& params() const { return p_; }
 
+  /// The PLC's latest measured torques [N m] (its velocity loops' output), for the dynamic
+  /// limiter's prediction of what the loops do with the next step. Torques all zero (a PLC that
+  /// does not measure them, plc_emulator) or not finite clear it: the loops' response is then
+  /// not predicted.
+  void setDriveFeedback(const Vector3& torque);
+
   /// One period at time t [s]. Non-finite intermediate values throw std::runtime_error (never
   /// sent).
   DriveStep step(double t);
@@ -127,6 +138,7 @@ class DriveController {
   bool stepped_ = false;
   DriveStep last_;
   Vector3 accel_ = Vector3::Zero();  // the axes' acceleration of the last period [rad/s^2]
+  std::optional<DriveFeedback> feedback_;  // the PLC's measured torques, when it measures them
 };
 
 }  // namespace odd::drive

@@ -27,6 +27,12 @@ Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const 
 double stoppingMargin(const RobotParams& p, const Configuration& c, const Vector3& rates,
                       const Vector3& braking, double dt);
 
+/// What the PLC measured in its last feedback: the motors' torques [N m], its velocity loops'
+/// output (left wheel, right wheel, platform).
+struct DriveFeedback {
+  Vector3 torque = Vector3::Zero();
+};
+
 struct DynamicLimited {
   Vector3 rates = Vector3::Zero();  ///< the axis rates to command [rad/s]
   /// rates = previous + scale (limited - previous): 1 when no bound acts, 0 while slowing (the
@@ -63,7 +69,14 @@ struct DynamicLimited {
 /// 0), it slows down too where holding `previous` that long would cross a bound at the
 /// configuration it leads to (c moved by their coordinate rates; `ahead`) though holding them
 /// now does not, and then only as fast as keeps the bounds now (the braking step's largest
-/// share). Every prediction of a period is made at the rates `previous`, with one
+/// share). With the PLC's feedback (drive_node's), the step is also held to what its velocity
+/// loops will do with it: they apply the measured torques and, for the change of their target,
+/// kp times it (the parameter set's wheel_kp, platform_kp; the loops' integral and the measured
+/// rates as they were), u = u_measured + kp (rates - previous), and the accelerations these
+/// torques produce (the forward dynamics of the prediction, u = A a + u0) must keep the bounds
+/// too: the scale is the smaller of the two, where holding the command keeps them under the
+/// loops (where it does not, their present error is beyond what one step can change). Every
+/// prediction of a period is made at the rates `previous`, with one
 /// factorisation of the dynamics at c (InverseDynamicsAt), and one at the look-ahead's
 /// configuration where it is looked at. With b.enabled false
 /// it predicts only: the step unchanged, its demand and the margin at rest (drive_node's
@@ -71,7 +84,8 @@ struct DynamicLimited {
 /// Throws std::invalid_argument on non-finite input, accel_max <= 0, dt <= 0 or lookahead < 0.
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
                              const Vector3& limited, const Vector3& accel_max, double dt,
-                             const DynamicBounds& b, double lookahead = 0.0);
+                             const DynamicBounds& b, double lookahead = 0.0,
+                             const DriveFeedback* feedback = nullptr);
 
 /// The limiter as the scenario runner's rate filter (oddrive simulate --dynamic-limits), so that
 /// a run of the runner and drive_node's closed loop limit on the same terms: limitDynamics from

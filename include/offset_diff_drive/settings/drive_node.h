@@ -39,6 +39,7 @@ struct DriveNode {
   std::optional<double> body_jerk_max, body_angular_jerk_max;    ///< [m/s^3], [rad/s^3]
   DynamicBounds dynamics;             ///< dynamic_*: the dynamic limiter (drive/dynamic_limiter.h)
   double dynamic_lookahead = drive::DriveSettings().lookahead;  ///< [s] its look-ahead
+  bool dynamic_loop_response = drive::DriveSettings().loop_response;  ///< the PLC's loops' too
   double encoder_spike_factor = 3.0;  ///< a sample faster than this x the speed limit: a spike
   double initial_caster_deg = -90.0;  ///< [deg] the caster's assumed angle until measured
   int velocity_rolling_window_size = 10;  ///< feedback intervals the odometry's twist averages
