@@ -172,8 +172,9 @@ DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const
     // follow would leave the robot turning on past it, and predict torques it cannot have),
     // in the direction the command now asks for: the new rates are the kinematic limiter's,
     // scaled to a time to rest shorter by the period than the present rates' (or theirs, where
-    // the command slows faster). The braking is not limited in turn: it adds its own inertial
-    // forces, but holding on keeps the robot where the bound is crossed. Braking along the
+    // the command slows faster). The braking is not limited in turn where holding crosses now:
+    // it adds its own inertial forces, but holding on keeps the robot where the bound is crossed
+    // (where it crosses only within the look-ahead, it is, below). Braking along the
     // present rates instead, the uncompensated reversal's swing went on at the rates it had
     // when holding crossed the traction bound, and the wheels slid 3 times as far (odometry
     // 0.22 m off the truth at the end, against 0.03 m; docs/model.md#the-dynamic-limiter).
