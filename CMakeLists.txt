@@ -117,6 +117,7 @@ add_library(${PROJECT_NAME}_drive
   src/drive/dynamic_limiter.cpp
   src/drive/odometry.cpp
   src/drive/drive_controller.cpp
+  src/drive/feedback_pacing.cpp
 )
 target_link_libraries(${PROJECT_NAME}_drive PUBLIC ${PROJECT_NAME}_core)
 set_target_properties(${PROJECT_NAME}_drive PROPERTIES POSITION_INDEPENDENT_CODE ON)
@@ -271,7 +272,8 @@ if(CATKIN_ENABLE_TESTING)
   foreach(t params yaml_util kinematics regions compensation stability dynamics demand axis_loops path
             path_dynamics
             speed_profile strategies planner scenario simulation physics_settings
-            command_mux axis_limiter odometry dynamic_limiter drive_controller robot_description
+            command_mux axis_limiter odometry dynamic_limiter drive_controller feedback_pacing
+            robot_description
             markers plc_protocol plc_side reply_faults emulated_plc bridge bridge_settings
             timing_stats cli output ode_robot plc_standin standin_loop settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
@@ -283,7 +285,7 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
-  foreach(t command_mux axis_limiter odometry drive_controller)
+  foreach(t command_mux axis_limiter odometry drive_controller feedback_pacing)
     target_link_libraries(test_${t} ${PROJECT_NAME}_drive)
   endforeach()
   # (and the ODE robot: the payload's turn closed in the runner)

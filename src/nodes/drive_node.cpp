@@ -39,6 +39,7 @@
 #include "offset_diff_drive/SetPayload.h"
 #include "offset_diff_drive/Setpoint.h"
 #include "offset_diff_drive/drive/drive_controller.h"
+#include "offset_diff_drive/drive/feedback_pacing.h"
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/regions.h"
 #include "offset_diff_drive/robot_description.h"
@@ -363,9 +364,10 @@ class DriveNode {
   }
 
   // The LCM thread: feedback paces the periods; while none comes (the bridge or the PLC is
-  // absent) it steps every period by itself.
+  // absent) it steps every period by itself (odd::drive::FeedbackPacing).
   void lcmLoop() {
-    const int wait_ms = std::max(1, static_cast<int>(std::lround(np_.drive.period * 1e3)));
+    const odd::drive::FeedbackPacing pacing(np_.drive.period);
+    int wait_ms = 1;
     while (running_) {
       if (lcm_.handleTimeout(wait_ms) < 0) {  // LCM's socket failed: say so, do not spin
         ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed");
@@ -373,10 +375,11 @@ class DriveNode {
       }
       std::lock_guard<std::mutex> lock(mutex_);
       const double t = monotonic();
-      if (t - last_feedback_ > 1.5 * np_.drive.period && t - core_.last().t >= np_.drive.period) {
+      if (pacing.due(t, last_feedback_, core_.last().t)) {
         core_.setDriveFeedback(Vector3::Zero());  // no torques measured now: none to predict from
         period(t);
       }
+      wait_ms = pacing.waitMs(t, last_feedback_, core_.last().t);
     }
   }
 
