@@ -17,6 +17,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2_ros/transform_broadcaster.h>
 
+#include <pthread.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -366,6 +367,8 @@ class DriveNode {
   // The LCM thread: feedback paces the periods; while none comes (the bridge or the PLC is
   // absent) it steps every period by itself (odd::drive::FeedbackPacing).
   void lcmLoop() {
+    // Named for top -H and make bench-ros, which tell its CPU from LCM's and roscpp's threads.
+    pthread_setname_np(pthread_self(), "drive_periods");
     const odd::drive::FeedbackPacing pacing(np_.drive.period);
     int wait_ms = 1;
     while (running_) {
@@ -384,51 +387,59 @@ class DriveNode {
   }
 
   // ---- outputs ------------------------------------------------------------------------------
+  // Built under the lock, published after it: the LCM thread's next period waits for no
+  // serialisation and no socket write. (publish_mutex_ keeps the messages in order should the
+  // spinner's two threads ever run the timer's callbacks at once.)
   void onPublish(const ros::TimerEvent&) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const ros::Time now = ros::Time::now();
-    const odd::drive::Odometry& od = core_.odometry();
-    const odd::Configuration& q = od.configuration();
-    const Vector3 tw = od.twistBase();
-
+    std::lock_guard<std::mutex> in_order(publish_mutex_);
     nav_msgs::Odometry o;
-    o.header.stamp = now;
-    o.header.frame_id = np_.node.odom_frame;
-    o.child_frame_id = np_.node.base_frame;
-    o.pose.pose.position.x = q.q[odd::kX];
-    o.pose.pose.position.y = q.q[odd::kY];
-    o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
-    o.twist.twist.linear.x = tw.x();
-    o.twist.twist.linear.y = tw.y();
-    o.twist.twist.angular.z = tw.z();
-    for (int i = 0; i < 6; ++i) {
-      o.pose.covariance[7 * i] = np_.node.pose_covariance_diagonal[i];
-      o.twist.covariance[7 * i] = np_.node.twist_covariance_diagonal[i];
-    }
-    odom_pub_.publish(o);
-    odom_rate_.tick();
+    geometry_msgs::TransformStamped tf;
+    sensor_msgs::JointState js;
+    offset_diff_drive::ChassisState state;
+    bool send_tf = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      const ros::Time now = ros::Time::now();
+      const odd::drive::Odometry& od = core_.odometry();
+      const odd::Configuration& q = od.configuration();
+      const Vector3 tw = od.twistBase();
 
-    if (enable_odom_tf_) {
-      geometry_msgs::TransformStamped tf;
+      o.header.stamp = now;
+      o.header.frame_id = np_.node.odom_frame;
+      o.child_frame_id = np_.node.base_frame;
+      o.pose.pose.position.x = q.q[odd::kX];
+      o.pose.pose.position.y = q.q[odd::kY];
+      o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
+      o.twist.twist.linear.x = tw.x();
+      o.twist.twist.linear.y = tw.y();
+      o.twist.twist.angular.z = tw.z();
+      for (int i = 0; i < 6; ++i) {
+        o.pose.covariance[7 * i] = np_.node.pose_covariance_diagonal[i];
+        o.twist.covariance[7 * i] = np_.node.twist_covariance_diagonal[i];
+      }
+      odom_rate_.tick();
+
+      send_tf = enable_odom_tf_;
       tf.header = o.header;
       tf.child_frame_id = np_.node.base_frame;
       tf.transform.translation.x = q.q[odd::kX];
       tf.transform.translation.y = q.q[odd::kY];
       tf.transform.rotation = o.pose.pose.orientation;
-      tf_.sendTransform(tf);
+
+      js.header.stamp = now;
+      js.name = {odd::kLeftWheelJoint, odd::kRightWheelJoint, odd::kPlatformJoint,
+                 odd::kCasterSwivelJoint, odd::kCasterWheelJoint};
+      js.position = {q.q[odd::kAlphaL], q.q[odd::kAlphaR], q.q[odd::kPhi], q.q[odd::kBeta],
+                     q.q[odd::kAlphaC]};
+      const Vector3& r = od.axisRates();
+      js.velocity = {r[0], r[1], r[2], 0.0, 0.0};
+
+      state = chassisState(now);
     }
-
-    sensor_msgs::JointState js;
-    js.header.stamp = now;
-    js.name = {odd::kLeftWheelJoint, odd::kRightWheelJoint, odd::kPlatformJoint,
-               odd::kCasterSwivelJoint, odd::kCasterWheelJoint};
-    js.position = {q.q[odd::kAlphaL], q.q[odd::kAlphaR], q.q[odd::kPhi], q.q[odd::kBeta],
-                   q.q[odd::kAlphaC]};
-    const Vector3& r = od.axisRates();
-    js.velocity = {r[0], r[1], r[2], 0.0, 0.0};
+    odom_pub_.publish(o);
+    if (send_tf) tf_.sendTransform(tf);
     joint_pub_.publish(js);
-
-    state_pub_.publish(chassisState(now));
+    state_pub_.publish(state);
   }
 
   offset_diff_drive::ChassisState chassisState(const ros::Time& now) const {
@@ -739,6 +750,7 @@ class DriveNode {
 
   NodeParams np_;
   std::mutex mutex_;  // the core, the counters and the LCM side; not a real-time loop
+  std::mutex publish_mutex_;  // onPublish's, taken before mutex_
   DriveController core_;
   lcm::LCM lcm_;
   std::int64_t session_, sequence_ = 0;

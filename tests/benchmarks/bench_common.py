@@ -1,4 +1,4 @@
-"""What the benchmark drivers share: a process's CPU time, and matching each published command
+"""What the benchmark drivers share: a process's CPU time (and its threads'), and matching each published command
 to the first UDP command frame that carries it."""
 import os
 
@@ -8,6 +8,22 @@ def cpu_seconds(pid):
     with open(f"/proc/{pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def thread_cpu_seconds(pid):
+    """User + system CPU time so far [s] of each of a process's threads, summed by thread name."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                head, tail = f.read().rsplit(")", 1)
+        except FileNotFoundError:  # ended meanwhile
+            continue
+        fields = tail.split()
+        name = head.split("(", 1)[1]
+        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / os.sysconf(
+            "SC_CLK_TCK")
+    return out
 
 
 def frame_latencies(sent, frames, window=200):

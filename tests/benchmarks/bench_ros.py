@@ -23,10 +23,11 @@ import time
 # The private network namespace's helper lives with the e2e harness (tests/e2e).
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "e2e"))
 import netns  # noqa: E402
-from bench_common import cpu_seconds, frame_latencies
+from bench_common import cpu_seconds, frame_latencies, thread_cpu_seconds
 from stack import start_roscore  # noqa: E402
 
 RECORD = "/tmp/odd_bench_ros.rec"
+PERIODS = "drive_periods"  # drive_node's LCM thread, where its periods run
 
 
 def drive_config_with_limiter():
@@ -71,11 +72,13 @@ def main():
         pub = rospy.Publisher("cmd_vel", Twist, queue_size=10, tcp_nodelay=True)
         time.sleep(6)
         pid = int(subprocess.check_output(["pgrep", "-n", "-x", "drive_node"]).split()[0])
+        bridge = int(subprocess.check_output(["pgrep", "-n", "-x", "plc_bridge"]).split()[0])
         print(f"bench-ros: {args.seconds:.0f} s of cmd_vel at {args.rate:.0f} Hz, "
               f"drive_node pid {pid}, dynamic limiter {'on' if args.dynamic_limits else 'off'}",
               flush=True)
         sent = []
-        cpu0, wall0 = cpu_seconds(pid), time.monotonic()
+        cpu0, threads0, bridge0 = cpu_seconds(pid), thread_cpu_seconds(pid), cpu_seconds(bridge)
+        wall0 = time.monotonic()
         k = 0
         next_t = time.monotonic()
         while time.monotonic() - wall0 < args.seconds:
@@ -89,7 +92,11 @@ def main():
             # A random phase against the bridge's 4 ms grid: 50 ms would always land alike.
             next_t += 1.0 / args.rate + random.uniform(0.0, 0.004)
             time.sleep(max(0.0, next_t - time.monotonic()))
-        cpu = (cpu_seconds(pid) - cpu0) / (time.monotonic() - wall0)
+        wall = time.monotonic() - wall0
+        cpu = (cpu_seconds(pid) - cpu0) / wall
+        threads = thread_cpu_seconds(pid)
+        periods = (threads.get(PERIODS, 0.0) - threads0.get(PERIODS, 0.0)) / wall
+        bridge_cpu = (cpu_seconds(bridge) - bridge0) / wall
         time.sleep(0.5)
     finally:
         for p in reversed(procs):
@@ -100,9 +107,12 @@ def main():
                 os.killpg(p.pid, signal.SIGKILL)
     frames = []
     with open(RECORD) as f:
-        for line in f:
-            t, _, _, _, _, _, platform = line.split()
-            frames.append((int(t), float(platform)))
+        lines = f.read().splitlines()
+    if lines and len(lines[-1].split()) != 7:
+        lines.pop()  # cut short by the emulator's stop
+    for line in lines:
+        t, _, _, _, _, _, platform = line.split()
+        frames.append((int(t), float(platform)))
     latencies = frame_latencies(sent, frames, window=100)
     if len(latencies) < 0.9 * len(sent):
         sys.exit(f"bench-ros: only {len(latencies)} of {len(sent)} commands found in the frames")
@@ -112,6 +122,10 @@ def main():
           f"(period 4 ms)")
     print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s, dynamic limiter "
           f"{'on' if args.dynamic_limits else 'off'}")
+    print(f"  its thread {PERIODS} (the feedback's handling, the drive's step, the command's "
+          f"send) {100 * periods:.2f} %, the others (LCM's receive thread, roscpp's) "
+          f"{100 * (cpu - periods):.2f} %; plc_bridge in the same window {100 * bridge_cpu:.2f} %"
+          " (the same LCM traffic, the UDP link, no ROS)")
 
 
 if __name__ == "__main__":
