@@ -7,8 +7,9 @@
 namespace odd::drive {
 
 namespace {
-// Feedback is missing once 1.5 periods passed without it: its jitter on a loaded machine stays
-// under half a period, and a lost frame costs one self-paced step half a period late.
+// Feedback is missing once 1.5 periods passed without it: a frame early and the next one late
+// stay under half a period together (a quarter each) on a loaded machine, and a lost frame
+// costs one self-paced step half a period late.
 constexpr double kMissingAfter = 1.5;
 }  // namespace
 
@@ -23,13 +24,18 @@ double FeedbackPacing::nextDue(double last_feedback, double last_step) const {
 }
 
 bool FeedbackPacing::due(double t, double last_feedback, double last_step) const {
-  return t - last_feedback > kMissingAfter * period_ && t - last_step >= period_;
+  return t >= nextDue(last_feedback, last_step);
 }
 
 int FeedbackPacing::waitMs(double t, double last_feedback, double last_step) const {
-  // (less a nanosecond: t + 4 ms - t is 4.0000000000000036 ms in doubles, not a reason to wait 5)
-  const double ms = std::ceil((nextDue(last_feedback, last_step) - t) * 1e3 - 1e-6);
-  return ms < 1 ? 1 : ms > 1e6 ? 1000000 : static_cast<int>(ms);
+  // Less a microsecond before rounding up: t + 4 ms - t is 4.0000000000000036 ms in doubles,
+  // and on a clock of seconds since boot the error grows with the uptime (8 ns after six years),
+  // not a reason to wait 5. A wait that ends a microsecond short is followed by one of 1 ms;
+  // select's waits end later than asked, not earlier.
+  const double ms = std::ceil((nextDue(last_feedback, last_step) - t) * 1e3 - 1e-3);
+  // At most the 1.5 periods after a frame (the node reads t after the last step and frame).
+  const double longest = std::ceil(kMissingAfter * period_ * 1e3);
+  return static_cast<int>(std::clamp(ms, 1.0, std::max(1.0, longest)));
 }
 
 }  // namespace odd::drive

@@ -388,10 +388,9 @@ class DriveNode {
 
   // ---- outputs ------------------------------------------------------------------------------
   // Built under the lock, published after it: the LCM thread's next period waits for no
-  // serialisation and no socket write. (publish_mutex_ keeps the messages in order should the
-  // spinner's two threads ever run the timer's callbacks at once.)
+  // serialisation and no socket write. (In order all the same: roscpp schedules a timer's next
+  // callback only once its last one has returned.)
   void onPublish(const ros::TimerEvent&) {
-    std::lock_guard<std::mutex> in_order(publish_mutex_);
     nav_msgs::Odometry o;
     geometry_msgs::TransformStamped tf;
     sensor_msgs::JointState js;
@@ -750,7 +749,6 @@ class DriveNode {
 
   NodeParams np_;
   std::mutex mutex_;  // the core, the counters and the LCM side; not a real-time loop
-  std::mutex publish_mutex_;  // onPublish's, taken before mutex_
   DriveController core_;
   lcm::LCM lcm_;
   std::int64_t session_, sequence_ = 0;

@@ -1,5 +1,5 @@
-"""What the benchmark drivers share: a process's CPU time (and its threads'), and matching each published command
-to the first UDP command frame that carries it."""
+"""What the benchmark drivers share: a process's CPU time (and its threads'), and matching each
+published command to the first UDP command frame that carries it."""
 import os
 
 

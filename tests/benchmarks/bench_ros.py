@@ -78,6 +78,8 @@ def main():
               flush=True)
         sent = []
         cpu0, threads0, bridge0 = cpu_seconds(pid), thread_cpu_seconds(pid), cpu_seconds(bridge)
+        if PERIODS not in threads0:
+            sys.exit(f"bench-ros: drive_node has no thread named {PERIODS} (an older build?)")
         wall0 = time.monotonic()
         k = 0
         next_t = time.monotonic()
@@ -123,7 +125,8 @@ def main():
     print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s, dynamic limiter "
           f"{'on' if args.dynamic_limits else 'off'}")
     print(f"  its thread {PERIODS} (the feedback's handling, the drive's step, the command's "
-          f"send) {100 * periods:.2f} %, the others (LCM's receive thread, roscpp's) "
+          f"send) {100 * periods:.2f} %, the others (LCM's receive thread, roscpp's, which also "
+          f"run the periods a cmd_vel starts) "
           f"{100 * (cpu - periods):.2f} %; plc_bridge in the same window {100 * bridge_cpu:.2f} %"
           " (the same LCM traffic, the UDP link, no ROS)")
 

@@ -18,7 +18,8 @@ class FeedbackPacing {
   bool due(double t, double last_feedback, double last_step) const;
 
   /// [ms] for the LCM thread to wait at t for a frame: until a step without feedback can first
-  /// be due, rounded up (a wait ends no earlier than asked), at least 1.
+  /// be due, rounded up (a wait ends no earlier than asked), at least 1 and at most 1.5
+  /// periods (so that the thread sees a stop request within them).
   int waitMs(double t, double last_feedback, double last_step) const;
 
  private:
