@@ -28,8 +28,8 @@ class Live:
         self.odom = None
         self.diag = {}  # status name -> (level, message, wall time)
         self.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=10, tcp_nodelay=True)
-        self.goal = rospy.Publisher("move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
-        self.path = rospy.Publisher("path", Path, queue_size=1, latch=True)
+        self.goal = self.path = None
+        self._latched()
         rospy.Subscriber("chassis_state", ChassisState, self._set("chassis"), queue_size=1)
         rospy.Subscriber("ground_truth/odom", Odometry, self._set("truth"), queue_size=1)
         rospy.Subscriber("odom", Odometry, self._set("odom"), queue_size=1)
@@ -46,11 +46,25 @@ class Live:
             for s in msg.status:
                 self.diag[s.name] = (s.level, s.message, time.monotonic())
 
+    def _latched(self):
+        """The goal and path publishers, latched (a goal published before planner_node has
+        connected still reaches it), new for each run: a latched message outlives its run, and
+        the next run's planner_node took an earlier run's goal and path on connecting (the path
+        accepted as soon as the odometry came, the run's own path then planned anew from the
+        moving robot: 1.5 s of planning, and the odometry stale)."""
+        for pub in (self.goal, self.path):
+            if pub is not None:
+                pub.unregister()
+        self.goal = rospy.Publisher("move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+        self.path = rospy.Publisher("path", Path, queue_size=1, latch=True)
+
     def forget(self):
-        """Drops what the previous run left, so that wait_ready() sees the new stack's messages."""
+        """Drops what the previous run left, so that wait_ready() sees the new stack's messages,
+        and the previous run's latched goal and path."""
         with self.lock:
             self.chassis = self.truth = self.odom = None
             self.diag = {}
+        self._latched()
 
     def fresh(self, attr, max_age=0.5):
         with self.lock:

@@ -1,4 +1,4 @@
-// When drive_node steps without the PLC's feedback (docs/ros.md, "Each 4 ms period"): each
+// When drive_node steps without the PLC's feedback (docs/ros.md, drive_node's period): each
 // feedback frame paces one period; where none came for 1.5 periods (the bridge or the PLC is
 // absent, or a reply was lost) the node steps by itself, once a period. Its LCM thread sleeps
 // until such a step can be due, not for one period: feedback comes every period, late about as
