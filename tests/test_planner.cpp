@@ -213,6 +213,47 @@ TEST(Planner, FailsWithAReasonAndStops) {
   EXPECT_EQ(planner.status().state, PlannerStatus::State::kDriving);
 }
 
+// planner_node plans in its callback: a plan that took longer than the odometry's timeout has
+// its first period late, with the odometry that came meanwhile still queued behind it. That
+// period starts the plan's clock and is not judged by the odometry; the next one is.
+TEST(Planner, APlanReadyAfterTheOdometryTimeoutStartsWhenReady) {
+  for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
+    SCOPED_TRACE(toString(strategy));
+    DriveLoop loop(0.0);
+    const PlannerSettings s = settings(strategy);
+    const double late = s.odom_timeout + 1.0;
+    const Pose2 goal{-3.0, 0.0, 0.0};
+    Planner slow(loop.p, s), fast(loop.p, s);
+    ASSERT_TRUE(slow.setGoal(0, loop.odom(), goal)) << slow.status().reason;
+    ASSERT_TRUE(fast.setGoal(late, loop.odom(), goal));
+    // The first period, the odometry last seen before the planning: driving, at the plan's
+    // start.
+    const Setpoint a = slow.next(late, loop.odom(), 0.0, Vec2::Zero());
+    EXPECT_EQ(slow.status().state, PlannerStatus::State::kDriving) << slow.status().reason;
+    const Setpoint b = fast.next(late, loop.odom(), late, Vec2::Zero());
+    EXPECT_EQ(a.v, b.v);
+    EXPECT_EQ(a.wp, b.wp);
+    // Later on, both at the same point of their plans, and moving.
+    const double t = late + 0.5;
+    const Setpoint c = slow.next(t, loop.odom(), t, Vec2::Zero());
+    EXPECT_EQ(c.v, fast.next(t, loop.odom(), t, Vec2::Zero()).v);
+    EXPECT_GT(c.v.norm(), 0.0);
+    // The odometry still not come by the second period: stale, as ever.
+    ASSERT_TRUE(slow.setGoal(0, loop.odom(), goal));
+    slow.next(late, loop.odom(), 0.0, Vec2::Zero());
+    EXPECT_EQ(slow.next(late + 0.004, loop.odom(), 0.0, Vec2::Zero()).v, Vec2::Zero());
+    EXPECT_NE(slow.status().reason.find("odometry stale"), std::string::npos);
+    // Within the timeout the plan's clock runs from the request, as before.
+    ASSERT_TRUE(slow.setGoal(0, loop.odom(), goal));
+    ASSERT_TRUE(fast.setGoal(0, loop.odom(), goal));
+    fast.next(0.0, loop.odom(), 0.0, Vec2::Zero());
+    const double soon = 0.5 * s.odom_timeout;
+    EXPECT_EQ(slow.next(soon, loop.odom(), soon, Vec2::Zero()).v,
+              fast.next(soon, loop.odom(), soon, Vec2::Zero()).v);
+    EXPECT_GT(fast.next(soon, loop.odom(), soon, Vec2::Zero()).v.norm(), 0.0);
+  }
+}
+
 TEST(Planner, AtTheGoalOnlyThePlatformTurns) {
   DriveLoop loop(0.0);
   Planner planner(loop.p, settings());

@@ -97,7 +97,10 @@ class Planner {
   bool cancel(const std::string& why = "cancelled: braking to a stop");
 
   /// The setpoint for the period [t, t + dt) from the odometry q that arrived at odom_t [s] and
-  /// the platform axis' velocity v [m/s]. Zero when idle, arrived or failed.
+  /// the platform axis' velocity v [m/s]. Zero when idle, arrived or failed; fails when the
+  /// odometry is older than odom_timeout. A plan whose first period comes more than
+  /// odom_timeout after its request (planning took that long) starts its clock at that period,
+  /// and its odometry is judged from the next one on.
   Setpoint next(double t, const Configuration& q, double odom_t, const Vec2& v);
 
   const PlannerStatus& status() const { return status_; }
@@ -123,6 +126,7 @@ class Planner {
   bool has_yaw_ = false;
   double goal_yaw_ = 0;
   double t0_ = 0;
+  bool first_period_ = false;  // the plan has not had a period yet
   int last_replans_ = 0;
   bool plan_changed_ = false;
   int moving_samples_ = 0, drive_samples_ = 0;  // since the goal, for drive_fraction

@@ -168,6 +168,7 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
   has_yaw_ = has_yaw;
   goal_yaw_ = yaw;
   t0_ = t;
+  first_period_ = true;
   last_replans_ = 0;
   plan_changed_ = true;
   startStatus(std::string("driving with strategy ") + toString(s_.strategy));
@@ -283,7 +284,15 @@ bool Planner::takePlanChanged() {
 Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Vec2& v) {
   Setpoint sp;
   if (status_.state != PlannerStatus::State::kDriving) return sp;
-  if (t - odom_t > s_.odom_timeout) {
+  // A plan that took longer than the odometry's timeout (a long path timed by the dynamics;
+  // planner_node plans in its callback) starts its clock at its first period rather than
+  // 1.5 s into itself, and the odometry that came meanwhile, still queued behind this period
+  // in the node, is judged from the next period on: a path sent while driving failed so.
+  const bool late_start = first_period_ && t - t0_ > s_.odom_timeout;
+  first_period_ = false;
+  if (late_start) {
+    t0_ = t;
+  } else if (t - odom_t > s_.odom_timeout) {
     fail("odometry stale for " + std::to_string(t - odom_t) + " s: stopped");
     return sp;
   }
