@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <cmath>
 
 #include "offset_diff_drive/dynamics.h"
+#include "offset_diff_drive/small_lu.h"
 #include "offset_diff_drive/stability.h"
 #include "test_fixtures.h"
 
@@ -202,6 +204,36 @@ TEST(Dynamics, InverseDynamicsFedToForwardReproducesTheMotion) {
 // One state, several accelerations (the dynamic limiter's three a period): each as the forward
 // dynamics has it, and the torques and forces affine in the axis accelerations, which the
 // limiter's closed-form scale relies on.
+// SmallLu against Eigen's PartialPivLU on random systems, on ones whose leading entry is zero
+// (no solve without pivoting) or tiny (without pivoting, a multiplier of 1e13 and the error
+// with it); a singular system gives non-finite values.
+TEST(SmallLu, SolvesAsEigensPartialPivLu) {
+  RandomStates rnd(43);
+  using M5 = Eigen::Matrix<double, 5, 5>;
+  using V5 = Eigen::Matrix<double, 5, 1>;
+  auto check = [](const M5& a, const V5& b) {
+    const V5 x = SmallLu<5>(a).solve(b);
+    const V5 ref = Eigen::PartialPivLU<M5>(a).solve(b);
+    EXPECT_LT((a * x - b).norm(), 1e-12 * (1.0 + a.norm() * x.norm()));
+    EXPECT_LT((x - ref).norm(), 1e-10 * (1.0 + ref.norm()));
+  };
+  for (int n = 0; n < 100; ++n) {
+    M5 a;
+    V5 b;
+    for (int i = 0; i < 5; ++i) {
+      b[i] = rnd.uniform(-3.0, 3.0);
+      for (int j = 0; j < 5; ++j) a(i, j) = rnd.uniform(-2.0, 2.0);
+    }
+    check(a, b);
+    a(0, 0) = 0.0;
+    check(a, b);
+    a(0, 0) = 1e-13;
+    check(a, b);
+  }
+  const Eigen::Matrix3d singular = Eigen::Matrix3d::Ones();
+  EXPECT_FALSE(SmallLu<3>(singular).solve(Eigen::Vector3d(1, 2, 3)).allFinite());
+}
+
 TEST(Dynamics, InverseDynamicsAtOneStateServesEveryAccelerationAffinely) {
   const RobotParams p = withPayload();
   RandomStates rnd(39);
@@ -221,6 +253,15 @@ TEST(Dynamics, InverseDynamicsAtOneStateServesEveryAccelerationAffinely) {
       inv[k] = at.solve(qdd);
       const DynamicsSolution fwd = forwardDynamics(p, c, qd, inv[k].u, ext);
       EXPECT_LT((fwd.qdd - qdd).norm(), 1e-9 * (1.0 + qdd.norm()));
+    }
+    // The affine maps give the same, for any acceleration.
+    const InverseDynamicsAt::Affine map = at.affine();
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector4d one_a(1.0, accels[k][0], accels[k][1], accels[k][2]);
+      const Vector8 qdd = at.acceleration(accels[k]), sol = map.solution * one_a;
+      EXPECT_LT((map.qdd * one_a - qdd).norm(), 1e-12 * (1.0 + qdd.norm()));
+      EXPECT_LT((sol.head<3>() - inv[k].u).norm(), 1e-9 * (1.0 + inv[k].u.norm()));
+      EXPECT_LT((sol.tail<5>() - inv[k].lambda).norm(), 1e-9 * (1.0 + inv[k].lambda.norm()));
     }
     const Vector3 u_blend = inv[1].u + s * (inv[2].u - inv[1].u);
     const Vector5 l_blend = inv[1].lambda + s * (inv[2].lambda - inv[1].lambda);

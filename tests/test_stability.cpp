@@ -72,7 +72,6 @@ TEST(Stability, CasterAngleMovesTheSupportTriangle) {
   EXPECT_NEAR(moved, tipoverMargin(p, Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2)), 1e-12);
 }
 
-
 TEST(DynamicSupport, MassAccelerationsAreTheSecondDerivativesOfThePositions) {
   const RobotParams p = loaded();
   RandomStates rnd(7);
@@ -111,6 +110,24 @@ TEST(DynamicSupport, AtRestAndAtConstantVelocityItIsTheStaticSupport) {
     qd[kY] = rnd.uniform(-2, 2);
     const Support moving = dynamicSupport(p, c, qd, Vector8::Zero());
     EXPECT_LT((moving.zmp - s.com).norm(), 1e-12);
+  }
+}
+
+// dynamicSupportMap is dynamicSupport for every q_ddot: the zero-moment point affine in it.
+TEST(DynamicSupport, ItsAffineMapIsItForEveryAcceleration) {
+  const RobotParams p = loaded();
+  RandomStates rnd(9);
+  for (int n = 0; n < 50; ++n) {
+    const Configuration c = rnd.configuration();
+    const Vector8 qd = randomVector8(rnd, 3.0);
+    const SupportMap map = dynamicSupportMap(p, c, qd);
+    for (int k = 0; k < 3; ++k) {
+      const Vector8 qdd = k == 0 ? Vector8::Zero() : randomVector8(rnd, 20.0);
+      const Support s = dynamicSupport(p, c, qd, qdd);
+      EXPECT_LT((map.at_rest_accel.zmp + map.zmp_slope * qdd - s.zmp).norm(), 1e-12) << n;
+      EXPECT_EQ(map.at_rest_accel.com, s.com);
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(map.at_rest_accel.triangle[i], s.triangle[i]);
+    }
   }
 }
 

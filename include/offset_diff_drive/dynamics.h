@@ -5,9 +5,8 @@
 
 #include <array>
 
-#include <Eigen/LU>
-
 #include "offset_diff_drive/kinematics.h"
+#include "offset_diff_drive/small_lu.h"
 #include "offset_diff_drive/stability.h"
 
 namespace odd {
@@ -76,8 +75,8 @@ Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, co
                                 const Vector3& qdd_axes);
 
 /// The inverse dynamics at one state (c, q_dot, q_ext) for any number of accelerations: the
-/// factorisations are made once, and each acceleration costs a few products (the dynamic
-/// limiter asks three a period). constrainedAcceleration and inverseDynamics are its one-shot
+/// factorisations are made once, and each acceleration costs two solves (or, by affine(), a
+/// product: DemandAt's predictions). constrainedAcceleration and inverseDynamics are its one-shot
 /// forms. Throws std::invalid_argument on non-finite input.
 class InverseDynamicsAt {
  public:
@@ -89,6 +88,14 @@ class InverseDynamicsAt {
   /// inverseDynamics' torques and constraint forces of q_ddot (std::invalid_argument where it
   /// violates the constraints).
   InverseSolution solve(const Vector8& qdd) const;
+  /// acceleration and solve as affine maps of the axis accelerations a [rad/s^2], in one pass:
+  /// q_ddot = qdd [1; a] and [u; lambda] = solution [1; a] (column 0 their value at a = 0,
+  /// column 1 + i their change per rad/s^2 of axis i). Exact: both are affine in a.
+  struct Affine {
+    Eigen::Matrix<double, 8, 4> qdd;
+    Eigen::Matrix<double, 8, 4> solution;
+  };
+  Affine affine() const;
 
  private:
   // inverseDynamics' one solve needs no accelerations: without their factorisation.
@@ -102,10 +109,13 @@ class InverseDynamicsAt {
   Matrix58 ab_;      // the constraints on body rates
   Matrix53 a_axes_;  // the constraints' columns of the axes (coordinates)
   Vector5 a_bias_;   // A_dot q_dot
-  // The factorisations: the constraints' columns of the passive coordinates, and
-  // [T^-T T_u, Ab^T] of the torques and multipliers.
-  Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>> passive_;
-  Eigen::PartialPivLU<Matrix8> k_;
+  // eq. 30's torques and multipliers of its right-hand side r (in body rates).
+  InverseSolution torquesAndMultipliers(const Vector8& r) const;
+
+  // The factorisations: the constraints' columns of the passive coordinates, and the rows of
+  // eq. 30 the torques do not enter (torquesAndMultipliers).
+  SmallLu<5> passive_;
+  SmallLu<5> multipliers_;
 };
 
 /// Forward dynamics in the constraints' null space: with q_dot = N(q) nu, nu the axis rates

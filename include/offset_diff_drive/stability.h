@@ -70,6 +70,15 @@ Support support(const RobotParams& p, const Configuration& c);
 Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
                        const Vector8& qdd);
 
+/// dynamicSupport at c and qd for any q_ddot, the body points computed once (DemandAt's
+/// predictions): the zero-moment point is affine in q_ddot (the mass accelerations are),
+/// zmp = at_rest_accel.zmp + zmp_slope q_ddot.
+struct SupportMap {
+  Support at_rest_accel;                  ///< dynamicSupport(p, c, qd, 0)
+  Eigen::Matrix<double, 2, 8> zmp_slope;  ///< [m per unit of q_ddot]
+};
+SupportMap dynamicSupportMap(const RobotParams& p, const Configuration& c, const Vector8& qd);
+
 /// Ground projection of the centre of mass [m] (support(p, c).com).
 Vec2 centreOfMass(const RobotParams& p, const Configuration& c);
 

@@ -1,6 +1,5 @@
 #include "offset_diff_drive/dynamics.h"
 
-#include <Eigen/LU>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -401,6 +400,35 @@ DynamicsSolution forwardDynamics(const RobotParams& p, const Configuration& c, c
   return solveConstrained(b, forcesToBody(q) - b.bias);
 }
 
+namespace {
+
+// In body rates eq. 30 with the multipliers kept is [T^-T T_u, Ab^T] [u; lambda] = r, with
+// r = Mb u_ddot + bias - T^-T q_ext. The torques enter four of its rows (forcesToBody of the
+// axes): the wheels' spins u_l and u_r, and the platform's torque w_p with its reaction on the
+// chassis w_c (-1). The other four rows and the sum of w_c's and w_p's hold the multipliers
+// alone: five equations in five unknowns; then each torque is its row's remainder.
+Vector5 multiplierRows(const Vector8& v) {
+  Vector5 out;
+  out << v[kUx], v[kUy], v[kWf], v[kUc], v[kWc] + v[kWp];
+  return out;
+}
+
+Eigen::Matrix<double, 5, 5> multiplierRows(const Eigen::Matrix<double, 8, 5>& g) {
+  Eigen::Matrix<double, 5, 5> out;
+  out << g.row(kUx), g.row(kUy), g.row(kWf), g.row(kUc), g.row(kWc) + g.row(kWp);
+  return out;
+}
+
+}  // namespace
+
+InverseSolution InverseDynamicsAt::torquesAndMultipliers(const Vector8& r) const {
+  InverseSolution out;
+  out.lambda = multipliers_.solve(multiplierRows(r));
+  out.u << r[kUl] - ab_.col(kUl).dot(out.lambda), r[kUr] - ab_.col(kUr).dot(out.lambda),
+      r[kWp] - ab_.col(kWp).dot(out.lambda);
+  return out;
+}
+
 InverseDynamicsAt::InverseDynamicsAt(const RobotParams& p, const Configuration& c,
                                      const Vector8& qd, const Vector8& q_ext,
                                      bool accelerations) {
@@ -414,19 +442,14 @@ InverseDynamicsAt::InverseDynamicsAt(const RobotParams& p, const Configuration& 
   a_axes_ = a.leftCols<3>();
   a_bias_ = constraintBias(p, fr, qd);
   if (accelerations) passive_.compute(a.rightCols<5>());
-  // In body rates: [T^-T T_u, Ab^T] [u; lambda] = Mb u_ddot + bias - T^-T q_ext (eq. 30 with
-  // the multipliers kept).
-  Matrix8 k = Matrix8::Zero();
-  for (int i = 0; i < 3; ++i) k.col(i) = forcesToBody(Vector8::Unit(i));
-  k.rightCols<5>() = ab_.transpose();
-  k_.compute(k);
+  multipliers_.compute(multiplierRows(Eigen::Matrix<double, 8, 5>(ab_.transpose())));
 }
 
 namespace {
 
 // The q_ddot of the axes' accelerations with the passive part from the constraints,
 // A_passive q_ddot_passive = -A_dot q_dot - A_axes q_ddot_axes.
-Vector8 withPassive(const Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>>& passive,
+Vector8 withPassive(const SmallLu<5>& passive,
                     const Matrix53& a_axes, const Vector5& a_bias, const Vector3& qdd_axes) {
   Vector8 qdd;
   qdd << qdd_axes, passive.solve(-a_bias - a_axes * qdd_axes);
@@ -448,8 +471,24 @@ InverseSolution InverseDynamicsAt::solve(const Vector8& qdd) const {
   if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
     throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
   }
-  const Vector8 sol = k_.solve(mb_ * udd + rhs0_);
-  return {sol.head<3>(), sol.tail<5>()};
+  return torquesAndMultipliers(mb_ * udd + rhs0_);
+}
+
+InverseDynamicsAt::Affine InverseDynamicsAt::affine() const {
+  // Column by column: Eigen's solves and products of several right-hand sides take its general
+  // (blocked) paths, which cost more at these sizes than the fixed-size vector ones.
+  Affine out;
+  for (int j = 0; j < 4; ++j) {
+    // withPassive of a = 0 and of each axis' unit acceleration, less the bias in those columns,
+    // and solve's right-hand side Mb T q_ddot + rhs0, its bias in column 0 alone.
+    const Vector3 axes = j == 0 ? Vector3::Zero().eval() : Vector3::Unit(j - 1).eval();
+    const Vector5 bias = j == 0 ? a_bias_ : Vector5::Zero().eval();
+    out.qdd.col(j) << axes, passive_.solve(-bias - a_axes_ * axes);
+    const Vector8 rhs = mb_ * toBodyRates(out.qdd.col(j));
+    const InverseSolution x = torquesAndMultipliers(j == 0 ? (rhs + rhs0_).eval() : rhs);
+    out.solution.col(j) << x.u, x.lambda;
+  }
+  return out;
 }
 
 InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, const Vector8& qd,
@@ -460,7 +499,7 @@ InverseSolution inverseDynamics(const RobotParams& p, const Configuration& c, co
 Vector8 constrainedAcceleration(const RobotParams& p, const Configuration& c, const Vector8& qd,
                                 const Vector3& qdd_axes) {
   const Matrix58 a = constraintMatrix(p, c);
-  const Eigen::PartialPivLU<Eigen::Matrix<double, 5, 5>> passive(a.rightCols<5>());
+  const SmallLu<5> passive(a.rightCols<5>());
   return withPassive(passive, a.leftCols<3>(), constraintBias(p, c, qd), qdd_axes);
 }
 

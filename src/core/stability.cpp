@@ -76,17 +76,42 @@ Support support(const RobotParams& p, const Configuration& c) {
   return {{b.wheel_l, b.wheel_r, b.caster_contact}, com, com};
 }
 
+namespace {
+
+// How far the inertial forces move the zero-moment point from the centre of mass [m]:
+// -sum_i m_i h_i a_i / (g sum_i m_i).
+Vec2 zmpShift(const RobotParams& p, const MassPoints& m, const MassAccelerations& a) {
+  Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
+  for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
+  return -moment / (kGravity * p.totalMass());
+}
+
+}  // namespace
+
 Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
                        const Vector8& qdd) {
   const BodyPoints b = bodyPoints(p, c);
   const MassPoints m = massPoints(p, c, b);
-  const MassAccelerations a = massAccelerations(m, b, qd, qdd);
-  Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
-  for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
   const Vec2 com = weightedMean(m);
   return {{b.wheel_l, b.wheel_r, b.caster_contact},
           com,
-          com - moment / (kGravity * p.totalMass())};
+          com + zmpShift(p, m, massAccelerations(m, b, qd, qdd))};
+}
+
+SupportMap dynamicSupportMap(const RobotParams& p, const Configuration& c, const Vector8& qd) {
+  const BodyPoints b = bodyPoints(p, c);
+  const MassPoints m = massPoints(p, c, b);
+  const Vec2 com = weightedMean(m);
+  SupportMap out;
+  out.at_rest_accel = {{b.wheel_l, b.wheel_r, b.caster_contact},
+                       com,
+                       com + zmpShift(p, m, massAccelerations(m, b, qd, Vector8::Zero()))};
+  // The mass accelerations' part linear in q_ddot does not depend on q_dot.
+  for (int j = 0; j < 8; ++j) {
+    out.zmp_slope.col(j) =
+        zmpShift(p, m, massAccelerations(m, b, Vector8::Zero(), Vector8::Unit(j)));
+  }
+  return out;
 }
 
 std::array<double, 3> Support::edgeDistances() const {
