@@ -48,6 +48,35 @@ TEST(Demand, ABlendIsThePredictionOfTheAccelerationBetween) {
   }
 }
 
+// kOne solves the dynamics for each prediction, kMany evaluates their affine maps: the same
+// predictions and demands, and both refuse a non-finite acceleration.
+TEST(Demand, BothWaysOfPredictingAgree) {
+  const RobotParams p = test::otbot1Loaded();
+  RandomStates rnd(4);
+  for (int n = 0; n < 200; ++n) {
+    const Configuration c = rnd.configuration();
+    const Vector3 nu = rnd.vector3(10.0), a = rnd.vector3(50.0);
+    const DemandAt many(p, c, nu), one(p, c, nu, DemandAt::Predictions::kOne);
+    const DemandAt::Prediction x = many.predict(a), y = one.predict(a);
+    EXPECT_LT((x.u - y.u).norm(), 1e-9 * (1.0 + y.u.norm())) << n;
+    EXPECT_LT((x.lambda - y.lambda).norm(), 1e-9 * (1.0 + y.lambda.norm())) << n;
+    EXPECT_LT((x.support.zmp - y.support.zmp).norm(), 1e-12) << n;
+    EXPECT_LT((many.torques(a) - one.torques(a)).norm(), 1e-9 * (1.0 + y.u.norm())) << n;
+    const DynamicDemand dx = many.demand(x), dy = one.demand(y);
+    EXPECT_NEAR(dx.margin, dy.margin, 1e-12) << n;
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(dx.normal[i], dy.normal[i], 1e-9 * (1.0 + std::abs(dy.normal[i])));
+  }
+  const Configuration c = rnd.configuration();
+  const Vector3 nan(0.0, std::nan(""), 0.0);
+  for (const DemandAt::Predictions how :
+       {DemandAt::Predictions::kMany, DemandAt::Predictions::kOne}) {
+    const DemandAt at(p, c, Vector3(1.0, 2.0, 0.0), how);
+    EXPECT_THROW(at.predict(nan), std::invalid_argument);
+    EXPECT_THROW(at.torques(nan), std::invalid_argument);
+  }
+}
+
 // Which bounds a demand keeps, with a tolerance for rounding.
 bool keeps(const DemandAt& at, const RobotParams& p, const DynamicDemand& d,
            const DynamicBounds& b) {

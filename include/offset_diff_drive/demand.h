@@ -8,6 +8,7 @@
 
 #include <array>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "offset_diff_drive/dynamics.h"
@@ -58,10 +59,16 @@ enum class DemandBound { kNone, kTorque, kTraction, kTipover };
 /// it. Throws std::invalid_argument on non-finite input.
 class DemandAt {
  public:
-  DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu);
+  /// How the predictions are made. kMany: the constructor takes their affine maps
+  /// (InverseDynamicsAt::affine, dynamicSupportMap), which cost about four predictions of kOne,
+  /// and each prediction is then three small products (the limiter's `now`, the planner's
+  /// points). kOne: each prediction solves the dynamics (a look-ahead's single one).
+  enum class Predictions { kMany, kOne };
+  DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu,
+           Predictions how = Predictions::kMany);
 
   /// The inverse dynamics of one acceleration: torques, multipliers and the zero-moment point,
-  /// each affine in the axis accelerations.
+  /// each affine in the axis accelerations [rad/s^2] (std::invalid_argument where not finite).
   struct Prediction {
     Vector3 u;
     Vector5 lambda;
@@ -98,7 +105,12 @@ class DemandAt {
   const RobotParams& p_;
   Configuration c_;
   Vector8 qd_;
-  InverseDynamicsAt dynamics_;
+  ContactDirections dirs_;
+  std::optional<InverseDynamicsAt> dynamics_;  // kOne's
+  // kMany's: the prediction of zero axis accelerations and the change per rad/s^2 of each axis
+  // (rows u (3), lambda (5), zmp (2)).
+  Prediction zero_;
+  Eigen::Matrix<double, 10, 3> slope_;
   mutable double static_margin_ = std::numeric_limits<double>::quiet_NaN();
 };
 

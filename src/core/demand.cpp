@@ -50,24 +50,45 @@ const Configuration& finite(const Configuration& c, const Vector3& nu) {
 
 }  // namespace
 
-DemandAt::DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu)
-    : p_(p),
-      c_(finite(c, nu)),
-      qd_(ratesFromAxes(p, c, nu)),
-      dynamics_(p, c, qd_, jointFriction(p, qd_)) {}
+DemandAt::DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu, Predictions how)
+    : p_(p), c_(finite(c, nu)), qd_(ratesFromAxes(p, c, nu)), dirs_(contactDirections(c)) {
+  const InverseDynamicsAt dynamics(p, c_, qd_, jointFriction(p, qd_));
+  if (how == Predictions::kOne) {
+    dynamics_ = dynamics;
+    return;
+  }
+  const InverseDynamicsAt::Affine d = dynamics.affine();
+  const SupportMap s = dynamicSupportMap(p, c_, qd_);
+  zero_.u = d.solution.col(0).head<3>();
+  zero_.lambda = d.solution.col(0).tail<5>();
+  zero_.support = s.at_rest_accel;
+  zero_.support.zmp += s.zmp_slope * d.qdd.col(0);
+  slope_.topRows<8>() = d.solution.rightCols<3>();
+  slope_.bottomRows<2>() = s.zmp_slope * d.qdd.rightCols<3>();
+}
 
 DemandAt::Prediction DemandAt::predict(const Vector3& axis_accel) const {
-  const Vector8 qdd = dynamics_.acceleration(axis_accel);
-  const InverseSolution inv = dynamics_.solve(qdd);
-  return {inv.u, inv.lambda, dynamicSupport(p_, c_, qd_, qdd)};
+  if (dynamics_) {
+    const Vector8 qdd = dynamics_->acceleration(axis_accel);
+    const InverseSolution inv = dynamics_->solve(qdd);
+    return {inv.u, inv.lambda, dynamicSupport(p_, c_, qd_, qdd)};
+  }
+  if (!axis_accel.allFinite()) throw std::invalid_argument("DemandAt: non-finite acceleration");
+  Prediction x = zero_;
+  x.u += slope_.topRows<3>() * axis_accel;
+  x.lambda += slope_.middleRows<5>(3) * axis_accel;
+  x.support.zmp += slope_.bottomRows<2>() * axis_accel;
+  return x;
 }
 
 Vector3 DemandAt::torques(const Vector3& axis_accel) const {
-  return dynamics_.solve(dynamics_.acceleration(axis_accel)).u;
+  if (dynamics_) return dynamics_->solve(dynamics_->acceleration(axis_accel)).u;
+  if (!axis_accel.allFinite()) throw std::invalid_argument("DemandAt: non-finite acceleration");
+  return zero_.u + slope_.topRows<3>() * axis_accel;
 }
 
 DynamicDemand DemandAt::demand(const Prediction& x) const {
-  const ContactForces f = contactForces(p_, c_, x.lambda, x.support);
+  const ContactForces f = contactForces(p_, dirs_, x.lambda, normalLoads(p_, x.support));
   DynamicDemand d;
   d.torque = x.u;
   d.normal = f.normal;
@@ -123,7 +144,6 @@ DemandAt::Share DemandAt::largestShare(const Prediction& from, const Prediction&
   }
   // Traction use along the step: the multipliers and the normal loads (the weight times the
   // zero-moment point's barycentric coordinates) are affine in s, the directions fixed.
-  const ContactDirections dirs = contactDirections(c_);
   const std::array<double, 3> n0 = normalLoads(p_, from.support), n1 = normalLoads(p_, to.support);
   // How far beyond the bound traction use is at s (> 0: it slides; a contact without load,
   // whose use is infinite, is the margin's to judge, as in crossed()).
@@ -131,7 +151,7 @@ DemandAt::Share DemandAt::largestShare(const Prediction& from, const Prediction&
     const std::array<double, 3> n = {n0[0] + s * (n1[0] - n0[0]), n0[1] + s * (n1[1] - n0[1]),
                                      n0[2] + s * (n1[2] - n0[2])};
     const double use =
-        contactForces(p_, dirs, from.lambda + s * (to.lambda - from.lambda), n).traction_use_max;
+        contactForces(p_, dirs_, from.lambda + s * (to.lambda - from.lambda), n).traction_use_max;
     return std::isfinite(use) ? use - b.traction_use : -b.traction_use;
   };
   double hi = out.s, g_hi = excess(hi);

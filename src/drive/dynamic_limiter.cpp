@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include <Eigen/LU>
+#include "offset_diff_drive/small_lu.h"
 
 namespace odd::drive {
 
@@ -73,7 +73,7 @@ Bound crossedAhead(const RobotParams& p, const Configuration& c, const Vector3& 
   if (!(lookahead > 0.0) || nu.isZero()) return Bound::kNone;
   Configuration later = c;
   later.q += lookahead * qd;
-  const DemandAt there(p, later, nu);
+  const DemandAt there(p, later, nu, DemandAt::Predictions::kOne);
   return toBound(there.crossed(there.demand(Vector3::Zero()), b));
 }
 
@@ -87,7 +87,7 @@ DemandAt::Share loopShare(const RobotParams& p, const DemandAt& now, const Vecto
   const Vector3 u0 = now.torques(Vector3::Zero());
   Matrix3 A;
   for (int i = 0; i < 3; ++i) A.col(i) = now.torques(Vector3::Unit(i)) - u0;
-  const Eigen::PartialPivLU<Matrix3> lu(A);
+  const SmallLu<3> lu(A);
   const Vector3 kp(p.wheel_kp, p.wheel_kp, p.platform_kp);
   const Prediction held = now.predict(lu.solve(feedback.torque - u0));
   if (now.crossed(now.demand(held), b) != DemandBound::kNone) return {};

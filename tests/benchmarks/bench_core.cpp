@@ -181,11 +181,30 @@ void BM_ReversalScenarioOde(benchmark::State& state) {
 }
 BENCHMARK(BM_ReversalScenarioOde)->Unit(benchmark::kMillisecond);
 
-// The dynamic limiter alone: a step within the bounds (the identity: two inverse dynamics and
-// the check) and one it scales back (the closed forms, and the bisection for traction); bit 1
-// of the Arg looks 40 ms ahead (drive_node's while its kinematic limits act: one more inverse
-// dynamics), bit 2 adds the PLC's feedback (the loops' response to the step: four more
-// predictions and their share).
+// A state's predictions (DemandAt) made both ways, with one prediction (Arg 0, 1) and with the
+// three of drive_node's period within its bounds (Arg 2, 3): kMany (even) takes the affine maps
+// first, kOne (odd) solves the dynamics for each.
+void BM_DemandAt(benchmark::State& state) {
+  const odd::RobotParams& p = otbot1();
+  const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0.3, 2.9, -1.2);
+  const odd::Vector3 nu(-8.0, -9.0, 0.5);
+  const auto how = state.range(0) & 1 ? odd::DemandAt::Predictions::kOne
+                                      : odd::DemandAt::Predictions::kMany;
+  const int n = state.range(0) & 2 ? 3 : 1;
+  for (auto _ : state) {
+    const odd::DemandAt at(p, c, nu, how);
+    for (int k = 0; k < n; ++k) benchmark::DoNotOptimize(at.predict(odd::Vector3(k, 2.0, 0.1)));
+  }
+  state.SetLabel(std::string(state.range(0) & 1 ? "kOne" : "kMany") +
+                 (n == 1 ? ", one prediction" : ", three predictions"));
+}
+BENCHMARK(BM_DemandAt)->DenseRange(0, 3);
+
+// The dynamic limiter alone: a step within the bounds (the identity: the state's predictions
+// and the check) and one it scales back (the closed forms, and the Illinois method for
+// traction); bit 1 of the Arg looks 40 ms ahead (drive_node's while its kinematic limits act:
+// one more inverse dynamics, kOne), bit 2 adds the PLC's feedback (the loops' response to the
+// step: two more predictions and their share).
 void BM_DynamicLimiter(benchmark::State& state) {
   const odd::RobotParams& p = otbot1();
   const odd::Configuration c = odd::Configuration::fromPose(0, 0, 0.3, 2.9, -1.2);
