@@ -23,7 +23,7 @@ struct PlannerSettings {
   Drive drive = Drive::kPull;  ///< the paper's case
   StrategyLimits limits;       ///< v_max, a_max, the 4 ms period, the radius rule's margin
   double replan_period = 0.5;  ///< [s] strategy A
-  double lookahead = 1.0;      ///< [m] strategy A's merge distance
+  double lookahead = 1.0;      ///< [m] strategy A's merge distance; B's join ahead (setPath)
   double ramp_length = 0.3;    ///< [m] strategy B's curvature ramps
   double xy_tolerance = 0.1;   ///< [m] arrived within this of the goal
   double yaw_tolerance = 0.1;  ///< [rad] and with the platform within this of its heading

@@ -24,6 +24,17 @@ double rampFor(const Path& reference, double ramp_length) {
   return ramp_length;
 }
 
+// Where strategy B's reference joins `path` from a robot at x driving along `heading` [rad]:
+// the path's start, unless that lies behind the robot while the robot is within `lead` [m] of
+// the path (a path sent again while it is driven, a global planner's replan): then `lead` ahead
+// of the path's point nearest the robot, at most its end [m along the path].
+double joinAt(const Path& path, const Vec2& x, double heading, double lead) {
+  if ((path.at(0.0).position - x).dot(unit(heading)) >= 0.0) return 0.0;
+  double off = 0.0;
+  const double s = path.closest(x, &off);
+  return off <= lead ? std::min(s + lead, path.length()) : 0.0;
+}
+
 }  // namespace
 
 void PlannerSettings::validate() const {
@@ -140,17 +151,31 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       source_ = std::move(a);
     } else {
       // B cannot close on position: its reference must start at the robot, tangent to the
-      // chassis' pull (or push) direction.
+      // chassis' pull (or push) direction, and joins the path by a biarc (joinAt: ahead of the
+      // robot where it is along the path already).
       Path from_robot(q.p(), start_heading);
-      const PathPose first = reference.at(0.0);
+      const double s_join = joinAt(reference, q.p(), start_heading, s_.lookahead);
+      const PathPose first = reference.at(s_join);
       if ((first.position - q.p()).norm() > 0.01 ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
         if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
+        // A pose behind the robot and facing nearly its way puts the biarc's joint far off:
+        // a loop of any length. A loop back to the path at the tightest radius needs at most
+        // a circle and the distance there and back.
+        const double chord = (first.position - q.p()).norm();
+        const double loop = arcs->first.length + arcs->second.length;
+        if (loop > 3.0 * chord + 2.0 * kPi * s_.minRadius(p_.d1)) {
+          throw config::Error("the biarc from the robot to the path at (" +
+                              metres(first.position.x()) + ", " + metres(first.position.y()) +
+                              ") is a loop of " + metres(loop) +
+                              ": send a path that starts ahead of the robot");
+        }
         from_robot.appendSegment(arcs->first);
         from_robot.appendSegment(arcs->second);
       }
-      for (const Segment& seg : reference.segments()) from_robot.appendSegment(seg);
+      const Path rest = reference.tail(s_join);
+      for (const Segment& seg : rest.segments()) from_robot.appendSegment(seg);
       reference = from_robot;
       tangent_ = nullptr;
       auto b = std::make_unique<AxleIcrStrategy>(

@@ -23,7 +23,7 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
     s.number("replan_period", &P::replan_period).unit("s").range(0.01, 60.0)
         .doc("strategy A's replanning");
     s.number("lookahead", &P::lookahead).unit("m").range(0.01, 100.0)
-        .doc("strategy A's merge distance");
+        .doc("strategy A's merge distance; B's join ahead on a path under the robot");
     s.number("ramp_length", &P::ramp_length).unit("m").range(0.0, 100.0)
         .doc("strategy B's curvature ramps");
     s.number("xy_tolerance", &P::xy_tolerance).unit("m").range(1e-3, 10.0)

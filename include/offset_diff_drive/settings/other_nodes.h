@@ -26,7 +26,7 @@ struct PlannerNode {
   double period = 0.004;            ///< [s] one setpoint per bridge period
   double radius_margin = 1.5;       ///< arcs not tighter than this x d1 (rule 2)
   double replan_period = 0.5;       ///< [s] strategy A
-  double lookahead = 1.0;           ///< [m] strategy A's merge distance
+  double lookahead = 1.0;           ///< [m] strategy A's merge distance, B's join ahead
   double ramp_length = 0.3;         ///< [m] strategy B's curvature ramps
   double xy_tolerance = 0.1;        ///< [m]
   double yaw_tolerance = 0.1;       ///< [rad]
