@@ -36,7 +36,7 @@ class SmallLu {
         std::swap(lu_[pivot], lu_[k]);
         std::swap(perm_[pivot], perm_[k]);
       }
-      const double inv = 1.0 / lu_[k][k];
+      const double inv = inv_[k] = 1.0 / lu_[k][k];
       for (int i = k + 1; i < N; ++i) {
         const double l = lu_[i][k] *= inv;
         for (int j = k + 1; j < N; ++j) lu_[i][j] -= l * lu_[k][j];
@@ -55,13 +55,14 @@ class SmallLu {
     for (int i = N - 1; i >= 0; --i) {  // U x = y
       double s = x[i];
       for (int k = i + 1; k < N; ++k) s -= lu_[i][k] * x[k];
-      x[i] = s / lu_[i][i];
+      x[i] = s * inv_[i];
     }
     return x;
   }
 
  private:
   double lu_[N][N] = {};  // L below the diagonal, U on and above it, rows in P's order
+  double inv_[N] = {};    // 1 / U(i, i): a solve multiplies (a division costs many products)
   int perm_[N] = {};      // row i of P a is row perm_[i] of a
 };
 

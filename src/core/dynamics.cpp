@@ -471,7 +471,7 @@ InverseSolution InverseDynamicsAt::solve(const Vector8& qdd) const {
   if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
     throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
   }
-  return torquesAndMultipliers(mb_ * udd + rhs0_);
+  return torquesAndMultipliers(mb_.lazyProduct(udd) + rhs0_);
 }
 
 InverseDynamicsAt::Affine InverseDynamicsAt::affine() const {
@@ -484,7 +484,7 @@ InverseDynamicsAt::Affine InverseDynamicsAt::affine() const {
     const Vector3 axes = j == 0 ? Vector3::Zero().eval() : Vector3::Unit(j - 1).eval();
     const Vector5 bias = j == 0 ? a_bias_ : Vector5::Zero().eval();
     out.qdd.col(j) << axes, passive_.solve(-bias - a_axes_ * axes);
-    const Vector8 rhs = mb_ * toBodyRates(out.qdd.col(j));
+    const Vector8 rhs = mb_.lazyProduct(toBodyRates(out.qdd.col(j)));
     const InverseSolution x = torquesAndMultipliers(j == 0 ? (rhs + rhs0_).eval() : rhs);
     out.solution.col(j) << x.u, x.lambda;
   }
