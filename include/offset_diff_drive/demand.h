@@ -60,9 +60,10 @@ enum class DemandBound { kNone, kTorque, kTraction, kTipover };
 class DemandAt {
  public:
   /// How the predictions are made. kMany: the constructor takes their affine maps
-  /// (InverseDynamicsAt::affine, dynamicSupportMap), which cost about four predictions of kOne,
-  /// and each prediction is then three small products (the limiter's `now`, the planner's
-  /// points). kOne: each prediction solves the dynamics (a look-ahead's single one).
+  /// (InverseDynamicsAt::affine, dynamicSupportMap), which cost about three predictions of kOne,
+  /// and each prediction is then three small products (the limiter's state, with up to a dozen).
+  /// kOne: each prediction solves the dynamics (the limiter's look-ahead, the planner's points:
+  /// one to three; BM_DemandAt).
   enum class Predictions { kMany, kOne };
   DemandAt(const RobotParams& p, const Configuration& c, const Vector3& nu,
            Predictions how = Predictions::kMany);

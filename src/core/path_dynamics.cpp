@@ -90,8 +90,9 @@ BoundedProfile dynamicProfile(const PathDynamics& d, const DrivenPath& path, dou
     }
     return it->second;
   };
+  // One or three predictions per state: each solved (kOne), cheaper than the affine maps.
   auto keeps = [&](const DrivenState& x, double v) {
-    const DemandAt at(p, x.c, v * x.n);
+    const DemandAt at(p, x.c, v * x.n, DemandAt::Predictions::kOne);
     return at.crossed(at.demand(v * v * x.n_s), bounds) == DemandBound::kNone;
   };
   auto speedMax = [&](double s) {
@@ -106,7 +107,7 @@ BoundedProfile dynamicProfile(const PathDynamics& d, const DrivenPath& path, dou
   };
   auto accelerations = [&](double s, double v) {
     const DrivenState& x = state(s);
-    const DemandAt at(p, x.c, v * x.n);
+    const DemandAt at(p, x.c, v * x.n, DemandAt::Predictions::kOne);
     const Vector3 hold_accel = v * v * x.n_s;
     const DemandAt::Prediction hold = at.predict(hold_accel);
     BoundedProfile::Accelerations out{0.01 * a_max, 0.01 * a_max};
