@@ -201,9 +201,6 @@ TEST(Dynamics, InverseDynamicsFedToForwardReproducesTheMotion) {
   EXPECT_THROW(inverseDynamics(p, c, Vector8::Zero(), bad, Vector8::Zero()), std::invalid_argument);
 }
 
-// One state, several accelerations (the dynamic limiter's three a period): each as the forward
-// dynamics has it, and the torques and forces affine in the axis accelerations, which the
-// limiter's closed-form scale relies on.
 // SmallLu against Eigen's PartialPivLU on random systems, on ones whose leading entry is zero
 // (no solve without pivoting) or tiny (without pivoting, a multiplier of 1e13 and the error
 // with it); a singular system gives non-finite values.
@@ -234,6 +231,9 @@ TEST(SmallLu, SolvesAsEigensPartialPivLu) {
   EXPECT_FALSE(SmallLu<3>(singular).solve(Eigen::Vector3d(1, 2, 3)).allFinite());
 }
 
+// One state, several accelerations (the dynamic limiter's dozen a period): each as the forward
+// dynamics has it, and the torques and forces affine in the axis accelerations, which the
+// limiter's closed-form scale and DemandAt's maps rely on.
 TEST(Dynamics, InverseDynamicsAtOneStateServesEveryAccelerationAffinely) {
   const RobotParams p = withPayload();
   RandomStates rnd(39);

@@ -72,6 +72,7 @@ TEST(Stability, CasterAngleMovesTheSupportTriangle) {
   EXPECT_NEAR(moved, tipoverMargin(p, Configuration::fromPose(0, 0, 0.0, 0.0, -kPi / 2)), 1e-12);
 }
 
+
 TEST(DynamicSupport, MassAccelerationsAreTheSecondDerivativesOfThePositions) {
   const RobotParams p = loaded();
   RandomStates rnd(7);

@@ -111,6 +111,8 @@ class InverseDynamicsAt {
   Vector5 a_bias_;   // A_dot q_dot
   // eq. 30's torques and multipliers of its right-hand side r (in body rates).
   InverseSolution torquesAndMultipliers(const Vector8& r) const;
+  // Its inertial part Mb T q_ddot.
+  Vector8 inertial(const Vector8& qdd) const;
 
   // The factorisations: the constraints' columns of the passive coordinates, and the rows of
   // eq. 30 the torques do not enter (torquesAndMultipliers).

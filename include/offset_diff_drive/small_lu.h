@@ -20,7 +20,7 @@ class SmallLu {
   explicit SmallLu(const Matrix& a) { compute(a); }
 
   /// Factors P a = L U (L unit lower triangular), each column's pivot the largest in magnitude
-  /// below the diagonal. A singular a leaves a zero pivot, and solve then gives non-finite
+  /// on or below the diagonal. A singular a leaves a zero pivot, and solve then gives non-finite
   /// values (as Eigen's PartialPivLU does).
   void compute(const Matrix& a) {
     for (int i = 0; i < N; ++i) {

@@ -68,12 +68,12 @@ DemandAt::DemandAt(const RobotParams& p, const Configuration& c, const Vector3& 
 }
 
 DemandAt::Prediction DemandAt::predict(const Vector3& axis_accel) const {
+  if (!axis_accel.allFinite()) throw std::invalid_argument("DemandAt: non-finite acceleration");
   if (dynamics_) {
     const Vector8 qdd = dynamics_->acceleration(axis_accel);
     const InverseSolution inv = dynamics_->solve(qdd);
     return {inv.u, inv.lambda, dynamicSupport(p_, c_, qd_, qdd)};
   }
-  if (!axis_accel.allFinite()) throw std::invalid_argument("DemandAt: non-finite acceleration");
   Prediction x = zero_;
   x.u += slope_.topRows<3>() * axis_accel;
   x.lambda += slope_.middleRows<5>(3) * axis_accel;
@@ -82,9 +82,7 @@ DemandAt::Prediction DemandAt::predict(const Vector3& axis_accel) const {
 }
 
 Vector3 DemandAt::torques(const Vector3& axis_accel) const {
-  if (dynamics_) return dynamics_->solve(dynamics_->acceleration(axis_accel)).u;
-  if (!axis_accel.allFinite()) throw std::invalid_argument("DemandAt: non-finite acceleration");
-  return zero_.u + slope_.topRows<3>() * axis_accel;
+  return predict(axis_accel).u;
 }
 
 DynamicDemand DemandAt::demand(const Prediction& x) const {
@@ -187,7 +185,7 @@ DemandAt::Share DemandAt::largestShare(const Prediction& from, const Prediction&
 DynamicDemand predictDemand(const RobotParams& p, const Configuration& c, const Vector3& nu,
                             const Vector3& axis_accel) {
   if (!axis_accel.allFinite()) throw std::invalid_argument("predictDemand: non-finite input");
-  return DemandAt(p, c, nu).demand(axis_accel);
+  return DemandAt(p, c, nu, DemandAt::Predictions::kOne).demand(axis_accel);
 }
 
 }  // namespace odd

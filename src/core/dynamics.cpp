@@ -407,15 +407,10 @@ namespace {
 // axes): the wheels' spins u_l and u_r, and the platform's torque w_p with its reaction on the
 // chassis w_c (-1). The other four rows and the sum of w_c's and w_p's hold the multipliers
 // alone: five equations in five unknowns; then each torque is its row's remainder.
-Vector5 multiplierRows(const Vector8& v) {
-  Vector5 out;
-  out << v[kUx], v[kUy], v[kWf], v[kUc], v[kWc] + v[kWp];
-  return out;
-}
-
-Eigen::Matrix<double, 5, 5> multiplierRows(const Eigen::Matrix<double, 8, 5>& g) {
-  Eigen::Matrix<double, 5, 5> out;
-  out << g.row(kUx), g.row(kUy), g.row(kWf), g.row(kUc), g.row(kWc) + g.row(kWp);
+template <int K>
+Eigen::Matrix<double, 5, K> multiplierRows(const Eigen::Matrix<double, 8, K>& v) {
+  Eigen::Matrix<double, 5, K> out;
+  out << v.row(kUx), v.row(kUy), v.row(kWf), v.row(kUc), v.row(kWc) + v.row(kWp);
   return out;
 }
 
@@ -442,7 +437,7 @@ InverseDynamicsAt::InverseDynamicsAt(const RobotParams& p, const Configuration& 
   a_axes_ = a.leftCols<3>();
   a_bias_ = constraintBias(p, fr, qd);
   if (accelerations) passive_.compute(a.rightCols<5>());
-  multipliers_.compute(multiplierRows(Eigen::Matrix<double, 8, 5>(ab_.transpose())));
+  multipliers_.compute(multiplierRows<5>(ab_.transpose()));
 }
 
 namespace {
@@ -465,13 +460,17 @@ Vector8 InverseDynamicsAt::acceleration(const Vector3& qdd_axes) const {
 
 InverseSolution InverseDynamicsAt::solve(const Vector8& qdd) const {
   requireFinite(qdd.allFinite(), "inverseDynamics");
-  const Vector8 udd = toBodyRates(qdd);  // T is constant
+  const Vector8 udd = toBodyRates(qdd);
   const Vector5 residual = ab_ * udd + a_bias_;
   const double scale = 1.0 + (ab_.cwiseAbs() * udd.cwiseAbs()).maxCoeff();
   if (!(residual.cwiseAbs().maxCoeff() <= 1e-8 * scale)) {
     throw std::invalid_argument("inverseDynamics: q_ddot violates the constraints");
   }
-  return torquesAndMultipliers(mb_.lazyProduct(udd) + rhs0_);
+  return torquesAndMultipliers(inertial(qdd) + rhs0_);
+}
+
+Vector8 InverseDynamicsAt::inertial(const Vector8& qdd) const {
+  return mb_.lazyProduct(toBodyRates(qdd));  // T is constant
 }
 
 InverseDynamicsAt::Affine InverseDynamicsAt::affine() const {
@@ -479,13 +478,13 @@ InverseDynamicsAt::Affine InverseDynamicsAt::affine() const {
   // (blocked) paths, which cost more at these sizes than the fixed-size vector ones.
   Affine out;
   for (int j = 0; j < 4; ++j) {
-    // withPassive of a = 0 and of each axis' unit acceleration, less the bias in those columns,
-    // and solve's right-hand side Mb T q_ddot + rhs0, its bias in column 0 alone.
-    const Vector3 axes = j == 0 ? Vector3::Zero().eval() : Vector3::Unit(j - 1).eval();
-    const Vector5 bias = j == 0 ? a_bias_ : Vector5::Zero().eval();
-    out.qdd.col(j) << axes, passive_.solve(-bias - a_axes_ * axes);
-    const Vector8 rhs = mb_.lazyProduct(toBodyRates(out.qdd.col(j)));
-    const InverseSolution x = torquesAndMultipliers(j == 0 ? (rhs + rhs0_).eval() : rhs);
+    // q_ddot of a = 0, and of each axis' unit acceleration less that; solve's right-hand side
+    // alike (its biases in column 0 alone).
+    const bool zero = j == 0;
+    const Vector3 axes = zero ? Vector3::Zero().eval() : Vector3::Unit(j - 1).eval();
+    out.qdd.col(j) = withPassive(passive_, a_axes_, zero ? a_bias_ : Vector5::Zero().eval(), axes);
+    const Vector8 rhs = inertial(out.qdd.col(j));
+    const InverseSolution x = torquesAndMultipliers(zero ? (rhs + rhs0_).eval() : rhs);
     out.solution.col(j) << x.u, x.lambda;
   }
   return out;

@@ -58,6 +58,20 @@ MassAccelerations massAccelerations(const MassPoints& m, const BodyPoints& b, co
   return a;
 }
 
+// The support triangle and the centre of mass, the zero-moment point at it (at rest).
+Support supportOf(const BodyPoints& b, const MassPoints& m) {
+  const Vec2 com = weightedMean(m);
+  return {{b.wheel_l, b.wheel_r, b.caster_contact}, com, com};
+}
+
+// How far the inertial forces move the zero-moment point from the centre of mass [m]:
+// -sum_i m_i h_i a_i / (g sum_i m_i).
+Vec2 zmpShift(const RobotParams& p, const MassPoints& m, const MassAccelerations& a) {
+  Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
+  for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
+  return -moment / (kGravity * p.totalMass());
+}
+
 }  // namespace
 
 MassPoints massPoints(const RobotParams& p, const Configuration& c) {
@@ -72,40 +86,24 @@ MassAccelerations massAccelerations(const RobotParams& p, const Configuration& c
 
 Support support(const RobotParams& p, const Configuration& c) {
   const BodyPoints b = bodyPoints(p, c);
-  const Vec2 com = weightedMean(massPoints(p, c, b));
-  return {{b.wheel_l, b.wheel_r, b.caster_contact}, com, com};
+  return supportOf(b, massPoints(p, c, b));
 }
-
-namespace {
-
-// How far the inertial forces move the zero-moment point from the centre of mass [m]:
-// -sum_i m_i h_i a_i / (g sum_i m_i).
-Vec2 zmpShift(const RobotParams& p, const MassPoints& m, const MassAccelerations& a) {
-  Vec2 moment = Vec2::Zero();  // sum m_i h_i a_i
-  for (int i = 0; i < kMassBodyCount; ++i) moment += m[i].mass * m[i].height * a[i];
-  return -moment / (kGravity * p.totalMass());
-}
-
-}  // namespace
 
 Support dynamicSupport(const RobotParams& p, const Configuration& c, const Vector8& qd,
                        const Vector8& qdd) {
   const BodyPoints b = bodyPoints(p, c);
   const MassPoints m = massPoints(p, c, b);
-  const Vec2 com = weightedMean(m);
-  return {{b.wheel_l, b.wheel_r, b.caster_contact},
-          com,
-          com + zmpShift(p, m, massAccelerations(m, b, qd, qdd))};
+  Support s = supportOf(b, m);
+  s.zmp += zmpShift(p, m, massAccelerations(m, b, qd, qdd));
+  return s;
 }
 
 SupportMap dynamicSupportMap(const RobotParams& p, const Configuration& c, const Vector8& qd) {
   const BodyPoints b = bodyPoints(p, c);
   const MassPoints m = massPoints(p, c, b);
-  const Vec2 com = weightedMean(m);
   SupportMap out;
-  out.at_rest_accel = {{b.wheel_l, b.wheel_r, b.caster_contact},
-                       com,
-                       com + zmpShift(p, m, massAccelerations(m, b, qd, Vector8::Zero()))};
+  out.at_rest_accel = supportOf(b, m);
+  out.at_rest_accel.zmp += zmpShift(p, m, massAccelerations(m, b, qd, Vector8::Zero()));
   // The mass accelerations' part linear in q_ddot does not depend on q_dot.
   for (int j = 0; j < 8; ++j) {
     out.zmp_slope.col(j) =

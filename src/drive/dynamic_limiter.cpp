@@ -108,7 +108,7 @@ Vector3 brakingDeceleration(const RobotParams& p, const Configuration& c, const 
   if (!c.q.allFinite() || !nu.allFinite() || !along.allFinite()) {
     throw std::invalid_argument("brakingDeceleration: non-finite input");
   }
-  return braking(p, DemandAt(p, c, nu), along, accel_max, b);
+  return braking(p, DemandAt(p, c, nu, DemandAt::Predictions::kOne), along, accel_max, b);
 }
 
 DynamicLimited limitDynamics(const RobotParams& p, const Configuration& c, const Vector3& previous,
