@@ -20,8 +20,8 @@
 namespace odd {
 namespace {
 
-constexpr double kDt = 0.004;     // [s] the bridge's period
-constexpr double kMoving = 0.02;  // [m/s] slower than this a sample is not moving
+constexpr double kDt = 0.004;        // [s] the bridge's period
+constexpr double kMoving = 0.02;     // [m/s] slower than this a sample is not moving
 
 // planner -> drive_node's logic -> the robot (exact steps of the commanded axis rates) -> the
 // odometry from its axes, every 4 ms; what a user would watch is recorded on the way.
@@ -34,8 +34,8 @@ struct DriveLoop {
   // largest |gamma_err| of the drive's compensation while it was applied.
   int moving = 0, pulling = 0;
   double gamma_err_max = 0;
-  double goal_offset_max = 0;           // the largest |gamma_goal - pi| the drive was asked for
-  bool compensation_dropped = false;    // it stopped while moving in pull
+  double goal_offset_max = 0;  // the largest |gamma_goal - pi| the drive was asked for
+  bool compensation_dropped = false;  // it stopped while moving in pull
   std::vector<double> setpoint_speeds;  // [m/s] of the planner's setpoints, every period
 
   explicit DriveLoop(double theta_c) : DriveLoop(theta_c, test::moby()) {}
@@ -107,11 +107,11 @@ TEST_P(Ring, EveryGoalAroundTheRobotIsReachedInPull) {
     EXPECT_FALSE(loop.compensation_dropped);
     EXPECT_LT(loop.gamma_err_max, deg2rad(25.0));
     EXPECT_LE(loop.goal_offset_max, settings().gamma_offset_max + 1e-9);
-    std::printf(
-        "  %s goal at %3d deg: %5.1f s, %5.1f %% in pull, |gamma_err| <= %4.1f deg, "
-        "%.3f m off\n",
-        toString(GetParam()), 45 * k, loop.t, 100 * loop.pullFraction(),
-        rad2deg(loop.gamma_err_max), (loop.robot.p() - Vec2(goal[0], goal[1])).norm());
+    std::printf("  %s goal at %3d deg: %5.1f s, %5.1f %% in pull, |gamma_err| <= %4.1f deg, "
+                "%.3f m off\n",
+                toString(GetParam()), 45 * k, loop.t, 100 * loop.pullFraction(),
+                rad2deg(loop.gamma_err_max),
+                (loop.robot.p() - Vec2(goal[0], goal[1])).norm());
   }
 }
 
@@ -174,7 +174,7 @@ TEST(Planner, CancelBrakesAndEndsTheGoal) {
   EXPECT_TRUE(planner.cancel());
   EXPECT_EQ(planner.status().state, PlannerStatus::State::kCancelled);
   EXPECT_NE(planner.status().reason.find("cancelled"), std::string::npos);
-  EXPECT_FALSE(planner.cancel());                    // nothing left to cancel
+  EXPECT_FALSE(planner.cancel());  // nothing left to cancel
   for (int i = 0; i < 250; ++i) loop.step(planner);  // 1 s
   EXPECT_LT(loop.speed(), 1e-6);
   EXPECT_EQ(planner.next(loop.t, loop.odom(), loop.t, Vec2::Zero()).v, Vec2::Zero());
@@ -261,10 +261,10 @@ double polylineLength(const std::vector<Vec2>& line) {
 }
 
 // A path sent again while it is driven (a global planner's replan, a user publishing it twice)
-// starts behind the robot: the robot goes on along it from where it is, the plan no longer than
-// the rest of the path and arriving in about the time the rest takes. (Strategy B joined the
-// path's start by a biarc: behind the robot, nearly parallel to its heading, the biarc's joint
-// lay far away and the plan was a loop of hundreds of metres back to the start.)
+// starts behind the robot: the robot goes on along it from where it is and at its speed, the
+// plan no longer than the rest of the path and arriving in about the time the rest takes. (Strategy
+// B joined the path's start by a biarc: behind the robot, nearly parallel to its heading, the
+// biarc's joint lay far away and the plan was a loop of hundreds of metres back to the start.)
 TEST(Planner, APathSentAgainWhileDrivenGoesOnFromWhereTheRobotIs) {
   for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
     SCOPED_TRACE(toString(strategy));
@@ -277,10 +277,17 @@ TEST(Planner, APathSentAgainWhileDrivenGoesOnFromWhereTheRobotIs) {
     ASSERT_EQ(planner.status().state, PlannerStatus::State::kDriving);
     const double along = loop.odom().p().x();
     ASSERT_GT(along, 0.5);
-    const double t_again = loop.t;
-    ASSERT_TRUE(planner.setPath(loop.t, loop.odom(), path)) << planner.status().reason;
+    const double t_again = loop.t, speed = loop.speed();
+    ASSERT_GT(speed, 0.29);
+    ASSERT_TRUE(planner.setPath(loop.t, loop.odom(), path, loop.core.odometry().velocity()))
+        << planner.status().reason;
     EXPECT_LT(polylineLength(planner.plannedPath()), whole - along + 0.1);
+    const size_t sent = loop.setpoint_speeds.size();
     EXPECT_EQ(loop.run(planner, 60), PlannerStatus::State::kArrived) << planner.status().reason;
+    // It goes on at its speed: no braking to start the plan from rest (the first 0.5 s).
+    EXPECT_GT(*std::min_element(loop.setpoint_speeds.begin() + sent,
+                                loop.setpoint_speeds.begin() + sent + 125),
+              0.95 * speed);
     EXPECT_LT((loop.robot.p() - Vec2(4, 1)).norm(), 0.1);
     EXPECT_LT(loop.t - t_again, (whole - along) / 0.3 + 2.0);  // the rest at 0.3 m/s, ramps
     EXPECT_GE(loop.pullFraction(), 0.9);
@@ -297,6 +304,29 @@ TEST(Planner, APathSentAgainWhileDrivenGoesOnFromWhereTheRobotIs) {
   EXPECT_FALSE(b.setPath(0, beside, {{0, 0, 0}, {2, 0, 0}}));
   EXPECT_NE(b.status().reason.find("send a path that starts ahead of the robot"), std::string::npos)
       << b.status().reason;
+}
+
+// Strategy B joins a path sent while driving on the nearest stretch running its way: not on a
+// leg passing the robot the other way, though nearer. A path sent again at its end: arrived.
+TEST(Planner, StrategyBJoinsAPathWhereItRunsTheRobotsWay) {
+  PlannerSettings s = settings(PlannerSettings::Strategy::kB);
+  s.lookahead = 2.0;
+  Planner b(test::moby(), s);
+  // Out along y = 0, a U-turn of radius 1 m, back along y = 2; the robot at y = 1.1 drives
+  // along +x, 0.9 m from the way back.
+  const std::vector<Pose2> path = {{0, 0, 0}, {4, 0, 0}, {4, 2, kPi}, {0, 2, kPi}};
+  const Configuration q = Configuration::fromPose(0.75, 1.1, 0, kPi, -kPi / 2);
+  ASSERT_TRUE(b.setPath(0, q, path)) << b.status().reason;
+  const std::vector<Vec2> plan = b.plannedPath();
+  double x_max = -1e9;
+  for (const Vec2& x : plan) x_max = std::max(x_max, x.x());
+  EXPECT_GT(x_max, 4.5);  // through the U-turn
+  EXPECT_LT((plan.back() - Vec2(0, 2)).norm(), 0.5);
+  // At the path's end (within the tolerance): nothing to drive, arrived.
+  const Configuration end = Configuration::fromPose(0.05, 2.0, 0, 0.0, -kPi / 2);
+  ASSERT_TRUE(b.setPath(1.0, end, path)) << b.status().reason;
+  b.next(1.004, end, 1.004, Vec2::Zero());
+  EXPECT_EQ(b.status().state, PlannerStatus::State::kArrived) << b.status().reason;
 }
 
 TEST(Planner, AtTheGoalOnlyThePlatformTurns) {

@@ -89,6 +89,12 @@ TEST(Strategies, RejectBrokenRadiusRuleAndBadLimits) {
   bad = limits();
   bad.v_max = std::nan("");
   EXPECT_THROW(TangentArcStrategy(0.25, fig10Path(), bad, 1.0, 1.0), config::Error);
+  // The speed a plan starts from: never backwards.
+  EXPECT_THROW(AxleIcrStrategy(0.25, fig10Path(), 0.0, limits(), Drive::kPull, -0.1),
+               config::Error);
+  EXPECT_THROW(
+      TangentArcStrategy(0.25, fig10Path(), limits(), 1.0, 1.0, Drive::kPull, std::nan("")),
+      config::Error);
 }
 
 TEST(AxleIcr, CurvatureRampsUniformlyBetweenArcs) {

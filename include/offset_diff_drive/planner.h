@@ -76,11 +76,15 @@ class Planner {
   /// Drives to a goal from the robot's configuration q (odometry) at time t [s]: a straight
   /// reference from the platform axis to the goal; strategy A merges into it from the chassis'
   /// pull direction, strategy B follows a biarc from that direction. A new goal preempts the
-  /// last. Returns false (status failed, with why) when no path meets the radius rule.
-  bool setGoal(double t, const Configuration& q, const Pose2& goal);
+  /// last. Returns false (status failed, with why) when no path meets the radius rule. The
+  /// plan starts from the speed of the platform axis' velocity v [m/s] (odometry, odom frame)
+  /// along the drive direction, at most v_max: a goal or path sent while driving goes on
+  /// without braking first.
+  bool setGoal(double t, const Configuration& q, const Pose2& goal, const Vec2& v = Vec2::Zero());
   /// Follows a reference path given as poses (position and tangent heading) in odom, the
-  /// platform's heading held; G1 between the poses by biarcs.
-  bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses);
+  /// platform's heading held; G1 between the poses by biarcs. v as for setGoal.
+  bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
+               const Vec2& v = Vec2::Zero());
   /// The payload the drive assumes (drive_node's ~set_payload, as chassis_state carries it):
   /// mass [kg], x, y [m] in the platform frame, height [m]. The next goal or path is planned
   /// with it (with `dynamics` enabled, its speed profile); the plan being driven keeps its own.
@@ -110,7 +114,10 @@ class Planner {
   bool takePlanChanged();
 
  private:
-  bool start(double t, const Configuration& q, Path reference, bool has_yaw, double yaw);
+  bool start(double t, const Configuration& q, const Vec2& v, Path reference, bool has_yaw,
+             double yaw);
+  // Already at the goal (goal_): nothing to drive but the platform's turn to yaw, if it has one.
+  void atGoal(bool has_yaw, double yaw, const std::string& reason);
   void fail(const std::string& why);
   void startStatus(const std::string& reason);  // driving, counts reset
   void observeRegion(const Configuration& q, const Vec2& v);

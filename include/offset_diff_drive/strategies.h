@@ -98,12 +98,14 @@ struct StrategyLimits {
 /// tighter turns because the direction of motion follows the chassis, not the reference.
 /// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa). With limits.dynamics the
 /// speed profile is bounded by the dynamics along the driven track, from the chassis and
-/// platform headings of the first setpoint's configuration.
+/// platform headings of the first setpoint's configuration. The profile starts from v0 [m/s]
+/// (a plan made while the robot drives: its speed along the drive direction).
 class AxleIcrStrategy : public CommandSource {
  public:
-  /// Throws config::Error when the reference breaks the radius rule or a value is invalid.
+  /// Throws config::Error when the reference breaks the radius rule or a value is invalid (v0
+  /// negative or not finite).
   AxleIcrStrategy(double d1, Path reference, double ramp_length, const StrategyLimits& limits,
-                  Drive drive = Drive::kPull);
+                  Drive drive = Drive::kPull, double v0 = 0.0);
 
   double duration() const override { return profile_->duration(); }
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
@@ -128,6 +130,7 @@ class AxleIcrStrategy : public CommandSource {
   double ramp_length_;
   StrategyLimits limits_;
   Drive drive_;
+  double v0_;
   std::shared_ptr<const SpeedProfile> profile_;
   bool profiled_ = false;  // the dynamic profile made (at the first setpoint)
 };
@@ -138,11 +141,14 @@ class AxleIcrStrategy : public CommandSource {
 /// motion, merges back into the reference `lookahead` [m] ahead of the closest point (doubled, up
 /// to 5 times, until both arcs keep radius >= radius_margin * d1). The chain is time-parameterised
 /// with a trapezoidal profile under v_max and a_max, starting from the speed being commanded (with
-/// limits.dynamics, bounded by the dynamics too, the platform at its heading when planned).
+/// limits.dynamics, bounded by the dynamics too, the platform at its heading when planned); the
+/// first plan from v0 [m/s] (a plan made while the robot drives: its speed along the drive
+/// direction).
 class TangentArcStrategy : public CommandSource {
  public:
+  /// Throws config::Error for an invalid value (v0 negative or not finite).
   TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits, double replan_period,
-                     double lookahead, Drive drive = Drive::kPull);
+                     double lookahead, Drive drive = Drive::kPull, double v0 = 0.0);
 
   double duration() const override;
   Setpoint next(double t, const Configuration& c, const Vec2& v_last) override;
@@ -167,6 +173,7 @@ class TangentArcStrategy : public CommandSource {
   StrategyLimits limits_;
   double replan_period_, lookahead_;
   Drive drive_;
+  double v0_;
   Path plan_;
   std::shared_ptr<const SpeedProfile> profile_;
   double theta_p_ = 0.0;      // the platform's heading [rad], for the dynamic profile

@@ -25,14 +25,31 @@ double rampFor(const Path& reference, double ramp_length) {
 }
 
 // Where strategy B's reference joins `path` from a robot at x driving along `heading` [rad]:
-// the path's start, unless that lies behind the robot while the robot is within `lead` [m] of
-// the path (a path sent again while it is driven, a global planner's replan): then `lead` ahead
-// of the path's point nearest the robot, at most its end [m along the path].
-double joinAt(const Path& path, const Vec2& x, double heading, double lead) {
+// the path's start, unless that lies behind the robot while the path passes within `lead` [m]
+// of it running its way (a path sent again while it is driven, a global planner's replan):
+// then `lead` ahead of the nearest point of those stretches (a leg passing the robot the other
+// way is not one), at most the path's end, and not within `piece` [m] before the end of a
+// segment, whose remainder would shorten every curvature ramp (rampFor) [m along the path].
+double joinAt(const Path& path, const Vec2& x, double heading, double lead, double piece) {
   if ((path.at(0.0).position - x).dot(unit(heading)) >= 0.0) return 0.0;
-  double off = 0.0;
-  const double s = path.closest(x, &off);
-  return off <= lead ? std::min(s + lead, path.length()) : 0.0;
+  const std::vector<Segment>& segs = path.segments();
+  double nearest = lead, at = -1.0;
+  for (size_t i = 0; i < segs.size(); ++i) {
+    double off = 0.0;
+    const double s = segs[i].closest(x, &off);
+    if (off <= nearest && std::cos(segs[i].at(s).heading - heading) > 0.0 &&
+        (at < 0.0 || off < nearest)) {
+      nearest = off;
+      at = path.segmentStart(i) + s;
+    }
+  }
+  if (at < 0.0) return 0.0;
+  at = std::min(at + lead, path.length());
+  for (size_t j = 0; j < segs.size(); ++j) {
+    const double end = path.segmentStart(j) + segs[j].length;
+    if (at < end) return end - at < piece ? end : at;
+  }
+  return at;
 }
 
 }  // namespace
@@ -140,12 +157,15 @@ void Planner::observeRegion(const Configuration& q, const Vec2& v) {
   status_.drive_fraction = static_cast<double>(drive_samples_) / moving_samples_;
 }
 
-bool Planner::start(double t, const Configuration& q, Path reference, bool has_yaw, double yaw) {
+bool Planner::start(double t, const Configuration& q, const Vec2& v, Path reference, bool has_yaw,
+                    double yaw) {
   const double start_heading = driveHeading(q.thetaC(), s_.drive);
+  // The speed the plan starts from: the robot's along its drive direction (none backwards).
+  const double v0 = std::clamp(v.dot(unit(start_heading)), 0.0, s_.limits.v_max);
   try {
     if (s_.strategy == PlannerSettings::Strategy::kA) {
       auto a = std::make_unique<TangentArcStrategy>(p_.d1, reference, s_.limits, s_.replan_period,
-                                                    s_.lookahead, s_.drive);
+                                                    s_.lookahead, s_.drive, v0);
       tangent_ = a.get();
       track_.clear();
       source_ = std::move(a);
@@ -154,21 +174,20 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       // chassis' pull (or push) direction, and joins the path by a biarc (joinAt: ahead of the
       // robot where it is along the path already).
       Path from_robot(q.p(), start_heading);
-      const double s_join = joinAt(reference, q.p(), start_heading, s_.lookahead);
+      const double s_join = joinAt(reference, q.p(), start_heading, s_.lookahead, s_.ramp_length);
       const PathPose first = reference.at(s_join);
       if ((first.position - q.p()).norm() > 0.01 ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
         if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
         // A pose behind the robot and facing nearly its way puts the biarc's joint far off:
-        // a loop of any length. A loop back to the path at the tightest radius needs at most
-        // a circle and the distance there and back.
+        // a loop of any length. A return to the path at the tightest radius needs a circle
+        // and three times the distance at most.
         const double chord = (first.position - q.p()).norm();
         const double loop = arcs->first.length + arcs->second.length;
         if (loop > 3.0 * chord + 2.0 * kPi * s_.minRadius(p_.d1)) {
-          throw config::Error("the biarc from the robot to the path at (" +
-                              metres(first.position.x()) + ", " + metres(first.position.y()) +
-                              ") is a loop of " + metres(loop) +
+          throw config::Error("joining the path at (" + metres(first.position.x()) + ", " +
+                              metres(first.position.y()) + ") takes a loop of " + metres(loop) +
                               ": send a path that starts ahead of the robot");
         }
         from_robot.appendSegment(arcs->first);
@@ -179,7 +198,7 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
       reference = from_robot;
       tangent_ = nullptr;
       auto b = std::make_unique<AxleIcrStrategy>(
-          p_.d1, reference, rampFor(reference, s_.ramp_length), s_.limits, s_.drive);
+          p_.d1, reference, rampFor(reference, s_.ramp_length), s_.limits, s_.drive, v0);
       track_ = b->drivenTrack(q.p(), q.thetaC(), 0.05);
       source_ = std::move(b);
     }
@@ -200,6 +219,16 @@ bool Planner::start(double t, const Configuration& q, Path reference, bool has_y
   return true;
 }
 
+void Planner::atGoal(bool has_yaw, double yaw, const std::string& reason) {
+  source_.reset();
+  tangent_ = nullptr;
+  reference_ = Path();
+  has_yaw_ = has_yaw;
+  goal_yaw_ = yaw;
+  startStatus(reason);
+  plan_changed_ = true;
+}
+
 void Planner::startStatus(const std::string& reason) {
   status_ = PlannerStatus{};
   status_.state = PlannerStatus::State::kDriving;
@@ -207,7 +236,7 @@ void Planner::startStatus(const std::string& reason) {
   moving_samples_ = drive_samples_ = 0;
 }
 
-bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
+bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const Vec2& v) {
   goal_ = Vec2(goal[0], goal[1]);
   const Vec2 d = goal_ - q.p();
   if (!(std::isfinite(goal[0]) && std::isfinite(goal[1]) && std::isfinite(goal[2]))) {
@@ -216,13 +245,7 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
   }
   if (d.norm() <= s_.xy_tolerance) {
     // Already there: only the platform's heading remains (a turn in place).
-    source_.reset();
-    tangent_ = nullptr;
-    reference_ = Path();
-    has_yaw_ = true;
-    goal_yaw_ = goal[2];
-    startStatus("at the goal: turning the platform");
-    plan_changed_ = true;
+    atGoal(true, goal[2], "at the goal: turning the platform");
     return true;
   }
   // Both strategies start along the chassis' drive direction (rule 1), turn on the tightest
@@ -253,10 +276,11 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal) {
     fail("no path from the robot to the goal");
     return false;
   }
-  return start(t, q, *reference, true, goal[2]);
+  return start(t, q, v, *reference, true, goal[2]);
 }
 
-bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses) {
+bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
+                      const Vec2& v) {
   Path path;
   Vec2 last = Vec2::Zero();
   double last_heading = 0;
@@ -290,7 +314,11 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
     return false;
   }
   goal_ = last;
-  return start(t, q, path, false, 0.0);
+  if ((goal_ - q.p()).norm() <= s_.xy_tolerance) {  // sent again once driven, say
+    atGoal(false, 0.0, "at the path's end");
+    return true;
+  }
+  return start(t, q, v, path, false, 0.0);
 }
 
 std::vector<Vec2> Planner::plannedPath() const {

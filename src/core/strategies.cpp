@@ -138,15 +138,17 @@ void StrategyLimits::validate() const {
 
 // ------------------------------------------------------------------------------------------
 AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
-                                 const StrategyLimits& limits, Drive drive)
+                                 const StrategyLimits& limits, Drive drive, double v0)
     : d1_(d1),
       reference_(std::move(reference)),
       ramp_length_(ramp_length),
       limits_(limits),
-      drive_(drive) {
+      drive_(drive),
+      v0_(v0) {
   limits_.validate();
   if (reference_.empty()) throw config::Error("strategy B: the reference path is empty");
   requireNonNegative(ramp_length, "strategy B", "ramp_length");
+  requireNonNegative(v0, "strategy B", "v0");
   for (const Segment& s : reference_.segments()) {
     if (ramp_length > s.length) {
       throw config::Error("strategy B: 'ramp_length' is longer than a segment of the path");
@@ -154,7 +156,7 @@ AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
   }
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy B");
   profile_ =
-      std::make_shared<TrapezoidalProfile>(reference_.length(), 0.0, limits_.v_max, limits_.a_max);
+      std::make_shared<TrapezoidalProfile>(reference_.length(), v0_, limits_.v_max, limits_.a_max);
 }
 
 double AxleIcrStrategy::curvature(double s) const {
@@ -184,7 +186,7 @@ Setpoint AxleIcrStrategy::next(double t, const Configuration& c, const Vec2&) {
       const double kappa = curvature(s);
       return DrivenPoint{theta_c[i] + (s - i * h) * curvature(0.5 * (i * h + s)), kappa};
     };
-    profile_ = profileFor(limits_, path, length, 0.0, c.q[kThetaP]);
+    profile_ = profileFor(limits_, path, length, v0_, c.q[kThetaP]);
   }
   profiled_ = true;
   Setpoint sp;
@@ -232,24 +234,27 @@ SourceStats AxleIcrStrategy::stats() const {
 
 // ------------------------------------------------------------------------------------------
 TangentArcStrategy::TangentArcStrategy(double d1, Path reference, const StrategyLimits& limits,
-                                       double replan_period, double lookahead, Drive drive)
+                                       double replan_period, double lookahead, Drive drive,
+                                       double v0)
     : d1_(d1),
       reference_(std::move(reference)),
       limits_(limits),
       replan_period_(replan_period),
       lookahead_(lookahead),
-      drive_(drive) {
+      drive_(drive),
+      v0_(v0) {
   limits_.validate();
   if (reference_.empty()) throw config::Error("strategy A: the reference path is empty");
   requirePositive(replan_period, "strategy A", "replan_period");
   requirePositive(lookahead, "strategy A", "lookahead");
+  requireNonNegative(v0, "strategy A", "v0");
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy A reference");
   stats_.min_planned_radius = std::numeric_limits<double>::infinity();
 }
 
 double TangentArcStrategy::duration() const {
   return planned_ ? t_plan_ + profile_->duration()
-                  : TrapezoidalProfile(reference_.length(), 0.0, limits_.v_max, limits_.a_max)
+                  : TrapezoidalProfile(reference_.length(), v0_, limits_.v_max, limits_.a_max)
                         .duration();
 }
 
@@ -314,7 +319,7 @@ Setpoint TangentArcStrategy::next(double t, const Configuration& c, const Vec2& 
   const double start_heading = driveHeading(c.thetaC(), drive_);
   theta_p_ = c.q[kThetaP];
   if (!planned_) {
-    if (!plan(t, c.p(), start_heading, 0.0)) {
+    if (!plan(t, c.p(), start_heading, v0_)) {
       throw config::Error(
           "strategy A: no G1 merge from the start pose into the reference meets the radius rule");
     }

@@ -156,7 +156,7 @@ class PlannerNode {
       failNow("goal refused: " + why);
       return false;
     }
-    const bool ok = planner_.setGoal(monotonic(), q_, *g);
+    const bool ok = planner_.setGoal(monotonic(), q_, *g, v_);
     if (ok) {
       ROS_INFO("planner_node: goal (%.2f, %.2f, %.0f deg) in '%s' from %s: %s", (*g)[0], (*g)[1],
                odd::rad2deg((*g)[2]), odom_frame_.c_str(), from,
@@ -239,7 +239,7 @@ class PlannerNode {
     if (!why.empty()) {
       planner_.cancel();
       failNow("path refused: " + why);
-    } else if (!planner_.setPath(monotonic(), q_, poses)) {
+    } else if (!planner_.setPath(monotonic(), q_, poses, v_)) {
       ROS_WARN("planner_node: path refused: %s", planner_.status().reason.c_str());
     }
     // A path replaces an action goal, as a new goal would.
