@@ -327,6 +327,13 @@ TEST(Planner, StrategyBJoinsAPathWhereItRunsTheRobotsWay) {
   ASSERT_TRUE(b.setPath(1.0, end, path)) << b.status().reason;
   b.next(1.004, end, 1.004, Vec2::Zero());
   EXPECT_EQ(b.status().state, PlannerStatus::State::kArrived) << b.status().reason;
+  // A loop from the robot back to it is driven, not arrived at.
+  const Configuration start = Configuration::fromPose(0.0, 0.0, 0, kPi, -kPi / 2);
+  ASSERT_TRUE(b.setPath(2.0, start, {{0, 0, 0}, {4, 0, 0}, {4, 2, kPi}, {0, 2, kPi}, {0, 0, 0}}))
+      << b.status().reason;
+  b.next(2.004, start, 2.004, Vec2::Zero());
+  EXPECT_EQ(b.status().state, PlannerStatus::State::kDriving) << b.status().reason;
+  EXPECT_GT(polylineLength(b.plannedPath()), 10.0);
 }
 
 TEST(Planner, AtTheGoalOnlyThePlatformTurns) {

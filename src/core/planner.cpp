@@ -314,7 +314,10 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
     return false;
   }
   goal_ = last;
-  if ((goal_ - q.p()).norm() <= s_.xy_tolerance) {  // sent again once driven, say
+  // At the end of a path that starts elsewhere (sent again once driven, say): arrived. (A loop
+  // from the robot back to it is driven.)
+  if ((goal_ - q.p()).norm() <= s_.xy_tolerance &&
+      (path.at(0.0).position - q.p()).norm() > s_.xy_tolerance) {
     atGoal(false, 0.0, "at the path's end");
     return true;
   }
