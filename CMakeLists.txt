@@ -127,10 +127,11 @@ set_source_files_properties(src/core/scenario.cpp PROPERTIES
   COMPILE_DEFINITIONS ODD_PARAMS_DIR="${ODD_TREE}/config/params")
 
 # The link library: the PLC protocol's codec, the bridge's state machine and real-time loop,
-# its settings, the lock-free hand-overs and the timing statistics. No sockets, threads, ROS or
-# LCM.
+# its settings, the lock-free hand-overs, the timing statistics and LCM's udpm wire format. No
+# sockets, threads, ROS or LCM.
 add_library(${PROJECT_NAME}_link
   src/link/plc_protocol.cpp
+  src/link/lcm_udpm.cpp
   src/link/timing_stats.cpp
   src/link/bridge.cpp
   src/link/bridge_settings.cpp
@@ -144,8 +145,9 @@ target_link_libraries(${PROJECT_NAME}_link PUBLIC ${PROJECT_NAME}_config)
 set_target_properties(${PROJECT_NAME}_link PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 # What the processes share with the operating system (src/common): the clocks, UDP sockets that
-# close themselves, the real clock and link the loops run on, the real-time thread set-up.
-add_library(${PROJECT_NAME}_common src/common/realtime.cpp)
+# close themselves, the real clock and link the loops run on, the real-time thread set-up, the
+# LCM receive without LCM's thread.
+add_library(${PROJECT_NAME}_common src/common/realtime.cpp src/common/lcm_receiver.cpp)
 target_link_libraries(${PROJECT_NAME}_common PUBLIC ${PROJECT_NAME}_link Threads::Threads)
 set_target_properties(${PROJECT_NAME}_common PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -274,7 +276,7 @@ if(CATKIN_ENABLE_TESTING)
             speed_profile strategies planner scenario simulation physics_settings
             command_mux axis_limiter odometry dynamic_limiter drive_controller feedback_pacing
             robot_description
-            markers plc_protocol plc_side reply_faults emulated_plc bridge bridge_settings
+            markers plc_protocol lcm_udpm plc_side reply_faults emulated_plc bridge bridge_settings
             timing_stats cli output ode_robot plc_standin standin_loop settings references)
     catkin_add_gtest(test_${t} tests/test_${t}.cpp)
     target_link_libraries(test_${t} ${PROJECT_NAME}_core gtest_main)
@@ -284,6 +286,7 @@ if(CATKIN_ENABLE_TESTING)
   target_include_directories(test_robot_description PRIVATE ${urdfdom_INCLUDE_DIRS})
   target_link_libraries(test_robot_description ${urdfdom_LIBRARIES})
   target_link_libraries(test_plc_protocol ${PROJECT_NAME}_link)
+  target_link_libraries(test_lcm_udpm ${PROJECT_NAME}_link)
   target_link_libraries(test_plc_side ${PROJECT_NAME}_link)
   foreach(t command_mux axis_limiter odometry drive_controller feedback_pacing)
     target_link_libraries(test_${t} ${PROJECT_NAME}_drive)
@@ -314,6 +317,8 @@ if(CATKIN_ENABLE_TESTING)
     PLC_BRIDGE_BIN="$<TARGET_FILE:plc_bridge>" PLC_EMULATOR_BIN="$<TARGET_FILE:plc_emulator>"
     BRIDGE_CONFIG="${ODD_TREE}/config/bridge.yaml")
   add_dependencies(test_bridge_link plc_bridge plc_emulator)
+  catkin_add_gtest(test_lcm_receiver tests/test_lcm_receiver.cpp)
+  target_link_libraries(test_lcm_receiver gtest ${PROJECT_NAME}_common odd_lcm)
   target_compile_definitions(test_cli PRIVATE ODDRIVE_BIN="$<TARGET_FILE:oddrive>")
   add_dependencies(test_cli oddrive)
 
