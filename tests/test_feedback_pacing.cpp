@@ -1,6 +1,7 @@
 // drive_node's pacing (src/drive/feedback_pacing): its LCM thread, simulated here on a clock of
 // its own, steps once per feedback frame and wakes for nothing else while frames come with
-// jitter; without frames it steps once a period; a lost frame costs one step of its own.
+// jitter; without frames it steps once a period; a lost frame costs one step of its own. Its
+// outputs keep publish_rate in whole periods at any rate of the range.
 #include "offset_diff_drive/drive/feedback_pacing.h"
 
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 namespace {
 
 using odd::drive::FeedbackPacing;
+using odd::drive::OutputPacing;
 
 constexpr double kPeriod = 0.004;
 // [s] the clock's start: six years since boot, where a double's spacing is 30 ns and t + 4 ms
@@ -157,6 +159,55 @@ TEST(FeedbackPacing, TheDueRuleAndTheWaitAgree) {
   EXPECT_EQ(FeedbackPacing(0.1).waitMs(10.0, 10.0, 10.0), 150);
   EXPECT_THROW(FeedbackPacing(0.0), std::invalid_argument);
   EXPECT_THROW(FeedbackPacing(std::nan("")), std::invalid_argument);
+}
+
+// The periods at which the outputs were due, of n.
+std::vector<int> outputsAt(OutputPacing& pacing, int n) {
+  std::vector<int> at;
+  for (int i = 0; i < n; ++i) {
+    if (pacing.due()) at.push_back(i);
+  }
+  return at;
+}
+
+TEST(OutputPacing, FiftyHertzIsEveryFifthPeriod) {
+  OutputPacing pacing(50.0, kPeriod);
+  const auto at = outputsAt(pacing, 2500);  // 10 s
+  ASSERT_EQ(at.size(), 500u);
+  EXPECT_EQ(at.front(), 0);  // the first period's
+  for (std::size_t k = 1; k < at.size(); ++k) ASSERT_EQ(at[k] - at[k - 1], 5) << "output " << k;
+}
+
+TEST(OutputPacing, AnyRateOfTheRangeKeepsItsMeanInWholePeriods) {
+  // publish_rate's range [1, 250] Hz and a rate above one a period.
+  for (const double rate : {1.0, 7.0, 30.0, 50.0, 100.0, 249.0, 250.0, 400.0}) {
+    OutputPacing pacing(rate, kPeriod);
+    const int n = 250 * 20;  // 20 s
+    const auto at = outputsAt(pacing, n);
+    const double expected = std::min(rate, 250.0) * 20;
+    EXPECT_NEAR(static_cast<double>(at.size()), expected, 1.0) << rate << " Hz";
+    // Each interval the whole periods nearest 1/rate: at 30 Hz 8 or 9 (33.3 ms), at 250 Hz one.
+    const double per = std::max(1.0, 1.0 / (rate * kPeriod));
+    for (std::size_t k = 1; k < at.size(); ++k) {
+      const double gap = at[k] - at[k - 1];
+      ASSERT_TRUE(gap >= std::floor(per + 1e-9) && gap <= std::ceil(per - 1e-9))
+          << rate << " Hz: " << gap << " periods at output " << k;
+    }
+  }
+}
+
+TEST(OutputPacing, ANewRateActsFromTheNextPeriod) {
+  OutputPacing pacing(50.0, kPeriod);
+  EXPECT_TRUE(pacing.due());
+  pacing.setRate(125.0);  // half an output a period: every second one
+  EXPECT_FALSE(pacing.due());
+  EXPECT_TRUE(pacing.due());
+  EXPECT_FALSE(pacing.due());
+  EXPECT_TRUE(pacing.due());
+  EXPECT_THROW(OutputPacing(0.0, kPeriod), std::invalid_argument);
+  EXPECT_THROW(OutputPacing(50.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(pacing.setRate(std::nan("")), std::invalid_argument);
+  EXPECT_THROW(pacing.setRate(-1.0), std::invalid_argument);
 }
 
 }  // namespace

@@ -203,6 +203,33 @@ TEST(Settings, MalformedPatchesAreRefusedNamingTheKey) {
   EXPECT_EQ(p.physics.patches[0].mu_lateral, 0.1);  // mu_lateral defaults to mu_rolling
 }
 
+// drive_node receives LCM's UDP multicast itself (src/common/lcm_receiver.h): another provider,
+// or a udpm URL LCM itself would refuse, stops it at the start, saying what is wrong.
+TEST(Settings, DriveNodesLcmUrlIsAUdpmUrl) {
+  for (const auto& [url, words] : std::vector<std::pair<const char*, const char*>>{
+           {"file:///tmp/log.lcm", "is not a udpm:// URL"},
+           {"udpm://239.255.76.67:65536?ttl=0", "the port '65536'"},
+           {"udpm://10.0.0.1:7667?ttl=0", "not a multicast address"}}) {
+    DriveNode d;
+    YAML::Node doc;
+    doc["lcm_url"] = url;
+    try {
+      driveNodeSchema().apply(doc, &d, "test.yaml");
+      ADD_FAILURE() << url << " accepted";
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("'lcm_url' = " + std::string(url) +
+                                           " must be udpm://GROUP:PORT[?ttl=N]: "),
+                std::string::npos)
+          << e.what();
+      EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
+    }
+  }
+  DriveNode d;
+  YAML::Node doc;
+  doc["lcm_url"] = "udpm://239.255.76.67:7667?ttl=1";
+  EXPECT_NO_THROW(driveNodeSchema().apply(doc, &d, "test.yaml"));
+}
+
 // The scenario files read bands and patches with the same item schemas.
 TEST(Settings, TheScenarioFilesReadBandsAndPatchesWithTheSameSchemas) {
   const std::string base = readFile(std::string(ODD_SOURCE_DIR) +

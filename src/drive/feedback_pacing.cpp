@@ -38,4 +38,29 @@ int FeedbackPacing::waitMs(double t, double last_feedback, double last_step) con
   return static_cast<int>(std::clamp(ms, 1.0, std::max(1.0, longest)));
 }
 
+OutputPacing::OutputPacing(double rate, double period) : period_(period) {
+  if (!(period > 0) || !std::isfinite(period)) {
+    throw std::invalid_argument("OutputPacing: the period must be positive and finite");
+  }
+  setRate(rate);
+  owed_ = std::max(0.0, 1.0 - share_);  // the first period's output is due
+}
+
+void OutputPacing::setRate(double rate) {
+  if (!(rate > 0) || !std::isfinite(rate)) {
+    throw std::invalid_argument("OutputPacing: the rate must be positive and finite");
+  }
+  share_ = rate * period_;
+}
+
+bool OutputPacing::due() {
+  owed_ += share_;
+  // Within 1e-9 of a whole output is one: five fifths add up to 0.9999999999999999 or to
+  // 1.0000000000000002 depending on the order.
+  if (owed_ < 1.0 - 1e-9) return false;
+  // At a period's rate or above, every period, and no debt to pay later.
+  owed_ = std::clamp(owed_ - 1.0, 0.0, 1.0);
+  return true;
+}
+
 }  // namespace odd::drive

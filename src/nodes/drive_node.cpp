@@ -1,9 +1,8 @@
 // drive_node: cmd_vel and the planner's setpoints in; every 4 ms period (one per feedback frame
 // from plc_bridge, or every period by itself while feedback is absent; and at once on a new
-// cmd_vel) an axis command out on LCM; from
-// the PLC's feedback, odometry (odom, tf odom -> base_link), joint_states, chassis_state and
-// /diagnostics. The logic is odd::drive::DriveController (ROS-free, tested with gtest); this is
-// glue.
+// cmd_vel) an axis command out on LCM; from the PLC's feedback, at publish_rate counted in
+// periods, odometry (odom, tf odom -> base_link), joint_states and chassis_state; /diagnostics.
+// The logic is odd::drive::DriveController (ROS-free, tested with gtest); this is glue.
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <diagnostic_updater/update_functions.h>
 #include <geometry_msgs/TransformStamped.h>
@@ -20,17 +19,21 @@
 #include <pthread.h>
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <lcm/lcm-cpp.hpp>
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <thread>
 
 #include "../common/clock.h"
+#include "../common/lcm_receiver.h"
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
@@ -133,6 +136,7 @@ class DriveNode {
       : np_(loadNodeParams(pnh)),
         core_(np_.robot, np_.drive),
         lcm_(np_.node.lcm_url),
+        lcm_in_(np_.node.lcm_url, {np_.node.channel_feedback, np_.node.channel_status}),
         session_(odd::link::randomSession()),  // the LCM publisher's, new at every start
         updater_(nh, pnh, ros::this_node::getName()),
         reconfigure_(pnh, odd::settings::driveNodeSchema(),
@@ -140,8 +144,11 @@ class DriveNode {
                      [this](const odd::settings::DriveNode& n) { onReconfigure(n); }) {
     if (!lcm_.good()) throw odd::config::Error("cannot open LCM at '" + np_.node.lcm_url + "'");
     core_.setEnabled(np_.node.start_enabled);
-    lcm_.subscribe(np_.node.channel_feedback, &DriveNode::onFeedback, this);
-    lcm_.subscribe(np_.node.channel_status, &DriveNode::onBridgeStatus, this);
+    if (!lcm_in_.kernelFiltered()) {
+      ROS_WARN(
+          "drive_node: the kernel refused the LCM socket's channel filter: every datagram "
+          "on the group wakes the periods' thread");
+    }
 
     odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
     joint_pub_ = nh.advertise<sensor_msgs::JointState>("joint_states", 10);
@@ -168,8 +175,6 @@ class DriveNode {
     updater_.add("compensation", this, &DriveNode::diagCompensation);
     updater_.add("odometry", this, &DriveNode::diagOdometry);
 
-    publish_timer_ =
-        nh.createTimer(ros::Duration(1.0 / publish_rate_), &DriveNode::onPublish, this);
     // One diagnostics message per updater period (~diagnostic_period, 1 s): update() alone
     // would publish at the first call after the period, i.e. late by up to the timer's period.
     diag_timer_ = nh.createTimer(ros::Duration(updater_.getPeriod()), [this](const ros::TimerEvent&) {
@@ -237,7 +242,7 @@ class DriveNode {
     core_.mux().setSetpoint(monotonic(), sp, in_odom);
   }
 
-  void onFeedback(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_feedback_t* m) {
+  void onFeedback(const odd_lcm::axis_feedback_t* m) {
     std::lock_guard<std::mutex> lock(mutex_);
     feedback_rate_.tick();
     last_feedback_ = monotonic();
@@ -254,8 +259,7 @@ class DriveNode {
     period(last_feedback_);
   }
 
-  void onBridgeStatus(const lcm::ReceiveBuffer*, const std::string&,
-                      const odd_lcm::bridge_status_t* m) {
+  void onBridgeStatus(const odd_lcm::bridge_status_t* m) {
     std::lock_guard<std::mutex> lock(mutex_);
     bridge_ = *m;
     bridge_seen_ = monotonic();
@@ -365,80 +369,130 @@ class DriveNode {
   }
 
   // The LCM thread: feedback paces the periods; while none comes (the bridge or the PLC is
-  // absent) it steps every period by itself (odd::drive::FeedbackPacing).
+  // absent) it steps every period by itself (odd::drive::FeedbackPacing). It receives the
+  // feedback and the bridge's status itself (odd::common::LcmReceiver): LCM's own receive
+  // thread would wake for every datagram of the group, drive_node's commands too, and hand each
+  // on through a pipe. Its periods also pace the outputs (odd::drive::OutputPacing), published
+  // after the lock: the period's command is out before their serialisation, and roscpp's poll
+  // thread writes them to the sockets.
   void lcmLoop() {
-    // Named for top -H and make bench-ros, which tell its CPU from LCM's and roscpp's threads.
+    // Named for top -H and make bench-ros, which tell its CPU from roscpp's threads.
     pthread_setname_np(pthread_self(), "drive_periods");
     const odd::drive::FeedbackPacing pacing(np_.drive.period);
     int wait_ms = 1;
     while (running_) {
-      if (lcm_.handleTimeout(wait_ms) < 0) {  // LCM's socket failed: say so, do not spin
-        ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed");
+      odd::common::LcmReceiver::Message m;
+      const auto got = lcm_in_.receive(wait_ms, &m);
+      bool stepped = false;
+      if (got == odd::common::LcmReceiver::Result::kFailed) {  // say so, do not spin
+        ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed: %s", std::strerror(errno));
         std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
+      } else if (got == odd::common::LcmReceiver::Result::kMessage) {
+        stepped = handle(m);
       }
-      std::lock_guard<std::mutex> lock(mutex_);
-      const double t = monotonic();
-      if (pacing.due(t, last_feedback_, core_.last().t)) {
-        core_.setDriveFeedback(Vector3::Zero());  // no torques measured now: none to predict from
-        period(t);
+      std::optional<Outputs> out;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        lcm_counters_ = lcm_in_.counters();
+        const double t = monotonic();
+        if (pacing.due(t, last_feedback_, core_.last().t)) {
+          core_.setDriveFeedback(Vector3::Zero());  // no torques measured now: none to predict
+          period(t);
+          stepped = true;
+        }
+        wait_ms = pacing.waitMs(t, last_feedback_, core_.last().t);
+        if (stepped && output_pacing_.due()) out = outputs();
       }
-      wait_ms = pacing.waitMs(t, last_feedback_, core_.last().t);
+      if (out) publish(*out);
     }
   }
 
+  // A message on channel_feedback (0) or channel_status (1): decoded (LCM's type hash checked),
+  // or counted and dropped. Returns whether a period ran (on feedback).
+  bool handle(const odd::common::LcmReceiver::Message& m) {
+    const int n = static_cast<int>(m.size);
+    if (m.channel == 0) {
+      odd_lcm::axis_feedback_t f{};
+      if (f.decode(m.data, 0, n) == n) {
+        onFeedback(&f);
+        return true;
+      }
+    } else {
+      odd_lcm::bridge_status_t b{};
+      if (b.decode(m.data, 0, n) == n) {
+        onBridgeStatus(&b);
+        return false;
+      }
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++lcm_undecodable_;
+    ROS_WARN_THROTTLE(
+        1.0, "drive_node: dropped a message on '%s' that is no %s (%lld so far)",
+        m.channel == 0 ? np_.node.channel_feedback.c_str() : np_.node.channel_status.c_str(),
+        m.channel == 0 ? "axis_feedback_t" : "bridge_status_t",
+        static_cast<long long>(lcm_undecodable_));
+    return false;
+  }
+
   // ---- outputs ------------------------------------------------------------------------------
-  // Built under the lock, published after it: the LCM thread's next period waits for no
-  // serialisation and no socket write. (In order all the same: roscpp schedules a timer's next
-  // callback only once its last one has returned.)
-  void onPublish(const ros::TimerEvent&) {
+  struct Outputs {
     nav_msgs::Odometry o;
     geometry_msgs::TransformStamped tf;
     sensor_msgs::JointState js;
     offset_diff_drive::ChassisState state;
     bool send_tf = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      const ros::Time now = ros::Time::now();
-      const odd::drive::Odometry& od = core_.odometry();
-      const odd::Configuration& q = od.configuration();
-      const Vector3 tw = od.twistBase();
+  };
 
-      o.header.stamp = now;
-      o.header.frame_id = np_.node.odom_frame;
-      o.child_frame_id = np_.node.base_frame;
-      o.pose.pose.position.x = q.q[odd::kX];
-      o.pose.pose.position.y = q.q[odd::kY];
-      o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
-      o.twist.twist.linear.x = tw.x();
-      o.twist.twist.linear.y = tw.y();
-      o.twist.twist.angular.z = tw.z();
-      for (int i = 0; i < 6; ++i) {
-        o.pose.covariance[7 * i] = np_.node.pose_covariance_diagonal[i];
-        o.twist.covariance[7 * i] = np_.node.twist_covariance_diagonal[i];
-      }
-      odom_rate_.tick();
+  // Built under the lock (mutex held), published after it.
+  Outputs outputs() {
+    Outputs out;
+    nav_msgs::Odometry& o = out.o;
+    geometry_msgs::TransformStamped& tf = out.tf;
+    sensor_msgs::JointState& js = out.js;
+    const ros::Time now = ros::Time::now();
+    const odd::drive::Odometry& od = core_.odometry();
+    const odd::Configuration& q = od.configuration();
+    const Vector3 tw = od.twistBase();
 
-      send_tf = enable_odom_tf_;
-      tf.header = o.header;
-      tf.child_frame_id = np_.node.base_frame;
-      tf.transform.translation.x = q.q[odd::kX];
-      tf.transform.translation.y = q.q[odd::kY];
-      tf.transform.rotation = o.pose.pose.orientation;
-
-      js.header.stamp = now;
-      js.name = {odd::kLeftWheelJoint, odd::kRightWheelJoint, odd::kPlatformJoint,
-                 odd::kCasterSwivelJoint, odd::kCasterWheelJoint};
-      js.position = {q.q[odd::kAlphaL], q.q[odd::kAlphaR], q.q[odd::kPhi], q.q[odd::kBeta],
-                     q.q[odd::kAlphaC]};
-      const Vector3& r = od.axisRates();
-      js.velocity = {r[0], r[1], r[2], 0.0, 0.0};
-
-      state = chassisState(now);
+    o.header.stamp = now;
+    o.header.frame_id = np_.node.odom_frame;
+    o.child_frame_id = np_.node.base_frame;
+    o.pose.pose.position.x = q.q[odd::kX];
+    o.pose.pose.position.y = q.q[odd::kY];
+    o.pose.pose.orientation = yawQuaternion(q.q[odd::kThetaP]);
+    o.twist.twist.linear.x = tw.x();
+    o.twist.twist.linear.y = tw.y();
+    o.twist.twist.angular.z = tw.z();
+    for (int i = 0; i < 6; ++i) {
+      o.pose.covariance[7 * i] = np_.node.pose_covariance_diagonal[i];
+      o.twist.covariance[7 * i] = np_.node.twist_covariance_diagonal[i];
     }
-    odom_pub_.publish(o);
-    if (send_tf) tf_.sendTransform(tf);
-    joint_pub_.publish(js);
-    state_pub_.publish(state);
+    odom_rate_.tick();
+
+    out.send_tf = enable_odom_tf_;
+    tf.header = o.header;
+    tf.child_frame_id = np_.node.base_frame;
+    tf.transform.translation.x = q.q[odd::kX];
+    tf.transform.translation.y = q.q[odd::kY];
+    tf.transform.rotation = o.pose.pose.orientation;
+
+    js.header.stamp = now;
+    js.name = {odd::kLeftWheelJoint, odd::kRightWheelJoint, odd::kPlatformJoint,
+               odd::kCasterSwivelJoint, odd::kCasterWheelJoint};
+    js.position = {q.q[odd::kAlphaL], q.q[odd::kAlphaR], q.q[odd::kPhi], q.q[odd::kBeta],
+                   q.q[odd::kAlphaC]};
+    const Vector3& r = od.axisRates();
+    js.velocity = {r[0], r[1], r[2], 0.0, 0.0};
+
+    out.state = chassisState(now);
+    return out;
+  }
+
+  void publish(const Outputs& out) {
+    odom_pub_.publish(out.o);
+    if (out.send_tf) tf_.sendTransform(out.tf);
+    joint_pub_.publish(out.js);
+    state_pub_.publish(out.state);
   }
 
   offset_diff_drive::ChassisState chassisState(const ros::Time& now) const {
@@ -601,7 +655,7 @@ class DriveNode {
     enable_odom_tf_ = n.enable_odom_tf;
     if (n.publish_rate != publish_rate_) {
       publish_rate_ = n.publish_rate;
-      publish_timer_.setPeriod(ros::Duration(1.0 / publish_rate_));
+      output_pacing_.setRate(publish_rate_);
     }
     ROS_INFO("drive_node: reconfigured");
   }
@@ -615,6 +669,10 @@ class DriveNode {
     st.add("setpoint in [Hz]", setpoint_rate_.rate(t));
     st.add("feedback in [Hz]", fb);
     st.add("odom out [Hz]", odom);
+    st.add("LCM messages undecodable", lcm_undecodable_);
+    st.add("LCM datagrams dropped (fragments, malformed)",
+           lcm_counters_.fragments + lcm_counters_.malformed);
+    st.add("LCM channel filter", lcm_in_.kernelFiltered() ? "kernel" : "user space");
     if (fb < 0.5 * np_.feedback_rate) {
       st.summary(Status::ERROR, "no feedback from plc_bridge at the period's rate");
     } else if (std::abs(odom - publish_rate_) > 0.2 * publish_rate_) {
@@ -750,7 +808,10 @@ class DriveNode {
   NodeParams np_;
   std::mutex mutex_;  // the core, the counters and the LCM side; not a real-time loop
   DriveController core_;
-  lcm::LCM lcm_;
+  lcm::LCM lcm_;                                     // the commands out (it subscribes to nothing)
+  odd::common::LcmReceiver lcm_in_;                  // the feedback and the status in
+  odd::common::LcmReceiver::Counters lcm_counters_;  // as of the last period (mutex_)
+  std::int64_t lcm_undecodable_ = 0;
   std::int64_t session_, sequence_ = 0;
   std::atomic<bool> running_{true};
   std::thread lcm_thread_;
@@ -758,10 +819,11 @@ class DriveNode {
   ros::Subscriber cmd_vel_sub_, setpoint_sub_;
   std::vector<ros::ServiceServer> services_;
   tf2_ros::TransformBroadcaster tf_;
-  ros::Timer publish_timer_, diag_timer_;
+  ros::Timer diag_timer_;
   diagnostic_updater::Updater updater_;
   odd::nodes::Reconfigure<odd::settings::DriveNode, offset_diff_drive::DriveConfig> reconfigure_;
   double publish_rate_ = np_.node.publish_rate;
+  odd::drive::OutputPacing output_pacing_{publish_rate_, np_.drive.period};  // (mutex_)
   bool enable_odom_tf_ = np_.node.enable_odom_tf;
   double last_feedback_ = 0;
   odd_lcm::bridge_status_t bridge_{};

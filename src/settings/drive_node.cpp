@@ -1,5 +1,7 @@
 #include "offset_diff_drive/settings/drive_node.h"
 
+#include "offset_diff_drive/link/lcm_udpm.h"
+
 namespace odd::settings {
 
 namespace rules = config::rules;
@@ -112,7 +114,13 @@ const config::Schema<DriveNode>& driveNodeSchema() {
         .doc("false: brake, and warn, while more than one node publishes cmd_vel");
     s.boolean("start_enabled", &D::start_enabled)
         .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
-    s.text("lcm_url", &D::lcm_url).nonEmpty().doc("LCM provider URL");
+    s.text("lcm_url", &D::lcm_url)
+        .check({"udpm://GROUP:PORT[?ttl=N]",
+                [](const std::string& url) {
+                  const std::string why = odd::link::udpmUrlProblem(url);
+                  return why.empty() ? why : "must be udpm://GROUP:PORT[?ttl=N]: " + why;
+                }})
+        .doc("LCM's UDP multicast (drive_node receives it without LCM's thread)");
     s.text("channel_command", &D::channel_command).check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (out)");
     s.text("channel_feedback", &D::channel_feedback).check(rules::lcmChannel())

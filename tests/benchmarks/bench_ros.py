@@ -27,7 +27,7 @@ from bench_common import cpu_seconds, frame_latencies, thread_cpu_seconds
 from stack import start_roscore  # noqa: E402
 
 RECORD = "/tmp/odd_bench_ros.rec"
-PERIODS = "drive_periods"  # drive_node's LCM thread, where its periods run
+PERIODS = "drive_periods"  # drive_node's LCM thread: its periods and its outputs
 
 
 def drive_config_with_limiter():
@@ -124,11 +124,12 @@ def main():
           f"(period 4 ms)")
     print(f"drive_node CPU: {100 * cpu:.2f} % of one core at 250 periods/s, dynamic limiter "
           f"{'on' if args.dynamic_limits else 'off'}")
-    print(f"  its thread {PERIODS} (the feedback's handling, the drive's step, the command's "
-          f"send) {100 * periods:.2f} %, the others (LCM's receive thread, roscpp's, which also "
-          f"run the periods a cmd_vel starts) "
+    print(f"  its thread {PERIODS} (the feedback's receipt, the drive's step, the command's "
+          f"send, the outputs' serialisation) {100 * periods:.2f} %, the others (roscpp's: the "
+          f"sockets' writes, the periods a cmd_vel starts) "
           f"{100 * (cpu - periods):.2f} %; plc_bridge in the same window {100 * bridge_cpu:.2f} %"
-          " (the same LCM traffic, the UDP link, no ROS)")
+          f" (the same LCM traffic, the UDP link, no ROS; drive_node "
+          f"{cpu / max(bridge_cpu, 1e-9):.2f} times as much)")
 
 
 if __name__ == "__main__":
