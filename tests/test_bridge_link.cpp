@@ -124,6 +124,10 @@ class Client {
     return c;
   }
   void publish(const odd_lcm::axis_command_t& c) { lcm_.publish("ODD_AXIS_COMMAND", &c); }
+  template <typename Message>
+  void publishOn(const char* channel, const Message& m) {
+    lcm_.publish(channel, &m);
+  }
   void command(double left, double right, double platform, int flags = 1) {
     publish(make(left, right, platform, flags));
   }
@@ -705,6 +709,15 @@ TEST_F(BridgeLink, LcmCommandsAreCheckedAndCountedByReason) {
     client.spin(0.01, [&] { client.command(0.7, 0.7, 0.0); });
   }
   EXPECT_NEAR(readRecord(l.record).back().v[0], 0.7, 1e-12);
+  // Another type on the command channel: dropped, and said, without a command counted.
+  odd_lcm::bridge_status_t other_type{};
+  other_type.reason = "not a command";
+  client.publishOn("ODD_AXIS_COMMAND", other_type);
+  client.spin(0.05, [&] { client.command(0.7, 0.7, 0.0); });
+  EXPECT_NE(l.bridge->output().find("dropped a message on 'ODD_AXIS_COMMAND' that is no "
+                                    "axis_command_t (1 so far)"),
+            std::string::npos)
+      << l.bridge->output();
   // A new drive node (its sequence from 1 again) once the old one is stale: followed.
   client.restart();
   client.spin(0.3);

@@ -2,6 +2,8 @@
 
 #include <thread>
 
+#include "offset_diff_drive/link/lcm_udpm.h"
+
 namespace odd::link {
 
 namespace rules = config::rules;
@@ -21,7 +23,10 @@ const config::Schema<BridgeSettings>& bridgeSettingsSchema() {
     s.integer<int>("local_port", &BridgeSettings::local_port)
         .range(1, 65535)
         .doc("the bridge's own UDP port; the PLC answers to it");
-    s.text("lcm_url", &BridgeSettings::lcm_url).nonEmpty().doc("LCM provider URL");
+    s.text("lcm_url", &BridgeSettings::lcm_url)
+        .nonEmpty()
+        .check(udpmUrlRule())
+        .doc("LCM's UDP multicast (the bridge receives it without LCM's thread)");
     s.include(bridgeConfigSchema(), [](BridgeSettings& t) { return &t.loop; });
     s.integer<int>("priority", &BridgeSettings::priority)
         .range(1, 99)

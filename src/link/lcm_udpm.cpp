@@ -96,6 +96,14 @@ std::string udpmUrlProblem(const std::string& url) {
   }
 }
 
+config::TextRule udpmUrlRule() {
+  const std::string form = "udpm://GROUP:PORT[?ttl=N]";
+  return {form, [form](const std::string& url) {
+            const std::string why = udpmUrlProblem(url);
+            return why.empty() ? why : "must be " + form + ": " + why;
+          }};
+}
+
 LcmDatagram parseLcmDatagram(const std::uint8_t* data, std::size_t n) {
   LcmDatagram d;
   if (n < kLcmShortHeaderSize) return d;

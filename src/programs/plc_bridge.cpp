@@ -1,6 +1,7 @@
 // plc_bridge: LCM axis commands -> one UDP frame to the PLC every period; PLC feedback -> LCM.
 // The loop (src/link/bridge.cpp) runs in its own thread with absolute deadlines, SCHED_FIFO and
-// locked memory where permitted; LCM is handled on the main thread and handed over lock-free.
+// locked memory where permitted; LCM is handled on the main thread and handed over lock-free
+// (the commands received by common/lcm_receiver, without LCM's receive thread).
 #include <fcntl.h>
 #include <pthread.h>
 #include <sched.h>
@@ -10,25 +11,30 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <deque>
+#include <cstring>
 #include <ctime>
+#include <deque>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
+#include <optional>
 #include <thread>
 #include <type_traits>
 #include <vector>
 
+#include "../common/lcm_receiver.h"
+#include "../common/realtime.h"
+#include "../common/udp.h"
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
 #include "odd_lcm/bridge_status_t.hpp"
 #include "offset_diff_drive/link/bridge.h"
 #include "offset_diff_drive/link/bridge_settings.h"
 #include "ros_args.h"
-#include "../common/realtime.h"
-#include "../common/udp.h"
 
 namespace {
 
@@ -136,10 +142,12 @@ void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
 class LcmSide {
  public:
   LcmSide(lcm::LCM& lcm, const BridgeSettings& o, Mailboxes& mail)
-      : lcm_(lcm), o_(o), mail_(mail), filter_(o.loop) {
-    lcm_.subscribe(o.channel_command, &LcmSide::onCommand, this);
+      : lcm_(lcm), in_(o.lcm_url, {o.channel_command}), o_(o), mail_(mail), filter_(o.loop) {
+    if (!in_.kernelFiltered()) {
+      std::fprintf(stderr, "plc_bridge: the kernel refused the LCM socket's channel filter\n");
+    }
   }
-  void onCommand(const lcm::ReceiveBuffer*, const std::string&, const odd_lcm::axis_command_t* m) {
+  void onCommand(const odd_lcm::axis_command_t* m) {
     AxisCommand c;
     c.received_ns = odd::common::monotonicNs();
     c.stamp_ns = m->monotonic_ns;
@@ -240,7 +248,7 @@ class LcmSide {
     std::int64_t printed_ns = odd::common::monotonicNs();
     std::int8_t printed_state = -1;
     while (!loop_done) {
-      lcm_.handleTimeout(2);
+      receive(2);
       publishWaiting(rt);
       if (have_last_ && (last_.state != printed_state ||
                          last_.monotonic_ns - printed_ns >= 10'000'000'000)) {
@@ -258,6 +266,38 @@ class LcmSide {
   }
 
  private:
+  // Waits up to timeout_ms for a command; one that does not decode as axis_command_t (another
+  // type on the channel) is dropped. Either trouble is said once a second at most.
+  void receive(int timeout_ms) {
+    odd::common::LcmReceiver::Message m;
+    const auto got = in_.receive(timeout_ms, &m);
+    if (got == odd::common::LcmReceiver::Result::kFailed) {
+      if (sayNow(&failed_said_ns_)) {
+        std::fprintf(stderr, "plc_bridge: LCM receive failed: %s\n", std::strerror(errno));
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));  // do not spin
+      return;
+    }
+    if (got != odd::common::LcmReceiver::Result::kMessage) return;
+    odd_lcm::axis_command_t c{};
+    const int n = static_cast<int>(m.size);
+    if (c.decode(m.data, 0, n) == n) return onCommand(&c);
+    ++undecodable_;
+    if (sayNow(&undecodable_said_ns_)) {
+      std::fprintf(stderr,
+                   "plc_bridge: dropped a message on '%s' that is no axis_command_t "
+                   "(%lld so far)\n",
+                   o_.channel_command.c_str(), static_cast<long long>(undecodable_));
+    }
+  }
+  // Whether a second has passed since *said_ns [CLOCK_MONOTONIC ns]; if so, now is the new one.
+  static bool sayNow(std::int64_t* said_ns) {
+    const std::int64_t now = odd::common::monotonicNs();
+    if (*said_ns != 0 && now - *said_ns < 1'000'000'000) return false;
+    *said_ns = now;
+    return true;
+  }
+
   void publishWaiting(const RealtimeReport& rt) {
     odd::link::FeedbackSample fb;
     while (mail_.feedback.pop(&fb)) publishFeedback(fb);
@@ -268,7 +308,9 @@ class LcmSide {
     }
   }
 
-  lcm::LCM& lcm_;
+  lcm::LCM& lcm_;                // feedback and status out (it subscribes to nothing)
+  odd::common::LcmReceiver in_;  // commands in
+  std::int64_t undecodable_ = 0, undecodable_said_ns_ = 0, failed_said_ns_ = 0;
   const BridgeSettings& o_;
   Mailboxes& mail_;
   odd::link::CommandFilter filter_;
@@ -401,9 +443,16 @@ int main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
 
   Mailboxes mail;
-  LcmSide side(lcm, o, mail);
+  std::optional<LcmSide> side;
+  try {
+    side.emplace(lcm, o, mail);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "plc_bridge: cannot receive LCM at '%s': %s\n", o.lcm_url.c_str(),
+                 e.what());
+    return 1;
+  }
   odd::link::BridgeMachine machine(o.loop, odd::link::randomSession());
-  side.setSession(machine.session());
+  side->setSession(machine.session());
   odd::common::MonotonicClock clock;
   odd::common::UdpLink link =
       odd::common::UdpLink::toPeer(socket.fd(), plc);  // stamps: the latency
@@ -426,9 +475,9 @@ int main(int argc, char** argv) {
     loop.join();
     return 1;
   }
-  const int code = side.serve(loop_done, rt);
+  const int code = side->serve(loop_done, rt);
   loop.join();
-  side.drain(rt);
+  side->drain(rt);
   if (dma_fd >= 0) ::close(dma_fd);
   return code;
 }

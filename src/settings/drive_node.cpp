@@ -115,11 +115,8 @@ const config::Schema<DriveNode>& driveNodeSchema() {
     s.boolean("start_enabled", &D::start_enabled)
         .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
     s.text("lcm_url", &D::lcm_url)
-        .check({"udpm://GROUP:PORT[?ttl=N]",
-                [](const std::string& url) {
-                  const std::string why = odd::link::udpmUrlProblem(url);
-                  return why.empty() ? why : "must be udpm://GROUP:PORT[?ttl=N]: " + why;
-                }})
+        .nonEmpty()
+        .check(odd::link::udpmUrlRule())
         .doc("LCM's UDP multicast (drive_node receives it without LCM's thread)");
     s.text("channel_command", &D::channel_command).check(rules::lcmChannel())
         .doc("LCM channel of axis_command_t (out)");

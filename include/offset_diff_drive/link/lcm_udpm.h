@@ -12,6 +12,8 @@
 #include <string>
 #include <string_view>
 
+#include "offset_diff_drive/config/schema.h"
+
 namespace odd::link {
 
 constexpr std::uint32_t kLcmMagicShort = 0x4c433032;     ///< "LC02": a whole message
@@ -35,8 +37,11 @@ struct UdpmAddress {
 /// [1, 65535], an option LCM's udpm does not have, a value out of its range.
 UdpmAddress parseUdpmUrl(const std::string& url);
 
-/// parseUdpmUrl's complaint about url, "" when it is a udpm URL: for the settings' schemas.
+/// parseUdpmUrl's complaint about url, "" when it is a udpm URL.
 std::string udpmUrlProblem(const std::string& url);
+
+/// The schemas' rule for an `lcm_url` that common/lcm_receiver reads (drive_node, plc_bridge).
+config::TextRule udpmUrlRule();
 
 /// What one datagram of the group holds.
 struct LcmDatagram {
