@@ -7,7 +7,7 @@ plc_address: 127.0.0.1       # the PLC (or plc_emulator / physics_node) [an IPv4
 plc_port: 30001              # the PLC listens here and answers from here [1, 65535]
 local_address: 127.0.0.1     # the bridge's own socket [an IPv4 address a.b.c.d]
 local_port: 30002            # the PLC answers to this port [1, 65535]
-lcm_url: "udpm://239.255.76.67:7667?ttl=0"  # [udpm://GROUP:PORT[?ttl=N]]
+lcm_url: "udpm://239.255.76.67:7667?ttl=0"  # [udpm://GROUP:PORT[?ttl=N&recv_buf_size=B]]
 period_ms: 4.0               # command period [0.5, 100] ms
 command_timeout: 0.1         # command older: ramp to zero, drives kept enabled [0.001, 10] s
 feedback_timeout: 0.1        # no valid feedback: fault (ramp, disable; latched) [0.001, 10] s

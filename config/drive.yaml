@@ -28,7 +28,7 @@ dynamic_margin_min: 0.02       # [m] [0, 0.5] kept (less only where the robot ha
 dynamic_lookahead: 0.04        # [s] [0, 1] while the axes are held back by their limits, slow
                                # down where holding their rates this long crosses a bound
 dynamic_loop_response: false   # hold each step to what the PLC's loops will do with it too
-publish_rate: 50.0             # odom, tf, joint_states, chassis_state
+publish_rate: 50.0             # odom, tf, joint_states, chassis_state (at most one a period)
 enable_odom_tf: true           # odom -> base_link
 odom_frame: odom
 base_frame: base_link

@@ -135,9 +135,10 @@ TEST(BridgeSettings, TheRulesAcrossKeys) {
   EXPECT_TRUE(refused({{"cpu", {"1023"}}}, "is not a CPU of this machine"));
   EXPECT_TRUE(refused({{"channel_status", {"ODD_AXIS_COMMAND"}}}, "must differ"));
   // The bridge receives LCM's UDP multicast itself (src/common/lcm_receiver.h).
-  EXPECT_TRUE(refused({{"lcm_url", {"memq://"}}},
-                      "'lcm_url' = memq:// must be udpm://GROUP:PORT[?ttl=N]: 'memq://' is not a "
-                      "udpm:// URL"));
+  EXPECT_TRUE(refused(
+      {{"lcm_url", {"memq://"}}},
+      "'lcm_url' = memq:// must be udpm://GROUP:PORT[?ttl=N&recv_buf_size=B]: 'memq://' is not a "
+      "udpm:// URL"));
   EXPECT_TRUE(refused({{"lcm_url", {"udpm://239.255.76.67:7667?ttl=256"}}}, "ttl '256'"));
   EXPECT_NO_THROW(loadBridgeSettings("", {{"cpu", {"0"}}}));
   EXPECT_NO_THROW(loadBridgeSettings("", {{"lcm_url", {"udpm://239.255.76.67:7667?ttl=1"}}}));

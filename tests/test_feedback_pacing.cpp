@@ -204,6 +204,14 @@ TEST(OutputPacing, ANewRateActsFromTheNextPeriod) {
   EXPECT_TRUE(pacing.due());
   EXPECT_FALSE(pacing.due());
   EXPECT_TRUE(pacing.due());
+  // From 1 Hz, 10 periods after an output (0.04 of the next owed), to 50 Hz: the fifth period
+  // completes it, the owed share carried over, not lost or paid at once.
+  OutputPacing slow(1.0, kPeriod);
+  EXPECT_TRUE(slow.due());
+  for (int i = 0; i < 10; ++i) EXPECT_FALSE(slow.due());
+  slow.setRate(50.0);
+  for (int i = 0; i < 4; ++i) EXPECT_FALSE(slow.due()) << i;
+  EXPECT_TRUE(slow.due());
   EXPECT_THROW(OutputPacing(0.0, kPeriod), std::invalid_argument);
   EXPECT_THROW(OutputPacing(50.0, 0.0), std::invalid_argument);
   EXPECT_THROW(pacing.setRate(std::nan("")), std::invalid_argument);

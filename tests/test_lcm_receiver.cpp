@@ -43,6 +43,17 @@ Result next(LcmReceiver& r, LcmReceiver::Message* m) {
   return Result::kNothing;
 }
 
+// The next message decoded whole as T, from the channel of that index.
+template <typename T>
+::testing::AssertionResult nextIs(LcmReceiver& r, int channel, T* out) {
+  LcmReceiver::Message m;
+  if (next(r, &m) != Result::kMessage) return ::testing::AssertionFailure() << "no message";
+  if (m.channel != channel) return ::testing::AssertionFailure() << "channel " << m.channel;
+  const int n = static_cast<int>(m.size);
+  if (out->decode(m.data, 0, n) != n) return ::testing::AssertionFailure() << "undecodable";
+  return ::testing::AssertionSuccess();
+}
+
 class LcmReceiverTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -61,18 +72,13 @@ TEST_F(LcmReceiverTest, ReceivesWhatLcmPublishesDecodableAsSent) {
   status.reason = "running";
   lcm_.publish("ODD_BRIDGE_STATUS", &status);
 
-  LcmReceiver::Message m;
-  ASSERT_EQ(next(r, &m), Result::kMessage);
-  EXPECT_EQ(m.channel, 0);
   odd_lcm::axis_feedback_t got;
-  ASSERT_EQ(got.decode(m.data, 0, static_cast<int>(m.size)), static_cast<int>(m.size));
+  ASSERT_TRUE(nextIs(r, 0, &got));
   EXPECT_EQ(got.plc_sequence, 42);
   EXPECT_EQ(got.position[0], 10.5);
   EXPECT_EQ(got.caster_angle, -1.5);
-  ASSERT_EQ(next(r, &m), Result::kMessage);
-  EXPECT_EQ(m.channel, 1);
   odd_lcm::bridge_status_t s;
-  ASSERT_EQ(s.decode(m.data, 0, static_cast<int>(m.size)), static_cast<int>(m.size));
+  ASSERT_TRUE(nextIs(r, 1, &s));
   EXPECT_EQ(s.reason, "running");
   EXPECT_EQ(r.counters().messages, 2);
 }
@@ -96,13 +102,12 @@ TEST_F(LcmReceiverTest, TheKernelDropsOtherChannelsAndGroupsBeforeReceive) {
   LcmReceiver r(kUrl, {"FEEDBACK", "STATUS"});
   ASSERT_TRUE(r.kernelFiltered());
   publishAround(lcm_, 20);
-  LcmReceiver::Message m;
-  ASSERT_EQ(next(r, &m), Result::kMessage);
   odd_lcm::axis_feedback_t got;
-  ASSERT_GT(got.decode(m.data, 0, static_cast<int>(m.size)), 0);
+  ASSERT_TRUE(nextIs(r, 0, &got));
   EXPECT_EQ(got.plc_sequence, 7);
   EXPECT_EQ(r.counters().other_channels, 0);  // not one of the 100 woke it
   EXPECT_EQ(r.counters().malformed, 0);
+  LcmReceiver::Message m;
   EXPECT_EQ(r.receive(0, &m), Result::kNothing);
 }
 
@@ -110,12 +115,37 @@ TEST_F(LcmReceiverTest, WithoutTheKernelsFilterReceiveDropsTheSameItself) {
   LcmReceiver r(kUrl, {"FEEDBACK", "STATUS"}, LcmReceiver::Filter::kUserSpace);
   EXPECT_FALSE(r.kernelFiltered());
   publishAround(lcm_, 20);
-  LcmReceiver::Message m;
-  ASSERT_EQ(next(r, &m), Result::kMessage);
   odd_lcm::axis_feedback_t got;
-  ASSERT_GT(got.decode(m.data, 0, static_cast<int>(m.size)), 0);
+  ASSERT_TRUE(nextIs(r, 0, &got));
   EXPECT_EQ(got.plc_sequence, 7);
   EXPECT_EQ(r.counters().other_channels, 100);  // the other group's 20 never came
+}
+
+// Every length of a name, 1 to 63 characters, the kernel's filter compares in words, half-words
+// and bytes: a message on the name arrives, none on its prefix, its extension or a name that
+// differs in its last character; nor does a message on a later channel of the list go missing
+// where it is too short for an earlier channel's comparison (an empty payload).
+TEST_F(LcmReceiverTest, TheFilterTellsEveryLengthOfANameFromItsNeighbours) {
+  const std::uint8_t payload[] = {42};
+  for (std::size_t n = 1; n <= 63; ++n) {
+    std::string name;
+    for (std::size_t i = 0; i < n; ++i) name += static_cast<char>('A' + i % 26);
+    std::string last = name;
+    last.back() = '~';
+    const std::string longest(63, 'z');
+    LcmReceiver r(kUrl, {longest, name});
+    ASSERT_TRUE(r.kernelFiltered());
+    for (const std::string& other : {name.substr(0, n - 1), name + "A", name + "\x01", last}) {
+      if (!other.empty()) lcm_.publish(other, payload, sizeof payload);
+    }
+    lcm_.publish(name, payload, 0);
+    LcmReceiver::Message m;
+    ASSERT_EQ(next(r, &m), Result::kMessage) << n << " characters";
+    EXPECT_EQ(m.channel, 1) << n;
+    EXPECT_EQ(m.size, 0u) << n;
+    EXPECT_EQ(r.counters().other_channels, 0) << n << ": another name got through";
+    EXPECT_EQ(r.receive(0, &m), Result::kNothing) << n;
+  }
 }
 
 TEST_F(LcmReceiverTest, CountsTheFragmentsOfALargeMessageAndGoesOn) {
@@ -126,10 +156,8 @@ TEST_F(LcmReceiverTest, CountsTheFragmentsOfALargeMessageAndGoesOn) {
   odd_lcm::bridge_status_t small{};
   small.reason = "after";
   lcm_.publish("STATUS", &small);
-  LcmReceiver::Message m;
-  ASSERT_EQ(next(r, &m), Result::kMessage);
   odd_lcm::bridge_status_t got;
-  ASSERT_GT(got.decode(m.data, 0, static_cast<int>(m.size)), 0);
+  ASSERT_TRUE(nextIs(r, 0, &got));
   EXPECT_EQ(got.reason, "after");
   EXPECT_EQ(r.counters().fragments, 2);  // 100 kB in pieces of at most 65487
 }
@@ -162,6 +190,8 @@ TEST_F(LcmReceiverTest, ReturnsNothingAtTheTimeout) {
 TEST(LcmReceiverArguments, RefusesABadUrlOrChannelSayingWhich) {
   EXPECT_THROW(LcmReceiver("file:///tmp/x.lcm", {"A"}), std::invalid_argument);
   EXPECT_THROW(LcmReceiver(kUrl, {""}), std::invalid_argument);
+  EXPECT_THROW(LcmReceiver(kUrl, {"A", "B", "A"}), std::invalid_argument);  // which one gets it?
+  EXPECT_THROW(LcmReceiver("udpm://239.1.2.3", {"A"}), std::invalid_argument);  // no port
   try {
     LcmReceiver(kUrl, {"A", std::string(64, 'c')});
     ADD_FAILURE() << "a 64-character channel accepted";

@@ -3,6 +3,7 @@
 // encoder and sockets: tests/test_lcm_receiver.cpp.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -25,13 +26,14 @@ TEST(UdpmUrl, ReadsGroupPortAndOptions) {
   EXPECT_EQ(parseUdpmUrl("udpm://239.255.255.255:65535").port, 65535);
 }
 
+// LCM fills in its group and port where both are left out; a group without its port LCM
+// leaves at port 0 (parse_mc_addr_and_port), where nothing can be sent: refused below.
 TEST(UdpmUrl, FillsInLcmsDefaultsAsLcmDoes) {
   for (const char* url : {"", "udpm://", "udpm://?ttl=0"}) {
     const UdpmAddress a = parseUdpmUrl(url);
     EXPECT_EQ(a.group, "239.255.76.67") << url;
     EXPECT_EQ(a.port, 7667) << url;
   }
-  EXPECT_EQ(parseUdpmUrl("udpm://239.1.2.3").port, 7667);
 }
 
 TEST(UdpmUrl, RefusesEachValueJustOutsideItsRangeSayingWhat) {
@@ -53,6 +55,12 @@ TEST(UdpmUrl, RefusesEachValueJustOutsideItsRangeSayingWhat) {
       {"udpm://239.255.76.67:7667?recv_buf_size=1073741825", "recv_buf_size"},
       {"udpm://239.255.76.67:7667?tll=1", "'tll' is not an option of udpm"},
       {"udpm://239.255.76.67:7667?ttl=0&", "'' is not an option"},
+      {"udpm://239.1.2.3", "has no port"},
+      {"udpm://239.1.2.3?ttl=0", "has no port"},
+      // LCM reads these as octal (strtol's base 0, inet_aton): 4023, 239.255.62.67.
+      {"udpm://239.255.76.67:07667", "the port '07667' has a leading zero"},
+      {"udpm://239.255.076.67:7667", "'076' has a leading zero"},
+      {"udpm://239.255.76.67:7667?ttl=01", "ttl '01' has a leading zero"},
   };
   for (const auto& [url, why] : bad) {
     EXPECT_THROW(parseUdpmUrl(url), std::invalid_argument) << url;
@@ -60,6 +68,21 @@ TEST(UdpmUrl, RefusesEachValueJustOutsideItsRangeSayingWhat) {
     EXPECT_NE(problem.find(why), std::string::npos) << url << ": " << problem;
   }
   EXPECT_EQ(udpmUrlProblem("udpm://239.255.76.67:7667?ttl=1"), "");
+  EXPECT_EQ(udpmUrlProblem("udpm://239.0.0.1:7667?ttl=0"), "");  // a zero alone is one
+}
+
+TEST(LcmSchemaRules, ChannelsOfOneTo63PrintableCharactersAllDifferent) {
+  const config::TextRule channel = lcmChannelRule();
+  EXPECT_EQ(channel.check("ODD_AXIS_FEEDBACK"), "");
+  EXPECT_EQ(channel.check(std::string(63, 'c')), "");
+  EXPECT_NE(channel.check(std::string(64, 'c')).find("1 to 63 characters"), std::string::npos);
+  EXPECT_NE(channel.check(""), "");
+  EXPECT_NE(channel.check("A B"), "");
+  EXPECT_EQ(distinctChannelsProblem("C", "F", "S"), "");
+  for (const auto& [c, f, s] :
+       std::vector<std::array<const char*, 3>>{{"C", "C", "S"}, {"C", "F", "C"}, {"C", "F", "F"}}) {
+    EXPECT_NE(distinctChannelsProblem(c, f, s).find("must differ"), std::string::npos);
+  }
 }
 
 // A datagram as lcm_udpm.c sends a short message: magic, sequence number, name, NUL, payload.

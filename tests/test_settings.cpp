@@ -218,7 +218,7 @@ TEST(Settings, DriveNodesLcmUrlIsAUdpmUrl) {
       ADD_FAILURE() << url << " accepted";
     } catch (const config::Error& e) {
       EXPECT_NE(std::string(e.what()).find("'lcm_url' = " + std::string(url) +
-                                           " must be udpm://GROUP:PORT[?ttl=N]: "),
+                                           " must be udpm://GROUP:PORT[?ttl=N&recv_buf_size=B]: "),
                 std::string::npos)
           << e.what();
       EXPECT_NE(std::string(e.what()).find(words), std::string::npos) << e.what();
@@ -228,6 +228,15 @@ TEST(Settings, DriveNodesLcmUrlIsAUdpmUrl) {
   YAML::Node doc;
   doc["lcm_url"] = "udpm://239.255.76.67:7667?ttl=1";
   EXPECT_NO_THROW(driveNodeSchema().apply(doc, &d, "test.yaml"));
+  // Its receiver hands a message to the first channel of the name: feedback and status apart.
+  EXPECT_NO_THROW(driveNodeSchema().validate(d));
+  d.channel_status = d.channel_feedback;
+  try {
+    driveNodeSchema().validate(d);
+    ADD_FAILURE() << "the same channel for feedback and status accepted";
+  } catch (const config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("must differ"), std::string::npos) << e.what();
+  }
 }
 
 // The scenario files read bands and patches with the same item schemas.

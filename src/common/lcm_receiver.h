@@ -6,8 +6,9 @@
 // message, and one for every datagram on the group, the process's own commands included. This
 // reads in the caller's thread, and a socket filter makes the kernel drop the datagrams of other
 // channels before it wakes anyone. It sends nothing: publish with LCM itself (an lcm::LCM that
-// subscribes to nothing never starts its receive thread). Messages above 65499 bytes, which LCM
-// fragments, are counted and dropped: the channels it serves carry a few hundred bytes.
+// subscribes to nothing never starts its receive thread). Messages LCM fragments (a channel's
+// name, NUL and payload above 65499 bytes) are counted and dropped: the channels it serves carry
+// a few hundred bytes.
 #pragma once
 
 #include <linux/filter.h>
@@ -38,8 +39,8 @@ class LcmReceiver {
   enum class Filter { kKernel, kUserSpace };
 
   /// Joins the group of a udpm URL (odd::link::parseUdpmUrl; std::invalid_argument for a bad
-  /// one, and for a channel's name not 1 to 63 characters) for these channels; throws
-  /// std::runtime_error naming the socket call that failed.
+  /// one, for a channel's name not 1 to 63 characters and for a name given twice) for these
+  /// channels; throws std::runtime_error naming the socket call that failed.
   LcmReceiver(const std::string& url, std::vector<std::string> channels,
               Filter filter = Filter::kKernel);
   ~LcmReceiver();
@@ -55,6 +56,13 @@ class LcmReceiver {
   /// channels' datagrams reach receive(), which drops them all the same.
   bool kernelFiltered() const { return kernel_filtered_; }
   const Counters& counters() const { return counters_; }
+
+  /// The message decoded as an lcm-gen type T, true where it decodes whole (its hash T's).
+  template <typename T>
+  static bool decode(const Message& m, T* out) {
+    const int n = static_cast<int>(m.size);
+    return out->decode(m.data, 0, n) == n;
+  }
 
  private:
   int fd_ = -1;

@@ -54,16 +54,6 @@ TextRule ipv4() {
           }};
 }
 
-TextRule lcmChannel() {
-  return {"1 to 63 printable characters, no spaces", [](const std::string& s) -> std::string {
-            if (s.empty() || s.size() > 63) return "must be 1 to 63 characters (an LCM channel)";
-            for (char c : s) {
-              if (c <= ' ' || c > '~') return "must be printable characters without spaces";
-            }
-            return "";
-          }};
-}
-
 TextRule frameName() {
   return {"a frame name, no spaces", [](const std::string& s) -> std::string {
             if (s.empty() || s.find(' ') != std::string::npos) {

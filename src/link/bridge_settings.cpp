@@ -42,13 +42,13 @@ const config::Schema<BridgeSettings>& bridgeSettingsSchema() {
         .choices({"required", "best_effort"})
         .doc("required: refuse to run without SCHED_FIFO and mlockall; best_effort: warn and run");
     s.text("channel_command", &BridgeSettings::channel_command)
-        .check(rules::lcmChannel())
+        .check(lcmChannelRule())
         .doc("LCM channel of axis_command_t (in)");
     s.text("channel_feedback", &BridgeSettings::channel_feedback)
-        .check(rules::lcmChannel())
+        .check(lcmChannelRule())
         .doc("LCM channel of axis_feedback_t (out)");
     s.text("channel_status", &BridgeSettings::channel_status)
-        .check(rules::lcmChannel())
+        .check(lcmChannelRule())
         .doc("LCM channel of bridge_status_t (out)");
     s.rule([](const BridgeSettings& t) -> std::string {
       const int cpus = static_cast<int>(std::thread::hardware_concurrency());
@@ -58,12 +58,8 @@ const config::Schema<BridgeSettings>& bridgeSettingsSchema() {
       }
       return "";
     });
-    s.rule([](const BridgeSettings& t) -> std::string {
-      const std::string names[] = {t.channel_command, t.channel_feedback, t.channel_status};
-      if (names[0] == names[1] || names[0] == names[2] || names[1] == names[2]) {
-        return "'channel_command', 'channel_feedback' and 'channel_status' must differ";
-      }
-      return "";
+    s.rule([](const BridgeSettings& t) {
+      return distinctChannelsProblem(t.channel_command, t.channel_feedback, t.channel_status);
     });
     return s;
   }();

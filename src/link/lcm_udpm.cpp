@@ -11,10 +11,15 @@ constexpr const char* kScheme = "udpm://";
 constexpr const char* kDefaultGroup = "239.255.76.67";  // LCM's, with its port
 constexpr int kDefaultPort = 7667;
 
-// A decimal integer in [lo, hi] spelled by all of text, or throws naming what.
+// A decimal integer in [lo, hi] spelled by all of text, or throws naming what. A leading zero
+// is refused: LCM reads such a port (strtol's base 0) or octet (inet_aton) as octal.
 int integerIn(const std::string& text, int lo, int hi, const std::string& what) {
   const bool digits = !text.empty() && text.size() <= 9 &&
                       text.find_first_not_of("0123456789") == std::string::npos;
+  if (digits && text.size() > 1 && text[0] == '0') {
+    throw std::invalid_argument(what + " '" + text +
+                                "' has a leading zero (LCM would read it as octal)");
+  }
   const int v = digits ? std::stoi(text) : -1;
   if (!digits || v < lo || v > hi) {
     throw std::invalid_argument(what + " '" + text + "' must be an integer in [" +
@@ -60,9 +65,12 @@ UdpmAddress parseUdpmUrl(const std::string& url) {
   a.port = kDefaultPort;
   if (!network.empty()) {
     const std::size_t colon = network.find(':');
+    if (colon == std::string::npos) {
+      throw std::invalid_argument("the group " + network +
+                                  " has no port (GROUP:PORT; LCM would send to port 0)");
+    }
     a.group = network.substr(0, colon);
-    if (colon != std::string::npos)
-      a.port = integerIn(network.substr(colon + 1), 1, 65535, "the port");
+    a.port = integerIn(network.substr(colon + 1), 1, 65535, "the port");
   }
   const int first = ipv4FirstOctet(a.group);
   if (first < 224 || first > 239) {
@@ -97,11 +105,31 @@ std::string udpmUrlProblem(const std::string& url) {
 }
 
 config::TextRule udpmUrlRule() {
-  const std::string form = "udpm://GROUP:PORT[?ttl=N]";
+  const std::string form = "udpm://GROUP:PORT[?ttl=N&recv_buf_size=B]";
   return {form, [form](const std::string& url) {
             const std::string why = udpmUrlProblem(url);
             return why.empty() ? why : "must be " + form + ": " + why;
           }};
+}
+
+config::TextRule lcmChannelRule() {
+  return {"1 to 63 printable characters, no spaces", [](const std::string& s) -> std::string {
+            if (s.empty() || s.size() > kLcmChannelMax) {
+              return "must be 1 to " + std::to_string(kLcmChannelMax) +
+                     " characters (an LCM channel)";
+            }
+            for (char c : s) {
+              if (c <= ' ' || c > '~') return "must be printable characters without spaces";
+            }
+            return "";
+          }};
+}
+
+std::string distinctChannelsProblem(const std::string& command, const std::string& feedback,
+                                    const std::string& status) {
+  return command == feedback || command == status || feedback == status
+             ? "'channel_command', 'channel_feedback' and 'channel_status' must differ"
+             : "";
 }
 
 LcmDatagram parseLcmDatagram(const std::uint8_t* data, std::size_t n) {

@@ -383,9 +383,10 @@ class DriveNode {
     while (running_) {
       odd::common::LcmReceiver::Message m;
       const auto got = lcm_in_.receive(wait_ms, &m);
+      const int error = errno;
       bool stepped = false;
       if (got == odd::common::LcmReceiver::Result::kFailed) {  // say so, do not spin
-        ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed: %s", std::strerror(errno));
+        ROS_ERROR_THROTTLE(5.0, "drive_node: LCM receive failed: %s", std::strerror(error));
         std::this_thread::sleep_for(std::chrono::milliseconds(wait_ms));
       } else if (got == odd::common::LcmReceiver::Result::kMessage) {
         stepped = handle(m);
@@ -410,16 +411,16 @@ class DriveNode {
   // A message on channel_feedback (0) or channel_status (1): decoded (LCM's type hash checked),
   // or counted and dropped. Returns whether a period ran (on feedback).
   bool handle(const odd::common::LcmReceiver::Message& m) {
-    const int n = static_cast<int>(m.size);
+    using odd::common::LcmReceiver;
     if (m.channel == 0) {
       odd_lcm::axis_feedback_t f{};
-      if (f.decode(m.data, 0, n) == n) {
+      if (LcmReceiver::decode(m, &f)) {
         onFeedback(&f);
         return true;
       }
     } else {
       odd_lcm::bridge_status_t b{};
-      if (b.decode(m.data, 0, n) == n) {
+      if (LcmReceiver::decode(m, &b)) {
         onBridgeStatus(&b);
         return false;
       }
@@ -675,8 +676,9 @@ class DriveNode {
     st.add("LCM channel filter", lcm_in_.kernelFiltered() ? "kernel" : "user space");
     if (fb < 0.5 * np_.feedback_rate) {
       st.summary(Status::ERROR, "no feedback from plc_bridge at the period's rate");
-    } else if (std::abs(odom - publish_rate_) > 0.2 * publish_rate_) {
-      st.summary(Status::WARN, "odom is not at publish_rate");
+    } else if (const double rate = std::min(publish_rate_, np_.feedback_rate);
+               std::abs(odom - rate) > 0.2 * rate) {
+      st.summary(Status::WARN, "odom is not at publish_rate (or one a period, if fewer)");
     } else {
       st.summary(Status::OK, "feedback and odometry at their rates");
     }

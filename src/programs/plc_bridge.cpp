@@ -271,17 +271,17 @@ class LcmSide {
   void receive(int timeout_ms) {
     odd::common::LcmReceiver::Message m;
     const auto got = in_.receive(timeout_ms, &m);
+    const int error = errno;
     if (got == odd::common::LcmReceiver::Result::kFailed) {
       if (sayNow(&failed_said_ns_)) {
-        std::fprintf(stderr, "plc_bridge: LCM receive failed: %s\n", std::strerror(errno));
+        std::fprintf(stderr, "plc_bridge: LCM receive failed: %s\n", std::strerror(error));
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));  // do not spin
       return;
     }
     if (got != odd::common::LcmReceiver::Result::kMessage) return;
     odd_lcm::axis_command_t c{};
-    const int n = static_cast<int>(m.size);
-    if (c.decode(m.data, 0, n) == n) return onCommand(&c);
+    if (odd::common::LcmReceiver::decode(m, &c)) return onCommand(&c);
     ++undecodable_;
     if (sayNow(&undecodable_said_ns_)) {
       std::fprintf(stderr,

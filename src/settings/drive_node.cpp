@@ -114,18 +114,16 @@ const config::Schema<DriveNode>& driveNodeSchema() {
         .doc("false: brake, and warn, while more than one node publishes cmd_vel");
     s.boolean("start_enabled", &D::start_enabled)
         .doc("drive at once (sim.launch) or wait for ~enable (robot.launch)");
-    s.text("lcm_url", &D::lcm_url)
-        .nonEmpty()
-        .check(odd::link::udpmUrlRule())
+    s.text("lcm_url", &D::lcm_url).nonEmpty().check(odd::link::udpmUrlRule())
         .doc("LCM's UDP multicast (drive_node receives it without LCM's thread)");
-    s.text("channel_command", &D::channel_command).check(rules::lcmChannel())
+    s.text("channel_command", &D::channel_command).check(odd::link::lcmChannelRule())
         .doc("LCM channel of axis_command_t (out)");
-    s.text("channel_feedback", &D::channel_feedback).check(rules::lcmChannel())
+    s.text("channel_feedback", &D::channel_feedback).check(odd::link::lcmChannelRule())
         .doc("LCM channel of axis_feedback_t (in)");
-    s.text("channel_status", &D::channel_status).check(rules::lcmChannel())
+    s.text("channel_status", &D::channel_status).check(odd::link::lcmChannelRule())
         .doc("LCM channel of bridge_status_t (in)");
     s.number("publish_rate", &D::publish_rate).unit("Hz").range(1.0, 250.0)
-        .doc("odom, tf, joint_states, chassis_state");
+        .doc("odom, tf, joint_states, chassis_state (at most one a period)");
     s.number("diagnostic_period", &D::diagnostic_period).unit("s").range(0.01, 60.0)
         .doc("of /diagnostics (diagnostic_updater's own parameter)");
     s.boolean("enable_odom_tf", &D::enable_odom_tf).doc("publish odom -> base_link");
@@ -137,6 +135,10 @@ const config::Schema<DriveNode>& driveNodeSchema() {
         .doc("odom's twist covariance");
     s.rule([](const D& d) -> std::string {
       return d.odom_frame == d.base_frame ? "'odom_frame' and 'base_frame' must differ" : "";
+    });
+    s.rule([](const D& d) {
+      return odd::link::distinctChannelsProblem(d.channel_command, d.channel_feedback,
+                                                d.channel_status);
     });
     return s;
   }();

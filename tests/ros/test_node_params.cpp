@@ -103,7 +103,8 @@ TEST(NodeParams, ValuesOutOfRangeStopTheNodeNamingThem) {
   expectRefused(run("drive_node", "range_drive2", "", {"_publish_rate:=0.5"}),
                 "'publish_rate' = 0.5 is out of range");
   expectRefused(run("drive_node", "range_drive4", "lcm_url: \"udpm://239.255.76.67:7667?ttl=256\""),
-                "'lcm_url' = udpm://239.255.76.67:7667?ttl=256 must be udpm://GROUP:PORT[?ttl=N]: "
+                "'lcm_url' = udpm://239.255.76.67:7667?ttl=256 must be "
+                "udpm://GROUP:PORT[?ttl=N&recv_buf_size=B]: "
                 "ttl '256' must be an integer in [0, 255]");
   expectRefused(run("drive_node", "range_drive3", "wheel_speed_max: 100.0"),
                 "'wheel_speed_max' = 100 rad/s is above the parameter set moby's 30 rad/s");

@@ -64,7 +64,6 @@ struct TextRule {
 };
 namespace rules {
 TextRule ipv4();                 ///< a dotted quad, each part 0..255
-TextRule lcmChannel();           ///< 1 to 63 printable characters without spaces (LCM's limit)
 TextRule frameName();            ///< a tf frame: non-empty, without spaces
 TextRule orEmpty(TextRule rule);  ///< "" (none), or what rule allows
 }  // namespace rules

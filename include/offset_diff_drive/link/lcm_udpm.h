@@ -1,10 +1,11 @@
 // LCM's UDP multicast transport ("udpm") as it is on the wire, for a receiver of its own
 // (src/common/lcm_receiver.h): the provider URL and the datagrams. No sockets here.
 //
-// A message of up to 65499 bytes (every message on Linux but the largest) is one datagram:
-// "LC02", a sequence number (both big-endian 32-bit), the channel's name NUL-terminated, the
-// payload. Longer messages come as "LC03" fragments (a 20-byte header, the channel in the first
-// one only), which parseLcmDatagram tells apart without reassembling.
+// A message whose channel's name, NUL and payload take up to 65499 bytes (on Linux every
+// message but the largest) is one datagram: "LC02", a sequence number (both big-endian 32-bit),
+// the channel's name NUL-terminated, the payload. Longer ones come as "LC03" fragments (a
+// 20-byte header, the channel in the first one only), which parseLcmDatagram tells apart
+// without reassembling.
 #pragma once
 
 #include <cstddef>
@@ -31,17 +32,24 @@ struct UdpmAddress {
   int recv_buf_size = 0;  ///< [bytes] the receive socket's SO_RCVBUF; 0: the system's
 };
 
-/// "udpm://GROUP:PORT?ttl=N&recv_buf_size=M" (the options optional, in any order; LCM's own
-/// default, "udpm://239.255.76.67:7667?ttl=0", for an empty URL). Throws std::invalid_argument
-/// saying what is wrong: another provider, a group outside 224.0.0.0/4, a port outside
-/// [1, 65535], an option LCM's udpm does not have, a value out of its range.
+/// "udpm://GROUP:PORT?ttl=N&recv_buf_size=B" (the options optional, in any order; LCM's own
+/// group and port, 239.255.76.67:7667, where both are left out: "", "udpm://", "udpm://?ttl=0").
+/// Throws std::invalid_argument saying what is wrong: another provider, a group outside
+/// 224.0.0.0/4, a group without its port (LCM would send to port 0), a port outside [1, 65535],
+/// a number with a leading zero (LCM reads it as octal), an option LCM's udpm does not have, a
+/// value out of its range.
 UdpmAddress parseUdpmUrl(const std::string& url);
 
 /// parseUdpmUrl's complaint about url, "" when it is a udpm URL.
 std::string udpmUrlProblem(const std::string& url);
 
-/// The schemas' rule for an `lcm_url` that common/lcm_receiver reads (drive_node, plc_bridge).
+/// The schemas' rules for what common/lcm_receiver reads (drive_node, plc_bridge): `lcm_url`,
+/// a channel's name (1 to 63 printable characters, no spaces), and the three channels apart
+/// ("" when they differ; the receiver hands a message to the first channel of its name).
 config::TextRule udpmUrlRule();
+config::TextRule lcmChannelRule();
+std::string distinctChannelsProblem(const std::string& command, const std::string& feedback,
+                                    const std::string& status);
 
 /// What one datagram of the group holds.
 struct LcmDatagram {
