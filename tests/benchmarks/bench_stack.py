@@ -33,6 +33,12 @@ PROGRAMS = ("physics_node", "plc_bridge", "drive_node", "planner_node", "markers
 ETH_P_IP = 0x0800
 SO_TIMESTAMPNS = 35
 PACKET_HOST = 0
+# A command frame of docs/plc_protocol.md, version 3 (as scripts/plc_golden_frames.py packs it):
+# magic, version, length, session, sequence, timestamp, flags, timeout, the echoes, the three
+# axis rates, then the CRC.
+COMMAND = "<4sHHIIQIIII3d"
+COMMAND_SIZE = struct.calcsize(COMMAND) + 4  # 68
+PLATFORM_AT = struct.calcsize(COMMAND[:-2] + "2d")  # velocity[2]
 
 
 class FrameSniffer:
@@ -41,6 +47,7 @@ class FrameSniffer:
     def __init__(self, port):
         self.port = port
         self.frames = []
+        self.other_sizes = set()  # of frames with the command's magic but not its size
         self.sock = socket.socket(socket.AF_PACKET, socket.SOCK_DGRAM, socket.htons(ETH_P_IP))
         self.sock.bind(("lo", 0))
         self.sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
@@ -61,12 +68,15 @@ class FrameSniffer:
             if struct.unpack_from(">H", data, ihl + 2)[0] != self.port:
                 continue
             payload = data[ihl + 8:]
-            if len(payload) != 60 or payload[:4] != b"ODDC":
+            if payload[:4] != b"ODDC":
+                continue
+            if len(payload) != COMMAND_SIZE:
+                self.other_sizes.add(len(payload))
                 continue
             stamp = next((struct.unpack("<qq", d[:16]) for lvl, typ, d in anc
                           if lvl == socket.SOL_SOCKET and typ == SO_TIMESTAMPNS), None)
             if stamp:
-                platform = struct.unpack_from("<d", payload, 48)[0]  # velocity[2]
+                platform = struct.unpack_from("<d", payload, PLATFORM_AT)[0]
                 self.frames.append((stamp[0] * 1_000_000_000 + stamp[1], platform))
 
     def stop(self):
@@ -123,7 +133,10 @@ def main():
         master.stop()
     lat = frame_latencies(sent, sniffer.frames)
     if len(lat) < 0.9 * len(sent):
-        sys.exit(f"bench-stack: only {len(lat)} of {len(sent)} commands found in the frames")
+        sizes = (f"; command frames of {sorted(sniffer.other_sizes)} bytes seen, not "
+                 f"{COMMAND_SIZE} (another protocol version?)" if sniffer.other_sizes else "")
+        sys.exit(f"bench-stack: only {len(lat)} of {len(sent)} commands found in the frames"
+                 + sizes)
     phys, bridge = bench_physics.summaries(run.log_text("sim"))
     c = cyclic.get("r")
     print(f"  cmd_vel -> UDP frame: {len(lat)} commands, median {lat[len(lat) // 2]:.2f} ms, "
