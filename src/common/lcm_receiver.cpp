@@ -79,7 +79,8 @@ LcmReceiver::LcmReceiver(const std::string& url, std::vector<std::string> channe
   for (std::size_t i = 0; i < channels_.size(); ++i) {
     const std::string& c = channels_[i];
     if (c.empty() || c.size() > link::kLcmChannelMax || c.find('\0') != std::string::npos) {
-      throw std::invalid_argument("LCM channel '" + c + "' is not 1 to 63 characters");
+      throw std::invalid_argument("LCM channel '" + c + "' is not 1 to " +
+                                  std::to_string(link::kLcmChannelMax) + " characters");
     }
     if (std::find(channels_.begin(), channels_.begin() + i, c) != channels_.begin() + i) {
       throw std::invalid_argument("LCM channel '" + c + "' is given twice");

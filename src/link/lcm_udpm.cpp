@@ -113,7 +113,9 @@ config::TextRule udpmUrlRule() {
 }
 
 config::TextRule lcmChannelRule() {
-  return {"1 to 63 printable characters, no spaces", [](const std::string& s) -> std::string {
+  const std::string rule =
+      "1 to " + std::to_string(kLcmChannelMax) + " printable characters, no spaces";
+  return {rule, [](const std::string& s) -> std::string {
             if (s.empty() || s.size() > kLcmChannelMax) {
               return "must be 1 to " + std::to_string(kLcmChannelMax) +
                      " characters (an LCM channel)";
