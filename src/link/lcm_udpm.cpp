@@ -28,7 +28,8 @@ int integerIn(const std::string& text, int lo, int hi, const std::string& what) 
   return v;
 }
 
-// Four decimal octets; returns the first.
+// Four decimal octets; returns the first. (Not config::rules::ipv4: that one takes "076", which
+// LCM's inet_aton reads as 62.)
 int ipv4FirstOctet(const std::string& text) {
   int first = -1, parts = 0;
   std::size_t i = 0;
