@@ -2,7 +2,9 @@
 // reaches a goal in the drive direction (path.h).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "offset_diff_drive/path.h"
 #include "test_fixtures.h"
@@ -102,6 +104,96 @@ TEST(Biarc, JoinsAnyTwoPosesG1) {
 // Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the
 // radius asked for, ending at the point heading straight for it; never longer than the other
 // side's path (checked by mirroring the problem), and a point straight ahead is a line.
+// Points given without tangents (a global planner's plan): the tangent of the circle through
+// each point and its neighbours is exact for points on a circle, however spaced and either way
+// round, and on a line; biarcs through them with those tangents give the circle back.
+TEST(TangentThrough, IsTheCirclesOrTheLinesTangentAtEveryPoint) {
+  test::RandomStates rnd(7);
+  for (const double turn : {1.0, -1.0}) {  // counter-clockwise, clockwise
+    const Vec2 centre(0.7, -1.3);
+    const double radius = 1.9;
+    std::vector<Vec2> points;
+    std::vector<double> headings;
+    double u = 0.4;
+    for (int k = 0; k < 9; ++k) {
+      points.push_back(centre + radius * unit(u));
+      headings.push_back(u + turn * kPi / 2);
+      u += turn * rnd.uniform(0.02, 0.6);  // unequal steps, up to 34 deg
+    }
+    for (size_t k = 0; k < points.size(); ++k) {
+      const std::optional<double> h = tangentThrough(points, k);
+      ASSERT_TRUE(h) << k;
+      EXPECT_NEAR(wrapAngle(*h - headings[k]), 0.0, 1e-12) << "point " << k << ", turn " << turn;
+    }
+    for (size_t k = 0; k + 1 < points.size(); ++k) {
+      const auto arcs = biarc(points[k], *tangentThrough(points, k), points[k + 1],
+                              *tangentThrough(points, k + 1));
+      ASSERT_TRUE(arcs);
+      EXPECT_NEAR(arcs->first.curvature, turn / radius, 1e-9);
+      EXPECT_NEAR(arcs->second.curvature, turn / radius, 1e-9);
+    }
+  }
+  const std::vector<Vec2> line{{1, 2}, {0.9, 2.3}, {0.3, 4.1}, {0.2, 4.4}};
+  const double along = std::atan2(0.3, -0.1);
+  for (size_t k = 0; k < line.size(); ++k) {
+    EXPECT_NEAR(wrapAngle(*tangentThrough(line, k) - along), 0.0, 1e-12) << k;
+  }
+  // Two points: the chord; a point out of range, one alone or two coinciding: none.
+  EXPECT_NEAR(*tangentThrough({{0, 0}, {-1, -1}}, 1), -3 * kPi / 4, 1e-15);
+  EXPECT_FALSE(tangentThrough({{0, 0}, {-1, -1}}, 2));
+  EXPECT_FALSE(tangentThrough({{0, 0}}, 0));
+  EXPECT_FALSE(tangentThrough({{0, 0}, {0, 0}}, 0));
+  EXPECT_FALSE(tangentThrough({{0, 0}, {1, 0}, {1, 0}}, 1));
+  // A cusp, back along the same line the same distance: no direction there.
+  EXPECT_FALSE(tangentThrough({{0, 0}, {1, 0}, {0, 0}, {-1, 0}}, 1));
+}
+
+// Thinning a polyline to within a tolerance (Douglas-Peucker): every point left out lies within
+// it of the chord that replaced it, the ends and the points asked for stay, and a grid's plan
+// becomes its corners.
+TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
+  // A 5 cm grid's staircase along the diagonal (3.5 cm off it), then along +y: one corner.
+  std::vector<Vec2> stairs{{0, 0}};
+  for (int k = 0; k < 40; ++k)
+    stairs.push_back(stairs.back() + (k % 2 ? Vec2(0, 0.05) : Vec2(0.05, 0)));
+  const size_t corner = stairs.size() - 1;
+  for (int k = 0; k < 20; ++k) stairs.push_back(stairs.back() + Vec2(0, 0.05));
+  const std::vector<bool> none(stairs.size(), false);
+  const std::vector<size_t> kept = thinPolyline(stairs, none, 0.05);
+  ASSERT_EQ(kept.size(), 3u);
+  EXPECT_EQ(kept[0], 0u);
+  EXPECT_LE(std::max(kept[1], corner) - std::min(kept[1], corner), 1u);  // at the corner's step
+  EXPECT_EQ(kept[2], stairs.size() - 1);
+  EXPECT_GT(thinPolyline(stairs, none, 0.03).size(), 20u);  // finer than the stairs: kept
+  // Asked-for points stay.
+  std::vector<bool> keep = none;
+  keep[7] = true;
+  const std::vector<size_t> with7 = thinPolyline(stairs, keep, 0.05);
+  EXPECT_NE(std::find(with7.begin(), with7.end(), 7u), with7.end());
+  // By the distance to the chord as a segment: a last cell beyond the goal is 2.5 cm off it.
+  const std::vector<Vec2> hook{{0, 0}, {1, 0}, {2, 0}, {1.98, 0.015}};
+  EXPECT_EQ(thinPolyline(hook, std::vector<bool>(4, false), 0.03), (std::vector<size_t>{0, 3}));
+  EXPECT_EQ(thinPolyline(hook, std::vector<bool>(4, false), 0.02), (std::vector<size_t>{0, 2, 3}));
+  // Random walks: each point left out within the tolerance of its chord.
+  test::RandomStates rnd(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<Vec2> walk{{0, 0}};
+    for (int k = 0; k < 60; ++k)
+      walk.push_back(walk.back() + Vec2(rnd.uniform(-0.1, 0.1), rnd.uniform(-0.1, 0.1)));
+    const double tol = rnd.uniform(0.005, 0.2);
+    const std::vector<size_t> w = thinPolyline(walk, std::vector<bool>(walk.size(), false), tol);
+    for (size_t j = 0; j + 1 < w.size(); ++j) {
+      const Vec2 a = walk[w[j]], ab = walk[w[j + 1]] - a;
+      for (size_t i = w[j] + 1; i < w[j + 1]; ++i) {
+        const double u = std::clamp((walk[i] - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+        EXPECT_LE((walk[i] - (a + u * ab)).norm(), tol + 1e-12) << trial << " " << i;
+      }
+    }
+  }
+  EXPECT_TRUE(thinPolyline({}, {}, 0.03).empty());
+  EXPECT_THROW(thinPolyline(hook, {true}, 0.03), std::invalid_argument);
+}
+
 TEST(TurnThenStraight, ReachesAnyPointG1OnTheShorterSide) {
   test::RandomStates rnd(23);
   for (int i = 0; i < 500; ++i) {

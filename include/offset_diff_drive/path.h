@@ -86,6 +86,20 @@ class Path {
 std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, const Vec2& p1,
                                                  double h1);
 
+/// The tangent heading [rad] at points[i] of the circle through it and two neighbours (the
+/// previous and the next one; at the start the next two, at the end the last two before it), or
+/// of their line: along the points' order, exact for points on one circle or line. For points
+/// given without tangents (a nav_core global planner's plan). Two points: their chord's heading.
+/// Empty where the points turn back on themselves (a cusp), two coincide, or i is out of range.
+std::optional<double> tangentThrough(const std::vector<Vec2>& points, size_t i);
+
+/// The indices of the points a polyline keeps when thinned to within `tolerance` [m] of itself
+/// (Douglas-Peucker, by the distance to each chord as a segment): its ends, every point with
+/// keep[i] set, and between those the points that leave a chord by more than the tolerance.
+/// A global planner's plan of a point per grid cell becomes its corners. Ascending.
+std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vector<bool>& keep,
+                                 double tolerance);
+
 /// The shortest path from (p0, h0) to the point p1 that turns on a circle of `radius` [m] > 0
 /// (to the left or to the right) until it points at p1, then runs straight to it (a Dubins "CS"
 /// path; the heading at p1 is free). A side whose circle holds p1 is skipped; the two circles

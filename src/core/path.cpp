@@ -182,6 +182,81 @@ std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, cons
   return std::make_pair(*a, *b);
 }
 
+std::optional<double> tangentThrough(const std::vector<Vec2>& points, size_t i) {
+  const size_t n = points.size();
+  if (i >= n || n < 2) return std::nullopt;
+  if (n == 2) {
+    const Vec2 chord = points[1] - points[0];
+    if (!(chord.norm() > 1e-12)) return std::nullopt;
+    return std::atan2(chord.y(), chord.x());
+  }
+  // Inverted about P (X -> (X - P) / |X - P|^2), the circle through P, Q and R becomes the line
+  // through Q' and R', parallel to the circle's tangent at P; Q' - R' points along the order
+  // when Q follows P and R precedes it (at the ends, Q and R are the two on the same side, Q the
+  // nearer in the order at the start and the farther at the end).
+  size_t q, r;
+  if (i == 0) {
+    q = 1, r = 2;
+  } else if (i == n - 1) {
+    q = n - 3, r = n - 2;
+  } else {
+    q = i + 1, r = i - 1;
+  }
+  const Vec2 a = points[q] - points[i], b = points[r] - points[i];
+  const double aa = a.squaredNorm(), bb = b.squaredNorm();
+  if (!(aa > 1e-24 && bb > 1e-24)) return std::nullopt;
+  const Vec2 t = a / aa - b / bb;
+  // A cusp (Q and R on one ray from P at one distance) leaves no direction.
+  if (!(t.norm() > 1e-9 * (1.0 / std::sqrt(aa) + 1.0 / std::sqrt(bb)))) return std::nullopt;
+  return std::atan2(t.y(), t.x());
+}
+
+namespace {
+// Distance [m] from x to the segment a-b.
+double segmentDistance(const Vec2& x, const Vec2& a, const Vec2& b) {
+  const Vec2 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double u = len2 > 0.0 ? std::clamp((x - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (x - (a + u * ab)).norm();
+}
+}  // namespace
+
+std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vector<bool>& keep,
+                                 double tolerance) {
+  const size_t n = points.size();
+  if (keep.size() != n) throw std::invalid_argument("thinPolyline: a flag for each point");
+  std::vector<bool> kept(keep);
+  if (n > 0) kept.front() = kept.back() = true;
+  // Each run between kept points, split at its farthest point until all lie within tolerance.
+  std::vector<std::pair<size_t, size_t>> runs;
+  for (size_t a = 0, b = 1; b < n; ++b) {
+    if (kept[b]) {
+      runs.emplace_back(a, b);
+      a = b;
+    }
+  }
+  while (!runs.empty()) {
+    const auto [a, b] = runs.back();
+    runs.pop_back();
+    size_t far = a;
+    double d_far = tolerance;
+    for (size_t i = a + 1; i < b; ++i) {
+      const double d = segmentDistance(points[i], points[a], points[b]);
+      if (d > d_far) far = i, d_far = d;
+    }
+    if (far != a) {
+      kept[far] = true;
+      runs.emplace_back(a, far);
+      runs.emplace_back(far, b);
+    }
+  }
+  std::vector<size_t> out;
+  for (size_t i = 0; i < n; ++i) {
+    if (kept[i]) out.push_back(i);
+  }
+  return out;
+}
+
 std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1) {
   if (!(p0.allFinite() && p1.allFinite() && std::isfinite(h0) && radius > 0.0 &&
         std::isfinite(radius)) ||
