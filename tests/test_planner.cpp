@@ -163,6 +163,122 @@ TEST(Planner, ACurvedReferencePathEndsWithinTheTolerance) {
   EXPECT_GE(loop.pullFraction(), 0.9);
 }
 
+// The orientations of goals and path poses as ROS messages carry them, by move_base's checks.
+TEST(PlanarHeading, FollowsMoveBasesChecks) {
+  using Kind = PlanarHeading::Kind;
+  const PlanarHeading id = planarHeading(0, 0, 0, 1);
+  EXPECT_EQ(id.kind, Kind::kHeading);
+  EXPECT_TRUE(id.identity);
+  EXPECT_EQ(id.yaw, 0.0);
+  EXPECT_EQ(headingProblem(id), nullptr);
+  // Any length: (0, 0, 2, 2) is 90 deg (1 - 2 z^2 would make it 117); -q is q's rotation.
+  EXPECT_NEAR(planarHeading(0, 0, 2, 2).yaw, kPi / 2, 1e-15);
+  EXPECT_FALSE(planarHeading(0, 0, 2, 2).identity);
+  EXPECT_NEAR(planarHeading(0, 0, -std::sin(1.25), -std::cos(1.25)).yaw, 2.5, 1e-15);
+  EXPECT_EQ(planarHeading(0, 0, 0, 0).kind, Kind::kZero);     // a message's default
+  EXPECT_EQ(planarHeading(0, 0, 0, 9e-4).kind, Kind::kZero);  // length^2 below 1e-6
+  EXPECT_EQ(planarHeading(0, 0, 0, 1.1e-3).kind, Kind::kHeading);
+  EXPECT_EQ(planarHeading(0, 0, NAN, 1).kind, Kind::kNotFinite);
+  EXPECT_EQ(planarHeading(INFINITY, 0, 0, 1).kind, Kind::kNotFinite);
+  // Tilted about x by a: the z axis' z component is cos a, allowed within 1e-3 of 1
+  // (a < 0.04473 rad).
+  for (const double a : {0.0447, 0.0448}) {
+    const PlanarHeading h = planarHeading(std::sin(a / 2), 0, 0, std::cos(a / 2));
+    EXPECT_EQ(h.kind, a < 0.04473 ? Kind::kHeading : Kind::kTilted) << a;
+    const PlanarHeading g = planarHeading(0, 3 * std::sin(a / 2), 0, 3 * std::cos(a / 2));
+    EXPECT_EQ(g.kind, h.kind) << a;
+  }
+  EXPECT_NE(std::string(headingProblem(planarHeading(0, 0, 0, 0))).find("zero quaternion"),
+            std::string::npos);
+  EXPECT_NE(std::string(headingProblem(planarHeading(1, 0, 0, 0))).find("tilts"),
+            std::string::npos);
+}
+
+PlanarHeading headingAt(double yaw) {
+  return planarHeading(0, 0, std::sin(yaw / 2), std::cos(yaw / 2));
+}
+
+// A nav_msgs/Path whose poses but the last hold the identity (navfn, global_planner) carries no
+// tangents; otherwise each pose's heading is its tangent, none for a zero quaternion.
+TEST(Planner, APathsPosesGiveTheirTangentsUnlessAGlobalPlannerLeftThemOut) {
+  const PlanarHeading id = planarHeading(0, 0, 0, 1), zero = planarHeading(0, 0, 0, 0);
+  const std::vector<Vec2> xy{{0, 0}, {-1, 0}, {-2, 0.1}, {-3, 0.3}};
+  std::vector<PathPoint> pts;
+  ASSERT_FALSE(readPathPoses(xy, {id, id, zero, headingAt(1.0)}, &pts));
+  ASSERT_EQ(pts.size(), 4u);
+  for (const PathPoint& pt : pts) EXPECT_FALSE(pt.tangent);
+  EXPECT_EQ(pts[2].position, xy[2]);
+  // One inner pose with a heading: all of them given, the identity as heading 0.
+  ASSERT_FALSE(readPathPoses(xy, {id, headingAt(3.0), id, headingAt(1.0)}, &pts));
+  EXPECT_EQ(*pts[0].tangent, 0.0);
+  EXPECT_NEAR(*pts[1].tangent, 3.0, 1e-15);
+  EXPECT_EQ(*pts[2].tangent, 0.0);
+  // Two poses are a user's: their headings stand. A zero quaternion gives none.
+  ASSERT_FALSE(readPathPoses({{0, 0}, {1, 1}}, {id, headingAt(1.0)}, &pts));
+  EXPECT_EQ(*pts[0].tangent, 0.0);
+  ASSERT_FALSE(readPathPoses(xy, {headingAt(3.0), zero, headingAt(3.0), headingAt(3.0)}, &pts));
+  EXPECT_FALSE(pts[1].tangent);
+  EXPECT_TRUE(pts[2].tangent);
+  // Refused, naming the pose.
+  EXPECT_EQ(*readPathPoses(xy, {id, id, planarHeading(0, 0, NAN, 1), id}, &pts),
+            "pose 2: its orientation is not finite");
+  EXPECT_NE(readPathPoses(xy, {id, planarHeading(0.5, 0, 0, 1), id, id}, &pts)->find("pose 1: "),
+            std::string::npos);
+}
+
+// A global planner's plan (a point every 5 cm, the goal's pose last with the heading the robot
+// is to face) is driven to its end in any direction: before, every plan not running along +x
+// was refused ("no G1 connection"). Strategy B drives the plan along its drive direction (it
+// could not before: a plan from the robot at another heading asked for a biarc from the robot
+// to itself); across it, B's join a lookahead ahead is too tight for the radius rule, and on the
+// curve B's open-loop track ends off the tolerance (the paper's Fig. 11), as with any path.
+TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
+  struct Plan {
+    const char* name;
+    std::vector<Vec2> xy;
+  };
+  std::vector<Plan> plans{{"west", {}}, {"north", {}}, {"curve", {}}};
+  test::RandomStates rnd(11);
+  for (int k = 0; k <= 80; ++k) {
+    plans[0].xy.push_back({-0.05 * k, 0.0});
+    plans[1].xy.push_back({0.0, 0.05 * k});
+  }
+  for (int k = 0; k <= 40; ++k) {
+    // A quarter circle of 2 m to the right from along -x, 3 mm of a grid's noise on it.
+    const double u = kPi / 2 - 0.025 * k;
+    plans[2].xy.push_back(Vec2(0, -2) + 2.0 * Vec2(-std::cos(u), std::sin(u)) +
+                          Vec2(rnd.uniform(-0.003, 0.003), rnd.uniform(-0.003, 0.003)));
+  }
+  for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
+    for (const Plan& plan : plans) {
+      const bool b = strategy == PlannerSettings::Strategy::kB;
+      if (b && plan.name != std::string("west")) continue;
+      SCOPED_TRACE(std::string(plan.name) + ", strategy " + toString(strategy));
+      std::vector<PlanarHeading> h(plan.xy.size(), planarHeading(0, 0, 0, 1));
+      std::vector<Vec2> xy = plan.xy;
+      xy.push_back(xy.back() + Vec2(0.02, 0.015));  // the goal, 2.5 cm from the last cell
+      h.push_back(headingAt(kPi / 2));
+      std::vector<PathPoint> pts;
+      ASSERT_FALSE(readPathPoses(xy, h, &pts));
+      DriveLoop loop(0.0);  // pulling along -x
+      Planner planner(loop.p, settings(strategy));
+      ASSERT_TRUE(planner.setPath(0, loop.odom(), pts)) << planner.status().reason;
+      EXPECT_EQ(loop.run(planner, 60), PlannerStatus::State::kArrived) << planner.status().reason;
+      const double off = (loop.robot.p() - xy.back()).norm();
+      EXPECT_LT(off, 0.1);
+      EXPECT_GE(loop.pullFraction(), 0.9);
+      std::printf("  %s plan, strategy %s: %5.1f s, %5.1f %% in pull, %.3f m off the end\n",
+                  plan.name, toString(strategy), loop.t, 100 * loop.pullFraction(), off);
+    }
+  }
+  std::vector<PathPoint> north;
+  for (const Vec2& x : plans[1].xy) north.push_back({x, std::nullopt});
+  DriveLoop loop(0.0);
+  Planner b(loop.p, settings(PlannerSettings::Strategy::kB));
+  EXPECT_FALSE(b.setPath(0, loop.odom(), north));
+  EXPECT_NE(b.status().reason.find("radius rule"), std::string::npos) << b.status().reason;
+}
+
 TEST(Planner, CancelBrakesAndEndsTheGoal) {
   DriveLoop loop(0.0);
   Planner planner(loop.p, settings());

@@ -102,7 +102,7 @@ int probeEveryKey(const config::Schema<T>& schema) {
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {
   EXPECT_EQ(probeEveryKey(driveNodeSchema()), 35);
-  EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 13 + 3);  // and the dynamic bounds'
+  EXPECT_EQ(probeEveryKey(plannerNodeSchema()), 14 + 3);  // and the dynamic bounds'
   EXPECT_EQ(probeEveryKey(markersNodeSchema()), 35 + 3);
   EXPECT_EQ(probeEveryKey(physicsNodeSchema()), 20);
   EXPECT_EQ(probeEveryKey(compensationBandSchema()), 4);

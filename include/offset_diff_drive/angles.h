@@ -54,4 +54,49 @@ inline double cosc(double u) {
   return std::abs(u) < 1e-4 ? u / 2.0 - u * u * u / 24.0 : (1.0 - std::cos(u)) / u;
 }
 
+/// What an orientation quaternion (x, y, z, w), as a ROS message carries it, says of a heading
+/// in the plane, by move_base's checks: finite, not of zero length (a message's default), and
+/// turning the z axis by at most 1e-3 of a radian's cosine when normalised.
+struct PlanarHeading {
+  enum class Kind { kHeading, kZero, kNotFinite, kTilted };
+  Kind kind = Kind::kZero;
+  double yaw = 0.0;       ///< [rad] where the normalised quaternion turns +x (kHeading)
+  bool identity = false;  ///< exactly (0, 0, 0, 1): what nav_core's global planners leave
+};
+
+inline PlanarHeading planarHeading(double x, double y, double z, double w) {
+  PlanarHeading h;
+  h.identity = x == 0.0 && y == 0.0 && z == 0.0 && w == 1.0;
+  if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && std::isfinite(w))) {
+    h.kind = PlanarHeading::Kind::kNotFinite;
+    return h;
+  }
+  const double n2 = x * x + y * y + z * z + w * w;
+  if (n2 < 1e-6) return h;  // kZero
+  // The rotated z axis' z component, 1 - 2 (x^2 + y^2) for a unit quaternion.
+  if (std::abs(2.0 * (x * x + y * y) / n2) > 1e-3) {
+    h.kind = PlanarHeading::Kind::kTilted;
+    return h;
+  }
+  h.kind = PlanarHeading::Kind::kHeading;
+  // atan2 of (2 (wz + xy), w^2 + x^2 - y^2 - z^2): the rotated x axis, for any length.
+  h.yaw = std::atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z);
+  return h;
+}
+
+/// Why h is no heading, for a refusal ("goal refused: ..."); nullptr for a heading.
+inline const char* headingProblem(const PlanarHeading& h) {
+  switch (h.kind) {
+    case PlanarHeading::Kind::kHeading:
+      return nullptr;
+    case PlanarHeading::Kind::kZero:
+      return "its orientation is a zero quaternion, no heading (heading 0 is w = 1)";
+    case PlanarHeading::Kind::kNotFinite:
+      return "its orientation is not finite";
+    case PlanarHeading::Kind::kTilted:
+      break;
+  }
+  return "its orientation tilts the z axis (not a heading in the plane)";
+}
+
 }  // namespace odd

@@ -38,9 +38,16 @@ double monotonic() {
   return odd::common::monotonicNs() * 1e-9;
 }
 
-double yawOf(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+odd::PlanarHeading headingOf(const geometry_msgs::Quaternion& q) {
+  return odd::planarHeading(q.x, q.y, q.z, q.w);
 }
+
+// A goal's or a path pose's position in odom_frame, and its heading: judged on the orientation
+// as sent (move_base's checks; the identity a global planner leaves), its yaw in odom_frame.
+struct PoseInOdom {
+  odd::Vec2 position;
+  odd::PlanarHeading heading;
+};
 
 class PlannerNode {
  public:
@@ -90,7 +97,7 @@ class PlannerNode {
     std::lock_guard<std::mutex> lock(mutex_);
     q_.q[odd::kX] = m->pose.pose.position.x;
     q_.q[odd::kY] = m->pose.pose.position.y;
-    q_.q[odd::kThetaP] = yawOf(m->pose.pose.orientation);
+    q_.q[odd::kThetaP] = headingOf(m->pose.pose.orientation).yaw;
     v_ = odd::rotate(odd::Vec2(m->twist.twist.linear.x, m->twist.twist.linear.y),
                      q_.q[odd::kThetaP]);
     odom_t_ = monotonic();
@@ -126,7 +133,7 @@ class PlannerNode {
   // A pose in odom_frame, or why not: a goal in another frame is turned by tf's latest
   // transform, without waiting (the 4 ms setpoints run on this thread; the listener fills the
   // buffer on its own), so a frame tf has not heard of is refused at once.
-  std::optional<odd::Pose2> inOdom(const geometry_msgs::PoseStamped& in, std::string* why) {
+  std::optional<PoseInOdom> inOdom(const geometry_msgs::PoseStamped& in, std::string* why) {
     geometry_msgs::PoseStamped out = in;
     if (!in.header.frame_id.empty() && in.header.frame_id != odom_frame_) {
       try {
@@ -139,7 +146,10 @@ class PlannerNode {
         return std::nullopt;
       }
     }
-    return odd::Pose2{out.pose.position.x, out.pose.position.y, yawOf(out.pose.orientation)};
+    PoseInOdom p{odd::Vec2(out.pose.position.x, out.pose.position.y),
+                 headingOf(in.pose.orientation)};
+    p.heading.yaw = headingOf(out.pose.orientation).yaw;
+    return p;
   }
 
   // Starts driving to a goal; false (and the reason in the status) when it cannot.
@@ -148,8 +158,13 @@ class PlannerNode {
     std::optional<odd::Pose2> g;
     if (const auto not_ready = notReady()) {
       why = *not_ready;
-    } else {
-      g = inOdom(goal, &why);
+    } else if (const std::optional<PoseInOdom> p = inOdom(goal, &why)) {
+      // As move_base: a goal's orientation must be a heading (no zero quaternion).
+      if (const char* problem = odd::headingProblem(p->heading)) {
+        why = problem;
+      } else {
+        g = odd::Pose2{p->position.x(), p->position.y(), p->heading.yaw};
+      }
     }
     if (!g) {
       planner_.cancel();  // a refused goal still ends the last one
@@ -225,21 +240,27 @@ class PlannerNode {
 
   void onPath(const nav_msgs::Path::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
-    std::vector<odd::Pose2> poses;
+    std::vector<odd::Vec2> positions;
+    std::vector<odd::PlanarHeading> headings;
     std::string why;
     if (const auto not_ready = notReady()) why = *not_ready;
     for (const auto& p : m->poses) {
       if (!why.empty()) break;
       geometry_msgs::PoseStamped ps = p;
       if (ps.header.frame_id.empty()) ps.header.frame_id = m->header.frame_id;
-      const std::optional<odd::Pose2> pose = inOdom(ps, &why);
+      const std::optional<PoseInOdom> pose = inOdom(ps, &why);
       if (!pose) break;
-      poses.push_back(*pose);
+      positions.push_back(pose->position);
+      headings.push_back(pose->heading);
+    }
+    std::vector<odd::PathPoint> points;
+    if (why.empty()) {
+      if (const auto problem = odd::readPathPoses(positions, headings, &points)) why = *problem;
     }
     if (!why.empty()) {
       planner_.cancel();
       failNow("path refused: " + why);
-    } else if (!planner_.setPath(monotonic(), q_, poses, v_)) {
+    } else if (!planner_.setPath(monotonic(), q_, points, v_)) {
       ROS_WARN("planner_node: path refused: %s", planner_.status().reason.c_str());
     }
     // A path replaces an action goal, as a new goal would.

@@ -28,6 +28,10 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
         .doc("strategy B's curvature ramps");
     s.number("xy_tolerance", &P::xy_tolerance).unit("m").range(1e-3, 10.0)
         .doc("arrived within this of the goal");
+    s.number("point_path_tolerance", &P::point_path_tolerance).unit("m").range(1e-3, 1.0)
+        .doc("a path given without tangents (a global planner's plan, a point a grid cell) "
+             "thinned to its corners within this before biarcs join them (a 5 cm grid's "
+             "staircase lies 3.5 cm off its diagonal)");
     s.number("yaw_tolerance", &P::yaw_tolerance).unit("rad").range(1e-3, 3.1416)
         .doc("... and with the platform within this of its heading");
     s.number("platform_rate_max", &P::platform_rate_max).unit("rad/s").range(1e-3, 100.0)
@@ -72,6 +76,7 @@ PlannerSettings plannerSettings(const PlannerNode& n, const RobotParams& robot) 
   s.lookahead = n.lookahead;
   s.ramp_length = n.ramp_length;
   s.xy_tolerance = n.xy_tolerance;
+  s.point_path_tolerance = n.point_path_tolerance;
   s.yaw_tolerance = n.yaw_tolerance;
   s.platform_rate_max = n.platform_rate_max;
   s.odom_timeout = n.odom_timeout;

@@ -789,8 +789,8 @@ def strategy_b_arcs(ctx):
     cmd = scn.spec["command"]
     nodes = scn.node_parameters()
     # Lined up with the path as a user does it: pulling along its first heading (the runner
-    # aligns the chassis to gamma_goal, 2.9 deg off; the planner would need a biarc from the
-    # robot to the path's first pose, where it already is).
+    # aligns the chassis to gamma_goal, 2.9 deg off; started that way, strategy B would join
+    # the path `lookahead` along it, leaving the paper's first metre).
     physics = dict(nodes["physics_node"],
                    initial_chassis_yaw=math.radians(cmd["path"].get("heading_deg", 0.0)) + math.pi)
     stack = Stack(name, ctx.out, params=scn.spec["params"], physics=physics,

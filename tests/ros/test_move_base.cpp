@@ -3,7 +3,8 @@
 // task-level code uses move_base. Eight goals on a 2 m ring around the robot, each from a reset
 // pose, reached in pull; a goal in 'map' (a static map -> odom); a cancel that brakes; a new
 // goal and a 2D Nav Goal preempting the action; an unknown frame aborting with the reason;
-// feedback at its rate; a three-pose path ending within the tolerance.
+// feedback at its rate; a three-pose path ending within the tolerance; a global planner's plan
+// (positions only) driven; a goal with a zero quaternion aborted, as move_base does.
 #include <actionlib/client/simple_action_client.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
@@ -300,6 +301,51 @@ TEST_F(Stack, AThreePosePathEndsWithinTheTolerance) {
   const nav_msgs::Odometry o = odom();
   EXPECT_LT(std::hypot(o.pose.pose.position.x + 2.0, o.pose.pose.position.y), kXyTolerance);
   EXPECT_GE(pullFraction(), 0.9);
+}
+
+// A global planner's plan as navfn and global_planner leave it: a point every 5 cm with the
+// identity orientation, the goal's pose last (2.5 cm on, facing elsewhere). It runs across the
+// robot's drive direction (north; pulling is along -x), which every such plan not running along
+// +x was refused for ("no G1 connection").
+TEST_F(Stack, AGlobalPlannersPlanWithoutTangentsIsDriven) {
+  resetPose();
+  ros::Publisher path_pub = nh_.advertise<nav_msgs::Path>("path", 1, true);
+  ASSERT_TRUE(wait(5, [&] { return path_pub.getNumSubscribers() > 0; }));
+  nav_msgs::Path path;
+  path.header.frame_id = "odom";
+  path.header.stamp = ros::Time::now();
+  geometry_msgs::PoseStamped p;
+  p.header = path.header;
+  p.pose.orientation.w = 1.0;
+  for (int k = 0; k <= 80; ++k) {
+    p.pose.position.y = 0.05 * k;
+    path.poses.push_back(p);
+  }
+  p.pose.position.x = 0.02;
+  p.pose.position.y += 0.015;
+  p.pose.orientation = yaw(2.0);
+  path.poses.push_back(p);
+  mark();
+  path_pub.publish(path);
+  ASSERT_TRUE(wait(5, [&] { return status_.state == PlannerStatus::DRIVING; })) << status_.reason;
+  ASSERT_TRUE(wait(60, [&] { return status_.state != PlannerStatus::DRIVING; }));
+  EXPECT_EQ(status_.state, PlannerStatus::ARRIVED) << status_.reason;
+  const nav_msgs::Odometry o = odom();
+  EXPECT_LT(std::hypot(o.pose.pose.position.x - 0.02, o.pose.pose.position.y - 4.015),
+            kXyTolerance);
+  EXPECT_GE(pullFraction(), 0.9);
+}
+
+// As move_base, a goal whose orientation is no heading (a zero quaternion, a message's default)
+// is aborted, with the reason.
+TEST_F(Stack, AGoalWithAZeroQuaternionAbortsWithTheReason) {
+  move_base_msgs::MoveBaseGoal g = goalAt(1, 0, 0, "odom");
+  g.target_pose.pose.orientation = geometry_msgs::Quaternion();
+  client_.sendGoal(g);
+  ASSERT_TRUE(client_.waitForResult(ros::Duration(10)));
+  EXPECT_EQ(client_.getState(), GoalState::ABORTED);
+  EXPECT_NE(client_.getState().getText().find("zero quaternion"), std::string::npos)
+      << client_.getState().getText();
 }
 
 }  // namespace
