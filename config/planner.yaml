@@ -9,7 +9,7 @@ replan_period: 0.5     # strategy A
 lookahead: 1.0         # strategy A's merge distance; B's join ahead on a path under the robot
 ramp_length: 0.3       # strategy B's curvature ramps
 xy_tolerance: 0.1
-point_path_tolerance: 0.05  # a path without tangents (a global planner's plan) thinned within this
+point_path_tolerance: 0.05  # a global planner's plan: thinned, and its corners rounded, within this
 yaw_tolerance: 0.1
 platform_rate_max: 0.5
 odom_timeout: 0.25     # older odometry stops the robot

@@ -1,5 +1,6 @@
-// Paths (arcs and lines, closest points, tails), biarcs and the turn-then-straight path that
-// reaches a goal in the drive direction (path.h).
+// Paths (arcs and lines, closest points, tails), biarcs, the turn-then-straight path that
+// reaches a goal in the drive direction, and a global planner's plan thinned and filleted
+// (path.h).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -101,51 +102,50 @@ TEST(Biarc, JoinsAnyTwoPosesG1) {
   EXPECT_GT(built, 450);
 }
 
-// Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the
-// radius asked for, ending at the point heading straight for it; never longer than the other
-// side's path (checked by mirroring the problem), and a point straight ahead is a line.
-// Points given without tangents (a global planner's plan): the tangent of the circle through
-// each point and its neighbours is exact for points on a circle, however spaced and either way
-// round, and on a line; biarcs through them with those tangents give the circle back.
-TEST(TangentThrough, IsTheCirclesOrTheLinesTangentAtEveryPoint) {
-  test::RandomStates rnd(7);
-  for (const double turn : {1.0, -1.0}) {  // counter-clockwise, clockwise
-    const Vec2 centre(0.7, -1.3);
-    const double radius = 1.9;
-    std::vector<Vec2> points;
-    std::vector<double> headings;
-    double u = 0.4;
-    for (int k = 0; k < 9; ++k) {
-      points.push_back(centre + radius * unit(u));
-      headings.push_back(u + turn * kPi / 2);
-      u += turn * rnd.uniform(0.02, 0.6);  // unequal steps, up to 34 deg
-    }
-    for (size_t k = 0; k < points.size(); ++k) {
-      const std::optional<double> h = tangentThrough(points, k);
-      ASSERT_TRUE(h) << k;
-      EXPECT_NEAR(wrapAngle(*h - headings[k]), 0.0, 1e-12) << "point " << k << ", turn " << turn;
-    }
-    for (size_t k = 0; k + 1 < points.size(); ++k) {
-      const auto arcs = biarc(points[k], *tangentThrough(points, k), points[k + 1],
-                              *tangentThrough(points, k + 1));
-      ASSERT_TRUE(arcs);
-      EXPECT_NEAR(arcs->first.curvature, turn / radius, 1e-9);
-      EXPECT_NEAR(arcs->second.curvature, turn / radius, 1e-9);
-    }
-  }
-  const std::vector<Vec2> line{{1, 2}, {0.9, 2.3}, {0.3, 4.1}, {0.2, 4.4}};
-  const double along = std::atan2(0.3, -0.1);
-  for (size_t k = 0; k < line.size(); ++k) {
-    EXPECT_NEAR(wrapAngle(*tangentThrough(line, k) - along), 0.0, 1e-12) << k;
-  }
-  // Two points: the chord; a point out of range, one alone or two coinciding: none.
-  EXPECT_NEAR(*tangentThrough({{0, 0}, {-1, -1}}, 1), -3 * kPi / 4, 1e-15);
-  EXPECT_FALSE(tangentThrough({{0, 0}, {-1, -1}}, 2));
-  EXPECT_FALSE(tangentThrough({{0, 0}}, 0));
-  EXPECT_FALSE(tangentThrough({{0, 0}, {0, 0}}, 0));
-  EXPECT_FALSE(tangentThrough({{0, 0}, {1, 0}, {1, 0}}, 1));
-  // A cusp, back along the same line the same distance: no direction there.
-  EXPECT_FALSE(tangentThrough({{0, 0}, {1, 0}, {0, 0}, {-1, 0}}, 1));
+// A thinned plan's legs kept straight, its corners rounded by the widest arc within the
+// deviation of the corner, no tighter than the smallest radius and on at most half of a leg:
+// G1, through the polyline's ends, and exactly as far from each corner as the arc's radius
+// says.
+TEST(FilletedPolyline, RoundsEachCornerWithinTheDeviationAndNoTighter) {
+  const double deviation = 0.05, r_min = 0.56;
+  // An L of 2 m legs: the widest arc within 5 cm of a right angle's corner is 0.12 m; the
+  // smallest radius decides, and the arc passes r_min (sqrt(2) - 1) from the corner.
+  std::string why;
+  const std::optional<Path> l = filletedPolyline({{0, 0}, {2, 0}, {2, 2}}, deviation, r_min, &why);
+  ASSERT_TRUE(l) << why;
+  ASSERT_EQ(l->segments().size(), 3u);
+  EXPECT_NEAR(l->minRadius(), r_min, 1e-12);
+  EXPECT_NEAR(l->segments()[0].length, 2.0 - r_min, 1e-12);
+  double gp, gh;
+  l->g1Gap(&gp, &gh);
+  EXPECT_LT(gp, kG1Tolerance);
+  EXPECT_LT(gh, kG1Tolerance);
+  EXPECT_NEAR((l->at(l->length()).position - Vec2(2, 2)).norm(), 0.0, kPositionTolerance);
+  double off = 0;
+  l->closest(Vec2(2, 0), &off);
+  EXPECT_NEAR(off, r_min * (std::sqrt(2.0) - 1.0), 1e-9);
+  // A gentle corner (10 deg): the widest arc within the deviation, wider than r_min.
+  const double half = deg2rad(5.0);
+  const Vec2 c(3, 0), e = c + 3.0 * unit(2 * half);
+  const std::optional<Path> g = filletedPolyline({{0, 0}, c, e}, deviation, r_min, &why);
+  ASSERT_TRUE(g) << why;
+  const double r = deviation / (1.0 / std::cos(half) - 1.0);
+  EXPECT_NEAR(g->minRadius(), r, 1e-9 * r);
+  g->closest(c, &off);
+  EXPECT_NEAR(off, deviation, 1e-9);
+  // Short legs: the arc takes half of the shorter one at most.
+  const std::optional<Path> s =
+      filletedPolyline({{0, 0}, {1, 0}, e + Vec2(-2, 0)}, 10.0, r_min, &why);
+  ASSERT_TRUE(s) << why;
+  EXPECT_GE(s->segments()[0].length, 0.5 - 1e-12);
+  // Two points: the line. A turn back, or a corner no arc of r_min fits: none, and why.
+  EXPECT_EQ(filletedPolyline({{0, 0}, {0, -1}}, deviation, r_min, &why)->segments().size(), 1u);
+  EXPECT_FALSE(filletedPolyline({{0, 0}, {1, 0}, {0, 0.001}}, deviation, r_min, &why));
+  EXPECT_NE(why.find("turns back"), std::string::npos) << why;
+  EXPECT_FALSE(filletedPolyline({{0, 0}, {5, 0}, {5, 0.5}}, deviation, r_min, &why));
+  EXPECT_NE(why.find("does not fit"), std::string::npos) << why;
+  EXPECT_NE(why.find("(5, 0)"), std::string::npos) << why;
+  EXPECT_THROW(filletedPolyline({{0, 0}}, deviation, r_min, &why), std::invalid_argument);
 }
 
 // Thinning a polyline to within a tolerance (Douglas-Peucker): every point left out lies within
@@ -194,6 +194,9 @@ TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
   EXPECT_THROW(thinPolyline(hook, {true}, 0.03), std::invalid_argument);
 }
 
+// Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the
+// radius asked for, ending at the point heading straight for it; never longer than the other
+// side's path (checked by mirroring the problem), and a point straight ahead is a line.
 TEST(TurnThenStraight, ReachesAnyPointG1OnTheShorterSide) {
   test::RandomStates rnd(23);
   for (int i = 0; i < 500; ++i) {

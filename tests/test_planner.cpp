@@ -38,11 +38,13 @@ struct DriveLoop {
   bool compensation_dropped = false;  // it stopped while moving in pull
   std::vector<double> setpoint_speeds;  // [m/s] of the planner's setpoints, every period
 
-  explicit DriveLoop(double theta_c) : DriveLoop(theta_c, test::moby()) {}
-  DriveLoop(double theta_c, const RobotParams& params) : p(params) {
-    robot = Configuration::fromPose(0, 0, 0, theta_c, -kPi / 2);
+  explicit DriveLoop(double theta_c, const Vec2& at = Vec2::Zero())
+      : DriveLoop(theta_c, test::moby(), at) {}
+  DriveLoop(double theta_c, const RobotParams& params, const Vec2& at = Vec2::Zero()) : p(params) {
+    robot = Configuration::fromPose(at.x(), at.y(), 0, theta_c, -kPi / 2);
     core.setEnabled(true);
     core.odometry().update(0.0, 1, robot.q.head<3>(), robot.q[kBeta]);
+    core.odometry().set(at.x(), at.y(), 0.0);
   }
   const Configuration& odom() const { return core.odometry().configuration(); }
   double speed() const { return core.odometry().velocity().norm(); }
@@ -171,7 +173,8 @@ TEST(PlanarHeading, FollowsMoveBasesChecks) {
   EXPECT_TRUE(id.identity);
   EXPECT_EQ(id.yaw, 0.0);
   EXPECT_EQ(headingProblem(id), nullptr);
-  // Any length: (0, 0, 2, 2) is 90 deg (1 - 2 z^2 would make it 117); -q is q's rotation.
+  // Any length: (0, 0, 2, 2) is 90 deg (1 - 2 (y^2 + z^2) would make it 131); -q is q's
+  // rotation.
   EXPECT_NEAR(planarHeading(0, 0, 2, 2).yaw, kPi / 2, 1e-15);
   EXPECT_FALSE(planarHeading(0, 0, 2, 2).identity);
   EXPECT_NEAR(planarHeading(0, 0, -std::sin(1.25), -std::cos(1.25)).yaw, 2.5, 1e-15);
@@ -179,104 +182,156 @@ TEST(PlanarHeading, FollowsMoveBasesChecks) {
   EXPECT_EQ(planarHeading(0, 0, 0, 9e-4).kind, Kind::kZero);  // length^2 below 1e-6
   EXPECT_EQ(planarHeading(0, 0, 0, 1.1e-3).kind, Kind::kHeading);
   EXPECT_EQ(planarHeading(0, 0, NAN, 1).kind, Kind::kNotFinite);
-  EXPECT_EQ(planarHeading(INFINITY, 0, 0, 1).kind, Kind::kNotFinite);
+  EXPECT_TRUE(std::isnan(planarHeading(INFINITY, 0, 0, 1).yaw));
   // Tilted about x by a: the z axis' z component is cos a, allowed within 1e-3 of 1
-  // (a < 0.04473 rad).
+  // (a < 0.04473 rad, 2.56 deg); the yaw still that of the rotated x axis.
   for (const double a : {0.0447, 0.0448}) {
     const PlanarHeading h = planarHeading(std::sin(a / 2), 0, 0, std::cos(a / 2));
     EXPECT_EQ(h.kind, a < 0.04473 ? Kind::kHeading : Kind::kTilted) << a;
+    EXPECT_EQ(h.yaw, 0.0);
     const PlanarHeading g = planarHeading(0, 3 * std::sin(a / 2), 0, 3 * std::cos(a / 2));
     EXPECT_EQ(g.kind, h.kind) << a;
   }
+  // Yawed by 1 rad, then tilted by 0.3 rad about the new x axis: heading 1 all the same.
+  const double c = std::cos(0.5), sn = std::sin(0.5), ct = std::cos(0.15), st = std::sin(0.15);
+  const PlanarHeading tilted = planarHeading(c * st, sn * st, sn * ct, c * ct);
+  EXPECT_EQ(tilted.kind, Kind::kTilted);
+  EXPECT_NEAR(tilted.yaw, 1.0, 1e-15);
   EXPECT_NE(std::string(headingProblem(planarHeading(0, 0, 0, 0))).find("zero quaternion"),
             std::string::npos);
-  EXPECT_NE(std::string(headingProblem(planarHeading(1, 0, 0, 0))).find("tilts"),
-            std::string::npos);
+  EXPECT_NE(std::string(headingProblem(tilted)).find("tilts"), std::string::npos);
 }
 
 PlanarHeading headingAt(double yaw) {
   return planarHeading(0, 0, std::sin(yaw / 2), std::cos(yaw / 2));
 }
 
-// A nav_msgs/Path whose poses but the last hold the identity (navfn, global_planner) carries no
-// tangents; otherwise each pose's heading is its tangent, none for a zero quaternion.
+// A nav_msgs/Path whose poses but the last carry no heading (navfn, global_planner) or the
+// heading of the chord to the next pose (global_planner's forward mode) is a plan without
+// tangents; otherwise each pose's heading is its tangent.
 TEST(Planner, APathsPosesGiveTheirTangentsUnlessAGlobalPlannerLeftThemOut) {
   const PlanarHeading id = planarHeading(0, 0, 0, 1), zero = planarHeading(0, 0, 0, 0);
   const std::vector<Vec2> xy{{0, 0}, {-1, 0}, {-2, 0.1}, {-3, 0.3}};
-  std::vector<PathPoint> pts;
-  ASSERT_FALSE(readPathPoses(xy, {id, id, zero, headingAt(1.0)}, &pts));
-  ASSERT_EQ(pts.size(), 4u);
-  for (const PathPoint& pt : pts) EXPECT_FALSE(pt.tangent);
-  EXPECT_EQ(pts[2].position, xy[2]);
-  // One inner pose with a heading: all of them given, the identity as heading 0.
-  ASSERT_FALSE(readPathPoses(xy, {id, headingAt(3.0), id, headingAt(1.0)}, &pts));
-  EXPECT_EQ(*pts[0].tangent, 0.0);
-  EXPECT_NEAR(*pts[1].tangent, 3.0, 1e-15);
-  EXPECT_EQ(*pts[2].tangent, 0.0);
-  // Two poses are a user's: their headings stand. A zero quaternion gives none.
-  ASSERT_FALSE(readPathPoses({{0, 0}, {1, 1}}, {id, headingAt(1.0)}, &pts));
-  EXPECT_EQ(*pts[0].tangent, 0.0);
-  ASSERT_FALSE(readPathPoses(xy, {headingAt(3.0), zero, headingAt(3.0), headingAt(3.0)}, &pts));
-  EXPECT_FALSE(pts[1].tangent);
-  EXPECT_TRUE(pts[2].tangent);
-  // Refused, naming the pose.
-  EXPECT_EQ(*readPathPoses(xy, {id, id, planarHeading(0, 0, NAN, 1), id}, &pts),
+  std::vector<double> tangents{1.0};
+  ASSERT_FALSE(readPathPoses(xy, {id, id, zero, headingAt(1.0)}, &tangents));
+  EXPECT_TRUE(tangents.empty());
+  // Forward: each pose facing the next one.
+  std::vector<PlanarHeading> forward;
+  for (size_t k = 0; k + 1 < xy.size(); ++k) {
+    const Vec2 d = xy[k + 1] - xy[k];
+    forward.push_back(headingAt(std::atan2(d.y(), d.x())));
+  }
+  forward.push_back(headingAt(2.0));
+  ASSERT_FALSE(readPathPoses(xy, forward, &tangents));
+  EXPECT_TRUE(tangents.empty());
+  // One inner pose with another heading: all of them tangents, the identity heading 0.
+  forward[1] = headingAt(forward[1].yaw + 1e-5);
+  ASSERT_FALSE(readPathPoses(xy, forward, &tangents));
+  ASSERT_EQ(tangents.size(), 4u);
+  ASSERT_FALSE(readPathPoses(xy, {id, headingAt(3.0), id, headingAt(1.0)}, &tangents));
+  EXPECT_EQ(tangents, (std::vector<double>{0.0, headingAt(3.0).yaw, 0.0, headingAt(1.0).yaw}));
+  // Two poses are a user's: their headings stand.
+  ASSERT_FALSE(readPathPoses({{0, 0}, {1, 1}}, {id, headingAt(1.0)}, &tangents));
+  EXPECT_EQ(tangents.size(), 2u);
+  // Refused, naming the pose: not finite, tilted, or a zero quaternion among tangents.
+  EXPECT_EQ(*readPathPoses(xy, {id, id, planarHeading(0, 0, NAN, 1), id}, &tangents),
             "pose 2: its orientation is not finite");
-  EXPECT_NE(readPathPoses(xy, {id, planarHeading(0.5, 0, 0, 1), id, id}, &pts)->find("pose 1: "),
+  EXPECT_NE(
+      readPathPoses(xy, {id, planarHeading(0.5, 0, 0, 1), id, id}, &tangents)->find("pose 1: "),
+      std::string::npos);
+  EXPECT_NE(readPathPoses(xy, {headingAt(3.0), headingAt(3.0), headingAt(3.0), zero}, &tangents)
+                ->find("pose 3: its orientation is a zero quaternion"),
             std::string::npos);
 }
 
-// A global planner's plan (a point every 5 cm, the goal's pose last with the heading the robot
-// is to face) is driven to its end in any direction: before, every plan not running along +x
-// was refused ("no G1 connection"). Strategy B drives the plan along its drive direction (it
-// could not before: a plan from the robot at another heading asked for a biarc from the robot
-// to itself); across it, B's join a lookahead ahead is too tight for the radius rule, and on the
-// curve B's open-loop track ends off the tolerance (the paper's Fig. 11), as with any path.
+// The largest distance [m] from the points to the polyline.
+double offPolyline(const std::vector<Vec2>& points, const std::vector<Vec2>& line) {
+  double worst = 0;
+  for (const Vec2& x : points) {
+    double best = INFINITY;
+    for (size_t k = 0; k + 1 < line.size(); ++k) {
+      const Vec2 ab = line[k + 1] - line[k];
+      const double u = std::clamp((x - line[k]).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (x - (line[k] + u * ab)).norm());
+    }
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+// A global planner's plan (a point every 5 cm with a grid's noise, the goal's pose last, 2.5 cm
+// on) is driven to its end in any direction: before, every plan not running along +x was
+// refused ("no G1 connection"). Its reference keeps to the plan: within point_path_tolerance
+// of it but at its corners, which the smallest radius rounds. Strategy B drives the plan along
+// its drive direction, from half a cell beside the robot too (before, a plan from the robot at
+// another heading asked for a biarc from the robot to itself).
 TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
   struct Plan {
     const char* name;
     std::vector<Vec2> xy;
+    Vec2 start;  // the robot
   };
-  std::vector<Plan> plans{{"west", {}}, {"north", {}}, {"curve", {}}};
+  std::vector<Plan> plans{{"west", {}, {0, 0}},
+                          {"north", {}, {0, 0}},
+                          {"curve", {}, {0, 0}},
+                          {"corner", {}, {0, 0}},
+                          {"west, half a cell off", {}, {0.02, 0.015}}};
   test::RandomStates rnd(11);
+  const auto noise = [&] { return Vec2(rnd.uniform(-0.003, 0.003), rnd.uniform(-0.003, 0.003)); };
   for (int k = 0; k <= 80; ++k) {
-    plans[0].xy.push_back({-0.05 * k, 0.0});
-    plans[1].xy.push_back({0.0, 0.05 * k});
+    plans[0].xy.push_back(Vec2(-0.05 * k, 0.0) + noise());
+    plans[1].xy.push_back(Vec2(0.0, 0.05 * k) + noise());
+    plans[4].xy.push_back(Vec2(-0.05 * k, 0.0) + noise());
+    // 2 m along -x, then 2 m along +y (a right angle), on a 5 cm grid.
+    plans[3].xy.push_back(k <= 40 ? Vec2(-0.05 * k, 0.0) : Vec2(-2.0, 0.05 * (k - 40)));
   }
   for (int k = 0; k <= 40; ++k) {
-    // A quarter circle of 2 m to the right from along -x, 3 mm of a grid's noise on it.
+    // A quarter circle of 2 m to the right from along -x.
     const double u = kPi / 2 - 0.025 * k;
-    plans[2].xy.push_back(Vec2(0, -2) + 2.0 * Vec2(-std::cos(u), std::sin(u)) +
-                          Vec2(rnd.uniform(-0.003, 0.003), rnd.uniform(-0.003, 0.003)));
+    plans[2].xy.push_back(Vec2(0, -2) + 2.0 * Vec2(-std::cos(u), std::sin(u)) + noise());
   }
+  const double r_min = settings().minRadius(test::moby().d1);
   for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
     for (const Plan& plan : plans) {
-      const bool b = strategy == PlannerSettings::Strategy::kB;
-      if (b && plan.name != std::string("west")) continue;
-      SCOPED_TRACE(std::string(plan.name) + ", strategy " + toString(strategy));
+      const std::string name = plan.name;
+      // B's open-loop track leaves curves (the paper's Fig. 11); across the drive direction its
+      // join, a lookahead along the plan, is too tight for the radius rule.
+      if (strategy == PlannerSettings::Strategy::kB && name.rfind("west", 0) != 0) continue;
+      SCOPED_TRACE(name + ", strategy " + toString(strategy));
       std::vector<PlanarHeading> h(plan.xy.size(), planarHeading(0, 0, 0, 1));
       std::vector<Vec2> xy = plan.xy;
       xy.push_back(xy.back() + Vec2(0.02, 0.015));  // the goal, 2.5 cm from the last cell
       h.push_back(headingAt(kPi / 2));
-      std::vector<PathPoint> pts;
-      ASSERT_FALSE(readPathPoses(xy, h, &pts));
-      DriveLoop loop(0.0);  // pulling along -x
+      std::vector<double> tangents;
+      ASSERT_FALSE(readPathPoses(xy, h, &tangents));
+      ASSERT_TRUE(tangents.empty());
+      DriveLoop loop(0.0, plan.start);  // pulling along -x
       Planner planner(loop.p, settings(strategy));
-      ASSERT_TRUE(planner.setPath(0, loop.odom(), pts)) << planner.status().reason;
+      ASSERT_TRUE(planner.setPlan(0, loop.odom(), xy)) << planner.status().reason;
+      // What it drives within the tolerance of the plan, or a right angle's arc from its
+      // corner; across the drive direction, A's merge turns from it first.
+      const double bound = name == "corner" ? r_min * (std::sqrt(2.0) - 1.0) + 1e-9
+                                            : settings().point_path_tolerance + 0.005;
+      if (name != "north") {
+        EXPECT_LE(offPolyline(planner.plannedPath(), plan.xy), bound);
+      }
       EXPECT_EQ(loop.run(planner, 60), PlannerStatus::State::kArrived) << planner.status().reason;
       const double off = (loop.robot.p() - xy.back()).norm();
       EXPECT_LT(off, 0.1);
       EXPECT_GE(loop.pullFraction(), 0.9);
       std::printf("  %s plan, strategy %s: %5.1f s, %5.1f %% in pull, %.3f m off the end\n",
-                  plan.name, toString(strategy), loop.t, 100 * loop.pullFraction(), off);
+                  name.c_str(), toString(strategy), loop.t, 100 * loop.pullFraction(), off);
     }
   }
-  std::vector<PathPoint> north;
-  for (const Vec2& x : plans[1].xy) north.push_back({x, std::nullopt});
   DriveLoop loop(0.0);
   Planner b(loop.p, settings(PlannerSettings::Strategy::kB));
-  EXPECT_FALSE(b.setPath(0, loop.odom(), north));
+  EXPECT_FALSE(b.setPlan(0, loop.odom(), plans[1].xy));
   EXPECT_NE(b.status().reason.find("radius rule"), std::string::npos) << b.status().reason;
+  // A plan that ends where it starts, within the tolerance, and one that turns back.
+  EXPECT_FALSE(b.setPlan(0, loop.odom(), {{0, 0}, {0.02, 0.02}, {0.01, 0.03}, {0, 0.001}}));
+  EXPECT_NE(b.status().reason.find("ends within"), std::string::npos) << b.status().reason;
+  EXPECT_FALSE(b.setPlan(0, loop.odom(), {{0, 0}, {-1, 0}, {-0.5, 0.001}}));
+  EXPECT_NE(b.status().reason.find("turns back"), std::string::npos) << b.status().reason;
 }
 
 TEST(Planner, CancelBrakesAndEndsTheGoal) {

@@ -55,32 +55,32 @@ inline double cosc(double u) {
 }
 
 /// What an orientation quaternion (x, y, z, w), as a ROS message carries it, says of a heading
-/// in the plane, by move_base's checks: finite, not of zero length (a message's default), and
-/// turning the z axis by at most 1e-3 of a radian's cosine when normalised.
+/// in the plane, by move_base's checks: finite, not of zero length (a message's default), and,
+/// normalised, turning the z axis by 2.56 deg at most (its z component within 1e-3 of 1).
 struct PlanarHeading {
   enum class Kind { kHeading, kZero, kNotFinite, kTilted };
   Kind kind = Kind::kZero;
-  double yaw = 0.0;       ///< [rad] where the normalised quaternion turns +x (kHeading)
+  /// [rad] the heading of the rotated x axis, of any length or tilt (NaN when not finite, 0 for
+  /// a zero quaternion).
+  double yaw = 0.0;
   bool identity = false;  ///< exactly (0, 0, 0, 1): what nav_core's global planners leave
 };
 
 inline PlanarHeading planarHeading(double x, double y, double z, double w) {
   PlanarHeading h;
   h.identity = x == 0.0 && y == 0.0 && z == 0.0 && w == 1.0;
+  // The rotated x axis' heading: atan2 of 2 (wz + xy) and w^2 + x^2 - y^2 - z^2, for any length.
+  h.yaw = std::atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z);
   if (!(std::isfinite(x) && std::isfinite(y) && std::isfinite(z) && std::isfinite(w))) {
     h.kind = PlanarHeading::Kind::kNotFinite;
+    h.yaw = std::nan("");
     return h;
   }
   const double n2 = x * x + y * y + z * z + w * w;
   if (n2 < 1e-6) return h;  // kZero
-  // The rotated z axis' z component, 1 - 2 (x^2 + y^2) for a unit quaternion.
-  if (std::abs(2.0 * (x * x + y * y) / n2) > 1e-3) {
-    h.kind = PlanarHeading::Kind::kTilted;
-    return h;
-  }
-  h.kind = PlanarHeading::Kind::kHeading;
-  // atan2 of (2 (wz + xy), w^2 + x^2 - y^2 - z^2): the rotated x axis, for any length.
-  h.yaw = std::atan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z);
+  // The rotated z axis' z component is 1 - 2 (x^2 + y^2) / |q|^2.
+  h.kind = 2.0 * (x * x + y * y) / n2 > 1e-3 ? PlanarHeading::Kind::kTilted
+                                             : PlanarHeading::Kind::kHeading;
   return h;
 }
 

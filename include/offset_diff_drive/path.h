@@ -2,6 +2,7 @@
 #pragma once
 
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "offset_diff_drive/angles.h"
@@ -86,19 +87,20 @@ class Path {
 std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, const Vec2& p1,
                                                  double h1);
 
-/// The tangent heading [rad] at points[i] of the circle through it and two neighbours (the
-/// previous and the next one; at the start the next two, at the end the last two before it), or
-/// of their line: along the points' order, exact for points on one circle or line. For points
-/// given without tangents (a nav_core global planner's plan). Two points: their chord's heading.
-/// Empty where the points turn back on themselves (a cusp), two coincide, or i is out of range.
-std::optional<double> tangentThrough(const std::vector<Vec2>& points, size_t i);
-
 /// The indices of the points a polyline keeps when thinned to within `tolerance` [m] of itself
 /// (Douglas-Peucker, by the distance to each chord as a segment): its ends, every point with
 /// keep[i] set, and between those the points that leave a chord by more than the tolerance.
 /// A global planner's plan of a point per grid cell becomes its corners. Ascending.
 std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vector<bool>& keep,
                                  double tolerance);
+
+/// The path along a polyline's legs whose corners are rounded by arcs: at each corner the
+/// widest arc that passes within `deviation` [m] of it, yet no tighter than `min_radius` [m],
+/// and on no more than half of either leg. Empty, with why, when a corner turns back (by 179
+/// deg or more) or an arc of min_radius does not fit its legs. Points: at least two, each
+/// apart from the last.
+std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double deviation,
+                                     double min_radius, std::string* why);
 
 /// The shortest path from (p0, h0) to the point p1 that turns on a circle of `radius` [m] > 0
 /// (to the left or to the right) until it points at p1, then runs straight to it (a Dubins "CS"

@@ -27,8 +27,9 @@ struct PlannerSettings {
   double lookahead = 1.0;      ///< [m] strategy A's merge distance; B's join ahead (setPath)
   double ramp_length = 0.3;    ///< [m] strategy B's curvature ramps
   double xy_tolerance = 0.1;   ///< [m] arrived within this of the goal
-  /// [m] a path's points given without tangents (a global planner's plan, a point per grid
-  /// cell) thinned to their corners within this before biarcs join them (thinPolyline).
+  /// [m] how far a plan given without tangents (setPlan) may be left: thinned to its corners
+  /// within this, which are rounded by arcs passing within this of them where the radius rule
+  /// allows.
   double point_path_tolerance = 0.05;
   double yaw_tolerance = 0.1;  ///< [rad] and with the platform within this of its heading
   double platform_rate_max = 0.5;  ///< [rad/s] turning the platform towards the goal's heading
@@ -72,24 +73,17 @@ const char* toString(PlannerStatus::State s);
 /// A pose in odom: x, y [m], yaw [rad].
 using Pose2 = std::array<double, 3>;
 
-/// A point of a reference path in odom: its position [m] and the path's tangent heading there
-/// [rad], or none (the planner takes the tangent of the circle through it and its neighbours,
-/// odd::tangentThrough).
-struct PathPoint {
-  Vec2 position = Vec2::Zero();
-  std::optional<double> tangent;
-};
-
-/// A nav_msgs/Path's poses as planner_node reads them: each pose's heading (of its orientation
-/// in odom; `identity` and a zero quaternion judged on the pose as sent) is its tangent, and a
-/// zero quaternion (a message's default) gives none. A plan of three poses or more whose poses
-/// but the last all hold the identity or a zero quaternion gives no tangents at all: nav_core's
-/// global planners (navfn, global_planner's default orientation_mode) leave a plan so, its last
-/// pose being the goal's, whose heading is where the robot is to face, not the path's tangent.
-/// Returns why for a pose the planner refuses (an orientation not finite, or tilted).
+/// A nav_msgs/Path's poses as planner_node reads them (`headings` of the orientations as sent,
+/// their yaw in odom): each pose's heading is the path's tangent there, into `tangents`. A plan
+/// of three poses or more whose poses but the last carry no heading (the identity or a zero
+/// quaternion: navfn's and global_planner's plans) or the heading of the chord to the next pose
+/// (global_planner's default orientation_mode, forward) has none: `tangents` is left empty, and
+/// the last pose's heading (the goal's, where the robot would face) is not used. Returns why
+/// for a pose the planner refuses: its orientation not finite or tilted, or a zero quaternion
+/// in a path with tangents.
 std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
                                          const std::vector<PlanarHeading>& headings,
-                                         std::vector<PathPoint>* points);
+                                         std::vector<double>* tangents);
 
 class Planner {
  public:
@@ -104,13 +98,16 @@ class Planner {
   /// along the drive direction, at most v_max: a goal or path sent while driving goes on
   /// without braking first.
   bool setGoal(double t, const Configuration& q, const Pose2& goal, const Vec2& v = Vec2::Zero());
-  /// Follows a reference path given as points in odom, the platform's heading held; G1 between
-  /// the points by biarcs, each point's tangent as given or else of the circle through it and
-  /// its neighbours. A point within 1 cm of the last is left out. v as for setGoal.
-  bool setPath(double t, const Configuration& q, const std::vector<PathPoint>& points,
-               const Vec2& v = Vec2::Zero());
-  /// The same for poses (position and tangent heading), each tangent given.
+  /// Follows a reference path given as poses (position and tangent heading) in odom, the
+  /// platform's heading held; G1 between the poses by biarcs. v as for setGoal.
   bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
+               const Vec2& v = Vec2::Zero());
+  /// Follows a plan given as points without tangents (a global planner's, a point a grid cell)
+  /// in odom: thinned to its corners within point_path_tolerance (thinPolyline), its first
+  /// point taken as the robot's position when within that of it, and its corners rounded by
+  /// arcs within point_path_tolerance of them but no tighter than minRadius
+  /// (filletedPolyline). v as for setGoal.
+  bool setPlan(double t, const Configuration& q, const std::vector<Vec2>& points,
                const Vec2& v = Vec2::Zero());
   /// The payload the drive assumes (drive_node's ~set_payload, as chassis_state carries it):
   /// mass [kg], x, y [m] in the platform frame, height [m]. The next goal or path is planned
@@ -141,6 +138,9 @@ class Planner {
   bool takePlanChanged();
 
  private:
+  // A reference path ending at `end`: arrived if the robot is there already (and the path
+  // starts elsewhere), else started.
+  bool follow(double t, const Configuration& q, const Vec2& v, const Path& path, const Vec2& end);
   bool start(double t, const Configuration& q, const Vec2& v, Path reference, bool has_yaw,
              double yaw);
   // Already at the goal (goal_): nothing to drive but the platform's turn to yaw, if it has one.

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace odd {
@@ -182,35 +183,6 @@ std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, cons
   return std::make_pair(*a, *b);
 }
 
-std::optional<double> tangentThrough(const std::vector<Vec2>& points, size_t i) {
-  const size_t n = points.size();
-  if (i >= n || n < 2) return std::nullopt;
-  if (n == 2) {
-    const Vec2 chord = points[1] - points[0];
-    if (!(chord.norm() > 1e-12)) return std::nullopt;
-    return std::atan2(chord.y(), chord.x());
-  }
-  // Inverted about P (X -> (X - P) / |X - P|^2), the circle through P, Q and R becomes the line
-  // through Q' and R', parallel to the circle's tangent at P; Q' - R' points along the order
-  // when Q follows P and R precedes it (at the ends, Q and R are the two on the same side, Q the
-  // nearer in the order at the start and the farther at the end).
-  size_t q, r;
-  if (i == 0) {
-    q = 1, r = 2;
-  } else if (i == n - 1) {
-    q = n - 3, r = n - 2;
-  } else {
-    q = i + 1, r = i - 1;
-  }
-  const Vec2 a = points[q] - points[i], b = points[r] - points[i];
-  const double aa = a.squaredNorm(), bb = b.squaredNorm();
-  if (!(aa > 1e-24 && bb > 1e-24)) return std::nullopt;
-  const Vec2 t = a / aa - b / bb;
-  // A cusp (Q and R on one ray from P at one distance) leaves no direction.
-  if (!(t.norm() > 1e-9 * (1.0 / std::sqrt(aa) + 1.0 / std::sqrt(bb)))) return std::nullopt;
-  return std::atan2(t.y(), t.x());
-}
-
 namespace {
 // Distance [m] from x to the segment a-b.
 double segmentDistance(const Vec2& x, const Vec2& a, const Vec2& b) {
@@ -255,6 +227,61 @@ std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vec
     if (kept[i]) out.push_back(i);
   }
   return out;
+}
+
+std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double deviation,
+                                     double min_radius, std::string* why) {
+  const size_t n = points.size();
+  if (n < 2) throw std::invalid_argument("filletedPolyline: at least two points");
+  std::vector<double> length(n - 1), heading(n - 1);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const Vec2 d = points[k + 1] - points[k];
+    length[k] = d.norm();
+    heading[k] = std::atan2(d.y(), d.x());
+    if (!(length[k] > 0.0)) throw std::invalid_argument("filletedPolyline: repeated point");
+  }
+  // Each inner corner's turn [rad], arc radius [m] and the arc's tangent length on each leg.
+  std::vector<double> turn(n, 0.0), radius(n, 0.0), cut(n, 0.0);
+  for (size_t k = 1; k + 1 < n; ++k) {
+    turn[k] = wrapAngle(heading[k] - heading[k - 1]);
+    const double half = 0.5 * std::abs(turn[k]);
+    const auto corner = [&] {
+      std::ostringstream os;
+      os.precision(3);
+      os << "the corner at (" << points[k].x() << ", " << points[k].y() << ") m, turning "
+         << rad2deg(turn[k]) << " deg";
+      return os.str();
+    };
+    if (half >= deg2rad(89.5)) {
+      *why = corner() + ", turns back";
+      return std::nullopt;
+    }
+    if (half < 1e-9) continue;
+    // An arc of radius r passes r (1 / cos(half) - 1) from the corner and takes r tan(half)
+    // of each leg.
+    const double widest = deviation / (1.0 / std::cos(half) - 1.0);
+    const double fits = 0.5 * std::min(length[k - 1], length[k]) / std::tan(half);
+    if (fits < min_radius * (1.0 - 1e-12)) {
+      std::ostringstream os;
+      os.precision(3);
+      os << corner() << " between legs of " << length[k - 1] << " and " << length[k]
+         << " m: an arc of the smallest radius, " << min_radius << " m, does not fit";
+      *why = os.str();
+      return std::nullopt;
+    }
+    radius[k] = std::min(fits, std::max(min_radius, widest));
+    cut[k] = radius[k] * std::tan(half);
+  }
+  Path path(points[0], heading[0]);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const double line = length[k] - cut[k] - cut[k + 1];
+    if (line > 1e-9) path.append(0.0, line);
+    if (k + 1 < n - 1 && radius[k + 1] > 0.0) {
+      path.append(std::copysign(1.0 / radius[k + 1], turn[k + 1]),
+                  radius[k + 1] * std::abs(turn[k + 1]));
+    }
+  }
+  return path;
 }
 
 std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1) {

@@ -31,29 +31,27 @@ double rampFor(const Path& reference, double ramp_length) {
 // then `lead` ahead of the nearest point of those stretches (a leg passing the robot the other
 // way is not one), at most the path's end, and not within `piece` [m] before the end of a
 // segment, whose remainder would shorten every curvature ramp (rampFor) [m along the path].
-// A path that starts at the robot (within 1 cm; a global planner's plan does) at another
-// heading is joined `lead` ahead too: no biarc joins a point to itself.
+// A path that starts at the robot (within 1 cm; setPlan puts a global planner's plan there)
+// at another heading is joined `lead` along it: no biarc joins a point to itself.
 double joinAt(const Path& path, const Vec2& x, double heading, double lead, double piece) {
-  const PathPose start = path.at(0.0);
-  const bool at_robot = (start.position - x).norm() <= 0.01;
-  if (at_robot ? std::abs(wrapAngle(start.heading - heading)) <= 1e-3
-               : (start.position - x).dot(unit(heading)) >= 0.0) {
-    return 0.0;
-  }
   const std::vector<Segment>& segs = path.segments();
-  double nearest = lead, at = -1.0;
-  for (size_t i = 0; i < segs.size(); ++i) {
-    double off = 0.0;
-    const double s = segs[i].closest(x, &off);
-    if (off <= nearest && std::cos(segs[i].at(s).heading - heading) > 0.0 &&
-        (at < 0.0 || off < nearest)) {
-      nearest = off;
-      at = path.segmentStart(i) + s;
+  const PathPose start = path.at(0.0);
+  double at = -1.0;
+  if ((start.position - x).norm() <= 0.01 && std::abs(wrapAngle(start.heading - heading)) > 1e-3) {
+    at = 0.0;  // from the robot, at another heading
+  } else {
+    if ((start.position - x).dot(unit(heading)) >= 0.0) return 0.0;
+    double nearest = lead;
+    for (size_t i = 0; i < segs.size(); ++i) {
+      double off = 0.0;
+      const double s = segs[i].closest(x, &off);
+      if (off <= nearest && std::cos(segs[i].at(s).heading - heading) > 0.0 &&
+          (at < 0.0 || off < nearest)) {
+        nearest = off;
+        at = path.segmentStart(i) + s;
+      }
     }
-  }
-  if (at < 0.0) {
-    if (!at_robot) return 0.0;
-    at = 0.0;
+    if (at < 0.0) return 0.0;
   }
   at = std::min(at + lead, path.length());
   for (size_t j = 0; j < segs.size(); ++j) {
@@ -293,90 +291,113 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const
 
 std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
                                          const std::vector<PlanarHeading>& headings,
-                                         std::vector<PathPoint>* points) {
+                                         std::vector<double>* tangents) {
   using Kind = PlanarHeading::Kind;
   if (positions.size() != headings.size()) {
     throw std::invalid_argument("readPathPoses: a heading for each position");
   }
   const size_t n = positions.size();
-  bool none_but_last = n >= 3;
+  bool plan = n >= 3;  // no tangents: every pose but the last without one, or forward
   for (size_t k = 0; k < n; ++k) {
     const PlanarHeading& h = headings[k];
     if (h.kind == Kind::kNotFinite || h.kind == Kind::kTilted) {
       return "pose " + std::to_string(k) + ": " + headingProblem(h);
     }
-    if (k + 1 < n && !(h.identity || h.kind == Kind::kZero)) none_but_last = false;
+    if (k + 1 < n && !(h.identity || h.kind == Kind::kZero)) {
+      const Vec2 chord = positions[k + 1] - positions[k];
+      plan = plan && std::abs(wrapAngle(h.yaw - std::atan2(chord.y(), chord.x()))) < 1e-6;
+    }
   }
-  points->clear();
+  tangents->clear();
+  if (plan) return std::nullopt;
   for (size_t k = 0; k < n; ++k) {
-    PathPoint pt;
-    pt.position = positions[k];
-    if (!none_but_last && headings[k].kind == Kind::kHeading) pt.tangent = headings[k].yaw;
-    points->push_back(pt);
+    if (const char* problem = headingProblem(headings[k])) {
+      return "pose " + std::to_string(k) + ": " + problem;
+    }
+    tangents->push_back(headings[k].yaw);
   }
   return std::nullopt;
 }
 
 bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
                       const Vec2& v) {
-  std::vector<PathPoint> points;
-  for (const Pose2& pose : poses) points.push_back({Vec2(pose[0], pose[1]), pose[2]});
-  return setPath(t, q, points, v);
-}
-
-bool Planner::setPath(double t, const Configuration& q, const std::vector<PathPoint>& given,
-                      const Vec2& v) {
-  std::vector<PathPoint> points;  // a point within 1 cm of the last one left out
-  for (const PathPoint& pt : given) {
-    if (!(pt.position.allFinite() && (!pt.tangent || std::isfinite(*pt.tangent)))) {
+  Path path;
+  Vec2 last = Vec2::Zero();
+  double last_heading = 0;
+  bool first = true;
+  for (const Pose2& pose : poses) {
+    const Vec2 x(pose[0], pose[1]);
+    if (!(x.allFinite() && std::isfinite(pose[2]))) {
       fail("the path has a non-finite pose");
       return false;
     }
-    if (points.empty() || (pt.position - points.back().position).norm() >= 0.01) {
-      points.push_back(pt);
+    if (first) {
+      path = Path(x, pose[2]);
+      first = false;
+    } else if ((x - last).norm() < 0.01) {
+      continue;  // a repeated pose
+    } else {
+      const auto arcs = biarc(last, last_heading, x, pose[2]);
+      if (!arcs) {
+        fail("no G1 connection between the path's poses before (" + metres(x.x()) + ", " +
+             metres(x.y()) + ")");
+        return false;
+      }
+      path.appendSegment(arcs->first);
+      path.appendSegment(arcs->second);
     }
+    last = x;
+    last_heading = pose[2];
+  }
+  if (path.empty()) {
+    fail("the path has fewer than two distinct poses");
+    return false;
+  }
+  return follow(t, q, v, path, last);
+}
+
+bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>& given,
+                      const Vec2& v) {
+  std::vector<Vec2> points;  // a point within 1 cm of the last one left out
+  for (const Vec2& x : given) {
+    if (!x.allFinite()) {
+      fail("the path has a non-finite pose");
+      return false;
+    }
+    if (points.empty() || (x - points.back()).norm() >= 0.01) points.push_back(x);
   }
   if (points.size() < 2) {
     fail("the path has fewer than two distinct poses");
     return false;
   }
-  // Points without tangents (a global planner's plan) thinned to their corners: a point a grid
-  // cell, with the grid's noise, would ask for arcs far tighter than the radius rule allows.
-  std::vector<Vec2> all;
-  std::vector<bool> keep;
-  for (const PathPoint& pt : points) {
-    all.push_back(pt.position);
-    keep.push_back(pt.tangent.has_value());
+  // A point a grid cell, with the grid's noise, thinned to the plan's corners; its start is the
+  // robot's cell, the robot itself when that is near (strategy B starts from the robot).
+  const double tolerance = s_.point_path_tolerance;
+  std::vector<Vec2> corners;
+  for (const size_t k : thinPolyline(points, std::vector<bool>(points.size(), false), tolerance)) {
+    // Thinned, a loop within the tolerance of its start would end where it starts.
+    if (corners.empty() || (points[k] - corners.back()).norm() >= 0.01)
+      corners.push_back(points[k]);
   }
-  std::vector<PathPoint> thinned;
-  std::vector<Vec2> positions;
-  for (const size_t k : thinPolyline(all, keep, s_.point_path_tolerance)) {
-    thinned.push_back(points[k]);
-    positions.push_back(all[k]);
+  if (corners.size() < 2) {
+    fail("the path ends within point_path_tolerance of its start (" + metres(tolerance) + ")");
+    return false;
   }
-  std::vector<double> tangents;
-  for (size_t k = 0; k < thinned.size(); ++k) {
-    const std::optional<double> h =
-        thinned[k].tangent ? thinned[k].tangent : tangentThrough(positions, k);
-    if (!h) {
-      fail("the path turns back on itself at (" + metres(positions[k].x()) + ", " +
-           metres(positions[k].y()) + "), a pose without a heading");
-      return false;
-    }
-    tangents.push_back(*h);
+  if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= 0.01) {
+    corners.front() = q.p();
   }
-  Path path(positions[0], tangents[0]);
-  for (size_t k = 1; k < positions.size(); ++k) {
-    const auto arcs = biarc(positions[k - 1], tangents[k - 1], positions[k], tangents[k]);
-    if (!arcs) {
-      fail("no G1 connection between the path's poses before (" + metres(positions[k].x()) + ", " +
-           metres(positions[k].y()) + ")");
-      return false;
-    }
-    path.appendSegment(arcs->first);
-    path.appendSegment(arcs->second);
+  std::string why;
+  const std::optional<Path> path = filletedPolyline(corners, tolerance, s_.minRadius(p_.d1), &why);
+  if (!path) {
+    fail("no path along the plan: " + why);
+    return false;
   }
-  goal_ = positions.back();
+  return follow(t, q, v, *path, corners.back());
+}
+
+bool Planner::follow(double t, const Configuration& q, const Vec2& v, const Path& path,
+                     const Vec2& end) {
+  goal_ = end;
   // At the end of a path that starts elsewhere (sent again once driven, say): arrived. (A loop
   // from the robot back to it is driven.)
   if ((goal_ - q.p()).norm() <= s_.xy_tolerance &&

@@ -253,14 +253,19 @@ class PlannerNode {
       positions.push_back(pose->position);
       headings.push_back(pose->heading);
     }
-    std::vector<odd::PathPoint> points;
+    std::vector<double> tangents;  // none: a global planner's plan
     if (why.empty()) {
-      if (const auto problem = odd::readPathPoses(positions, headings, &points)) why = *problem;
+      if (const auto problem = odd::readPathPoses(positions, headings, &tangents)) why = *problem;
+    }
+    std::vector<odd::Pose2> poses;
+    for (size_t k = 0; k < tangents.size(); ++k) {
+      poses.push_back({positions[k].x(), positions[k].y(), tangents[k]});
     }
     if (!why.empty()) {
       planner_.cancel();
       failNow("path refused: " + why);
-    } else if (!planner_.setPath(monotonic(), q_, points, v_)) {
+    } else if (!(tangents.empty() ? planner_.setPlan(monotonic(), q_, positions, v_)
+                                  : planner_.setPath(monotonic(), q_, poses, v_))) {
       ROS_WARN("planner_node: path refused: %s", planner_.status().reason.c_str());
     }
     // A path replaces an action goal, as a new goal would.

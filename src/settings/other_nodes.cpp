@@ -29,9 +29,9 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
     s.number("xy_tolerance", &P::xy_tolerance).unit("m").range(1e-3, 10.0)
         .doc("arrived within this of the goal");
     s.number("point_path_tolerance", &P::point_path_tolerance).unit("m").range(1e-3, 1.0)
-        .doc("a path given without tangents (a global planner's plan, a point a grid cell) "
-             "thinned to its corners within this before biarcs join them (a 5 cm grid's "
-             "staircase lies 3.5 cm off its diagonal)");
+        .doc("a global planner's plan (a route of grid cells, no tangents) thinned to its "
+             "corners within this (a 5 cm grid's staircase lies 3.5 cm off its diagonal), each "
+             "rounded by an arc within this of it where the radius rule allows");
     s.number("yaw_tolerance", &P::yaw_tolerance).unit("rad").range(1e-3, 3.1416)
         .doc("... and with the platform within this of its heading");
     s.number("platform_rate_max", &P::platform_rate_max).unit("rad/s").range(1e-3, 100.0)

@@ -29,7 +29,7 @@ struct PlannerNode {
   double lookahead = 1.0;           ///< [m] strategy A's merge distance, B's join ahead
   double ramp_length = 0.3;         ///< [m] strategy B's curvature ramps
   double xy_tolerance = 0.1;        ///< [m]
-  double point_path_tolerance = 0.05;  ///< [m] a path without tangents thinned within this
+  double point_path_tolerance = 0.05;  ///< [m] a global planner's plan followed within this
   double yaw_tolerance = 0.1;       ///< [rad]
   double platform_rate_max = 0.5;   ///< [rad/s]
   double odom_timeout = 0.25;       ///< [s]
