@@ -60,6 +60,14 @@ move_base_msgs::MoveBaseGoal goalAt(double x, double y, double theta, const char
   return g;
 }
 
+geometry_msgs::Pose poseAt(double x, double y, const geometry_msgs::Quaternion& q) {
+  geometry_msgs::Pose p;
+  p.position.x = x;
+  p.position.y = y;
+  p.orientation = q;
+  return p;
+}
+
 // What the test watches: the odometry, chassis_state (the measured region, gamma_err) and the
 // planner's status, and what a motion since mark() looked like.
 class Stack : public ::testing::Test {
@@ -127,6 +135,31 @@ class Stack : public ::testing::Test {
       return std::hypot(odom_.pose.pose.position.x, odom_.pose.pose.position.y) < 1e-3 &&
              std::abs(yawOf(odom_.pose.pose.orientation)) < 1e-3;
     })) << "the odometry is not at the origin";
+  }
+
+  // Sends a path in odom and expects it driven to its last pose within the tolerance, in pull.
+  void drivePath(const std::vector<geometry_msgs::Pose>& poses, double seconds) {
+    ros::Publisher path_pub = nh_.advertise<nav_msgs::Path>("path", 1, true);
+    ASSERT_TRUE(wait(5, [&] { return path_pub.getNumSubscribers() > 0; }));
+    nav_msgs::Path path;
+    path.header.frame_id = "odom";
+    path.header.stamp = ros::Time::now();
+    for (const geometry_msgs::Pose& pose : poses) {
+      geometry_msgs::PoseStamped p;
+      p.header = path.header;
+      p.pose = pose;
+      path.poses.push_back(p);
+    }
+    mark();
+    path_pub.publish(path);
+    ASSERT_TRUE(wait(5, [&] { return status_.state == PlannerStatus::DRIVING; })) << status_.reason;
+    ASSERT_TRUE(wait(seconds, [&] { return status_.state != PlannerStatus::DRIVING; }));
+    EXPECT_EQ(status_.state, PlannerStatus::ARRIVED) << status_.reason;
+    const nav_msgs::Odometry o = odom();
+    EXPECT_LT(std::hypot(o.pose.pose.position.x - poses.back().position.x,
+                         o.pose.pose.position.y - poses.back().position.y),
+              kXyTolerance);
+    EXPECT_GE(pullFraction(), 0.9);
   }
 
   ros::NodeHandle nh_;
@@ -281,26 +314,8 @@ TEST_F(Stack, ANewGoalAndANavGoalPreemptTheActionAndCancelStopsThem) {
 
 TEST_F(Stack, AThreePosePathEndsWithinTheTolerance) {
   resetPose();
-  ros::Publisher path_pub = nh_.advertise<nav_msgs::Path>("path", 1, true);
-  ASSERT_TRUE(wait(5, [&] { return path_pub.getNumSubscribers() > 0; }));
-  nav_msgs::Path path;
-  path.header.frame_id = "odom";
-  path.header.stamp = ros::Time::now();
-  for (const double x : {0.0, -1.0, -2.0}) {  // along the pull direction
-    geometry_msgs::PoseStamped p;
-    p.header = path.header;
-    p.pose.position.x = x;
-    p.pose.orientation = yaw(M_PI);
-    path.poses.push_back(p);
-  }
-  mark();
-  path_pub.publish(path);
-  ASSERT_TRUE(wait(5, [&] { return status_.state == PlannerStatus::DRIVING; })) << status_.reason;
-  ASSERT_TRUE(wait(40, [&] { return status_.state != PlannerStatus::DRIVING; }));
-  EXPECT_EQ(status_.state, PlannerStatus::ARRIVED) << status_.reason;
-  const nav_msgs::Odometry o = odom();
-  EXPECT_LT(std::hypot(o.pose.pose.position.x + 2.0, o.pose.pose.position.y), kXyTolerance);
-  EXPECT_GE(pullFraction(), 0.9);
+  // Along the pull direction.
+  drivePath({poseAt(0, 0, yaw(M_PI)), poseAt(-1, 0, yaw(M_PI)), poseAt(-2, 0, yaw(M_PI))}, 40);
 }
 
 // A global planner's plan as navfn and global_planner leave it: a point every 5 cm with the
@@ -309,31 +324,10 @@ TEST_F(Stack, AThreePosePathEndsWithinTheTolerance) {
 // +x was refused for ("no G1 connection").
 TEST_F(Stack, AGlobalPlannersPlanWithoutTangentsIsDriven) {
   resetPose();
-  ros::Publisher path_pub = nh_.advertise<nav_msgs::Path>("path", 1, true);
-  ASSERT_TRUE(wait(5, [&] { return path_pub.getNumSubscribers() > 0; }));
-  nav_msgs::Path path;
-  path.header.frame_id = "odom";
-  path.header.stamp = ros::Time::now();
-  geometry_msgs::PoseStamped p;
-  p.header = path.header;
-  p.pose.orientation.w = 1.0;
-  for (int k = 0; k <= 80; ++k) {
-    p.pose.position.y = 0.05 * k;
-    path.poses.push_back(p);
-  }
-  p.pose.position.x = 0.02;
-  p.pose.position.y += 0.015;
-  p.pose.orientation = yaw(2.0);
-  path.poses.push_back(p);
-  mark();
-  path_pub.publish(path);
-  ASSERT_TRUE(wait(5, [&] { return status_.state == PlannerStatus::DRIVING; })) << status_.reason;
-  ASSERT_TRUE(wait(60, [&] { return status_.state != PlannerStatus::DRIVING; }));
-  EXPECT_EQ(status_.state, PlannerStatus::ARRIVED) << status_.reason;
-  const nav_msgs::Odometry o = odom();
-  EXPECT_LT(std::hypot(o.pose.pose.position.x - 0.02, o.pose.pose.position.y - 4.015),
-            kXyTolerance);
-  EXPECT_GE(pullFraction(), 0.9);
+  std::vector<geometry_msgs::Pose> plan;
+  for (int k = 0; k <= 80; ++k) plan.push_back(poseAt(0, 0.05 * k, yaw(0)));
+  plan.push_back(poseAt(0.02, 4.015, yaw(2.0)));
+  drivePath(plan, 60);
 }
 
 // As move_base, a goal whose orientation is no heading (a zero quaternion, a message's default)
