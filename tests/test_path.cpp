@@ -133,24 +133,40 @@ TEST(FilletedPolyline, RoundsEachCornerWithinTheDeviationAndNoTighter) {
   EXPECT_NEAR(g->minRadius(), r, 1e-9 * r);
   g->closest(c, &off);
   EXPECT_NEAR(off, deviation, 1e-9);
-  // Short legs: the arc takes half of the shorter one at most.
-  const std::optional<Path> s =
-      filletedPolyline({{0, 0}, {1, 0}, e + Vec2(-2, 0)}, 10.0, r_min, &why);
+  // A short first leg is the corner's whole: the arc from its start, as wide as that allows.
+  const Vec2 end = Vec2(1, 0) + 2.0 * unit(2 * half);
+  const std::optional<Path> s = filletedPolyline({{0, 0}, {1, 0}, end}, 10.0, r_min, &why);
   ASSERT_TRUE(s) << why;
-  EXPECT_GE(s->segments()[0].length, 0.5 - 1e-12);
+  ASSERT_EQ(s->segments().size(), 2u);
+  EXPECT_NEAR(s->segments()[0].curvature, std::tan(half), 1e-12);  // radius 1 / tan(half)
+  EXPECT_NEAR((s->at(s->length()).position - end).norm(), 0.0, kPositionTolerance);
+  // Two corners on a leg of 1 m: a right angle (0.56 m of it at r_min) and 10 deg, which gives
+  // up its share; every arc at r_min or wider, G1, through the last point.
+  const std::vector<Vec2> zig{{0, 0}, {2, 0}, {2, 1}, Vec2(2, 1) + 2.0 * unit(kPi / 2 + 2 * half)};
+  const std::optional<Path> z = filletedPolyline(zig, deviation, r_min, &why);
+  ASSERT_TRUE(z) << why;
+  // Line, arc, arc (the 10 deg corner takes what the right angle leaves of the leg), line.
+  ASSERT_EQ(z->segments().size(), 4u);
+  EXPECT_NEAR(z->segments()[2].length * std::abs(z->segments()[2].curvature), 2 * half, 1e-12);
+  EXPECT_NEAR(std::tan(half) / std::abs(z->segments()[2].curvature), 1.0 - r_min, 1e-9);
+  EXPECT_GE(z->minRadius(), r_min * (1 - 1e-12));
+  z->g1Gap(&gp, &gh);
+  EXPECT_LT(gp, kG1Tolerance);
+  EXPECT_LT(gh, kG1Tolerance);
+  EXPECT_NEAR((z->at(z->length()).position - zig.back()).norm(), 0.0, kPositionTolerance);
+  EXPECT_NEAR(z->segments()[0].length, 2.0 - r_min, 1e-9);
   // Two points: the line. A turn back, or a corner no arc of r_min fits: none, and why.
   EXPECT_EQ(filletedPolyline({{0, 0}, {0, -1}}, deviation, r_min, &why)->segments().size(), 1u);
   EXPECT_FALSE(filletedPolyline({{0, 0}, {1, 0}, {0, 0.001}}, deviation, r_min, &why));
   EXPECT_NE(why.find("turns back"), std::string::npos) << why;
   EXPECT_FALSE(filletedPolyline({{0, 0}, {5, 0}, {5, 0.5}}, deviation, r_min, &why));
-  EXPECT_NE(why.find("does not fit"), std::string::npos) << why;
+  EXPECT_NE(why.find("shorter than arcs of the smallest radius"), std::string::npos) << why;
   EXPECT_NE(why.find("(5, 0)"), std::string::npos) << why;
   EXPECT_THROW(filletedPolyline({{0, 0}}, deviation, r_min, &why), std::invalid_argument);
 }
 
 // Thinning a polyline to within a tolerance (Douglas-Peucker): every point left out lies within
-// it of the chord that replaced it, the ends and the points asked for stay, and a grid's plan
-// becomes its corners.
+// it of the chord that replaced it, the ends stay, and a grid's plan becomes its corners.
 TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
   // A 5 cm grid's staircase along the diagonal (3.5 cm off it), then along +y: one corner.
   std::vector<Vec2> stairs{{0, 0}};
@@ -158,22 +174,16 @@ TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
     stairs.push_back(stairs.back() + (k % 2 ? Vec2(0, 0.05) : Vec2(0.05, 0)));
   const size_t corner = stairs.size() - 1;
   for (int k = 0; k < 20; ++k) stairs.push_back(stairs.back() + Vec2(0, 0.05));
-  const std::vector<bool> none(stairs.size(), false);
-  const std::vector<size_t> kept = thinPolyline(stairs, none, 0.05);
+  const std::vector<size_t> kept = thinPolyline(stairs, 0.05);
   ASSERT_EQ(kept.size(), 3u);
   EXPECT_EQ(kept[0], 0u);
   EXPECT_LE(std::max(kept[1], corner) - std::min(kept[1], corner), 1u);  // at the corner's step
   EXPECT_EQ(kept[2], stairs.size() - 1);
-  EXPECT_GT(thinPolyline(stairs, none, 0.03).size(), 20u);  // finer than the stairs: kept
-  // Asked-for points stay.
-  std::vector<bool> keep = none;
-  keep[7] = true;
-  const std::vector<size_t> with7 = thinPolyline(stairs, keep, 0.05);
-  EXPECT_NE(std::find(with7.begin(), with7.end(), 7u), with7.end());
+  EXPECT_GT(thinPolyline(stairs, 0.03).size(), 20u);  // finer than the stairs: kept
   // By the distance to the chord as a segment: a last cell beyond the goal is 2.5 cm off it.
   const std::vector<Vec2> hook{{0, 0}, {1, 0}, {2, 0}, {1.98, 0.015}};
-  EXPECT_EQ(thinPolyline(hook, std::vector<bool>(4, false), 0.03), (std::vector<size_t>{0, 3}));
-  EXPECT_EQ(thinPolyline(hook, std::vector<bool>(4, false), 0.02), (std::vector<size_t>{0, 2, 3}));
+  EXPECT_EQ(thinPolyline(hook, 0.03), (std::vector<size_t>{0, 3}));
+  EXPECT_EQ(thinPolyline(hook, 0.02), (std::vector<size_t>{0, 2, 3}));
   // Random walks: each point left out within the tolerance of its chord.
   test::RandomStates rnd(5);
   for (int trial = 0; trial < 20; ++trial) {
@@ -181,7 +191,7 @@ TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
     for (int k = 0; k < 60; ++k)
       walk.push_back(walk.back() + Vec2(rnd.uniform(-0.1, 0.1), rnd.uniform(-0.1, 0.1)));
     const double tol = rnd.uniform(0.005, 0.2);
-    const std::vector<size_t> w = thinPolyline(walk, std::vector<bool>(walk.size(), false), tol);
+    const std::vector<size_t> w = thinPolyline(walk, tol);
     for (size_t j = 0; j + 1 < w.size(); ++j) {
       const Vec2 a = walk[w[j]], ab = walk[w[j + 1]] - a;
       for (size_t i = w[j] + 1; i < w[j + 1]; ++i) {
@@ -190,8 +200,8 @@ TEST(ThinPolyline, KeepsTheCornersAndLeavesNoPointFartherThanTheTolerance) {
       }
     }
   }
-  EXPECT_TRUE(thinPolyline({}, {}, 0.03).empty());
-  EXPECT_THROW(thinPolyline(hook, {true}, 0.03), std::invalid_argument);
+  EXPECT_TRUE(thinPolyline({}, 0.03).empty());
+  EXPECT_EQ(thinPolyline({{1, 1}}, 0.03), (std::vector<size_t>{0}));
 }
 
 // Turn then straight: from any pose to any point, G1, starting along the heading, arcs of the

@@ -215,15 +215,19 @@ TEST(Planner, APathsPosesGiveTheirTangentsUnlessAGlobalPlannerLeftThemOut) {
   std::vector<double> tangents{1.0};
   ASSERT_FALSE(readPathPoses(xy, {id, id, zero, headingAt(1.0)}, &tangents));
   EXPECT_TRUE(tangents.empty());
-  // Forward: each pose facing the next one.
+  // global_planner's forward mode, windows of 1 and 2: the first pose facing the one a window
+  // on, each other the chord across its window.
   std::vector<PlanarHeading> forward;
-  for (size_t k = 0; k + 1 < xy.size(); ++k) {
-    const Vec2 d = xy[k + 1] - xy[k];
-    forward.push_back(headingAt(std::atan2(d.y(), d.x())));
+  for (const size_t w : {1u, 2u}) {
+    forward.clear();
+    for (size_t k = 0; k + 1 < xy.size(); ++k) {
+      const Vec2 d = xy[std::min(k + w, xy.size() - 1)] - xy[k >= w ? k - w : 0];
+      forward.push_back(headingAt(std::atan2(d.y(), d.x())));
+    }
+    forward.push_back(headingAt(2.0));
+    ASSERT_FALSE(readPathPoses(xy, forward, &tangents));
+    EXPECT_TRUE(tangents.empty()) << "window " << w;
   }
-  forward.push_back(headingAt(2.0));
-  ASSERT_FALSE(readPathPoses(xy, forward, &tangents));
-  EXPECT_TRUE(tangents.empty());
   // One inner pose with another heading: all of them tangents, the identity heading 0.
   forward[1] = headingAt(forward[1].yaw + 1e-5);
   ASSERT_FALSE(readPathPoses(xy, forward, &tangents));
@@ -310,7 +314,7 @@ TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
       ASSERT_TRUE(planner.setPlan(0, loop.odom(), xy)) << planner.status().reason;
       // What it drives within the tolerance of the plan, or a right angle's arc from its
       // corner; across the drive direction, A's merge turns from it first.
-      const double bound = name == "corner" ? r_min * (std::sqrt(2.0) - 1.0) + 1e-9
+      const double bound = name == "corner" ? r_min * (1.0 - std::sqrt(0.5)) + 1e-6
                                             : settings().point_path_tolerance + 0.005;
       if (name != "north") {
         EXPECT_LE(offPolyline(planner.plannedPath(), plan.xy), bound);
@@ -327,9 +331,12 @@ TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
   Planner b(loop.p, settings(PlannerSettings::Strategy::kB));
   EXPECT_FALSE(b.setPlan(0, loop.odom(), plans[1].xy));
   EXPECT_NE(b.status().reason.find("radius rule"), std::string::npos) << b.status().reason;
+  // A plan to where the robot is (a replan at the goal) has arrived.
+  ASSERT_TRUE(b.setPlan(0, loop.odom(), {{-0.5, 0}, {-0.2, 0.02}, {0.05, 0.03}}));
+  EXPECT_EQ(b.status().reason, "at the plan's end");
   // A plan that ends where it starts, within the tolerance, and one that turns back.
-  EXPECT_FALSE(b.setPlan(0, loop.odom(), {{0, 0}, {0.02, 0.02}, {0.01, 0.03}, {0, 0.001}}));
-  EXPECT_NE(b.status().reason.find("ends within"), std::string::npos) << b.status().reason;
+  EXPECT_FALSE(b.setPlan(0, loop.odom(), {{1, 1}, {1.02, 1.02}, {1.01, 1.03}, {1, 1.001}}));
+  EXPECT_NE(b.status().reason.find("lies within"), std::string::npos) << b.status().reason;
   EXPECT_FALSE(b.setPlan(0, loop.odom(), {{0, 0}, {-1, 0}, {-0.5, 0.001}}));
   EXPECT_NE(b.status().reason.find("turns back"), std::string::npos) << b.status().reason;
 }

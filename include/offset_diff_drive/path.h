@@ -88,17 +88,17 @@ std::optional<std::pair<Segment, Segment>> biarc(const Vec2& p0, double h0, cons
                                                  double h1);
 
 /// The indices of the points a polyline keeps when thinned to within `tolerance` [m] of itself
-/// (Douglas-Peucker, by the distance to each chord as a segment): its ends, every point with
-/// keep[i] set, and between those the points that leave a chord by more than the tolerance.
-/// A global planner's plan of a point per grid cell becomes its corners. Ascending.
-std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vector<bool>& keep,
-                                 double tolerance);
+/// (Douglas-Peucker, by the distance to each chord as a segment): its ends, and between them
+/// the points that leave a chord by more than the tolerance. A global planner's plan of a point
+/// per grid cell becomes its corners. Ascending.
+std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, double tolerance);
 
 /// The path along a polyline's legs whose corners are rounded by arcs: at each corner the
-/// widest arc that passes within `deviation` [m] of it, yet no tighter than `min_radius` [m],
-/// and on no more than half of either leg. Empty, with why, when a corner turns back (by 179
-/// deg or more) or an arc of min_radius does not fit its legs. Points: at least two, each
-/// apart from the last.
+/// widest arc that passes within `deviation` [m] of it, yet no tighter than `min_radius` [m];
+/// where two corners' arcs want more of a leg than it has, each narrowed by its share, to
+/// min_radius at most (an arc of radius r turning by a takes r tan(a/2) of each leg). Empty,
+/// with why, when a corner turns back (by 179 deg or more) or a leg is shorter than arcs of
+/// min_radius take. Points: at least two, each apart from the last.
 std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double deviation,
                                      double min_radius, std::string* why);
 

@@ -76,8 +76,9 @@ using Pose2 = std::array<double, 3>;
 /// A nav_msgs/Path's poses as planner_node reads them (`headings` of the orientations as sent,
 /// their yaw in odom): each pose's heading is the path's tangent there, into `tangents`. A plan
 /// of three poses or more whose poses but the last carry no heading (the identity or a zero
-/// quaternion: navfn's and global_planner's plans) or the heading of the chord to the next pose
-/// (global_planner's default orientation_mode, forward) has none: `tangents` is left empty, and
+/// quaternion: navfn's and global_planner's plans) or the route's heading (global_planner's
+/// default orientation_mode, forward: the first pose facing the one a window on, each other the
+/// chord across its window) has none: `tangents` is left empty, and
 /// the last pose's heading (the goal's, where the robot would face) is not used. Returns why
 /// for a pose the planner refuses: its orientation not finite or tilted, or a zero quaternion
 /// in a path with tangents.
@@ -106,7 +107,8 @@ class Planner {
   /// in odom: thinned to its corners within point_path_tolerance (thinPolyline), its first
   /// point taken as the robot's position when within that of it, and its corners rounded by
   /// arcs within point_path_tolerance of them but no tighter than minRadius
-  /// (filletedPolyline). v as for setGoal.
+  /// (filletedPolyline). A plan ending within xy_tolerance of the robot has arrived. v as for
+  /// setGoal.
   bool setPlan(double t, const Configuration& q, const std::vector<Vec2>& points,
                const Vec2& v = Vec2::Zero());
   /// The payload the drive assumes (drive_node's ~set_payload, as chassis_state carries it):

@@ -193,20 +193,14 @@ double segmentDistance(const Vec2& x, const Vec2& a, const Vec2& b) {
 }
 }  // namespace
 
-std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, const std::vector<bool>& keep,
-                                 double tolerance) {
+std::vector<size_t> thinPolyline(const std::vector<Vec2>& points, double tolerance) {
   const size_t n = points.size();
-  if (keep.size() != n) throw std::invalid_argument("thinPolyline: a flag for each point");
-  std::vector<bool> kept(keep);
-  if (n > 0) kept.front() = kept.back() = true;
-  // Each run between kept points, split at its farthest point until all lie within tolerance.
+  if (n == 0) return {};
+  std::vector<bool> kept(n, false);
+  kept.front() = kept.back() = true;
+  // A run between kept points is split at its farthest point until all lie within tolerance.
   std::vector<std::pair<size_t, size_t>> runs;
-  for (size_t a = 0, b = 1; b < n; ++b) {
-    if (kept[b]) {
-      runs.emplace_back(a, b);
-      a = b;
-    }
-  }
+  if (n > 1) runs.emplace_back(0, n - 1);
   while (!runs.empty()) {
     const auto [a, b] = runs.back();
     runs.pop_back();
@@ -240,37 +234,55 @@ std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double dev
     heading[k] = std::atan2(d.y(), d.x());
     if (!(length[k] > 0.0)) throw std::invalid_argument("filletedPolyline: repeated point");
   }
-  // Each inner corner's turn [rad], arc radius [m] and the arc's tangent length on each leg.
-  std::vector<double> turn(n, 0.0), radius(n, 0.0), cut(n, 0.0);
+  // Each inner corner's turn [rad], and the tangent length of its arc on each leg [m]: the
+  // least an arc of min_radius takes, and what the widest within the deviation would.
+  std::vector<double> turn(n, 0.0), least(n, 0.0), cut(n, 0.0);
+  const auto corner = [&](size_t k) {
+    std::ostringstream os;
+    os.precision(3);
+    os << "the corner at (" << points[k].x() << ", " << points[k].y() << ") m, turning "
+       << rad2deg(turn[k]) << " deg";
+    return os.str();
+  };
   for (size_t k = 1; k + 1 < n; ++k) {
     turn[k] = wrapAngle(heading[k] - heading[k - 1]);
     const double half = 0.5 * std::abs(turn[k]);
-    const auto corner = [&] {
-      std::ostringstream os;
-      os.precision(3);
-      os << "the corner at (" << points[k].x() << ", " << points[k].y() << ") m, turning "
-         << rad2deg(turn[k]) << " deg";
-      return os.str();
-    };
     if (half >= deg2rad(89.5)) {
-      *why = corner() + ", turns back";
+      *why = corner(k) + ", turns back";
       return std::nullopt;
     }
     if (half < 1e-9) continue;
     // An arc of radius r passes r (1 / cos(half) - 1) from the corner and takes r tan(half)
     // of each leg.
     const double widest = deviation / (1.0 / std::cos(half) - 1.0);
-    const double fits = 0.5 * std::min(length[k - 1], length[k]) / std::tan(half);
-    if (fits < min_radius * (1.0 - 1e-12)) {
+    least[k] = min_radius * std::tan(half);
+    cut[k] =
+        std::min(std::max(min_radius, widest) * std::tan(half), std::min(length[k - 1], length[k]));
+  }
+  // Each leg shared by its corners: the ends' legs whole to their one corner, a leg between two
+  // corners as each needs. Where both want more than the leg, each gives up its share of the
+  // excess down to its least; a leg shorter than the two leasts is refused.
+  for (size_t k = 0; k + 1 < n; ++k) {
+    const double need = least[k] + least[k + 1];
+    if (need > length[k] * (1.0 + 1e-12)) {
       std::ostringstream os;
       os.precision(3);
-      os << corner() << " between legs of " << length[k - 1] << " and " << length[k]
-         << " m: an arc of the smallest radius, " << min_radius << " m, does not fit";
+      os << corner(least[k] > least[k + 1] ? k : k + 1) << ": its leg of " << length[k]
+         << " m is shorter than arcs of the smallest radius, " << min_radius << " m, take (" << need
+         << " m)";
       *why = os.str();
       return std::nullopt;
     }
-    radius[k] = std::min(fits, std::max(min_radius, widest));
-    cut[k] = radius[k] * std::tan(half);
+    const double excess = cut[k] + cut[k + 1] - length[k];
+    const double slack = (cut[k] - least[k]) + (cut[k + 1] - least[k + 1]);
+    if (excess > 0.0 && slack > 0.0) {
+      cut[k] -= excess * (cut[k] - least[k]) / slack;
+      cut[k + 1] -= excess * (cut[k + 1] - least[k + 1]) / slack;
+    }
+  }
+  std::vector<double> radius(n, 0.0);
+  for (size_t k = 1; k + 1 < n; ++k) {
+    if (cut[k] > 0.0) radius[k] = cut[k] / std::tan(0.5 * std::abs(turn[k]));
   }
   Path path(points[0], heading[0]);
   for (size_t k = 0; k + 1 < n; ++k) {

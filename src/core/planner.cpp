@@ -297,6 +297,18 @@ std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
     throw std::invalid_argument("readPathPoses: a heading for each position");
   }
   const size_t n = positions.size();
+  // global_planner's forward mode: the first pose faces the one `window` on, each other the
+  // chord from `window` before it to `window` after it (within the plan), the window
+  // (orientation_window_size) as the first pose tells.
+  const auto along = [&](size_t from, size_t to, double yaw) {
+    const Vec2 chord = positions[to] - positions[from];
+    return chord.norm() < 1e-9 ||
+           std::abs(wrapAngle(yaw - std::atan2(chord.y(), chord.x()))) < 1e-6;
+  };
+  size_t window = 0;
+  for (size_t w = 1; n >= 3 && w < n && window == 0; ++w) {
+    if (headings[0].kind == Kind::kHeading && along(0, w, headings[0].yaw)) window = w;
+  }
   bool plan = n >= 3;  // no tangents: every pose but the last without one, or forward
   for (size_t k = 0; k < n; ++k) {
     const PlanarHeading& h = headings[k];
@@ -304,8 +316,8 @@ std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
       return "pose " + std::to_string(k) + ": " + headingProblem(h);
     }
     if (k + 1 < n && !(h.identity || h.kind == Kind::kZero)) {
-      const Vec2 chord = positions[k + 1] - positions[k];
-      plan = plan && std::abs(wrapAngle(h.yaw - std::atan2(chord.y(), chord.x()))) < 1e-6;
+      plan = plan && window > 0 &&
+             along(k >= window ? k - window : 0, std::min(k + window, n - 1), h.yaw);
     }
   }
   tangents->clear();
@@ -366,28 +378,39 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
     }
     if (points.empty() || (x - points.back()).norm() >= 0.01) points.push_back(x);
   }
+  if (points.size() >= 2) points.back() = given.back();  // the goal's pose, not the last cell's
   if (points.size() < 2) {
     fail("the path has fewer than two distinct poses");
     return false;
+  }
+  // A plan from the robot to where it is (a global planner's replan at the goal): arrived.
+  if ((points.back() - q.p()).norm() <= s_.xy_tolerance) {
+    goal_ = points.back();
+    atGoal(false, 0.0, "at the plan's end");
+    return true;
   }
   // A point a grid cell, with the grid's noise, thinned to the plan's corners; its start is the
   // robot's cell, the robot itself when that is near (strategy B starts from the robot).
   const double tolerance = s_.point_path_tolerance;
   std::vector<Vec2> corners;
-  for (const size_t k : thinPolyline(points, std::vector<bool>(points.size(), false), tolerance)) {
+  for (const size_t k : thinPolyline(points, tolerance)) {
     // Thinned, a loop within the tolerance of its start would end where it starts.
-    if (corners.empty() || (points[k] - corners.back()).norm() >= 0.01)
+    if (corners.empty() || (points[k] - corners.back()).norm() >= 0.01) {
       corners.push_back(points[k]);
+    }
   }
   if (corners.size() < 2) {
-    fail("the path ends within point_path_tolerance of its start (" + metres(tolerance) + ")");
+    fail("the plan lies within point_path_tolerance (" + metres(tolerance) +
+         ") of its start, and ends there");
     return false;
   }
   if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= 0.01) {
     corners.front() = q.p();
   }
   std::string why;
-  const std::optional<Path> path = filletedPolyline(corners, tolerance, s_.minRadius(p_.d1), &why);
+  // Just over the smallest radius: an arc at it exactly may round below the strategies' rule.
+  const std::optional<Path> path =
+      filletedPolyline(corners, tolerance, s_.minRadius(p_.d1) * (1.0 + 1e-9), &why);
   if (!path) {
     fail("no path along the plan: " + why);
     return false;
