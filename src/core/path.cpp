@@ -280,17 +280,14 @@ std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double dev
       cut[k + 1] -= excess * (cut[k + 1] - least[k + 1]) / slack;
     }
   }
-  std::vector<double> radius(n, 0.0);
-  for (size_t k = 1; k + 1 < n; ++k) {
-    if (cut[k] > 0.0) radius[k] = cut[k] / std::tan(0.5 * std::abs(turn[k]));
-  }
   Path path(points[0], heading[0]);
   for (size_t k = 0; k + 1 < n; ++k) {
     const double line = length[k] - cut[k] - cut[k + 1];
     if (line > 1e-9) path.append(0.0, line);
-    if (k + 1 < n - 1 && radius[k + 1] > 0.0) {
-      path.append(std::copysign(1.0 / radius[k + 1], turn[k + 1]),
-                  radius[k + 1] * std::abs(turn[k + 1]));
+    const size_t c = k + 1;  // the corner at this leg's end
+    if (c + 1 < n && cut[c] > 0.0) {
+      const double r = cut[c] / std::tan(0.5 * std::abs(turn[c]));
+      path.append(std::copysign(1.0 / r, turn[c]), r * std::abs(turn[c]));
     }
   }
   return path;

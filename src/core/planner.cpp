@@ -306,8 +306,10 @@ std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
            std::abs(wrapAngle(yaw - std::atan2(chord.y(), chord.x()))) < 1e-6;
   };
   size_t window = 0;
-  for (size_t w = 1; n >= 3 && w < n && window == 0; ++w) {
-    if (headings[0].kind == Kind::kHeading && along(0, w, headings[0].yaw)) window = w;
+  if (n >= 3 && headings[0].kind == Kind::kHeading) {
+    for (size_t w = 1; w < n && window == 0; ++w) {
+      if (along(0, w, headings[0].yaw)) window = w;
+    }
   }
   bool plan = n >= 3;  // no tangents: every pose but the last without one, or forward
   for (size_t k = 0; k < n; ++k) {
