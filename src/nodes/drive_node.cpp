@@ -504,6 +504,12 @@ class DriveNode {
     ChassisState s;
     s.header.stamp = now;
     s.header.frame_id = np_.node.base_frame;
+    s.position.x = q.q[odd::kX];
+    s.position.y = q.q[odd::kY];
+    s.theta_p = odd::wrapAngle(q.q[odd::kThetaP]);
+    s.measured.linear.x = od.velocity().x();
+    s.measured.linear.y = od.velocity().y();
+    s.measured.angular.z = od.platformRate();
     s.phi = q.q[odd::kPhi];
     s.chassis_yaw = odd::wrapAngle(-q.q[odd::kPhi]);
     s.theta_c = odd::wrapAngle(q.thetaC());

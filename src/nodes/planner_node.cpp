@@ -1,6 +1,7 @@
 // planner_node: goals (the move_base action, RViz's 2D Nav Goal on move_base_simple/goal) or a
-// reference path (path), in any frame tf turns into odom, and odometry in; a setpoint every 4 ms
-// out to drive_node, the planned path (latched) and a status. As in move_base, a goal on
+// reference path (path), in any frame tf turns into odom, and the odometry (drive_node's
+// chassis_state) in; a setpoint every 4 ms out to drive_node, the planned path (latched) and a
+// status. As in move_base, a goal on
 // move_base_simple/goal goes through the action server, so it preempts an action goal and
 // move_base/cancel stops it; ~cancel (std_msgs/Empty) stops whatever is driven. The logic is
 // odd::Planner (ROS-free, tested with gtest); this is glue.
@@ -8,7 +9,6 @@
 #include <actionlib/server/simple_action_server.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <move_base_msgs/MoveBaseAction.h>
-#include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
 #include <ros/ros.h>
 #include <std_msgs/Empty.h>
@@ -63,9 +63,11 @@ class PlannerNode {
     setpoint_pub_ = nh.advertise<offset_diff_drive::Setpoint>("setpoint", 10);
     path_pub_ = nh.advertise<nav_msgs::Path>("planned_path", 1, /*latch=*/true);
     status_pub_ = pnh.advertise<offset_diff_drive::PlannerStatus>("status", 10, /*latch=*/true);
-    odom_sub_ = nh.subscribe("odom", 10, &PlannerNode::onOdom, this,
-                             ros::TransportHints().tcpNoDelay());
-    state_sub_ = nh.subscribe("chassis_state", 10, &PlannerNode::onChassisState, this);
+    // The robot's state from drive_node's chassis_state alone: its pose, platform joint and
+    // velocity from one period's odometry (odom would be a second link at publish_rate, and its
+    // pose a period apart from the joint read here).
+    state_sub_ = nh.subscribe("chassis_state", 10, &PlannerNode::onChassisState, this,
+                              ros::TransportHints().tcpNoDelay());
     goal_sub_ = nh.subscribe("move_base_simple/goal", 1, &PlannerNode::onSimpleGoal, this);
     path_sub_ = nh.subscribe("path", 1, &PlannerNode::onPath, this);
     cancel_sub_ = pnh.subscribe("cancel", 1, &PlannerNode::onCancel, this);
@@ -91,23 +93,17 @@ class PlannerNode {
   }
 
  private:
-  // The configuration the strategies need: the pose from odom (its twist is in base_link) and
-  // the platform joint phi from chassis_state, so that theta_c = theta_p - phi.
-  void onOdom(const nav_msgs::Odometry::ConstPtr& m) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    q_.q[odd::kX] = m->pose.pose.position.x;
-    q_.q[odd::kY] = m->pose.pose.position.y;
-    q_.q[odd::kThetaP] = headingOf(m->pose.pose.orientation).yaw;
-    v_ = odd::rotate(odd::Vec2(m->twist.twist.linear.x, m->twist.twist.linear.y),
-                     q_.q[odd::kThetaP]);
-    odom_t_ = monotonic();
-    have_odom_ = true;
-  }
-
+  // The configuration the strategies need (the pose in odom and the platform joint phi, so that
+  // theta_c = theta_p - phi) and the velocity in odom, all from one period's odometry.
   void onChassisState(const offset_diff_drive::ChassisState::ConstPtr& m) {
     std::lock_guard<std::mutex> lock(mutex_);
+    q_.q[odd::kX] = m->position.x;
+    q_.q[odd::kY] = m->position.y;
+    q_.q[odd::kThetaP] = m->theta_p;
     q_.q[odd::kPhi] = m->phi;
-    have_phi_ = true;
+    v_ = odd::Vec2(m->measured.linear.x, m->measured.linear.y);
+    odom_t_ = monotonic();
+    have_odom_ = true;
     // The payload the drive assumes (~set_payload): the next plan is timed with it.
     try {
       if (planner_.followPayload(m->payload_mass, m->payload.x, m->payload.y, m->payload.z)) {
@@ -125,8 +121,10 @@ class PlannerNode {
 
   // Why a goal cannot start now, or nothing.
   std::optional<std::string> notReady() const {
-    if (!have_odom_ || !have_phi_) return "no odometry yet on 'odom' and 'chassis_state'";
-    if (monotonic() - odom_t_ > settings_.odom_timeout) return "the odometry on 'odom' is stale";
+    if (!have_odom_) return "no odometry yet on 'chassis_state'";
+    if (monotonic() - odom_t_ > settings_.odom_timeout) {
+      return "the odometry on 'chassis_state' is stale";
+    }
     return std::nullopt;
   }
 
@@ -377,9 +375,9 @@ class PlannerNode {
   odd::Configuration q_;
   odd::Vec2 v_ = odd::Vec2::Zero();
   double odom_t_ = -1e9;
-  bool have_odom_ = false, have_phi_ = false;
+  bool have_odom_ = false;
   ros::Publisher setpoint_pub_, path_pub_, status_pub_;
-  ros::Subscriber odom_sub_, state_sub_, goal_sub_, path_sub_, cancel_sub_;
+  ros::Subscriber state_sub_, goal_sub_, path_sub_, cancel_sub_;
   ros::Timer timer_, status_timer_, feedback_timer_;
 };
 

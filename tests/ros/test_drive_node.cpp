@@ -1,8 +1,9 @@
 // drive_node in the stack of sim.launch (plc_emulator + plc_bridge), driven as a user would:
 // cmd_vel motions that end where odometry says and where the emulator's axes put the robot,
-// eq. 25 on the LCM command, the timeout's brake, NaN input dropped and counted, the odometry
-// services, ~set_payload, a dynamic_reconfigure change, and a bad parameter refused by name. Runs under
-// rostest (tests/ros/drive.test) inside a private network namespace.
+// chassis_state carrying its period's odometry, eq. 25 on the LCM command, the timeout's brake,
+// NaN input dropped and counted, the odometry services, ~set_payload, a dynamic_reconfigure
+// change, and a bad parameter refused by name. Runs under rostest (tests/ros/drive.test) inside
+// a private network namespace.
 #include <dynamic_reconfigure/Reconfigure.h>
 #include <geometry_msgs/Twist.h>
 #include <gtest/gtest.h>
@@ -10,12 +11,15 @@
 #include <ros/ros.h>
 #include <std_srvs/Empty.h>
 
-#include <cmath>
 #include <diagnostic_msgs/DiagnosticArray.h>
+#include <algorithm>
+#include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
 #include <mutex>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "odd_lcm/axis_command_t.hpp"
 #include "odd_lcm/axis_feedback_t.hpp"
@@ -66,10 +70,14 @@ class Stack {
     std::lock_guard<std::mutex> l(mutex);
     odom = *m;
     ++odom_count;
+    recent_odom[m->header.stamp] = *m;
+    if (recent_odom.size() > 50) recent_odom.erase(recent_odom.begin());
   }
   void onState(const offset_diff_drive::ChassisState::ConstPtr& m) {
     std::lock_guard<std::mutex> l(mutex);
     state = *m;
+    const auto it = recent_odom.find(m->header.stamp);
+    if (it != recent_odom.end()) paired.emplace_back(it->second, *m);
   }
   void onDiagnostics(const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
     std::lock_guard<std::mutex> l(mutex);
@@ -143,6 +151,8 @@ class Stack {
   nav_msgs::Odometry odom;
   int odom_count = 0;
   offset_diff_drive::ChassisState state;
+  std::map<ros::Time, nav_msgs::Odometry> recent_odom;  // by stamp, the last 50
+  std::vector<std::pair<nav_msgs::Odometry, offset_diff_drive::ChassisState>> paired;  // same stamp
   std::map<std::string, std::string> diagnostics;
   std::vector<odd_lcm::axis_command_t> commands;
   odd_lcm::axis_feedback_t last_feedback{};
@@ -208,6 +218,37 @@ TEST_F(DriveNodeTest, MotionsEndWhereOdometryAndTheEmulatorsAxesSay) {
   checkMotion("strafe 1 m", 0.0, 0.2, 0.0, 5.0);
   checkMotion("platform turn 90 deg", 0.0, 0.0, 0.5, odd::kPi);
   checkMotion("combined", 0.15, 0.1, 0.3, 4.0);
+}
+
+// planner_node reads the odometry from chassis_state alone: each one carries the pose and twist
+// of the odom published in the same period (the same stamp), its velocity turned into odom.
+TEST_F(DriveNodeTest, ChassisStateCarriesItsPeriodsOdometry) {
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    s.paired.clear();
+  }
+  s.drive(0.15, 0.1, 0.3, 3.0, 0.2);
+  std::lock_guard<std::mutex> l(s.mutex);
+  ASSERT_GT(s.paired.size(), 100u) << "odom and chassis_state of the same period, at 50 Hz";
+  double moving = 0;
+  for (const auto& [o, c] : s.paired) {
+    const auto& q = o.pose.pose.orientation;
+    const double yaw = 2 * std::atan2(q.z, q.w);
+    EXPECT_EQ(c.position.x, o.pose.pose.position.x);
+    EXPECT_EQ(c.position.y, o.pose.pose.position.y);
+    EXPECT_NEAR(odd::wrapAngle(c.theta_p - yaw), 0.0, 1e-12);
+    EXPECT_LE(std::abs(c.theta_p), odd::kPi);
+    // odom's twist is the window's mean of each interval's in base_link at its mid-heading;
+    // chassis_state's the window's mean velocity in odom: alike to the heading's change over
+    // the window (0.3 rad/s x 40 ms) times the speed.
+    const Vec2 v = odd::rotate(Vec2(o.twist.twist.linear.x, o.twist.twist.linear.y), yaw);
+    EXPECT_NEAR(c.measured.linear.x, v.x(), 5e-3);
+    EXPECT_NEAR(c.measured.linear.y, v.y(), 5e-3);
+    EXPECT_NEAR(c.measured.angular.z, o.twist.twist.angular.z, 1e-9);
+    EXPECT_NEAR(std::hypot(c.measured.linear.x, c.measured.linear.y), c.speed_measured, 1e-12);
+    moving = std::max(moving, c.speed_measured);
+  }
+  EXPECT_GT(moving, 0.15) << "the pairs cover the motion";
 }
 
 // Eq. 25 on the LCM command: a pull command 10 deg off pure pull comes out turned by

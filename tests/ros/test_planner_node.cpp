@@ -1,6 +1,7 @@
 // planner_node in the stack of sim.launch: a 2D Nav Goal (as RViz sends it) is driven to with
 // the strategy of the .test file (planner_a.test, planner_b.test), arrival is reported, the
-// robot is where the goal says by odometry, and the planned path is published.
+// robot is where the goal says by odometry, and the planned path is published; the robot is read
+// from chassis_state alone.
 #include <diagnostic_msgs/DiagnosticArray.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
@@ -11,6 +12,8 @@
 #include <algorithm>
 #include <cmath>
 #include <mutex>
+#include <string>
+#include <vector>
 
 #include "offset_diff_drive/PlannerStatus.h"
 #include "ros/stack_probe.h"
@@ -89,6 +92,32 @@ TEST(PlannerNode, DrivesToANavGoalAndReportsArrival) {
   EXPECT_LT(std::hypot(dx, dy), kGoalTolerance);
   EXPECT_LT(std::abs(std::remainder(theta - yaw, 2 * M_PI)), kYawTolerance);
   EXPECT_GT(path_poses, 10u);
+}
+
+// The nodes a topic's subscribers are, by the master (getSystemState).
+std::vector<std::string> subscribersOf(const std::string& topic) {
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  std::vector<std::string> nodes;
+  if (!ros::master::execute("getSystemState", args, result, payload, true)) return nodes;
+  XmlRpc::XmlRpcValue& subscribed = payload[1];
+  for (int i = 0; i < subscribed.size(); ++i) {
+    if (static_cast<std::string>(subscribed[i][0]) != topic) continue;
+    for (int j = 0; j < subscribed[i][1].size(); ++j) nodes.push_back(subscribed[i][1][j]);
+  }
+  return nodes;
+}
+
+// planner_node reads the robot from chassis_state alone (docs/ros.md, planner_node): odom as well
+// would be one more link out of drive_node's 250 Hz loop.
+TEST(PlannerNode, ReadsTheRobotFromChassisStateAlone) {
+  ASSERT_TRUE(odd_test::waitFor(30, [] {
+    const auto s = subscribersOf("/chassis_state");
+    return std::find(s.begin(), s.end(), "/planner_node") != s.end();
+  })) << "planner_node does not subscribe to chassis_state";
+  const auto odom = subscribersOf("/odom");
+  EXPECT_EQ(std::find(odom.begin(), odom.end(), "/planner_node"), odom.end())
+      << "planner_node subscribes to odom";
 }
 
 }  // namespace
