@@ -10,8 +10,15 @@ CLOCK_MONOTONIC as the publish time. The bridge holds the newest command and sen
 4 ms period, so the median cannot be below the time to the next period boundary (2 ms on average).
 With --dynamic-limits drive_node runs its dynamic limiter (config/drive.yaml with
 dynamic_limits: true): the CPU it adds per period is the limiter's inverse dynamics.
+
+The CPU is judged per window (--window, 10 s): the median of the windows and how many are under
+the bound (3 % of a core), and beside each window plc_bridge's in the same seconds. The bridge
+carries the same LCM traffic and the UDP link without ROS, so drive_node's share against it
+tells the drive's cost from the VM's, whose wake-ups cost a quarter more on some days than on
+others.
 """
 import argparse
+import math
 import os
 import random
 import signal
@@ -28,6 +35,7 @@ from stack import start_roscore  # noqa: E402
 
 RECORD = "/tmp/odd_bench_ros.rec"
 PERIODS = "drive_periods"  # drive_node's LCM thread: its periods and its outputs
+BOUND = 0.03  # of a core: issue 17's bound on drive_node at 250 Hz
 
 
 def drive_config_with_limiter():
@@ -48,10 +56,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--rate", type=float, default=20.0, help="cmd_vel messages per second")
+    ap.add_argument("--window", type=float, default=10.0,
+                    help="seconds of each CPU window (the median of the windows is judged)")
     ap.add_argument("--dynamic-limits", action="store_true",
                     help="drive_node with its dynamic limiter on")
     netns.enter()
     args = ap.parse_args()
+    if not (math.isfinite(args.seconds) and math.isfinite(args.window)
+            and 0 < args.window <= args.seconds):
+        sys.exit(f"bench-ros: --window {args.window} must be in (0, --seconds {args.seconds}]")
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:11311", ROS_HOSTNAME="localhost",
                PYENV_VERSION="system")
     os.environ.update(env)
@@ -81,9 +94,12 @@ def main():
         if PERIODS not in threads0:
             sys.exit(f"bench-ros: drive_node has no thread named {PERIODS} (an older build?)")
         wall0 = time.monotonic()
+        marks = [(wall0, cpu0, bridge0)]  # (time, drive_node's CPU, plc_bridge's) per window
         k = 0
         next_t = time.monotonic()
         while time.monotonic() - wall0 < args.seconds:
+            if time.monotonic() - marks[-1][0] >= args.window:
+                marks.append((time.monotonic(), cpu_seconds(pid), cpu_seconds(bridge)))
             k += 1
             wz = 0.1 + 1e-4 * (k % 200)  # distinct from its neighbours
             msg = Twist()
@@ -95,6 +111,7 @@ def main():
             next_t += 1.0 / args.rate + random.uniform(0.0, 0.004)
             time.sleep(max(0.0, next_t - time.monotonic()))
         wall = time.monotonic() - wall0
+        marks.append((time.monotonic(), cpu_seconds(pid), cpu_seconds(bridge)))
         cpu = (cpu_seconds(pid) - cpu0) / wall
         threads = thread_cpu_seconds(pid)
         periods = (threads.get(PERIODS, 0.0) - threads0.get(PERIODS, 0.0)) / wall
@@ -130,6 +147,18 @@ def main():
           f"{100 * (cpu - periods):.2f} %; plc_bridge in the same window {100 * bridge_cpu:.2f} %"
           f" (the same LCM traffic, the UDP link, no ROS; drive_node "
           f"{cpu / max(bridge_cpu, 1e-9):.2f} times as much)")
+    if len(marks) > 2 and marks[-1][0] - marks[-2][0] < 0.5 * args.window:
+        del marks[-2]  # a last window shorter than half of one goes into the one before
+    windows = [((b[1] - a[1]) / (b[0] - a[0]), (b[2] - a[2]) / (b[0] - a[0]))
+               for a, b in zip(marks, marks[1:])]
+    drive = [d for d, _ in windows]
+    ratios = [d / max(b, 1e-9) for d, b in windows]
+    under = sum(d < BOUND for d in drive)
+    print(f"  per window of {args.window:.0f} s, drive_node (plc_bridge): "
+          + ", ".join(f"{100 * d:.2f} ({100 * b:.2f})" for d, b in windows) + " %")
+    print(f"  median {100 * statistics.median(drive):.2f} % of a core, {under} of {len(drive)} "
+          f"windows under {100 * BOUND:.0f} %; against plc_bridge median "
+          f"{statistics.median(ratios):.2f} times")
 
 
 if __name__ == "__main__":
