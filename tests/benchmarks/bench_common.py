@@ -3,26 +3,33 @@ published command to the first UDP command frame that carries it."""
 import os
 
 
+def _tasks(pid):
+    """(name, the time the thread has run so far [s]) of each of a process's threads, from the
+    scheduler's account in ns (/proc/PID/task/TID/schedstat): /proc/PID/stat's utime and stime
+    come in ticks of 10 ms, a tenth of a percent of a core over a window of 10 s. A thread that
+    ended is not counted (the benchmarked nodes keep theirs)."""
+    out = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/comm") as f:
+                name = f.read().strip()
+            with open(f"/proc/{pid}/task/{tid}/schedstat") as f:
+                out.append((name, int(f.read().split()[0]) * 1e-9))
+        except FileNotFoundError:  # ended meanwhile
+            continue
+    return out
+
+
 def cpu_seconds(pid):
-    """User + system CPU time of a process so far [s]."""
-    with open(f"/proc/{pid}/stat") as f:
-        fields = f.read().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    """CPU time of a process's threads so far [s]."""
+    return sum(seconds for _, seconds in _tasks(pid))
 
 
 def thread_cpu_seconds(pid):
-    """User + system CPU time so far [s] of each of a process's threads, summed by thread name."""
+    """CPU time so far [s] of each of a process's threads, summed by thread name."""
     out = {}
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                head, tail = f.read().rsplit(")", 1)
-        except FileNotFoundError:  # ended meanwhile
-            continue
-        fields = tail.split()
-        name = head.split("(", 1)[1]
-        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / os.sysconf(
-            "SC_CLK_TCK")
+    for name, seconds in _tasks(pid):
+        out[name] = out.get(name, 0.0) + seconds
     return out
 
 

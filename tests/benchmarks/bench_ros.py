@@ -62,9 +62,11 @@ def main():
                     help="drive_node with its dynamic limiter on")
     netns.enter()
     args = ap.parse_args()
+    if not (math.isfinite(args.rate) and 0 < args.rate <= 250):
+        sys.exit(f"bench-ros: --rate {args.rate:g} must be in (0, 250] messages a second")
     if not (math.isfinite(args.seconds) and math.isfinite(args.window)
-            and 0 < args.window <= args.seconds):
-        sys.exit(f"bench-ros: --window {args.window} must be in (0, --seconds {args.seconds}]")
+            and 1 <= args.window <= args.seconds):
+        sys.exit(f"bench-ros: --window {args.window:g} must be in [1, --seconds {args.seconds:g}] s")
     env = dict(os.environ, ROS_MASTER_URI="http://localhost:11311", ROS_HOSTNAME="localhost",
                PYENV_VERSION="system")
     os.environ.update(env)
@@ -154,7 +156,8 @@ def main():
     drive = [d for d, _ in windows]
     ratios = [d / max(b, 1e-9) for d, b in windows]
     under = sum(d < BOUND for d in drive)
-    print(f"  per window of {args.window:.0f} s, drive_node (plc_bridge): "
+    print(f"  per window of {args.window:g} s (the last up to half a window longer), drive_node "
+          f"(plc_bridge): "
           + ", ".join(f"{100 * d:.2f} ({100 * b:.2f})" for d, b in windows) + " %")
     print(f"  median {100 * statistics.median(drive):.2f} % of a core, {under} of {len(drive)} "
           f"windows under {100 * BOUND:.0f} %; against plc_bridge median "
