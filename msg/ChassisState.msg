@@ -31,11 +31,13 @@ uint8 LIMIT_TRACTION = 8     # a contact's predicted traction use
 uint8 LIMIT_TIPOVER = 9      # the predicted dynamic tip-over margin
 
 std_msgs/Header header       # frame_id base_link
-# The odometry (as odom carries it, from the same period), so that planner_node reads the
-# robot's pose, platform joint and velocity from one message:
-geometry_msgs/Point position # base_link's origin, the platform axis, in odom [m] (z = 0)
+# The odometry of the period odom has too, so that planner_node reads the robot's pose, platform
+# joint and velocity from one message:
+geometry_msgs/Point position # base_link's origin, the platform axis, in odom [m] (odom's; z = 0)
 float64 theta_p              # platform heading in odom [rad], odom's yaw, in (-pi, pi]
-geometry_msgs/Twist measured # the odometry's twist: linear.x/y in odom [m/s], angular.z = theta_p_dot
+geometry_msgs/Twist measured # the odometry's velocity over its window: linear.x/y of the platform
+                             # axis in odom [m/s] (odom's twist is in base_link), angular.z =
+                             # theta_p_dot
 float64 phi                  # platform joint, measured [rad]
 float64 chassis_yaw          # chassis heading relative to the platform, theta_c - theta_p [rad]
 float64 theta_c              # chassis heading in odom [rad]

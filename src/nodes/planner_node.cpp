@@ -1,10 +1,9 @@
 // planner_node: goals (the move_base action, RViz's 2D Nav Goal on move_base_simple/goal) or a
 // reference path (path), in any frame tf turns into odom, and the odometry (drive_node's
 // chassis_state) in; a setpoint every 4 ms out to drive_node, the planned path (latched) and a
-// status. As in move_base, a goal on
-// move_base_simple/goal goes through the action server, so it preempts an action goal and
-// move_base/cancel stops it; ~cancel (std_msgs/Empty) stops whatever is driven. The logic is
-// odd::Planner (ROS-free, tested with gtest); this is glue.
+// status. As in move_base, a goal on move_base_simple/goal goes through the action server, so it
+// preempts an action goal and move_base/cancel stops it; ~cancel (std_msgs/Empty) stops whatever
+// is driven. The logic is odd::Planner (ROS-free, tested with gtest); this is glue.
 #include <actionlib/client/simple_action_client.h>
 #include <actionlib/server/simple_action_server.h>
 #include <geometry_msgs/PoseStamped.h>

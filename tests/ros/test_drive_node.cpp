@@ -77,7 +77,7 @@ class Stack {
     std::lock_guard<std::mutex> l(mutex);
     state = *m;
     const auto it = recent_odom.find(m->header.stamp);
-    if (it != recent_odom.end()) paired.emplace_back(it->second, *m);
+    if (pairing && it != recent_odom.end()) paired.emplace_back(it->second, *m);
   }
   void onDiagnostics(const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
     std::lock_guard<std::mutex> l(mutex);
@@ -152,7 +152,8 @@ class Stack {
   int odom_count = 0;
   offset_diff_drive::ChassisState state;
   std::map<ros::Time, nav_msgs::Odometry> recent_odom;  // by stamp, the last 50
-  std::vector<std::pair<nav_msgs::Odometry, offset_diff_drive::ChassisState>> paired;  // same stamp
+  bool pairing = false;  // while true, each chassis_state with the odom of its stamp into paired
+  std::vector<std::pair<nav_msgs::Odometry, offset_diff_drive::ChassisState>> paired;
   std::map<std::string, std::string> diagnostics;
   std::vector<odd_lcm::axis_command_t> commands;
   odd_lcm::axis_feedback_t last_feedback{};
@@ -225,10 +226,11 @@ TEST_F(DriveNodeTest, MotionsEndWhereOdometryAndTheEmulatorsAxesSay) {
 TEST_F(DriveNodeTest, ChassisStateCarriesItsPeriodsOdometry) {
   {
     std::lock_guard<std::mutex> l(s.mutex);
-    s.paired.clear();
+    s.pairing = true;
   }
   s.drive(0.15, 0.1, 0.3, 3.0, 0.2);
   std::lock_guard<std::mutex> l(s.mutex);
+  s.pairing = false;
   ASSERT_GT(s.paired.size(), 100u) << "odom and chassis_state of the same period, at 50 Hz";
   double moving = 0;
   for (const auto& [o, c] : s.paired) {
@@ -237,13 +239,15 @@ TEST_F(DriveNodeTest, ChassisStateCarriesItsPeriodsOdometry) {
     EXPECT_EQ(c.position.x, o.pose.pose.position.x);
     EXPECT_EQ(c.position.y, o.pose.pose.position.y);
     EXPECT_NEAR(odd::wrapAngle(c.theta_p - yaw), 0.0, 1e-12);
-    EXPECT_LE(std::abs(c.theta_p), odd::kPi);
-    // odom's twist is the window's mean of each interval's in base_link at its mid-heading;
-    // chassis_state's the window's mean velocity in odom: alike to the heading's change over
-    // the window (0.3 rad/s x 40 ms) times the speed.
+    EXPECT_TRUE(c.theta_p > -odd::kPi && c.theta_p <= odd::kPi) << c.theta_p;
+    // odom's twist is the window's mean of each interval's in base_link, turned at its
+    // mid-heading; chassis_state's the window's mean velocity in odom. Turned here at the end's
+    // heading, odom's lags by the heading's change over half the window: 0.3 rad/s x 20 ms x
+    // 0.18 m/s = 1.1e-3 m/s, 5e-3 with a feedback stall of 150 ms in the window. In base_link,
+    // or turned the wrong way, it would be off by up to 0.18 m/s x 2 sin(0.45) = 0.16 m/s.
     const Vec2 v = odd::rotate(Vec2(o.twist.twist.linear.x, o.twist.twist.linear.y), yaw);
-    EXPECT_NEAR(c.measured.linear.x, v.x(), 5e-3);
-    EXPECT_NEAR(c.measured.linear.y, v.y(), 5e-3);
+    EXPECT_NEAR(c.measured.linear.x, v.x(), 1e-2);
+    EXPECT_NEAR(c.measured.linear.y, v.y(), 1e-2);
     EXPECT_NEAR(c.measured.angular.z, o.twist.twist.angular.z, 1e-9);
     EXPECT_NEAR(std::hypot(c.measured.linear.x, c.measured.linear.y), c.speed_measured, 1e-12);
     moving = std::max(moving, c.speed_measured);
