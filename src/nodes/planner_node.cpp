@@ -63,8 +63,8 @@ class PlannerNode {
     path_pub_ = nh.advertise<nav_msgs::Path>("planned_path", 1, /*latch=*/true);
     status_pub_ = pnh.advertise<offset_diff_drive::PlannerStatus>("status", 10, /*latch=*/true);
     // The robot's state from drive_node's chassis_state alone: its pose, platform joint and
-    // velocity from one period's odometry (odom would be a second link at publish_rate, and its
-    // pose a period apart from the joint read here).
+    // velocity from one period's odometry (odom would be a second link at publish_rate, its pose
+    // arriving in a message apart from the joint read here).
     state_sub_ = nh.subscribe("chassis_state", 10, &PlannerNode::onChassisState, this,
                               ros::TransportHints().tcpNoDelay());
     goal_sub_ = nh.subscribe("move_base_simple/goal", 1, &PlannerNode::onSimpleGoal, this);
