@@ -35,7 +35,7 @@ from stack import start_roscore  # noqa: E402
 
 RECORD = "/tmp/odd_bench_ros.rec"
 PERIODS = "drive_periods"  # drive_node's LCM thread: its periods and its outputs
-BOUND = 0.03  # of a core: issue 17's bound on drive_node at 250 Hz
+BOUND = 0.03  # of a core: what drive_node at 250 Hz is to stay under
 
 
 def drive_config_with_limiter():

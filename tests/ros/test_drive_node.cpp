@@ -221,8 +221,8 @@ TEST_F(DriveNodeTest, MotionsEndWhereOdometryAndTheEmulatorsAxesSay) {
   checkMotion("combined", 0.15, 0.1, 0.3, 4.0);
 }
 
-// planner_node reads the odometry from chassis_state alone: each one carries the pose and twist
-// of the odom published in the same period (the same stamp), its velocity turned into odom.
+// planner_node reads the odometry from chassis_state alone: each one carries the pose of the odom
+// published in the same period (the same stamp) and the odometry's velocity in odom.
 TEST_F(DriveNodeTest, ChassisStateCarriesItsPeriodsOdometry) {
   {
     std::lock_guard<std::mutex> l(s.mutex);
@@ -243,7 +243,7 @@ TEST_F(DriveNodeTest, ChassisStateCarriesItsPeriodsOdometry) {
     // odom's twist is the window's mean of each interval's in base_link, turned at its
     // mid-heading; chassis_state's the window's mean velocity in odom. Turned here at the end's
     // heading, odom's lags by the heading's change over half the window: 0.3 rad/s x 20 ms x
-    // 0.18 m/s = 1.1e-3 m/s, 5e-3 with a feedback stall of 150 ms in the window. In base_link,
+    // 0.18 m/s = 1.1e-3 m/s; 1e-2 allows a feedback stall of 300 ms in the window. In base_link,
     // or turned the wrong way, it would be off by up to 0.18 m/s x 2 sin(0.45) = 0.16 m/s.
     const Vec2 v = odd::rotate(Vec2(o.twist.twist.linear.x, o.twist.twist.linear.y), yaw);
     EXPECT_NEAR(c.measured.linear.x, v.x(), 1e-2);
