@@ -9,7 +9,9 @@ records with that platform rate; its arrival is the kernel's receive stamp, on t
 CLOCK_MONOTONIC as the publish time. The bridge holds the newest command and sends one frame per
 4 ms period, so the median cannot be below the time to the next period boundary (2 ms on average).
 With --dynamic-limits drive_node runs its dynamic limiter (config/drive.yaml with
-dynamic_limits: true): the CPU it adds per period is the limiter's inverse dynamics.
+dynamic_limits: true): the CPU it adds per period is the limiter's inverse dynamics. With
+--publish-rate its outputs (odom, tf, joint_states, chassis_state) come at another rate, which is
+most of what its CPU costs beside the periods.
 
 The CPU is judged per window (--window, 10 s): the median of the windows and how many are under
 the bound (3 % of a core), and beside each window plc_bridge's in the same seconds. The bridge
@@ -21,6 +23,7 @@ import argparse
 import math
 import os
 import random
+import re
 import signal
 import statistics
 import subprocess
@@ -38,17 +41,27 @@ PERIODS = "drive_periods"  # drive_node's LCM thread: its periods and its output
 BOUND = 0.03  # of a core: what drive_node at 250 Hz is to stay under
 
 
-def drive_config_with_limiter():
-    """config/drive.yaml with dynamic_limits: true, as a file of its own."""
+def drive_config(dynamic_limits, publish_rate):
+    """config/drive.yaml with dynamic_limits turned on and publish_rate set (None: as there), as
+    a file of its own; None when both are as there."""
+    if not dynamic_limits and publish_rate is None:
+        return None
     source = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir,
                           "config", "drive.yaml")
     with open(source) as f:
         text = f.read()
-    if "\ndynamic_limits: false" not in text:
-        sys.exit("bench-ros: config/drive.yaml has no 'dynamic_limits: false' line to turn on")
+    if dynamic_limits:
+        if "\ndynamic_limits: false" not in text:
+            sys.exit("bench-ros: config/drive.yaml has no 'dynamic_limits: false' line to turn on")
+        text = text.replace("\ndynamic_limits: false", "\ndynamic_limits: true", 1)
+    if publish_rate is not None:
+        text, n = re.subn(r"(?m)^publish_rate: *[0-9.]+", f"publish_rate: {publish_rate:g}", text,
+                          count=1)
+        if n != 1:
+            sys.exit("bench-ros: config/drive.yaml has no 'publish_rate:' line to set")
     path = "/tmp/odd_bench_ros_drive.yaml"
     with open(path, "w") as f:
-        f.write(text.replace("\ndynamic_limits: false", "\ndynamic_limits: true", 1))
+        f.write(text)
     return path
 
 
@@ -60,10 +73,15 @@ def main():
                     help="seconds of each CPU window (the median of the windows is judged)")
     ap.add_argument("--dynamic-limits", action="store_true",
                     help="drive_node with its dynamic limiter on")
+    ap.add_argument("--publish-rate", type=float, default=None,
+                    help="drive_node's publish_rate [Hz] (default: config/drive.yaml's, 50)")
     netns.enter()
     args = ap.parse_args()
     if not (math.isfinite(args.rate) and 0 < args.rate <= 250):
         sys.exit(f"bench-ros: --rate {args.rate:g} must be in (0, 250] messages a second")
+    if args.publish_rate is not None and not (1 <= args.publish_rate <= 250):
+        sys.exit(f"bench-ros: --publish-rate {args.publish_rate:g} must be in [1, 250] Hz, as "
+                 f"drive_node's publish_rate")
     if not (math.isfinite(args.seconds) and math.isfinite(args.window)
             and 1 <= args.window <= args.seconds):
         sys.exit(f"bench-ros: --window {args.window:g} must be in [1, --seconds {args.seconds:g}] s")
@@ -76,8 +94,9 @@ def main():
         procs.append(start_roscore(11311, subprocess.DEVNULL, env))
         launch = ["roslaunch", "offset_diff_drive", "sim.launch",
                   f"emulator_args:=--record {RECORD}"]
-        if args.dynamic_limits:
-            launch.append(f"drive_config:={drive_config_with_limiter()}")
+        config = drive_config(args.dynamic_limits, args.publish_rate)
+        if config:
+            launch.append(f"drive_config:={config}")
         procs.append(subprocess.Popen(
             launch, env=env, stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL, start_new_session=True))
@@ -89,7 +108,8 @@ def main():
         pid = int(subprocess.check_output(["pgrep", "-n", "-x", "drive_node"]).split()[0])
         bridge = int(subprocess.check_output(["pgrep", "-n", "-x", "plc_bridge"]).split()[0])
         print(f"bench-ros: {args.seconds:.0f} s of cmd_vel at {args.rate:.0f} Hz, "
-              f"drive_node pid {pid}, dynamic limiter {'on' if args.dynamic_limits else 'off'}",
+              f"drive_node pid {pid}, dynamic limiter {'on' if args.dynamic_limits else 'off'}"
+              + (f", publish_rate {args.publish_rate:g} Hz" if args.publish_rate else ""),
               flush=True)
         sent = []
         cpu0, threads0, bridge0 = cpu_seconds(pid), thread_cpu_seconds(pid), cpu_seconds(bridge)
