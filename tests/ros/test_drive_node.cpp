@@ -445,6 +445,8 @@ bool refused(const std::string& name, double value) {
 
 TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
   ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
+  double configured = 0;  // config/drive.yaml's, restored at the end
+  ASSERT_TRUE(ros::param::get("drive_node/publish_rate", configured));
   EXPECT_DOUBLE_EQ(reconfigured(setDouble("publish_rate", 20.0), "publish_rate"), 20.0);
   ros::WallDuration(0.5).sleep();
   int before;
@@ -461,7 +463,7 @@ TEST_F(DriveNodeTest, ADynamicReconfigureChangeTakesEffect) {
   const double rate = (after - before) / 2.0;
   std::printf("odom at publish_rate 20: %.1f Hz\n", rate);
   EXPECT_NEAR(rate, 20.0, 2.0);
-  setDouble("publish_rate", 50.0);
+  setDouble("publish_rate", configured);
 }
 
 // Issue 16: a value outside the schema's range was clamped by dynamic_reconfigure's server
