@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The golden frames of docs/plc_protocol.md (version 3), made with struct and zlib alone,
 independently of the C++ codec; tests/test_plc_protocol.cpp pins the codec to these bytes.
 

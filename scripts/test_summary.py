@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Reads the gtest XML results that catkin wrote and prints failures and one closing line.
 
 Exits non-zero when a test failed, errored, or when no test ran at all.

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Rewrites the parameter tables of docs/ros.md and docs/plc_protocol.md from the schemas, as
 `oddrive parameters NODE` prints them (tests/test_settings.cpp and test_bridge_settings.cpp fail
 while a table differs from its schema: run this after changing a parameter).

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """make bench-physics: physics_node paced at 1 kHz while plc_bridge runs beside it, through
 sim.launch plc:=physics in a private network namespace (root, for unshare): the step lateness
 (p50, p99, max against the absolute deadlines), overruns per minute (a step more than a period

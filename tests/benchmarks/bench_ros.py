@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """make bench-ros: the latency from a cmd_vel message to the first UDP frame that carries it, and
 drive_node's CPU use at 250 Hz, with sim.launch (plc_emulator + plc_bridge) in a private network
 namespace (root, for unshare).

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """make bench-stack: timing while the whole stack runs (sim.launch plc:=physics, private network
 namespace, root): plc_bridge's wake-up lateness against cyclictest run beside it at the same
 period and priority, physics_node's step lateness, the cmd_vel -> UDP command frame latency,
