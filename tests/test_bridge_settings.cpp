@@ -5,12 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
 
 #include "offset_diff_drive/link/bridge_settings.h"
+#include "test_fixtures.h"
 
 namespace odd::link {
 namespace {
@@ -162,6 +164,20 @@ TEST(BridgeSettings, TheFileThenTheFlagsAndUnknownKeys) {
   }
   // The defaults themselves pass every check.
   EXPECT_NO_THROW(bridgeSettingsSchema().checkValues(BridgeSettings{}, "defaults"));
+}
+
+// A key written twice is refused (yaml-cpp's lookup takes the first, apply()'s walk over the
+// map took the second), and a missing file is named, both as the schema's messages are.
+TEST(BridgeSettings, AKeyWrittenTwiceAndAMissingFileAreRefused) {
+  const std::string file = "/tmp/odd_bridge_settings_twice.yaml";
+  std::ofstream(file) << "command_timeout: 0.1\nplc_port: 30001\ncommand_timeout: 0.5\n";
+  test::expectRefusedNaming(
+      [&] { loadBridgeSettings(file, {}); },
+      "plc_bridge: " + file + ":3: key 'command_timeout' is written twice (first on line 1)");
+  std::remove(file.c_str());
+  test::expectRefusedNaming(
+      [&] { loadBridgeSettings("/tmp/odd_no_bridge.yaml", {}); },
+      "plc_bridge: the configuration '/tmp/odd_no_bridge.yaml' does not exist");
 }
 
 // The document's table is the schema's own (plc_bridge --print-schema), and config/bridge.yaml

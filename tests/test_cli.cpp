@@ -171,6 +171,13 @@ TEST(Cli, SimulateWithTheDynamicLimiter) {
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.output.find("'dynamic_torque_fraction' = 1.5 is out of range"), std::string::npos)
       << bad.output;
+  std::ofstream(drive) << "dynamic_torque_fraction: 0.5\ndynamic_torque_fraction: 0.9\n";
+  const CliRun twice = oddrive("simulate " + scenario + " --out " + out.string() +
+                               " --dynamic-limits --drive " + drive.string());
+  EXPECT_EQ(twice.code, 2);
+  EXPECT_NE(twice.output.find(":2: key 'dynamic_torque_fraction' is written twice"),
+            std::string::npos)
+      << twice.output;
   fs::remove_all(out);
   fs::remove(drive);
 }

@@ -3,7 +3,8 @@
 // malformed in every way (unknown key, missing key, wrong type, min above max) refused naming the
 // key and in the units written, by every reader (drive_node, markers_node, physics_node, the
 // scenario files); cfg/Drive.cfg carrying exactly the schema's ranges and defaults; unknown keys
-// reported, not fatal, at the top level only.
+// reported, not fatal, at the top level only; a YAML file with a key written twice refused by
+// every reader, and none shipped.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include <regex>
 #include <sstream>
 
+#include "offset_diff_drive/params.h"
 #include "offset_diff_drive/scenario.h"
 #include "offset_diff_drive/settings/drive_node.h"
 #include "offset_diff_drive/settings/other_nodes.h"
@@ -98,6 +100,71 @@ int probeEveryKey(const config::Schema<T>& schema) {
     EXPECT_THROW(schema.apply(word, &t, "test.yaml"), config::Error) << f.key << " = abc";
   }
   return keys;
+}
+
+// A file written for the test, removed by the test's end.
+struct TempYaml {
+  explicit TempYaml(const std::string& name, const std::string& text)
+      : path((std::filesystem::temp_directory_path() / name).string()) {
+    std::ofstream(path) << text;
+  }
+  ~TempYaml() { std::filesystem::remove(path); }
+  std::string path;
+};
+
+TEST(YamlFiles, AMissingFileAndASyntaxErrorNameTheFile) {
+  const std::string missing = (std::filesystem::temp_directory_path() / "odd_no_such.yaml");
+  test::expectRefusedNaming([&] { config::loadYamlFile(missing, "parameter set"); },
+                            "parameter set '" + missing + "' does not exist");
+  const TempYaml broken("odd_broken.yaml", "a: [1, 2\n");
+  test::expectRefusedNaming([&] { config::loadYamlFile(broken.path, "parameter set"); },
+                            broken.path + ": YAML syntax error");
+}
+
+// A key written twice would hold its first value for yaml-cpp's lookup and its second for a
+// walk over the map and for PyYAML: refused, at any depth, naming both lines.
+TEST(YamlFiles, AKeyWrittenTwiceIsRefusedNamingBothLines) {
+  const TempYaml top("odd_twice.yaml", "R: 0.1\nd1: 0.2\nR: -1\n");
+  test::expectRefusedNaming([&] { config::loadYamlFile(top.path, "parameter file"); },
+                            top.path + ":3: key 'R' is written twice (first on line 1)");
+  const TempYaml nested("odd_twice_nested.yaml",
+                        "compensation_bands:\n"
+                        "  - {speed_min: 0, speed_max: 1, offset_max_deg: 5}\n"
+                        "  - speed_min: 1\n"
+                        "    speed_max: 2\n"
+                        "    speed_min: 3\n");
+  test::expectRefusedNaming(
+      [&] { config::loadYamlFile(nested.path, "parameter file"); },
+      nested.path + ":5: key 'compensation_bands[1]/speed_min' is written twice (first on line 3)");
+  // The same name in two maps, and a repeated value, are no repetition.
+  const TempYaml fine("odd_not_twice.yaml", "a: {x: 1}\nb: {x: 1}\nc: [1, 1]\n");
+  EXPECT_NO_THROW(config::loadYamlFile(fine.path, "parameter file"));
+}
+
+// Each reader of a file goes through it: the parameter set and the scenario (the bridge's and
+// oddrive's drive file in their own tests).
+TEST(YamlFiles, TheParameterSetAndTheScenarioReadersRefuseAKeyWrittenTwice) {
+  const std::string set = readFile(ODD_SOURCE_DIR "/config/params/moby.yaml");
+  const TempYaml params("odd_moby_twice.yaml", set + "\nR: -1\n");
+  test::expectRefusedNaming([&] { loadParams(params.path); }, "key 'R' is written twice");
+  const std::string sc = readFile(ODD_SOURCE_DIR "/config/scenarios/reversal_compensated.yaml");
+  const TempYaml scenario("odd_scenario_twice.yaml", sc + "\nmodel: kinematic\n");
+  test::expectRefusedNaming([&] { loadScenario(scenario.path); }, "key 'model' is written twice");
+}
+
+// Every YAML file the package ships is read by the one loader without a key written twice
+// (roslaunch's rosparam, which reads config/*.yaml for the nodes, would keep the second).
+TEST(YamlFiles, EveryShippedFileHasEachKeyOnce) {
+  int files = 0;
+  for (const char* dir : {"config", "tests", "launch_files"}) {
+    for (const auto& e :
+         std::filesystem::recursive_directory_iterator(std::string(ODD_SOURCE_DIR) + "/" + dir)) {
+      if (e.path().extension() != ".yaml") continue;
+      ++files;
+      EXPECT_NO_THROW(config::loadYamlFile(e.path().string(), "shipped file")) << e.path();
+    }
+  }
+  EXPECT_GE(files, 10);
 }
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {

@@ -1,11 +1,10 @@
 // The core's private YAML helpers (src/core/yaml_util.cpp): every refusal names the key (or the
-// file, or the section), and non-finite numbers come back for the caller to report.
+// section), and non-finite numbers come back for the caller to report. (Files are read by
+// config::loadYamlFile: test_settings.)
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <string>
 
 #include "../src/core/yaml_util.h"
@@ -52,17 +51,6 @@ TEST(YamlUtil, UnknownAndMissingKeysAreNamedWithTheirSection) {
   EXPECT_EQ(yaml::require(n, "mass", "payload").as<int>(), 1);
   expectRefusedNaming([&] { yaml::require(n, "height", "payload"); },
                       "missing required key 'height' in 'payload'");
-}
-
-TEST(YamlUtil, AMissingFileAndASyntaxErrorNameTheFile) {
-  const std::string missing = (std::filesystem::temp_directory_path() / "odd_no_such.yaml");
-  expectRefusedNaming([&] { yaml::loadFile(missing, "parameter set"); },
-                      "parameter set '" + missing + "' does not exist");
-  const std::string broken = (std::filesystem::temp_directory_path() / "odd_broken.yaml");
-  std::ofstream(broken) << "a: [1, 2\n";
-  expectRefusedNaming([&] { yaml::loadFile(broken, "parameter set"); },
-                      broken + ": YAML syntax error");
-  std::filesystem::remove(broken);
 }
 
 }  // namespace

@@ -1,10 +1,12 @@
 #include "offset_diff_drive/config/schema.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <algorithm>
+#include <filesystem>
+#include <map>
 #include <sstream>
 
 namespace odd::config {
@@ -70,6 +72,48 @@ TextRule orEmpty(TextRule r) {
 }
 
 }  // namespace rules
+
+namespace {
+// Throws for the first key written twice in a map of `node` or of any map within it; `at` is
+// the node's path ("" at the top, then `bands[0]/speed_min` as apply() names keys).
+void refuseRepeatedKeys(const YAML::Node& node, const std::string& at, const std::string& path) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      refuseRepeatedKeys(node[i], at + "[" + std::to_string(i) + "]", path);
+    }
+  } else if (node.IsMap()) {
+    std::map<std::string, int> first_line;  // a key's text -> its line (1-based)
+    for (const auto& kv : node) {
+      const std::string child = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      const std::string key = at.empty() ? child : at + "/" + child;
+      const int line = kv.first.Mark().line + 1;
+      if (kv.first.IsScalar()) {
+        const auto [it, fresh] = first_line.emplace(child, line);
+        if (!fresh) {
+          throw Error(path + ":" + std::to_string(line) + ": key '" + key +
+                      "' is written twice (first on line " + std::to_string(it->second) +
+                      "): which one holds would depend on the reader");
+        }
+      }
+      refuseRepeatedKeys(kv.second, key, path);
+    }
+  }
+}
+}  // namespace
+
+YAML::Node loadYamlFile(const std::string& path, const std::string& what) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw Error(what + " '" + path + "' does not exist or is not a file");
+  }
+  YAML::Node doc;
+  try {
+    doc = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw Error(path + ": YAML syntax error: " + e.what());
+  }
+  refuseRepeatedKeys(doc, "", path);
+  return doc;
+}
 
 namespace detail {
 

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <vector>
 
+#include "offset_diff_drive/config/schema.h"
 #include "yaml_util.h"
 
 namespace odd {
@@ -145,7 +146,7 @@ void RobotParams::validate() const {
 }
 
 RobotParams loadParams(const std::string& path) {
-  const YAML::Node root = yaml::loadFile(path, "parameter file");
+  const YAML::Node root = config::loadYamlFile(path, "parameter file");
   const std::string where = path + ": ";
   if (!root.IsMap()) throw config::Error(where + "top level must be a map of key: value");
 

@@ -243,7 +243,7 @@ PhysicsSettings loadPhysics(const YAML::Node& n) {
 }  // namespace
 
 Scenario loadScenario(const std::string& file) {
-  const YAML::Node root = yaml::loadFile(file, "scenario file");
+  const YAML::Node root = config::loadYamlFile(file, "scenario file");
   Scenario sc;
   try {
     rejectUnknownKeys(

@@ -1,20 +1,8 @@
 #include "yaml_util.h"
 
 #include <cmath>
-#include <filesystem>
 
 namespace odd::yaml {
-
-YAML::Node loadFile(const std::string& path, const char* what) {
-  if (!std::filesystem::is_regular_file(path)) {
-    throw config::Error(std::string(what) + " '" + path + "' does not exist or is not a file");
-  }
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw config::Error(path + ": YAML syntax error: " + e.what());
-  }
-}
 
 double asDouble(const YAML::Node& node, const std::string& key) {
   if (!node.IsScalar()) throw config::Error("key '" + key + "' must be a number");

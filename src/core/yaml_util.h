@@ -9,9 +9,6 @@
 
 namespace odd::yaml {
 
-/// Parses a file; a missing file or a syntax error throws config::Error naming the file.
-YAML::Node loadFile(const std::string& path, const char* what);
-
 /// A scalar as a finite or non-finite double; non-numeric text throws config::Error naming key.
 /// (Range checks are the caller's; NaN and inf are returned so that they can be reported.)
 double asDouble(const YAML::Node& node, const std::string& key);

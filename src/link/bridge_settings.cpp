@@ -72,9 +72,9 @@ BridgeSettings loadBridgeSettings(const std::string& file, const FlagValues& fla
   if (!file.empty()) {
     YAML::Node doc;
     try {
-      doc = YAML::LoadFile(file);
-    } catch (const YAML::Exception& e) {
-      throw config::Error("plc_bridge: " + file + ": " + e.what());
+      doc = config::loadYamlFile(file, "the configuration");
+    } catch (const config::Error& e) {  // as the schema's own messages, named for the program
+      throw config::Error("plc_bridge: " + std::string(e.what()));
     }
     schema.apply(doc, &s, file);
   }

@@ -44,13 +44,8 @@ odd::RateFilter dynamicLimiter(const SimulateArgs& a, const odd::Scenario& sc,
                                const odd::RobotParams& p) {
   odd::settings::DriveNode n;
   if (!a.drive.empty()) {
-    YAML::Node doc;
-    try {
-      doc = YAML::LoadFile(a.drive);
-    } catch (const YAML::Exception& e) {
-      throw odd::config::Error(a.drive + ": " + e.what());
-    }
-    odd::settings::driveNodeSchema().apply(doc, &n, a.drive);
+    odd::settings::driveNodeSchema().apply(
+        odd::config::loadYamlFile(a.drive, "drive_node's parameter file"), &n, a.drive);
   }
   n.params_file = sc.params_path;
   const odd::drive::DriveSettings d = odd::settings::driveSettings(n, p);

@@ -68,6 +68,13 @@ TextRule frameName();            ///< a tf frame: non-empty, without spaces
 TextRule orEmpty(TextRule rule);  ///< "" (none), or what rule allows
 }  // namespace rules
 
+/// A YAML file's document, read for a loader of this schema or any other. A missing file, a
+/// syntax error and a key written twice in one map throw Error naming the file (and the key's
+/// lines): yaml-cpp's lookup would take the first of two, a walk over the map (apply()) and
+/// PyYAML (rosparam) the second, so a repeated key would decide silently and differently.
+/// `what` says what the file is ("parameter file").
+YAML::Node loadYamlFile(const std::string& path, const std::string& what);
+
 namespace detail {
 
 /// "section: 'path' = value": how every message about a value starts (where it came from,
