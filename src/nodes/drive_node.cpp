@@ -657,7 +657,12 @@ class DriveNode {
   // A request that passed the schema (reconfigure.h); config::Error refuses it, changing nothing.
   void onReconfigure(const odd::settings::DriveNode& n) {
     std::lock_guard<std::mutex> lock(mutex_);
+    const bool was_limiting = core_.settings().dynamics.enabled;
     core_.reconfigure(odd::settings::driveSettings(n, np_.robot));
+    if (core_.settings().dynamics.enabled != was_limiting) {
+      ROS_INFO("drive_node: the dynamic limiter is %s",
+               core_.settings().dynamics.enabled ? "on" : "off");
+    }
     np_.node = n;
     enable_odom_tf_ = n.enable_odom_tf;
     if (n.publish_rate != publish_rate_) {

@@ -74,8 +74,14 @@ class Reconfigure {
       schema_.validate(next);
       apply_(next);
     } catch (const config::Error& e) {
-      ROS_ERROR("%s: reconfigure refused: %s", schema_.section().c_str(), e.what());
-      throw;  // roscpp answers the call with this error: nothing changed
+      // The schema's message begins with the node's name, as this line does: said once.
+      std::string why = e.what();
+      const std::string own = schema_.section() + ": ";
+      if (why.rfind(own, 0) == 0) why.erase(0, own.size());
+      ROS_ERROR("%s: reconfigure refused: %s", schema_.section().c_str(), why.c_str());
+      // roscpp answers the call with the message (dynparam shows it), and logs it once more as
+      // "Exception thrown while processing service call": nothing changed.
+      throw;
     }
     current_ = next;
     for (const auto& [key, value] : changed) setParam(key, value);

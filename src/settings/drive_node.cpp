@@ -197,9 +197,13 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
 
 const std::vector<std::string>& driveReconfigurableKeys() {
   static const std::vector<std::string> keys = {
-      "compensation_enabled", "compensation_gain",  "wheel_speed_max", "platform_speed_max",
-      "wheel_accel_max",      "platform_accel_max", "cmd_vel_timeout", "publish_rate",
-      "enable_odom_tf"};
+      "compensation_enabled",    "compensation_gain",
+      "wheel_speed_max",         "platform_speed_max",
+      "wheel_accel_max",         "platform_accel_max",
+      "cmd_vel_timeout",         "publish_rate",
+      "enable_odom_tf",          "dynamic_limits",
+      "dynamic_torque_fraction", "dynamic_traction_use_max",
+      "dynamic_margin_min"};
   return keys;
 }
 

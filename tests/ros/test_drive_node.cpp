@@ -490,6 +490,45 @@ TEST_F(DriveNodeTest, DynamicReconfigureRefusesWhatTheSchemaRefusesNeverClamps) 
   setDouble("cmd_vel_timeout", 0.5);
 }
 
+// The dynamic limiter and its bounds change at run time as the kinematic limits do (a new user
+// found `dynparam set /drive_node dynamic_limits true` refused): on, chassis_state and the
+// diagnostics say so; a bound outside its range is refused like any other.
+TEST_F(DriveNodeTest, TheDynamicLimiterAndItsBoundsChangeAtRunTime) {
+  ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
+  const auto setLimiter = [](bool on) {
+    dynamic_reconfigure::Reconfigure srv;
+    dynamic_reconfigure::BoolParameter b;
+    b.name = "dynamic_limits";
+    b.value = on;
+    srv.request.config.bools.push_back(b);
+    EXPECT_TRUE(ros::service::call("drive_node/set_parameters", srv));
+    for (const auto& x : srv.response.config.bools) {
+      if (x.name == "dynamic_limits") return static_cast<bool>(x.value);
+    }
+    ADD_FAILURE() << "no dynamic_limits in the reconfigure answer";
+    return !on;
+  };
+  EXPECT_TRUE(setLimiter(true));
+  EXPECT_TRUE(s.waitFor(2.5, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.state.dynamic_limits && s.diagnostic("drive_node: dynamics/dynamic limiter") == "on";
+  }));
+  EXPECT_TRUE(refused("dynamic_torque_fraction", 0.0));  // (0, 1]
+  EXPECT_TRUE(refused("dynamic_traction_use_max", 1.01));
+  EXPECT_TRUE(refused("dynamic_margin_min", 0.51));  // [0, 0.5] m
+  EXPECT_DOUBLE_EQ(
+      reconfigured(setDouble("dynamic_torque_fraction", 0.5), "dynamic_torque_fraction"), 0.5);
+  double held = 0;
+  EXPECT_TRUE(ros::param::get("drive_node/dynamic_torque_fraction", held));
+  EXPECT_DOUBLE_EQ(held, 0.5);
+  setDouble("dynamic_torque_fraction", 0.9);  // config/drive.yaml's, for the other cases
+  EXPECT_FALSE(setLimiter(false));
+  EXPECT_TRUE(s.waitFor(2.5, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return !s.state.dynamic_limits && s.diagnostic("drive_node: dynamics/dynamic limiter") == "off";
+  }));
+}
+
 TEST_F(DriveNodeTest, ABadParameterMakesTheNodeExitNamingIt) {
   auto run = [](std::vector<std::string> args) {
     odd::test::Process p(args, "/tmp/odd_bad_drive_node.log");
