@@ -46,7 +46,8 @@ bool beta_measured           # true: the PLC's encoder; false: estimated from th
 float64 gamma_in             # of the input velocity (the command before compensation)
 float64 gamma_out            # of the output velocity (after compensation)
 float64 gamma_goal           # eq. 22 for the input's path turn rate
-float64 gamma_err            # wrap(gamma_in - gamma_goal)
+float64 gamma_err            # wrap(gamma_in - gamma_goal); with COMPENSATION_STOPPED (no input
+                             # velocity, so no gamma) gamma_in 0, gamma_goal pi and gamma_err 0
 float64 gamma_measured       # of the measured velocity of the platform axis
 int8 region                  # of the output velocity: REGION_*
 int8 region_measured         # of the measured velocity

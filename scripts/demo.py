@@ -44,7 +44,7 @@ def headline(s: dict) -> str:
         parts.append(f"peak friction demand {s['peak_friction_demand_n']['value']:.1f} N")
         use = s["peak_traction_use"]["value"]  # null in the JSON when a contact lost its load
         finite = use is not None and math.isfinite(use)
-        parts.append(f"peak traction use {use:.2f} of mu N" if finite
+        parts.append(f"peak traction use {use:.2f} (friction over mu N)" if finite
                      else "peak traction use unbounded (a contact lost its load)")
     parts.append(f"max path error {s['max_path_error_m']:.3f} m")
     return "; ".join(parts)

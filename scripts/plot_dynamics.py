@@ -74,6 +74,7 @@ def main() -> int:
     ax.legend(loc="upper left")
     fig.tight_layout()
     fig.savefig(sys.argv[3], dpi=100)
+    print(f"plot_dynamics: wrote {sys.argv[3]}")
     return 0
 
 

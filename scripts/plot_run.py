@@ -138,6 +138,7 @@ def main() -> int:
     plot_path(run, traj, ref, s)
     plot_angles(run, traj, s)
     plot_velocities(run, traj, s)
+    print(f"plot_run: wrote {run}/{{path,angles,velocities}}.png")
     return 0
 
 

@@ -147,6 +147,12 @@ TEST(Cli, SummarizePathAndNodesAnswerForAScenario) {
   EXPECT_NEAR(y["physics_node"]["initial_chassis_yaw"].as<double>(), deg2rad(179.0), 1e-12);
   EXPECT_TRUE(y["drive_node"]["compensation_enabled"].as<bool>());
   EXPECT_EQ(y["drive_node"]["compensation_bands"].size(), 1u);
+  // Each number in its shortest spelling that reads back the same (yaml-cpp's own wrote 1e-06
+  // as 9.9999999999999995e-07).
+  EXPECT_NE(r.output.find("initial_chassis_yaw: 3.12413936106985\n"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("99999999"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("00000000"), std::string::npos) << r.output;
 }
 
 // Issue 17: the runner with drive_node's dynamic limiter, its bounds from a file of drive_node's

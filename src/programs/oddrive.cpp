@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -90,6 +91,10 @@ int simulate(const SimulateArgs& a) {
       "  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
       odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
       odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
+  if (m.t_caster_departed) {  // swung 0.1 rad from where it started (Fig. 17)
+    std::printf("  the caster left its initial angle (by 0.1 rad) at t = %.3f s\n",
+                *m.t_caster_departed);
+  }
   for (const odd::DisturbanceReport& h : m.disturbances) {
     const bool last = &h == &m.disturbances.back();
     std::printf("  %s at %.2f s for %.3f s: heading swung %.1f deg, %.2f deg off %s",
@@ -111,7 +116,7 @@ int simulate(const SimulateArgs& a) {
     // is unbounded, and says so in words rather than as "inf".
     char use[64] = "unbounded (a contact lost its load)";
     if (std::isfinite(m.peak_traction_use.value)) {
-      std::snprintf(use, sizeof use, "%.2f of mu N", m.peak_traction_use.value);
+      std::snprintf(use, sizeof use, "%.2f (friction over mu N)", m.peak_traction_use.value);
     }
     std::printf("  peak friction demand %.1f N (t = %.3f s), peak traction use %s\n",
                 m.peak_friction_demand.value, m.peak_friction_demand.t, use);
@@ -173,7 +178,8 @@ int summarize(const SummarizeArgs& a) {
 int path(const PathArgs& a) {
   const odd::Scenario sc = odd::loadScenario(a.scenario);
   if (sc.command != odd::CommandKind::kPath) {
-    throw odd::config::Error(a.scenario + ": its command is a velocity profile, not a path");
+    throw odd::config::Error(
+        a.scenario + ": its command is a trapezoid or a profile (velocities in time), not a path");
   }
   if (a.step > 0) {
     std::printf("x,y\n");
@@ -187,10 +193,29 @@ int path(const PathArgs& a) {
   return 0;
 }
 
+// Each number of the tree in its shortest spelling that reads back the same: yaml-cpp writes a
+// double with 17 digits (1e-06 as 9.9999999999999995e-07).
+void shortestNumbers(YAML::Node n) {
+  if (n.IsScalar()) {
+    const std::string& text = n.Scalar();
+    char* end = nullptr;
+    const double x = std::strtod(text.c_str(), &end);
+    if (!text.empty() && *end == '\0' && std::isfinite(x)) {
+      n = odd::config::detail::formatNumber(x);
+    }
+  } else if (n.IsSequence()) {
+    for (std::size_t i = 0; i < n.size(); ++i) shortestNumbers(n[i]);
+  } else if (n.IsMap()) {
+    for (auto kv : n) shortestNumbers(kv.second);
+  }
+}
+
 int nodes(const FileArg& a) {
   const odd::Scenario sc = odd::loadScenario(a.file);
+  YAML::Node parameters = odd::settings::scenarioNodeParameters(sc, sc.robot());
+  shortestNumbers(parameters);
   YAML::Emitter e;
-  e << odd::settings::scenarioNodeParameters(sc, sc.robot());
+  e << parameters;
   std::printf("%s\n", e.c_str());
   return 0;
 }
