@@ -152,6 +152,8 @@ TEST(Cli, SummarizePathAndNodesAnswerForAScenario) {
   EXPECT_NE(r.output.find("initial_chassis_yaw: 3.12413936106985\n"), std::string::npos)
       << r.output;
   EXPECT_EQ(r.output.find("99999999"), std::string::npos) << r.output;
+  // with a point before an exponent, which PyYAML (tests/e2e, rosparam) needs to see a float
+  EXPECT_NE(r.output.find("compensation_min_speed: 1.0e-06\n"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("00000000"), std::string::npos) << r.output;
 }
 

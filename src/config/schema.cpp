@@ -231,8 +231,8 @@ std::string formatNumber(double x) {
     if (std::strtod(buf, nullptr) == x) break;
   }
   std::string s = buf;
-  // A number stays a number when read as YAML: 1 -> 1, 1e+07 -> 1e+07 (rosparam reads "1e7" as
-  // a string, but 1e+07 as a float).
+  // A number stays a number when yaml-cpp reads it back: 1 -> 1, 1e+07 -> 1e+07. (PyYAML, and
+  // so rosparam, reads an exponent without a point as a string: 1e+07, but 1.0e+07 is a float.)
   return s;
 }
 

@@ -194,14 +194,20 @@ int path(const PathArgs& a) {
 }
 
 // Each number of the tree in its shortest spelling that reads back the same: yaml-cpp writes a
-// double with 17 digits (1e-06 as 9.9999999999999995e-07).
+// double with 17 digits (1e-06 as 9.9999999999999995e-07). An exponent gets a point before it
+// (1.0e-06): PyYAML, which tests/e2e and rosparam read this with, takes 1e-06 for a string.
 void shortestNumbers(YAML::Node n) {
   if (n.IsScalar()) {
     const std::string& text = n.Scalar();
     char* end = nullptr;
     const double x = std::strtod(text.c_str(), &end);
     if (!text.empty() && *end == '\0' && std::isfinite(x)) {
-      n = odd::config::detail::formatNumber(x);
+      std::string shortest = odd::config::detail::formatNumber(x);
+      const std::size_t e = shortest.find('e');
+      if (e != std::string::npos && shortest.find('.') == std::string::npos) {
+        shortest.insert(e, ".0");
+      }
+      n = shortest;
     }
   } else if (n.IsSequence()) {
     for (std::size_t i = 0; i < n.size(); ++i) shortestNumbers(n[i]);
