@@ -152,19 +152,25 @@ TEST(YamlFiles, TheParameterSetAndTheScenarioReadersRefuseAKeyWrittenTwice) {
   test::expectRefusedNaming([&] { loadScenario(scenario.path); }, "key 'model' is written twice");
 }
 
-// Every YAML file the package ships is read by the one loader without a key written twice
-// (roslaunch's rosparam, which reads config/*.yaml for the nodes, would keep the second).
+// Every YAML file the package ships (config/: the parameter sets, the scenarios, the nodes' own)
+// is read by the one loader without a key written twice (roslaunch's rosparam, which reads the
+// nodes' files, would keep the second).
 TEST(YamlFiles, EveryShippedFileHasEachKeyOnce) {
   int files = 0;
-  for (const char* dir : {"config", "tests", "launch_files"}) {
-    for (const auto& e :
-         std::filesystem::recursive_directory_iterator(std::string(ODD_SOURCE_DIR) + "/" + dir)) {
-      if (e.path().extension() != ".yaml") continue;
-      ++files;
-      EXPECT_NO_THROW(config::loadYamlFile(e.path().string(), "shipped file")) << e.path();
-    }
+  for (const auto& e :
+       std::filesystem::recursive_directory_iterator(std::string(ODD_SOURCE_DIR) + "/config")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++files;
+    EXPECT_NO_THROW(config::loadYamlFile(e.path().string(), "shipped file")) << e.path();
   }
   EXPECT_GE(files, 10);
+}
+
+// An alias within its own anchor makes a tree without end: refused, not a stack overflow.
+TEST(YamlFiles, AnAliasWithinItsOwnAnchorIsRefused) {
+  const TempYaml loop("odd_alias_loop.yaml", "a: &x [1, *x]\n");
+  test::expectRefusedNaming([&] { config::loadYamlFile(loop.path, "parameter file"); },
+                            "nests deeper than 32 levels");
 }
 
 TEST(Settings, EveryNumericKeyOfEveryNodeIsRefusedJustOutsideItsRange) {

@@ -75,11 +75,19 @@ TextRule orEmpty(TextRule r) {
 
 namespace {
 // Throws for the first key written twice in a map of `node` or of any map within it; `at` is
-// the node's path ("" at the top, then `bands[0]/speed_min` as apply() names keys).
-void refuseRepeatedKeys(const YAML::Node& node, const std::string& at, const std::string& path) {
+// the node's path ("" at the top, then `bands[0]/speed_min` as apply() names keys). Deeper than
+// any configuration nests is refused too: an alias within its own anchor (`&a [*a]`) makes a
+// tree without end.
+void refuseRepeatedKeys(const YAML::Node& node, const std::string& at, const std::string& path,
+                        int depth = 0) {
+  constexpr int kDeepest = 32;
+  if (depth > kDeepest && (node.IsSequence() || node.IsMap())) {
+    throw Error(path + ": '" + at + "' nests deeper than " + std::to_string(kDeepest) +
+                " levels (an alias within its own anchor?)");
+  }
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i) {
-      refuseRepeatedKeys(node[i], at + "[" + std::to_string(i) + "]", path);
+      refuseRepeatedKeys(node[i], at + "[" + std::to_string(i) + "]", path, depth + 1);
     }
   } else if (node.IsMap()) {
     std::map<std::string, int> first_line;  // a key's text -> its line (1-based)
@@ -95,7 +103,7 @@ void refuseRepeatedKeys(const YAML::Node& node, const std::string& at, const std
                       "): which one holds would depend on the reader");
         }
       }
-      refuseRepeatedKeys(kv.second, key, path);
+      refuseRepeatedKeys(kv.second, key, path, depth + 1);
     }
   }
 }
@@ -108,6 +116,8 @@ YAML::Node loadYamlFile(const std::string& path, const std::string& what) {
   YAML::Node doc;
   try {
     doc = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw Error(what + " '" + path + "' cannot be read");
   } catch (const YAML::Exception& e) {
     throw Error(path + ": YAML syntax error: " + e.what());
   }

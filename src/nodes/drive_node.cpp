@@ -657,11 +657,15 @@ class DriveNode {
   // A request that passed the schema (reconfigure.h); config::Error refuses it, changing nothing.
   void onReconfigure(const odd::settings::DriveNode& n) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const bool was_limiting = core_.settings().dynamics.enabled;
+    const odd::DynamicBounds before = core_.settings().dynamics;
     core_.reconfigure(odd::settings::driveSettings(n, np_.robot));
-    if (core_.settings().dynamics.enabled != was_limiting) {
-      ROS_INFO("drive_node: the dynamic limiter is %s",
-               core_.settings().dynamics.enabled ? "on" : "off");
+    const odd::DynamicBounds& after = core_.settings().dynamics;
+    if (after.enabled != before.enabled) {
+      ROS_INFO("drive_node: the dynamic limiter is %s", after.enabled ? "on" : "off");
+    }
+    if (after.enabled != before.enabled || after.torque_fraction != before.torque_fraction ||
+        after.traction_use != before.traction_use || after.margin != before.margin) {
+      resetDynamicsExtremes();
     }
     np_.node = n;
     enable_odom_tf_ = n.enable_odom_tf;
@@ -771,6 +775,9 @@ class DriveNode {
   void diagDynamics(Status& st) {
     const odd::DynamicBounds& b = core_.settings().dynamics;
     st.add("dynamic limiter", b.enabled ? "on" : "off");
+    st.addf("torque bound [% of the limit]", "%.1f", 100.0 * b.torque_fraction);
+    st.addf("traction use bound", "%.3f", b.traction_use);
+    st.addf("dynamic margin bound [m]", "%.3f", b.margin);
     st.add("largest predicted torque [% of the limit]", 100.0 * torque_share_max_);
     st.add("largest predicted traction use", traction_use_max_);
     st.add("smallest predicted dynamic margin [m]", margin_min_);
@@ -791,6 +798,11 @@ class DriveNode {
       st.summary(Status::WARN, "the commands ask beyond the bounds (" + beyond +
                                    "); ~dynamic_limits is off");
     }
+    resetDynamicsExtremes();
+  }
+  // The predicted demand's extremes start anew: at each diagnostics period, and where the bounds
+  // change (judged by the new ones, the old demand would read as limited or as crossing).
+  void resetDynamicsExtremes() {
     torque_share_max_ = traction_use_max_ = 0.0;
     margin_min_ = margin_excess_min_ = std::numeric_limits<double>::infinity();
     slowing_periods_ = 0;

@@ -92,7 +92,7 @@ int simulate(const SimulateArgs& a) {
       odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
       odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
   if (m.t_caster_departed) {  // swung 0.1 rad from where it started (Fig. 17)
-    std::printf("  the caster left its initial angle (by 0.1 rad) at t = %.3f s\n",
+    std::printf("  the caster left its initial angle (by more than 0.1 rad) at t = %.3f s\n",
                 *m.t_caster_departed);
   }
   for (const odd::DisturbanceReport& h : m.disturbances) {
@@ -193,15 +193,16 @@ int path(const PathArgs& a) {
   return 0;
 }
 
-// Each number of the tree in its shortest spelling that reads back the same: yaml-cpp writes a
-// double with 17 digits (1e-06 as 9.9999999999999995e-07). An exponent gets a point before it
+// Each double of the tree in its shortest spelling that reads back the same: yaml-cpp writes a
+// double with 17 digits (1e-06 as 9.9999999999999995e-07). Only what it wrote for a double is
+// spelt anew (a string "1.10" or "01" stays as it is). An exponent gets a point before it
 // (1.0e-06): PyYAML, which tests/e2e and rosparam read this with, takes 1e-06 for a string.
 void shortestNumbers(YAML::Node n) {
   if (n.IsScalar()) {
     const std::string& text = n.Scalar();
     char* end = nullptr;
     const double x = std::strtod(text.c_str(), &end);
-    if (!text.empty() && *end == '\0' && std::isfinite(x)) {
+    if (!text.empty() && *end == '\0' && std::isfinite(x) && YAML::Node(x).Scalar() == text) {
       std::string shortest = odd::config::detail::formatNumber(x);
       const std::size_t e = shortest.find('e');
       if (e != std::string::npos && shortest.find('.') == std::string::npos) {

@@ -492,7 +492,8 @@ TEST_F(DriveNodeTest, DynamicReconfigureRefusesWhatTheSchemaRefusesNeverClamps) 
 
 // The dynamic limiter and its bounds change at run time as the kinematic limits do (a new user
 // found `dynparam set /drive_node dynamic_limits true` refused): on, chassis_state and the
-// diagnostics say so; a bound outside its range is refused like any other.
+// diagnostics say so; a bound outside its range is refused like any other, one inside it is the
+// drive's at once (the diagnostics tell the bounds in effect).
 TEST_F(DriveNodeTest, TheDynamicLimiterAndItsBoundsChangeAtRunTime) {
   ASSERT_TRUE(ros::service::waitForService("drive_node/set_parameters", ros::Duration(5)));
   const auto setLimiter = [](bool on) {
@@ -521,7 +522,18 @@ TEST_F(DriveNodeTest, TheDynamicLimiterAndItsBoundsChangeAtRunTime) {
   double held = 0;
   EXPECT_TRUE(ros::param::get("drive_node/dynamic_torque_fraction", held));
   EXPECT_DOUBLE_EQ(held, 0.5);
+  setDouble("dynamic_traction_use_max", 0.6);
+  setDouble("dynamic_margin_min", 0.05);
+  // The drive itself keeps them: its diagnostics tell the bounds in effect.
+  EXPECT_TRUE(s.waitFor(2.5, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.diagnostic("drive_node: dynamics/torque bound [% of the limit]") == "50.0" &&
+           s.diagnostic("drive_node: dynamics/traction use bound") == "0.600" &&
+           s.diagnostic("drive_node: dynamics/dynamic margin bound [m]") == "0.050";
+  }));
   setDouble("dynamic_torque_fraction", 0.9);  // config/drive.yaml's, for the other cases
+  setDouble("dynamic_traction_use_max", 0.8);
+  setDouble("dynamic_margin_min", 0.02);
   EXPECT_FALSE(setLimiter(false));
   EXPECT_TRUE(s.waitFor(2.5, [&] {
     std::lock_guard<std::mutex> l(s.mutex);
