@@ -166,6 +166,21 @@ TEST(YamlFiles, EveryShippedFileHasEachKeyOnce) {
   EXPECT_GE(files, 10);
 }
 
+// A number as the schema writes it (tables, oddrive nodes, dynamic_reconfigure's values): the
+// shortest text that reads back as the same double, with a point before an exponent, without
+// which PyYAML (rosparam, tests/e2e) reads 1e-06 as a string.
+TEST(YamlFiles, NumbersAreWrittenToReadBackTheSameAlsoInPyYaml) {
+  EXPECT_EQ(config::detail::formatNumber(1e-6), "1.0e-06");
+  EXPECT_EQ(config::detail::formatNumber(1e7), "10000000");
+  EXPECT_EQ(config::detail::formatNumber(1e20), "1.0e+20");
+  EXPECT_EQ(config::detail::formatNumber(2.5e-7), "2.5e-07");
+  EXPECT_EQ(config::detail::formatNumber(0.004), "0.004");
+  EXPECT_EQ(config::detail::formatNumber(100), "100");
+  for (const double x : {1e-6, 2.5e-7, 0.1, 1.0 / 3.0, 3.141592653589793, 1e300, -4e-12}) {
+    EXPECT_EQ(YAML::Load(config::detail::formatNumber(x)).as<double>(), x);
+  }
+}
+
 // An alias within its own anchor makes a tree without end: refused, not a stack overflow.
 TEST(YamlFiles, AnAliasWithinItsOwnAnchorIsRefused) {
   const TempYaml loop("odd_alias_loop.yaml", "a: &x [1, *x]\n");

@@ -241,8 +241,10 @@ std::string formatNumber(double x) {
     if (std::strtod(buf, nullptr) == x) break;
   }
   std::string s = buf;
-  // A number stays a number when yaml-cpp reads it back: 1 -> 1, 1e+07 -> 1e+07. (PyYAML, and
-  // so rosparam, reads an exponent without a point as a string: 1e+07, but 1.0e+07 is a float.)
+  // A number stays the same number when read as YAML, by yaml-cpp and by PyYAML (rosparam,
+  // tests/e2e), which takes an exponent without a point for a string: 1 -> 1, 1e+07 -> 1.0e+07.
+  const std::size_t e = s.find('e');
+  if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
   return s;
 }
 

@@ -193,22 +193,17 @@ int path(const PathArgs& a) {
   return 0;
 }
 
-// Each double of the tree in its shortest spelling that reads back the same: yaml-cpp writes a
-// double with 17 digits (1e-06 as 9.9999999999999995e-07). Only what it wrote for a double is
-// spelt anew (a string "1.10" or "01" stays as it is). An exponent gets a point before it
-// (1.0e-06): PyYAML, which tests/e2e and rosparam read this with, takes 1e-06 for a string.
+// Each double of the tree in its shortest spelling that reads back the same (formatNumber, also
+// for PyYAML, which tests/e2e and rosparam read this with): yaml-cpp writes a double with 17
+// digits (1e-06 as 9.9999999999999995e-07). Only what it wrote for a double is spelt anew (a
+// string "1.10" or "01" stays as it is).
 void shortestNumbers(YAML::Node n) {
   if (n.IsScalar()) {
     const std::string& text = n.Scalar();
     char* end = nullptr;
     const double x = std::strtod(text.c_str(), &end);
     if (!text.empty() && *end == '\0' && std::isfinite(x) && YAML::Node(x).Scalar() == text) {
-      std::string shortest = odd::config::detail::formatNumber(x);
-      const std::size_t e = shortest.find('e');
-      if (e != std::string::npos && shortest.find('.') == std::string::npos) {
-        shortest.insert(e, ".0");
-      }
-      n = shortest;
+      n = odd::config::detail::formatNumber(x);
     }
   } else if (n.IsSequence()) {
     for (std::size_t i = 0; i < n.size(); ++i) shortestNumbers(n[i]);

@@ -91,7 +91,7 @@ bool boolean(const YAML::Node& v, const std::string& section, const std::string&
              const std::string& origin);
 std::string text(const YAML::Node& v, const FieldInfo& f, const std::string& section,
                  const std::string& path, const std::string& origin);
-/// The shortest text that reads back as x.
+/// The shortest text that reads back as x, as YAML too (a point before an exponent: 1.0e-06).
 std::string formatNumber(double x);
 /// x to 12 digits, for messages about values converted back to their units (30, not
 /// 29.999999999999996 deg).
