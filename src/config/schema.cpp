@@ -242,7 +242,7 @@ std::string formatNumber(double x) {
   }
   std::string s = buf;
   // A number stays the same number when read as YAML, by yaml-cpp and by PyYAML (rosparam,
-  // tests/e2e), which takes an exponent without a point for a string: 1 -> 1, 1e+07 -> 1.0e+07.
+  // tests/e2e), which takes an exponent without a point for a string: 1e-06 -> 1.0e-06.
   const std::size_t e = s.find('e');
   if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
   return s;

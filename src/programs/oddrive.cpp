@@ -91,7 +91,7 @@ int simulate(const SimulateArgs& a) {
       "  theta_c %.2f -> %.2f deg, max |gamma_err| in pull %.3f deg, max path error %.4f m\n",
       odd::rad2deg(m.theta_c_initial), odd::rad2deg(m.theta_c_final),
       odd::rad2deg(m.max_abs_gamma_err), m.max_path_error);
-  if (m.t_caster_departed) {  // swung 0.1 rad from where it started (Fig. 17)
+  if (m.t_caster_departed) {  // its swing away from where it started (Fig. 17)
     std::printf("  the caster left its initial angle (by more than 0.1 rad) at t = %.3f s\n",
                 *m.t_caster_departed);
   }
