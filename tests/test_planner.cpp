@@ -484,6 +484,35 @@ TEST(Planner, APathSentAgainWhileDrivenGoesOnFromWhereTheRobotIs) {
       << b.status().reason;
 }
 
+// Poses are joined by biarcs. A pose 2 cm behind the one before it (a recorded path's jitter
+// at a stop) facing 0.6 deg off its way put the biarc's joint 4 m to its side, and the plan was
+// a loop of 12.5 m; facing exactly its way, no biarc exists. Both are refused naming the poses;
+// a pose facing back where the path turns back is a U-turn and driven.
+TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
+  for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
+    SCOPED_TRACE(toString(strategy));
+    DriveLoop loop(kPi);  // pulling along +x
+    Planner planner(loop.p, settings(strategy));
+    EXPECT_FALSE(
+        planner.setPath(0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {1.98, 0, 0.01}, {4, 0, 0}}));
+    EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
+    EXPECT_NE(planner.status().reason.find("joining pose 1 at (2 m, 0 m) to pose 2 at (1.98 m, "
+                                           "0 m) takes a loop of 12.5 m (0.02 m apart)"),
+              std::string::npos)
+        << planner.status().reason;
+    EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {1.98, 0, 0}, {4, 0, 0}}));
+    EXPECT_NE(planner.status().reason.find("no biarc joins pose 1 at (2 m, 0 m) to pose 2"),
+              std::string::npos)
+        << planner.status().reason;
+    // A repeated pose (within 1 cm) is left out, and counts in the poses' numbers; the U-turn
+    // of radius 0.7 m is planned as it is: 2 m, a half circle, 2 m.
+    ASSERT_TRUE(planner.setPath(
+        0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {2.005, 0, 0}, {2, 1.4, kPi}, {0, 1.4, kPi}}))
+        << planner.status().reason;
+    EXPECT_NEAR(polylineLength(planner.plannedPath()), 4.0 + kPi * 0.7, 0.3);
+  }
+}
+
 // Strategy B joins a path sent while driving on the nearest stretch running its way: not on a
 // leg passing the robot the other way, though nearer. A path sent again at its end: arrived.
 TEST(Planner, StrategyBJoinsAPathWhereItRunsTheRobotsWay) {

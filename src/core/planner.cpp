@@ -18,6 +18,37 @@ std::string metres(double d) {
   return os.str();
 }
 
+// The biarc from `from` to `to` (the pair of arcs biarc() made) as a path's piece, or why not:
+// where the second pose lies behind the first and faces nearly its way the biarc's joint lies
+// far off, a loop of any length (946 m in one case). A turn to the second pose at the tightest
+// radius needs a circle and three times the distance at most, so a longer biarc is refused.
+std::optional<std::string> biarcLoopProblem(const std::pair<Segment, Segment>& arcs,
+                                            const Vec2& from, const Vec2& to, double min_radius) {
+  const double chord = (to - from).norm();
+  const double loop = arcs.first.length + arcs.second.length;
+  if (loop <= 3.0 * chord + 2.0 * kPi * min_radius) return std::nullopt;
+  return "takes a loop of " + metres(loop) + " (" + metres(chord) + " apart)";
+}
+
+// The points of a path kept: the first, then each at least 1 cm from the one kept before it
+// (a repeated pose is left out), as indices into xs; or why there are none to drive (a
+// non-finite coordinate, fewer than two kept).
+std::optional<std::vector<size_t>> distinctPoints(const std::vector<Vec2>& xs, std::string* why) {
+  std::vector<size_t> kept;
+  for (size_t k = 0; k < xs.size(); ++k) {
+    if (!xs[k].allFinite()) {
+      *why = "the path has a non-finite pose";
+      return std::nullopt;
+    }
+    if (kept.empty() || (xs[k] - xs[kept.back()]).norm() >= 0.01) kept.push_back(k);
+  }
+  if (kept.size() < 2) {
+    *why = "the path has fewer than two distinct poses";
+    return std::nullopt;
+  }
+  return kept;
+}
+
 // Strategy B's curvature ramps, fitted into the shortest segment (the short arc of a goal
 // nearly ahead).
 double rampFor(const Path& reference, double ramp_length) {
@@ -190,14 +221,9 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
         if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
-        // A pose behind the robot and facing nearly its way puts the biarc's joint far off:
-        // a loop of any length. A return to the path at the tightest radius needs a circle
-        // and three times the distance at most.
-        const double chord = (first.position - q.p()).norm();
-        const double loop = arcs->first.length + arcs->second.length;
-        if (loop > 3.0 * chord + 2.0 * kPi * s_.minRadius(p_.d1)) {
+        if (const auto loop = biarcLoopProblem(*arcs, q.p(), first.position, s_.minRadius(p_.d1))) {
           throw config::Error("joining the path at (" + metres(first.position.x()) + ", " +
-                              metres(first.position.y()) + ") takes a loop of " + metres(loop) +
+                              metres(first.position.y()) + ") " + *loop +
                               ": send a path that starts ahead of the robot");
         }
         from_robot.appendSegment(arcs->first);
@@ -335,56 +361,55 @@ std::optional<std::string> readPathPoses(const std::vector<Vec2>& positions,
 
 bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
                       const Vec2& v) {
-  Path path;
-  Vec2 last = Vec2::Zero();
-  double last_heading = 0;
-  bool first = true;
+  std::vector<Vec2> positions;
   for (const Pose2& pose : poses) {
-    const Vec2 x(pose[0], pose[1]);
-    if (!(x.allFinite() && std::isfinite(pose[2]))) {
+    if (!std::isfinite(pose[2])) {
       fail("the path has a non-finite pose");
       return false;
     }
-    if (first) {
-      path = Path(x, pose[2]);
-      first = false;
-    } else if ((x - last).norm() < 0.01) {
-      continue;  // a repeated pose
-    } else {
-      const auto arcs = biarc(last, last_heading, x, pose[2]);
-      if (!arcs) {
-        fail("no G1 connection between the path's poses before (" + metres(x.x()) + ", " +
-             metres(x.y()) + ")");
-        return false;
-      }
-      path.appendSegment(arcs->first);
-      path.appendSegment(arcs->second);
-    }
-    last = x;
-    last_heading = pose[2];
+    positions.emplace_back(pose[0], pose[1]);
   }
-  if (path.empty()) {
-    fail("the path has fewer than two distinct poses");
+  std::string why;
+  const std::optional<std::vector<size_t>> kept = distinctPoints(positions, &why);
+  if (!kept) {
+    fail(why);
     return false;
   }
-  return follow(t, q, v, path, last);
+  const auto at = [&](size_t k) {
+    return "pose " + std::to_string(k) + " at (" + metres(positions[k].x()) + ", " +
+           metres(positions[k].y()) + ")";
+  };
+  Path path(positions[kept->front()], poses[kept->front()][2]);
+  for (size_t i = 1; i < kept->size(); ++i) {
+    const size_t a = (*kept)[i - 1], b = (*kept)[i];
+    const auto arcs = biarc(positions[a], poses[a][2], positions[b], poses[b][2]);
+    if (!arcs) {
+      fail("no biarc joins " + at(a) + " to " + at(b));
+      return false;
+    }
+    if (const auto loop =
+            biarcLoopProblem(*arcs, positions[a], positions[b], s_.minRadius(p_.d1))) {
+      fail("joining " + at(a) + " to " + at(b) + " " + *loop +
+           ": the second lies behind the first, facing nearly its way");
+      return false;
+    }
+    path.appendSegment(arcs->first);
+    path.appendSegment(arcs->second);
+  }
+  return follow(t, q, v, path, positions[kept->back()]);
 }
 
 bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>& given,
                       const Vec2& v) {
-  std::vector<Vec2> points;  // a point within 1 cm of the last one left out
-  for (const Vec2& x : given) {
-    if (!x.allFinite()) {
-      fail("the path has a non-finite pose");
-      return false;
-    }
-    if (points.empty() || (x - points.back()).norm() >= 0.01) points.push_back(x);
-  }
-  if (points.size() >= 2) points.back() = given.back();  // the goal's pose, not the last cell's
-  if (points.size() < 2) {
-    fail("the path has fewer than two distinct poses");
+  std::string why;
+  const std::optional<std::vector<size_t>> kept = distinctPoints(given, &why);
+  if (!kept) {
+    fail(why);
     return false;
   }
+  std::vector<Vec2> points;  // a point within 1 cm of the last one left out
+  for (const size_t k : *kept) points.push_back(given[k]);
+  points.back() = given.back();  // the goal's pose, not the last cell's
   // A plan from the robot to where it is (a global planner's replan at the goal): arrived.
   if ((points.back() - q.p()).norm() <= s_.xy_tolerance) {
     goal_ = points.back();
@@ -409,7 +434,6 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
   if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= 0.01) {
     corners.front() = q.p();
   }
-  std::string why;
   // Just over the smallest radius: an arc at it exactly may round below the strategies' rule.
   const std::optional<Path> path =
       filletedPolyline(corners, tolerance, s_.minRadius(p_.d1) * (1.0 + 1e-9), &why);
