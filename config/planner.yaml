@@ -7,7 +7,7 @@ period: 0.004          # one setpoint per bridge period
 radius_margin: 1.5     # arcs not tighter than radius_margin x d1 (rule 2)
 replan_period: 0.5     # strategy A
 lookahead: 1.0         # strategy A's merge distance; B's join ahead on a path under the robot
-ramp_length: 0.3       # strategy B's curvature ramps
+ramp_length: 0.3       # strategy B's curvature ramps (at most the shorter segment at each junction)
 xy_tolerance: 0.1
 point_path_tolerance: 0.05  # a global planner's plan: thinned, and its corners rounded, within this
 yaw_tolerance: 0.1

@@ -107,6 +107,38 @@ TEST(AxleIcr, CurvatureRampsUniformlyBetweenArcs) {
   EXPECT_NEAR(b.curvature(s1 + 0.6), -0.125, 1e-12);
 }
 
+// A junction's ramp is at most the shorter segment there, and a short piece shortens only the
+// ramps at its own ends: a 2 mm straight between two arcs (a filleted plan's leftover) made
+// every ramp of the path 2 mm, a step of the curvature (and of the velocity's direction) at
+// each junction.
+TEST(AxleIcr, AShortPieceShortensOnlyItsOwnRamps) {
+  Path path(Vec2::Zero(), 0.0);
+  path.append(0.0, 2.0);    // junction 1 at s = 2: line -> arc, ramp 0.3
+  path.append(1.0, 0.5);    // junction 2 at s = 2.5: arc -> 2 mm line, ramp 2 mm
+  path.append(0.0, 0.002);  // junction 3 at s = 2.502: line -> arc, ramp 2 mm
+  path.append(-1.0, 0.5);   // junction 4 at s = 3.002: arc -> line, ramp 0.3
+  path.append(0.0, 2.0);
+  StrategyLimits l = limits();
+  l.radius_margin = 1.0;
+  const AxleIcrStrategy b(0.25, path, 0.3, l);
+  EXPECT_NEAR(b.curvature(1.84), 0.0, 1e-12);
+  EXPECT_NEAR(b.curvature(1.85 + 0.2), 0.2 / 0.3, 1e-12);  // 2 of 3 tenths up the ramp
+  EXPECT_NEAR(b.curvature(2.15), 1.0, 1e-12);
+  EXPECT_NEAR(b.curvature(2.4985), 1.0, 1e-12);  // the arc up to the 2 mm ramp
+  EXPECT_NEAR(b.curvature(2.5), 0.5, 1e-12);
+  EXPECT_NEAR(b.curvature(2.501), 0.0, 1e-12);  // the straight, between its two ramps
+  EXPECT_NEAR(b.curvature(2.502), -0.5, 1e-12);
+  EXPECT_NEAR(b.curvature(2.503), -1.0, 1e-12);
+  EXPECT_NEAR(b.curvature(3.002 - 0.15 + 0.1), -1.0 + 1.0 / 3.0, 1e-12);
+  EXPECT_NEAR(b.curvature(3.16), 0.0, 1e-12);
+  // A ramp longer than every segment: each junction ramps over its shorter segment (Fig. 10's
+  // arcs are 5.2 m and 12.6 m long, its line 5 m).
+  const AxleIcrStrategy whole(0.25, fig10Path(), 100.0, limits());
+  const double s1 = 5.0 * deg2rad(60);
+  EXPECT_NEAR(whole.curvature(s1), 0.5 * (0.2 - 0.125), 1e-12);
+  EXPECT_NEAR(whole.curvature(s1 - 0.25 * s1), 0.2 + 0.25 * (-0.125 - 0.2), 1e-12);
+}
+
 // Runs the arcs scenario with its path scaled and returns the run's summary.
 Summary runArcs(const std::string& file, double scale) {
   Scenario sc = loadScenario(test::sourcePath("config/scenarios/" + file));

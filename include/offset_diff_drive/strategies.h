@@ -93,13 +93,14 @@ struct StrategyLimits {
 /// Strategy B (Figs. 10, 11): every command is an arc whose centre lies on the wheel-axle line
 /// of the chassis at the start of the period, so gamma stays at gamma_goal with no compensation:
 /// the velocity of p is c at angle gamma_goal = pi - asin(d1 kappa) from the chassis axis, with
-/// kappa the path curvature ramped linearly over `ramp_length` [m] around each junction of the
-/// reference. The velocity jumps where the curvature changes; the position error grows with
-/// tighter turns because the direction of motion follows the chassis, not the reference.
-/// Pushing, the same holds with gamma_goal's mirror asin(d1 kappa). With limits.dynamics the
-/// speed profile is bounded by the dynamics along the driven track, from the chassis and
-/// platform headings of the first setpoint's configuration. The profile starts from v0 [m/s]
-/// (a plan made while the robot drives: its speed along the drive direction).
+/// kappa the path curvature ramped linearly around each junction of the reference over
+/// `ramp_length` [m], or over the shorter of the two segments meeting there where that is
+/// shorter (a short piece shortens the ramps at its own ends only). The velocity jumps where the
+/// curvature changes; the position error grows with tighter turns because the direction of motion
+/// follows the chassis, not the reference. Pushing, the same holds with gamma_goal's mirror asin(d1
+/// kappa). With limits.dynamics the speed profile is bounded by the dynamics along the driven
+/// track, from the chassis and platform headings of the first setpoint's configuration. The profile
+/// starts from v0 [m/s] (a plan made while the robot drives: its speed along the drive direction).
 class AxleIcrStrategy : public CommandSource {
  public:
   /// Throws config::Error when the reference breaks the radius rule or a value is invalid (v0
@@ -127,7 +128,7 @@ class AxleIcrStrategy : public CommandSource {
  private:
   double d1_;
   Path reference_;
-  double ramp_length_;
+  std::vector<double> ramps_;  // [m] each junction's ramp, by its second segment's index
   StrategyLimits limits_;
   Drive drive_;
   double v0_;

@@ -49,19 +49,12 @@ std::optional<std::vector<size_t>> distinctPoints(const std::vector<Vec2>& xs, s
   return kept;
 }
 
-// Strategy B's curvature ramps, fitted into the shortest segment (the short arc of a goal
-// nearly ahead).
-double rampFor(const Path& reference, double ramp_length) {
-  for (const Segment& seg : reference.segments()) ramp_length = std::min(ramp_length, seg.length);
-  return ramp_length;
-}
-
 // Where strategy B's reference joins `path` from a robot at x driving along `heading` [rad]:
 // the path's start, unless that lies behind the robot while the path passes within `lead` [m]
 // of it running its way (a path sent again while it is driven, a global planner's replan):
 // then `lead` ahead of the nearest point of those stretches (a leg passing the robot the other
 // way is not one), at most the path's end, and not within `piece` [m] before the end of a
-// segment, whose remainder would shorten every curvature ramp (rampFor) [m along the path].
+// segment, whose remainder would shorten the curvature ramps at its ends [m along the path].
 // A path that starts at the robot (within 1 cm; setPlan puts a global planner's plan there)
 // at another heading is joined `lead` along it: no biarc joins a point to itself.
 double joinAt(const Path& path, const Vec2& x, double heading, double lead, double piece) {
@@ -233,8 +226,8 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
       for (const Segment& seg : rest.segments()) from_robot.appendSegment(seg);
       reference = from_robot;
       tangent_ = nullptr;
-      auto b = std::make_unique<AxleIcrStrategy>(
-          p_.d1, reference, rampFor(reference, s_.ramp_length), s_.limits, s_.drive, v0);
+      auto b = std::make_unique<AxleIcrStrategy>(p_.d1, reference, s_.ramp_length, s_.limits,
+                                                 s_.drive, v0);
       track_ = b->drivenTrack(q.p(), q.thetaC(), 0.05);
       source_ = std::move(b);
     }
@@ -298,8 +291,7 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const
     for (int i = 0; i < 12 && best > 1e-3; ++i) {
       const std::optional<Path> candidate = turnThenStraight(q.p(), heading, radius, aim);
       if (!candidate) break;
-      const AxleIcrStrategy b(p_.d1, *candidate, rampFor(*candidate, s_.ramp_length), s_.limits,
-                              s_.drive);
+      const AxleIcrStrategy b(p_.d1, *candidate, s_.ramp_length, s_.limits, s_.drive);
       const Vec2 miss = goal_ - b.drivenTrack(q.p(), q.thetaC(), 0.005).back();
       if (miss.norm() < best) {
         best = miss.norm();

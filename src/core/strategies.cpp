@@ -139,20 +139,17 @@ void StrategyLimits::validate() const {
 // ------------------------------------------------------------------------------------------
 AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
                                  const StrategyLimits& limits, Drive drive, double v0)
-    : d1_(d1),
-      reference_(std::move(reference)),
-      ramp_length_(ramp_length),
-      limits_(limits),
-      drive_(drive),
-      v0_(v0) {
+    : d1_(d1), reference_(std::move(reference)), limits_(limits), drive_(drive), v0_(v0) {
   limits_.validate();
   if (reference_.empty()) throw config::Error("strategy B: the reference path is empty");
   requireNonNegative(ramp_length, "strategy B", "ramp_length");
   requireNonNegative(v0, "strategy B", "v0");
-  for (const Segment& s : reference_.segments()) {
-    if (ramp_length > s.length) {
-      throw config::Error("strategy B: 'ramp_length' is longer than a segment of the path");
-    }
+  // Each junction's ramp, at most the shorter segment there: half of it lies on each, so the
+  // ramps at the two ends of a segment do not overlap.
+  const auto& segs = reference_.segments();
+  ramps_.assign(segs.size(), 0.0);
+  for (size_t i = 1; i < segs.size(); ++i) {
+    ramps_[i] = std::min({ramp_length, segs[i - 1].length, segs[i].length});
   }
   checkRadiusRule(reference_, d1_, limits_.radius_margin, "strategy B");
   profile_ =
@@ -161,11 +158,11 @@ AxleIcrStrategy::AxleIcrStrategy(double d1, Path reference, double ramp_length,
 
 double AxleIcrStrategy::curvature(double s) const {
   const auto& segs = reference_.segments();
-  const double half = 0.5 * ramp_length_;
-  for (size_t i = 1; i < segs.size() && half > 0.0; ++i) {
+  for (size_t i = 1; i < segs.size(); ++i) {
+    const double half = 0.5 * ramps_[i];
     const double sj = reference_.segmentStart(i);
-    if (s >= sj - half && s < sj + half) {
-      const double u = (s - (sj - half)) / ramp_length_;
+    if (half > 0.0 && s >= sj - half && s < sj + half) {
+      const double u = (s - (sj - half)) / ramps_[i];
       return segs[i - 1].curvature + u * (segs[i].curvature - segs[i - 1].curvature);
     }
   }

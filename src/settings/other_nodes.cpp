@@ -25,7 +25,7 @@ const config::Schema<PlannerNode>& plannerNodeSchema() {
     s.number("lookahead", &P::lookahead).unit("m").range(0.01, 100.0)
         .doc("strategy A's merge distance; B's join ahead on a path under the robot");
     s.number("ramp_length", &P::ramp_length).unit("m").range(0.0, 100.0)
-        .doc("strategy B's curvature ramps");
+        .doc("strategy B's curvature ramps, at most the shorter segment at each junction");
     s.number("xy_tolerance", &P::xy_tolerance).unit("m").range(1e-3, 10.0)
         .doc("arrived within this of the goal");
     s.number("point_path_tolerance", &P::point_path_tolerance).unit("m").range(1e-3, 1.0)
