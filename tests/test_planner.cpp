@@ -497,14 +497,22 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
         planner.setPath(0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {1.98, 0, 0.01}, {4, 0, 0}}));
     EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
     EXPECT_NE(planner.status().reason.find("joining pose 1 at (2 m, 0 m) to pose 2 at (1.98 m, "
-                                           "0 m) takes a loop of 12.5 m (0.02 m apart)"),
+                                           "0 m) (in odom) takes a loop of 12.5 m (0.02 m "
+                                           "apart): send poses that each lie ahead of the one "
+                                           "before"),
               std::string::npos)
         << planner.status().reason;
     EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {1.98, 0, 0}, {4, 0, 0}}));
     EXPECT_NE(planner.status().reason.find("no biarc joins pose 1 at (2 m, 0 m) to pose 2"),
               std::string::npos)
         << planner.status().reason;
-    // A repeated pose (within 1 cm) is left out, and counts in the poses' numbers; the U-turn
+    // A repeated pose (within 1 cm) is left out, and counts in the poses' numbers.
+    EXPECT_FALSE(planner.setPath(
+        0, loop.odom(), {{0, 0, 0}, {0.005, 0, 0}, {2, 0, 0}, {1.98, 0, 0.01}, {4, 0, 0}}));
+    EXPECT_NE(planner.status().reason.find("joining pose 2 at (2 m, 0 m) to pose 3 at (1.98 m"),
+              std::string::npos)
+        << planner.status().reason;
+    // The U-turn
     // of radius 0.7 m is planned as it is: 2 m, a half circle, 2 m.
     ASSERT_TRUE(planner.setPath(
         0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {2.005, 0, 0}, {2, 1.4, kPi}, {0, 1.4, kPi}}))
@@ -552,10 +560,6 @@ TEST(Planner, AtTheGoalOnlyThePlatformTurns) {
   EXPECT_LT(std::abs(wrapAngle(loop.robot.q[kThetaP] - 1.0)), 0.1);
 }
 
-// With dynamic_limits the plans are timed within the dynamic bounds of the robot with the payload
-// the drive assumes: the next plan after a payload high up takes longer on the same curved path,
-// the one being driven keeps its own; a payload the parameter set refuses leaves the robot as it
-// was.
 // With dynamic_limits the plans are timed within the dynamic bounds of the robot with the payload
 // the drive assumes: after a payload high up the next plan is slower on the same arc (the outer
 // wheel's friction with the load transfer); a payload the parameter set refuses leaves the robot

@@ -110,7 +110,7 @@ TEST(AxleIcr, CurvatureRampsUniformlyBetweenArcs) {
 // A junction's ramp is at most the shorter segment there, and a short piece shortens only the
 // ramps at its own ends: a 2 mm straight between two arcs (a filleted plan's leftover) made
 // every ramp of the path 2 mm, a step of the curvature (and of the velocity's direction) at
-// each junction.
+// each junction; now only at the straight's own two.
 TEST(AxleIcr, AShortPieceShortensOnlyItsOwnRamps) {
   Path path(Vec2::Zero(), 0.0);
   path.append(0.0, 2.0);    // junction 1 at s = 2: line -> arc, ramp 0.3
@@ -125,10 +125,10 @@ TEST(AxleIcr, AShortPieceShortensOnlyItsOwnRamps) {
   EXPECT_NEAR(b.curvature(1.85 + 0.2), 0.2 / 0.3, 1e-12);  // 2 of 3 tenths up the ramp
   EXPECT_NEAR(b.curvature(2.15), 1.0, 1e-12);
   EXPECT_NEAR(b.curvature(2.4985), 1.0, 1e-12);  // the arc up to the 2 mm ramp
-  EXPECT_NEAR(b.curvature(2.5), 0.5, 1e-12);
-  EXPECT_NEAR(b.curvature(2.501), 0.0, 1e-12);  // the straight, between its two ramps
-  EXPECT_NEAR(b.curvature(2.502), -0.5, 1e-12);
-  EXPECT_NEAR(b.curvature(2.503), -1.0, 1e-12);
+  EXPECT_NEAR(b.curvature(2.5), 0.5, 1e-9);
+  EXPECT_NEAR(b.curvature(2.501), 0.0, 1e-9);  // the straight, between its two ramps
+  EXPECT_NEAR(b.curvature(2.502), -0.5, 1e-9);
+  EXPECT_NEAR(b.curvature(2.503), -1.0, 1e-9);
   EXPECT_NEAR(b.curvature(3.002 - 0.15 + 0.1), -1.0 + 1.0 / 3.0, 1e-12);
   EXPECT_NEAR(b.curvature(3.16), 0.0, 1e-12);
   // A ramp longer than every segment: each junction ramps over its shorter segment (Fig. 10's

@@ -100,7 +100,11 @@ class Planner {
   /// without braking first.
   bool setGoal(double t, const Configuration& q, const Pose2& goal, const Vec2& v = Vec2::Zero());
   /// Follows a reference path given as poses (position and tangent heading) in odom, the
-  /// platform's heading held; G1 between the poses by biarcs. v as for setGoal.
+  /// platform's heading held; G1 between the poses by biarcs, a pose within 1 cm of the one
+  /// kept before it left out. Returns false (failed, naming both poses by their index in
+  /// `poses`) where no biarc joins two poses or it is a loop longer than three times their
+  /// distance and a circle of minRadius (a pose behind the one before it, facing nearly its
+  /// way). v as for setGoal.
   bool setPath(double t, const Configuration& q, const std::vector<Pose2>& poses,
                const Vec2& v = Vec2::Zero());
   /// Follows a plan given as points without tangents (a global planner's, a point a grid cell)

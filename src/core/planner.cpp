@@ -11,6 +11,9 @@
 namespace odd {
 namespace {
 
+// [m] points nearer to each other are one (a pose repeated, a plan starting at the robot).
+constexpr double kSamePoint = 0.01;
+
 std::string metres(double d) {
   std::ostringstream os;
   os.precision(3);
@@ -18,10 +21,15 @@ std::string metres(double d) {
   return os.str();
 }
 
-// The biarc from `from` to `to` (the pair of arcs biarc() made) as a path's piece, or why not:
-// where the second pose lies behind the first and faces nearly its way the biarc's joint lies
-// far off, a loop of any length (946 m in one case). A turn to the second pose at the tightest
-// radius needs a circle and three times the distance at most, so a longer biarc is refused.
+std::string point(const Vec2& x) {
+  return "(" + metres(x.x()) + ", " + metres(x.y()) + ")";
+}
+
+// Why the biarc from `from` to `to` (biarc()'s pair of arcs) is no piece of a path, if it is
+// none: where the second pose lies behind the first and faces nearly its way, the biarc's
+// joint lies far off, a loop of any length (946 m in one case). A turn to the second pose at
+// the tightest radius needs a circle and three times the distance at most, so a longer biarc
+// is refused.
 std::optional<std::string> biarcLoopProblem(const std::pair<Segment, Segment>& arcs,
                                             const Vec2& from, const Vec2& to, double min_radius) {
   const double chord = (to - from).norm();
@@ -30,7 +38,7 @@ std::optional<std::string> biarcLoopProblem(const std::pair<Segment, Segment>& a
   return "takes a loop of " + metres(loop) + " (" + metres(chord) + " apart)";
 }
 
-// The points of a path kept: the first, then each at least 1 cm from the one kept before it
+// The points of a path kept: the first, then each at least kSamePoint from the one kept before it
 // (a repeated pose is left out), as indices into xs; or why there are none to drive (a
 // non-finite coordinate, fewer than two kept).
 std::optional<std::vector<size_t>> distinctPoints(const std::vector<Vec2>& xs, std::string* why) {
@@ -40,7 +48,7 @@ std::optional<std::vector<size_t>> distinctPoints(const std::vector<Vec2>& xs, s
       *why = "the path has a non-finite pose";
       return std::nullopt;
     }
-    if (kept.empty() || (xs[k] - xs[kept.back()]).norm() >= 0.01) kept.push_back(k);
+    if (kept.empty() || (xs[k] - xs[kept.back()]).norm() >= kSamePoint) kept.push_back(k);
   }
   if (kept.size() < 2) {
     *why = "the path has fewer than two distinct poses";
@@ -61,7 +69,8 @@ double joinAt(const Path& path, const Vec2& x, double heading, double lead, doub
   const std::vector<Segment>& segs = path.segments();
   const PathPose start = path.at(0.0);
   double at = -1.0;
-  if ((start.position - x).norm() <= 0.01 && std::abs(wrapAngle(start.heading - heading)) > 1e-3) {
+  if ((start.position - x).norm() <= kSamePoint &&
+      std::abs(wrapAngle(start.heading - heading)) > 1e-3) {
     at = 0.0;  // from the robot, at another heading
   } else {
     if ((start.position - x).dot(unit(heading)) >= 0.0) return 0.0;
@@ -210,13 +219,12 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
       Path from_robot(q.p(), start_heading);
       const double s_join = joinAt(reference, q.p(), start_heading, s_.lookahead, s_.ramp_length);
       const PathPose first = reference.at(s_join);
-      if ((first.position - q.p()).norm() > 0.01 ||
+      if ((first.position - q.p()).norm() > kSamePoint ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
         if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
         if (const auto loop = biarcLoopProblem(*arcs, q.p(), first.position, s_.minRadius(p_.d1))) {
-          throw config::Error("joining the path at (" + metres(first.position.x()) + ", " +
-                              metres(first.position.y()) + ") " + *loop +
+          throw config::Error("joining the path at " + point(first.position) + " " + *loop +
                               ": send a path that starts ahead of the robot");
         }
         from_robot.appendSegment(arcs->first);
@@ -368,21 +376,20 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
     return false;
   }
   const auto at = [&](size_t k) {
-    return "pose " + std::to_string(k) + " at (" + metres(positions[k].x()) + ", " +
-           metres(positions[k].y()) + ")";
+    return "pose " + std::to_string(k) + " at " + point(positions[k]);
   };
   Path path(positions[kept->front()], poses[kept->front()][2]);
   for (size_t i = 1; i < kept->size(); ++i) {
     const size_t a = (*kept)[i - 1], b = (*kept)[i];
     const auto arcs = biarc(positions[a], poses[a][2], positions[b], poses[b][2]);
     if (!arcs) {
-      fail("no biarc joins " + at(a) + " to " + at(b));
+      fail("no biarc joins " + at(a) + " to " + at(b) + " (in odom)");
       return false;
     }
     if (const auto loop =
             biarcLoopProblem(*arcs, positions[a], positions[b], s_.minRadius(p_.d1))) {
-      fail("joining " + at(a) + " to " + at(b) + " " + *loop +
-           ": the second lies behind the first, facing nearly its way");
+      fail("joining " + at(a) + " to " + at(b) + " (in odom) " + *loop +
+           ": send poses that each lie ahead of the one before");
       return false;
     }
     path.appendSegment(arcs->first);
@@ -399,7 +406,7 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
     fail(why);
     return false;
   }
-  std::vector<Vec2> points;  // a point within 1 cm of the last one left out
+  std::vector<Vec2> points;
   for (const size_t k : *kept) points.push_back(given[k]);
   points.back() = given.back();  // the goal's pose, not the last cell's
   // A plan from the robot to where it is (a global planner's replan at the goal): arrived.
@@ -414,7 +421,7 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
   std::vector<Vec2> corners;
   for (const size_t k : thinPolyline(points, tolerance)) {
     // Thinned, a loop within the tolerance of its start would end where it starts.
-    if (corners.empty() || (points[k] - corners.back()).norm() >= 0.01) {
+    if (corners.empty() || (points[k] - corners.back()).norm() >= kSamePoint) {
       corners.push_back(points[k]);
     }
   }
@@ -423,7 +430,7 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
          ") of its start, and ends there");
     return false;
   }
-  if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= 0.01) {
+  if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= kSamePoint) {
     corners.front() = q.p();
   }
   // Just over the smallest radius: an arc at it exactly may round below the strategies' rule.
