@@ -327,10 +327,20 @@ TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
                   name.c_str(), toString(strategy), loop.t, 100 * loop.pullFraction(), off);
     }
   }
+  // Strategy B across its drive direction: refused, saying where and why (it said only "an arc
+  // of radius 0.211 m breaks the radius rule", of an arc the user never sent).
   DriveLoop loop(0.0);
   Planner b(loop.p, settings(PlannerSettings::Strategy::kB));
   EXPECT_FALSE(b.setPlan(0, loop.odom(), plans[1].xy));
-  EXPECT_NE(b.status().reason.find("radius rule"), std::string::npos) << b.status().reason;
+  EXPECT_NE(b.status().reason.find("joining the path at (0 m, 1 m)"), std::string::npos)
+      << b.status().reason;
+  EXPECT_NE(b.status().reason.find("from the robot's pull direction takes an arc of radius"),
+            std::string::npos)
+      << b.status().reason;
+  EXPECT_NE(b.status().reason.find("under the radius rule's 0.56 m: strategy B turns onto a path "
+                                   "only where it runs about the robot's way"),
+            std::string::npos)
+      << b.status().reason;
   // A plan to where the robot is (a replan at the goal) has arrived.
   ASSERT_TRUE(b.setPlan(0, loop.odom(), {{-0.5, 0}, {-0.2, 0.02}, {0.05, 0.03}}));
   EXPECT_EQ(b.status().reason, "at the plan's end");

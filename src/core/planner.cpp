@@ -14,10 +14,11 @@ namespace {
 // [m] points nearer to each other are one (a pose repeated, a plan starting at the robot).
 constexpr double kSamePoint = 0.01;
 
+// Three digits, none below the millimetre (a point on an axis computed as 6e-17 m is at 0 m).
 std::string metres(double d) {
   std::ostringstream os;
   os.precision(3);
-  os << d << " m";
+  os << std::round(d * 1000.0) / 1000.0 + 0.0 << " m";
   return os.str();
 }
 
@@ -221,14 +222,26 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
       const PathPose first = reference.at(s_join);
       if ((first.position - q.p()).norm() > kSamePoint ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
+        const char* drive = s_.drive == Drive::kPull ? "pull" : "push";
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
-        if (!arcs) throw config::Error("no biarc from the robot's pull direction to the path");
+        if (!arcs) {
+          throw config::Error(std::string("no biarc from the robot's ") + drive +
+                              " direction to the path");
+        }
         if (const auto loop = biarcLoopProblem(*arcs, q.p(), first.position, s_.minRadius(p_.d1))) {
           throw config::Error("joining the path at " + point(first.position) + " " + *loop +
                               ": send a path that starts ahead of the robot");
         }
         from_robot.appendSegment(arcs->first);
         from_robot.appendSegment(arcs->second);
+        if (from_robot.minRadius() < s_.minRadius(p_.d1)) {
+          throw config::Error("joining the path at " + point(first.position) +
+                              " from the robot's " + drive + " direction takes an arc of radius " +
+                              metres(from_robot.minRadius()) + ", under the radius rule's " +
+                              metres(s_.minRadius(p_.d1)) +
+                              ": strategy B turns onto a path only where it runs about the "
+                              "robot's way (strategy A merges into any)");
+        }
       }
       const Path rest = reference.tail(s_join);
       for (const Segment& seg : rest.segments()) from_robot.appendSegment(seg);

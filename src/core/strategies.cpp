@@ -19,10 +19,14 @@ double periodSpeed(const SpeedProfile& p, double t, double dt) {
 }
 
 void checkRadiusRule(const Path& path, double d1, double margin, const char* what) {
-  if (path.minRadius() < margin * d1) {
+  if (path.minRadius() >= margin * d1) return;
+  for (const Segment& seg : path.segments()) {
+    if (std::abs(seg.curvature) * path.minRadius() < 1.0 - 1e-12) continue;
     std::ostringstream os;
-    os << what << ": an arc of radius " << path.minRadius()
-       << " m breaks the radius rule (>= " << margin << " x d1 = " << margin * d1 << " m)";
+    os.precision(3);
+    os << what << ": an arc of radius " << path.minRadius() << " m from (" << seg.start.x() << ", "
+       << seg.start.y() << ") m breaks the radius rule (>= " << margin << " x d1 = " << margin * d1
+       << " m)";
     throw config::Error(os.str());
   }
 }
