@@ -337,8 +337,9 @@ TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
   EXPECT_NE(b.status().reason.find("from the robot's pull direction takes an arc of radius"),
             std::string::npos)
       << b.status().reason;
-  EXPECT_NE(b.status().reason.find("under the radius rule's 0.56 m: strategy B turns onto a path "
-                                   "only where it runs about the robot's way"),
+  EXPECT_NE(b.status().reason.find("under the radius rule's 0.56 m: strategy B joins a path by "
+                                   "two arcs from the robot's pull direction, too tight for this "
+                                   "one here (strategy A turns onto it first)"),
             std::string::npos)
       << b.status().reason;
   // A plan to where the robot is (a replan at the goal) has arrived.
@@ -390,6 +391,12 @@ TEST(Planner, FailsWithAReasonAndStops) {
   EXPECT_NE(planner.status().reason.find("not finite"), std::string::npos);
   EXPECT_FALSE(planner.setPath(0, loop.odom(), {{1, 1, 0}}));
   EXPECT_NE(planner.status().reason.find("fewer than two"), std::string::npos);
+  EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {std::nan(""), 0, 0}, {2, 0, 0}}));
+  EXPECT_EQ(planner.status().reason, "pose 1: its position is not finite");
+  EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {1, 0, 0}, {2, 0, std::nan("")}}));
+  EXPECT_EQ(planner.status().reason, "pose 2: its heading is not finite");
+  EXPECT_FALSE(planner.setPlan(0, loop.odom(), {{0, 0}, {1, std::nan("")}}));
+  EXPECT_EQ(planner.status().reason, "pose 1: its position is not finite");
   // Stale odometry stops a drive.
   ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-3.0, 0.0, 0.0}));
   EXPECT_GT(planner.next(0.1, loop.odom(), 0.1, Vec2::Zero()).v.norm(), 0.0);
@@ -528,6 +535,33 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
         0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {2.005, 0, 0}, {2, 1.4, kPi}, {0, 1.4, kPi}}))
         << planner.status().reason;
     EXPECT_NEAR(polylineLength(planner.plannedPath()), 4.0 + kPi * 0.7, 0.3);
+  }
+}
+
+// A path from the robot against its pull direction (a new user's first path, straight ahead of
+// the chassis) or across it: strategy A turns on the tightest circle first and merges from
+// there. Before, no biarc from the pull direction met the radius rule and A refused them ("no G1
+// merge from the start pose into the reference meets the radius rule"), though a goal at the
+// same end was reached.
+TEST(Planner, StrategyATurnsFirstOntoAPathAgainstOrAcrossItsDriveDirection) {
+  struct Case {
+    const char* name;
+    std::vector<Pose2> path;
+  };
+  const std::vector<Case> cases{{"against", {{0, 0, 0}, {3, 0, 0}}},
+                                {"across", {{0, 0, kPi / 2}, {0, 3, kPi / 2}}},
+                                {"against, from ahead", {{-1, 0, 0}, {2, 0, 0}}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    DriveLoop loop(0.0);  // pulling along -x
+    Planner planner(loop.p, settings());
+    ASSERT_TRUE(planner.setPath(0, loop.odom(), c.path)) << planner.status().reason;
+    EXPECT_EQ(loop.run(planner, 90), PlannerStatus::State::kArrived) << planner.status().reason;
+    const Vec2 end(c.path.back()[0], c.path.back()[1]);
+    EXPECT_LT((loop.robot.p() - end).norm(), 0.1);
+    EXPECT_GE(loop.pullFraction(), 0.9);
+    std::printf("  %s: %5.1f s, %5.1f %% in pull, %.3f m off the end\n", c.name, loop.t,
+                100 * loop.pullFraction(), (loop.robot.p() - end).norm());
   }
 }
 

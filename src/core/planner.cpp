@@ -46,7 +46,7 @@ std::optional<std::vector<size_t>> distinctPoints(const std::vector<Vec2>& xs, s
   std::vector<size_t> kept;
   for (size_t k = 0; k < xs.size(); ++k) {
     if (!xs[k].allFinite()) {
-      *why = "the path has a non-finite pose";
+      *why = "pose " + std::to_string(k) + ": its position is not finite";
       return std::nullopt;
     }
     if (kept.empty() || (xs[k] - xs[kept.back()]).norm() >= kSamePoint) kept.push_back(k);
@@ -239,8 +239,9 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
                               " from the robot's " + drive + " direction takes an arc of radius " +
                               metres(from_robot.minRadius()) + ", under the radius rule's " +
                               metres(s_.minRadius(p_.d1)) +
-                              ": strategy B turns onto a path only where it runs about the "
-                              "robot's way (strategy A merges into any)");
+                              ": strategy B joins a path by two arcs from the robot's " + drive +
+                              " direction, too tight for this one here (strategy A turns onto "
+                              "it first)");
         }
       }
       const Path rest = reference.tail(s_join);
@@ -377,7 +378,7 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
   std::vector<Vec2> positions;
   for (const Pose2& pose : poses) {
     if (!std::isfinite(pose[2])) {
-      fail("the path has a non-finite pose");
+      fail("pose " + std::to_string(positions.size()) + ": its heading is not finite");
       return false;
     }
     positions.emplace_back(pose[0], pose[1]);

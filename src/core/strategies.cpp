@@ -268,21 +268,52 @@ bool TangentArcStrategy::plan(double t, const Vec2& position, double heading, do
   if (dist < 1e-9 && std::abs(wrapAngle(heading - here.heading)) < 1e-9) {
     next = reference_.tail(s_c);  // already on the reference and tangent to it
   } else {
-    for (int k = 0; k < 6 && next.empty(); ++k) {
-      const double s_t = std::min(s_c + lookahead_ * std::pow(2.0, k), reference_.length());
+    // The biarc from `from` (after the pieces of `candidate`) into the reference at s_t, or
+    // nothing where one of its arcs is tighter than `radius`.
+    const auto merge = [&](Path candidate, const PathPose& from, double s_t, double radius) {
       const PathPose target = reference_.at(s_t);
-      const auto arcs = biarc(position, heading, target.position, target.heading);
-      if (arcs) {
-        Path candidate;
-        candidate.appendSegment(arcs->first);
-        candidate.appendSegment(arcs->second);
-        if (candidate.minRadius() >= min_radius) {
-          const Path rest = reference_.tail(s_t);
-          for (const Segment& s : rest.segments()) candidate.appendSegment(s);
-          next = candidate;
+      const auto arcs = biarc(from.position, from.heading, target.position, target.heading);
+      if (!arcs ||
+          1.0 / std::max(std::abs(arcs->first.curvature), std::abs(arcs->second.curvature)) <
+              radius) {
+        return Path();
+      }
+      candidate.appendSegment(arcs->first);
+      candidate.appendSegment(arcs->second);
+      const Path rest = reference_.tail(s_t);
+      for (const Segment& s : rest.segments()) candidate.appendSegment(s);
+      return candidate;
+    };
+    std::vector<double> targets;
+    for (int k = 0; k < 6; ++k) {
+      targets.push_back(std::min(s_c + lookahead_ * std::pow(2.0, k), reference_.length()));
+      if (targets.back() >= reference_.length()) break;
+    }
+    const PathPose here_now{position, heading, 0.0};
+    for (size_t k = 0; k < targets.size() && next.empty(); ++k) {
+      next = merge(Path(position, heading), here_now, targets[k], min_radius);
+    }
+    // Where the first plan finds no biarc from here that keeps the rule (a path from the robot
+    // running against its drive direction, or across it): a turn on the tightest circle first,
+    // by 45 to 315 deg to either side, then a biarc no tighter than twice the rule's radius (two
+    // arcs at the tightest, one each way, swung the chassis round): the shortest such. It
+    // becomes the reference, so that the replans merge into the turn under way (a replan that
+    // finds no merge keeps the plan, as always: choosing a turn anew swung the chassis round).
+    if (next.empty() && !planned_) {
+      const double r = min_radius * (1.0 + 1e-9);  // not below the rule by rounding
+      for (const double s_t : targets) {
+        for (int eighths = 1; eighths <= 7; ++eighths) {
+          for (const double side : {1.0, -1.0}) {
+            Path turn(position, heading);
+            turn.append(side / r, eighths * kPi / 4.0 * r);
+            const Path candidate = merge(turn, turn.segments().back().end(), s_t, 2.0 * r);
+            if (!candidate.empty() && (next.empty() || candidate.length() < next.length())) {
+              next = candidate;
+            }
+          }
         }
       }
-      if (s_t >= reference_.length()) break;
+      if (!next.empty()) reference_ = next;
     }
   }
   if (next.empty()) {

@@ -84,7 +84,8 @@ class PlannerNode {
     publishPath();
     ROS_INFO("planner_node: strategy %s, %s, v_max %.2f m/s, a_max %.2f m/s^2, arcs of radius "
              ">= %.2f m (gamma_goal within %.0f deg); goals on move_base (action) and "
-             "move_base_simple/goal in any frame tf turns into '%s'",
+             "move_base_simple/goal, paths on path (nav_msgs/Path), in any frame tf turns into "
+             "'%s'",
              odd::toString(settings_.strategy),
              settings_.drive == odd::Drive::kPull ? "pull" : "push", settings_.limits.v_max,
              settings_.limits.a_max, settings_.minRadius(robot_.d1),
