@@ -535,6 +535,18 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
         0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {2.005, 0, 0}, {2, 1.4, kPi}, {0, 1.4, kPi}}))
         << planner.status().reason;
     EXPECT_NEAR(polylineLength(planner.plannedPath()), 4.0 + kPi * 0.7, 0.3);
+    // A closes on it and arrives; B, open loop, ends off it and says why.
+    const PlannerStatus::State end = loop.run(planner, 60);
+    if (strategy == PlannerSettings::Strategy::kA) {
+      EXPECT_EQ(end, PlannerStatus::State::kArrived) << planner.status().reason;
+    } else {
+      EXPECT_EQ(end, PlannerStatus::State::kFailed);
+      EXPECT_NE(planner.status().reason.find("from the goal (tolerance 0.1 m): strategy B drives "
+                                             "open loop, and its track (planned_path) ended 0.2"),
+                std::string::npos)
+          << planner.status().reason;
+      std::printf("  B on the U-turn: %s\n", planner.status().reason.c_str());
+    }
   }
 }
 

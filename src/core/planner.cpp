@@ -524,8 +524,14 @@ Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Ve
       status_.state = PlannerStatus::State::kArrived;
       status_.reason = "arrived: " + metres(status_.distance_to_goal) + " from the goal";
     } else {
-      fail("the path ended " + metres(status_.distance_to_goal) + " from the goal (tolerance " +
-           metres(s_.xy_tolerance) + ")");
+      std::string why = "the path ended " + metres(status_.distance_to_goal) +
+                        " from the goal (tolerance " + metres(s_.xy_tolerance) + ")";
+      if (!track_.empty()) {  // strategy B, whose track is known from the start
+        why += ": strategy B drives open loop, and its track (planned_path) ended " +
+               metres((track_.back() - goal_).norm()) +
+               " from it before the start; strategy A closes on the path";
+      }
+      fail(why);
     }
   }
   return sp;
