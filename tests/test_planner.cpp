@@ -529,8 +529,7 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
     EXPECT_NE(planner.status().reason.find("joining pose 2 at (2 m, 0 m) to pose 3 at (1.98 m"),
               std::string::npos)
         << planner.status().reason;
-    // The U-turn
-    // of radius 0.7 m is planned as it is: 2 m, a half circle, 2 m.
+    // The U-turn of radius 0.7 m is planned as it is: 2 m, a half circle, 2 m.
     ASSERT_TRUE(planner.setPath(
         0, loop.odom(), {{0, 0, 0}, {2, 0, 0}, {2.005, 0, 0}, {2, 1.4, kPi}, {0, 1.4, kPi}}))
         << planner.status().reason;

@@ -24,6 +24,11 @@ GammaGoal gammaGoal(double d1, double omega, double c);
 /// (pull, the paper's case).
 enum class Drive { kPull, kPush };
 
+/// "pull" or "push", as the parameters spell it.
+inline const char* toString(Drive drive) {
+  return drive == Drive::kPull ? "pull" : "push";
+}
+
 /// The direction of pure pull (theta_c + pi) or pure push (theta_c) motion [rad] for the chassis
 /// heading theta_c [rad] (not wrapped).
 inline double driveHeading(double theta_c, Drive drive) {

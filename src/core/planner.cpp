@@ -222,7 +222,7 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
       const PathPose first = reference.at(s_join);
       if ((first.position - q.p()).norm() > kSamePoint ||
           std::abs(wrapAngle(first.heading - start_heading)) > 1e-3) {
-        const char* drive = s_.drive == Drive::kPull ? "pull" : "push";
+        const char* drive = toString(s_.drive);
         const auto arcs = biarc(q.p(), start_heading, first.position, first.heading);
         if (!arcs) {
           throw config::Error(std::string("no biarc from the robot's ") + drive +

@@ -82,14 +82,14 @@ class PlannerNode {
                                      &PlannerNode::onFeedbackTimer, this);
     publishStatus();
     publishPath();
-    ROS_INFO("planner_node: strategy %s, %s, v_max %.2f m/s, a_max %.2f m/s^2, arcs of radius "
-             ">= %.2f m (gamma_goal within %.0f deg); goals on move_base (action) and "
-             "move_base_simple/goal, paths on path (nav_msgs/Path), in any frame tf turns into "
-             "'%s'",
-             odd::toString(settings_.strategy),
-             settings_.drive == odd::Drive::kPull ? "pull" : "push", settings_.limits.v_max,
-             settings_.limits.a_max, settings_.minRadius(robot_.d1),
-             odd::rad2deg(settings_.gamma_offset_max), odom_frame_.c_str());
+    ROS_INFO(
+        "planner_node: strategy %s, %s, v_max %.2f m/s, a_max %.2f m/s^2, arcs of radius "
+        ">= %.2f m (gamma_goal within %.0f deg); goals on move_base (action) and "
+        "move_base_simple/goal, paths on path (nav_msgs/Path), in any frame tf turns into "
+        "'%s'",
+        odd::toString(settings_.strategy), odd::toString(settings_.drive), settings_.limits.v_max,
+        settings_.limits.a_max, settings_.minRadius(robot_.d1),
+        odd::rad2deg(settings_.gamma_offset_max), odom_frame_.c_str());
   }
 
  private:
@@ -288,12 +288,12 @@ class PlannerNode {
     }
     const odd::PlannerStatus& st = planner_.status();
     if (st.drive_exits > before.drive_exits) {
-      ROS_WARN("planner_node: the chassis left the %s region (%.0f %% of the motion in it so "
-               "far)", settings_.drive == odd::Drive::kPull ? "pull" : "push",
-               100 * st.drive_fraction);
+      ROS_WARN(
+          "planner_node: the chassis left the %s region (%.0f %% of the motion in it so "
+          "far)",
+          odd::toString(settings_.drive), 100 * st.drive_fraction);
     } else if (st.in_drive_region && !before.in_drive_region && st.state == State::kDriving) {
-      ROS_INFO("planner_node: back in the %s region",
-               settings_.drive == odd::Drive::kPull ? "pull" : "push");
+      ROS_INFO("planner_node: back in the %s region", odd::toString(settings_.drive));
     }
     if (st.state != before.state) {
       if (st.state == State::kFailed) {
