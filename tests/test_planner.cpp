@@ -408,6 +408,44 @@ TEST(Planner, FailsWithAReasonAndStops) {
   EXPECT_EQ(planner.status().state, PlannerStatus::State::kDriving);
 }
 
+// A refused goal or path fails with none of the figures of the goal driven before it (a new
+// user read a refused path's status with the last goal's distance, path error and replans).
+// A failure while driving keeps them: they say where it failed.
+TEST(Planner, ARefusalCarriesNoFiguresOfTheGoalBefore) {
+  DriveLoop loop(0.0);
+  Planner planner(loop.p, settings());
+  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-3.0, 1.0, 0.0}));
+  loop.run(planner, 3.0);
+  ASSERT_EQ(planner.status().state, PlannerStatus::State::kDriving);
+  ASSERT_GT(planner.status().replans, 0);
+  ASSERT_GT(planner.status().distance_to_goal, 0.5);
+  EXPECT_FALSE(planner.setPath(0, loop.odom(), {{1, 1, 0}}));
+  const PlannerStatus refused = planner.status();
+  EXPECT_EQ(refused.state, PlannerStatus::State::kFailed);
+  EXPECT_EQ(refused.reason, "the path has fewer than two distinct poses");
+  EXPECT_EQ(refused.distance_to_goal, 0.0);
+  EXPECT_EQ(refused.path_error, 0.0);
+  EXPECT_EQ(refused.yaw_error, 0.0);
+  EXPECT_EQ(refused.replans, 0);
+  EXPECT_EQ(refused.drive_fraction, 1.0);
+  EXPECT_EQ(refused.drive_exits, 0);
+  EXPECT_EQ(planner.next(loop.t, loop.odom(), loop.t, Vec2::Zero()).v, Vec2::Zero());
+  // A goal the planner refuses, the same.
+  ASSERT_TRUE(planner.setGoal(loop.t, loop.odom(), {-3.0, 1.0, 0.0}));
+  loop.run(planner, 1.0);
+  ASSERT_GT(planner.status().distance_to_goal, 0.5);
+  EXPECT_FALSE(planner.setGoal(loop.t, loop.odom(), {std::nan(""), 0.0, 0.0}));
+  EXPECT_EQ(planner.status().distance_to_goal, 0.0);
+  EXPECT_EQ(planner.status().replans, 0);
+  // Stale odometry while driving: failed where it was.
+  ASSERT_TRUE(planner.setGoal(loop.t, loop.odom(), {-3.0, 1.0, 0.0}));
+  loop.run(planner, 1.0);
+  const double distance = planner.status().distance_to_goal;
+  planner.next(loop.t + 1.0, loop.odom(), loop.t, Vec2::Zero());
+  EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
+  EXPECT_NEAR(planner.status().distance_to_goal, distance, 0.05);
+}
+
 // planner_node plans in its callback: a plan that took longer than the odometry's timeout has
 // its first period late, with the odometry that came meanwhile still queued behind it. That
 // period starts the plan's clock and is not judged by the odometry; the next one is.
@@ -523,6 +561,12 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
     EXPECT_NE(planner.status().reason.find("no biarc joins pose 1 at (2 m, 0 m) to pose 2"),
               std::string::npos)
         << planner.status().reason;
+    // Two poses facing against the way from one to the other: the orientations are tangents.
+    EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, kPi}, {3, 0, kPi}}));
+    EXPECT_EQ(planner.status().reason,
+              "no biarc joins pose 0 at (0 m, 0 m) to pose 1 at (3 m, 0 m) (in odom): they face "
+              "the same way and the second does not lie ahead of the first; a path's "
+              "orientations are its tangents, each pose facing along it to the next");
     // A repeated pose (within 1 cm) is left out, and counts in the poses' numbers.
     EXPECT_FALSE(planner.setPath(
         0, loop.odom(), {{0, 0, 0}, {0.005, 0, 0}, {2, 0, 0}, {1.98, 0, 0.01}, {4, 0, 0}}));
@@ -604,6 +648,15 @@ TEST(Planner, StrategyBJoinsAPathWhereItRunsTheRobotsWay) {
   b.next(2.004, start, 2.004, Vec2::Zero());
   EXPECT_EQ(b.status().state, PlannerStatus::State::kDriving) << b.status().reason;
   EXPECT_GT(polylineLength(b.plannedPath()), 10.0);
+  // A path running the robot's way from 0.25 m beside it and 0.39 m ahead: the join is too
+  // tight, and the message says what to change (it said "too tight for this one here"); from
+  // 2 m ahead it is joined.
+  EXPECT_FALSE(b.setPath(3.0, start, {{0.39, 0.25, 0}, {3, 0.25, 0}}));
+  EXPECT_NE(b.status().reason.find("which need more room: send a path that starts farther ahead "
+                                   "of the robot (strategy A turns onto it first)"),
+            std::string::npos)
+      << b.status().reason;
+  EXPECT_TRUE(b.setPath(3.0, start, {{2, 0.25, 0}, {4, 0.25, 0}})) << b.status().reason;
 }
 
 TEST(Planner, AtTheGoalOnlyThePlatformTurns) {

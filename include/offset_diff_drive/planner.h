@@ -124,8 +124,10 @@ class Planner {
   const RobotParams& robot() const { return p_; }
   /// Stops (zero setpoints) with this reason; the status says failed.
   void abort(const std::string& why);
-  /// A goal refused before the planner saw it (no transform, no odometry): failed, this reason.
-  void refuse(const std::string& why) { fail(why); }
+  /// A goal or path refused (the planner's own refusals, and those before it saw one: no
+  /// transform, no odometry): stops; the status says failed, this reason, and none of the
+  /// figures of the goal before it (distance, errors, replans, drive fraction).
+  void refuse(const std::string& why);
   /// Stops a goal being driven (zero setpoints: drive_node brakes at its limits); the status
   /// says cancelled. False when nothing was being driven.
   bool cancel(const std::string& why = "cancelled: braking to a stop");

@@ -176,6 +176,11 @@ void Planner::fail(const std::string& why) {
   status_.reason = why;
 }
 
+void Planner::refuse(const std::string& why) {
+  status_ = PlannerStatus{};  // nothing of the goal before: its distance, errors, replans
+  fail(why);
+}
+
 void Planner::abort(const std::string& why) {
   if (status_.state == PlannerStatus::State::kDriving) fail(why);
 }
@@ -235,13 +240,17 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
         from_robot.appendSegment(arcs->first);
         from_robot.appendSegment(arcs->second);
         if (from_robot.minRadius() < s_.minRadius(p_.d1)) {
-          throw config::Error("joining the path at " + point(first.position) +
-                              " from the robot's " + drive + " direction takes an arc of radius " +
-                              metres(from_robot.minRadius()) + ", under the radius rule's " +
-                              metres(s_.minRadius(p_.d1)) +
-                              ": strategy B joins a path by two arcs from the robot's " + drive +
-                              " direction, too tight for this one here (strategy A turns onto "
-                              "it first)");
+          // A path running about the robot's way is joined within the rule from farther back;
+          // one across or against it is not joined at all.
+          const bool along = std::cos(first.heading - start_heading) > 0.0;
+          throw config::Error(
+              "joining the path at " + point(first.position) + " from the robot's " + drive +
+              " direction takes an arc of radius " + metres(from_robot.minRadius()) +
+              ", under the radius rule's " + metres(s_.minRadius(p_.d1)) +
+              ": strategy B joins a path by two arcs from the robot's " + drive + " direction, " +
+              (along ? "which need more room: send a path that starts farther ahead of the robot"
+                     : "too tight for this one here") +
+              " (strategy A turns onto it first)");
         }
       }
       const Path rest = reference.tail(s_join);
@@ -256,7 +265,7 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
     // Strategy A plans its first merge now, so that a goal it cannot reach fails at once.
     source_->next(0.0, q, Vec2::Zero());
   } catch (const config::Error& e) {
-    fail(std::string("no path: ") + e.what());
+    refuse(std::string("no path: ") + e.what());
     return false;
   }
   reference_ = std::move(reference);
@@ -291,7 +300,7 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const
   goal_ = Vec2(goal[0], goal[1]);
   const Vec2 d = goal_ - q.p();
   if (!(std::isfinite(goal[0]) && std::isfinite(goal[1]) && std::isfinite(goal[2]))) {
-    fail("the goal is not finite");
+    refuse("the goal is not finite");
     return false;
   }
   if (d.norm() <= s_.xy_tolerance) {
@@ -323,7 +332,7 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const
     }
   }
   if (!reference) {
-    fail("no path from the robot to the goal");
+    refuse("no path from the robot to the goal");
     return false;
   }
   return start(t, q, v, *reference, true, goal[2]);
@@ -378,7 +387,7 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
   std::vector<Vec2> positions;
   for (const Pose2& pose : poses) {
     if (!std::isfinite(pose[2])) {
-      fail("pose " + std::to_string(positions.size()) + ": its heading is not finite");
+      refuse("pose " + std::to_string(positions.size()) + ": its heading is not finite");
       return false;
     }
     positions.emplace_back(pose[0], pose[1]);
@@ -386,7 +395,7 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
   std::string why;
   const std::optional<std::vector<size_t>> kept = distinctPoints(positions, &why);
   if (!kept) {
-    fail(why);
+    refuse(why);
     return false;
   }
   const auto at = [&](size_t k) {
@@ -397,13 +406,15 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
     const size_t a = (*kept)[i - 1], b = (*kept)[i];
     const auto arcs = biarc(positions[a], poses[a][2], positions[b], poses[b][2]);
     if (!arcs) {
-      fail("no biarc joins " + at(a) + " to " + at(b) + " (in odom)");
+      refuse("no biarc joins " + at(a) + " to " + at(b) +
+             " (in odom): they face the same way and the second does not lie ahead of the first; a "
+             "path's orientations are its tangents, each pose facing along it to the next");
       return false;
     }
     if (const auto loop =
             biarcLoopProblem(*arcs, positions[a], positions[b], s_.minRadius(p_.d1))) {
-      fail("joining " + at(a) + " to " + at(b) + " (in odom) " + *loop +
-           ": send poses that each lie ahead of the one before");
+      refuse("joining " + at(a) + " to " + at(b) + " (in odom) " + *loop +
+             ": send poses that each lie ahead of the one before");
       return false;
     }
     path.appendSegment(arcs->first);
@@ -417,7 +428,7 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
   std::string why;
   const std::optional<std::vector<size_t>> kept = distinctPoints(given, &why);
   if (!kept) {
-    fail(why);
+    refuse(why);
     return false;
   }
   std::vector<Vec2> points;
@@ -440,8 +451,8 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
     }
   }
   if (corners.size() < 2) {
-    fail("the plan lies within point_path_tolerance (" + metres(tolerance) +
-         ") of its start, and ends there");
+    refuse("the plan lies within point_path_tolerance (" + metres(tolerance) +
+           ") of its start, and ends there");
     return false;
   }
   if ((corners.front() - q.p()).norm() <= tolerance && (corners[1] - q.p()).norm() >= kSamePoint) {
@@ -451,7 +462,7 @@ bool Planner::setPlan(double t, const Configuration& q, const std::vector<Vec2>&
   const std::optional<Path> path =
       filletedPolyline(corners, tolerance, s_.minRadius(p_.d1) * (1.0 + 1e-9), &why);
   if (!path) {
-    fail("no path along the plan: " + why);
+    refuse("no path along the plan: " + why);
     return false;
   }
   return follow(t, q, v, *path, corners.back());

@@ -15,10 +15,13 @@
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "../common/clock.h"
 #include "offset_diff_drive/ChassisState.h"
@@ -134,6 +137,11 @@ class PlannerNode {
   std::optional<PoseInOdom> inOdom(const geometry_msgs::PoseStamped& in, std::string* why) {
     geometry_msgs::PoseStamped out = in;
     if (!in.header.frame_id.empty() && in.header.frame_id != odom_frame_) {
+      if (!tf_buffer_._frameExists(in.header.frame_id)) {
+        *why = "tf has no frame '" + in.header.frame_id + "' (" + knownFrames() +
+               "): send it in '" + odom_frame_ + "' or a frame tf has";
+        return std::nullopt;
+      }
       try {
         const geometry_msgs::TransformStamped tf =
             tf_buffer_.lookupTransform(odom_frame_, in.header.frame_id, ros::Time(0));
@@ -150,6 +158,23 @@ class PlannerNode {
     return p;
   }
 
+  // The frames tf has, for a message: "it has a, b and c", the first few of many.
+  std::string knownFrames() const {
+    std::vector<std::string> frames;
+    tf_buffer_._getFrameStrings(frames);
+    if (frames.empty()) return "it has none yet";
+    std::sort(frames.begin(), frames.end());
+    constexpr size_t kShown = 6;
+    std::string list;
+    const size_t shown = std::min(frames.size(), kShown);
+    for (size_t k = 0; k < shown; ++k) {
+      list += (k == 0 ? "" : k + 1 == shown && frames.size() <= kShown ? " and " : ", ");
+      list += "'" + frames[k] + "'";
+    }
+    if (frames.size() > kShown) list += " and " + std::to_string(frames.size() - kShown) + " more";
+    return "it has " + list;
+  }
+
   // Starts driving to a goal; false (and the reason in the status) when it cannot.
   bool startGoal(const geometry_msgs::PoseStamped& goal, const char* from) {
     std::string why;
@@ -164,26 +189,21 @@ class PlannerNode {
         g = odd::Pose2{p->position.x(), p->position.y(), p->heading.yaw};
       }
     }
-    if (!g) {
-      planner_.cancel();  // a refused goal still ends the last one
-      failNow("goal refused: " + why);
+    if (g && !planner_.setGoal(monotonic(), q_, *g, v_)) why = planner_.status().reason;
+    if (!why.empty()) {
+      refuse("goal refused: " + why);  // a refused goal still ends the last one
       return false;
     }
-    const bool ok = planner_.setGoal(monotonic(), q_, *g, v_);
-    if (ok) {
-      ROS_INFO("planner_node: goal (%.2f, %.2f, %.0f deg) in '%s' from %s: %s", (*g)[0], (*g)[1],
-               odd::rad2deg((*g)[2]), odom_frame_.c_str(), from,
-               planner_.status().reason.c_str());
-    } else {
-      ROS_WARN("planner_node: goal refused: %s", planner_.status().reason.c_str());
-    }
+    ROS_INFO("planner_node: goal (%.2f, %.2f, %.0f deg) in '%s' from %s: %s", (*g)[0], (*g)[1],
+             odd::rad2deg((*g)[2]), odom_frame_.c_str(), from, planner_.status().reason.c_str());
     publishStatus();
     publishPath();
-    return ok;
+    return true;
   }
 
-  // The planner fails with this reason now (a goal it never took), for the status and the log.
-  void failNow(const std::string& why) {
+  // A goal or path refused, by this node or the planner: the status and the log say so, all in
+  // the same words ("goal refused: ...", "path refused: ...").
+  void refuse(const std::string& why) {
     planner_.refuse(why);
     ROS_WARN("planner_node: %s", why.c_str());
     publishStatus();
@@ -259,17 +279,18 @@ class PlannerNode {
     for (size_t k = 0; k < tangents.size(); ++k) {
       poses.push_back({positions[k].x(), positions[k].y(), tangents[k]});
     }
+    if (why.empty() && !(tangents.empty() ? planner_.setPlan(monotonic(), q_, positions, v_)
+                                          : planner_.setPath(monotonic(), q_, poses, v_))) {
+      why = planner_.status().reason;
+    }
     if (!why.empty()) {
-      planner_.cancel();
-      failNow("path refused: " + why);
-    } else if (!(tangents.empty() ? planner_.setPlan(monotonic(), q_, positions, v_)
-                                  : planner_.setPath(monotonic(), q_, poses, v_))) {
-      ROS_WARN("planner_node: path refused: %s", planner_.status().reason.c_str());
+      refuse("path refused: " + why);
+    } else {
+      publishStatus();
+      publishPath();
     }
     // A path replaces an action goal, as a new goal would.
     if (server_.isActive()) server_.setPreempted(result(), "preempted by a path on 'path'");
-    publishStatus();
-    publishPath();
   }
 
   void onTimer(const ros::TimerEvent&) {

@@ -235,7 +235,12 @@ TEST_F(Stack, AnUnknownFrameAbortsWithTheReason) {
   client_.sendGoal(goalAt(1, 0, 0, "nowhere"));
   ASSERT_TRUE(client_.waitForResult(ros::Duration(10)));
   EXPECT_EQ(client_.getState(), GoalState::ABORTED);
-  EXPECT_NE(client_.getState().getText().find("no transform from 'nowhere'"), std::string::npos)
+  // In words a new user can act on (it was tf's own: '"nowhere" passed to lookupTransform
+  // argument source_frame does not exist'), in the action's text and the status alike.
+  EXPECT_NE(client_.getState().getText().find("goal refused: tf has no frame 'nowhere' (it has "),
+            std::string::npos)
+      << client_.getState().getText();
+  EXPECT_NE(client_.getState().getText().find("'odom'"), std::string::npos)
       << client_.getState().getText();
   ASSERT_TRUE(wait(2, [&] { return status_.state == PlannerStatus::FAILED; })) << status_.reason;
   EXPECT_NE(status_.reason.find("nowhere"), std::string::npos) << status_.reason;
