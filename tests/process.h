@@ -1,6 +1,7 @@
 // Child processes for the cross-process tests: started with posix_spawn, output to a log file,
 // stopped (SIGKILL) by the destructor if still running, so that a failing test leaves nothing
-// behind.
+// behind; and stopped the same way when the test itself is stopped by SIGTERM or SIGHUP (a
+// timeout, a kill), which runs no destructor: a drive_node and a roscore were left running.
 #pragma once
 
 #include <fcntl.h>
@@ -9,7 +10,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -27,6 +30,70 @@ inline std::string readFile(const std::string& path) {
   return ss.str();
 }
 
+namespace detail {
+
+// The process groups of the children running, for the signal handler (lock-free atomics, so
+// that it may read them).
+constexpr int kMaxChildren = 64;
+inline std::atomic<pid_t> g_children[kMaxChildren];
+
+inline void remember(pid_t pid) {
+  for (auto& slot : g_children) {
+    pid_t none = 0;
+    if (slot.compare_exchange_strong(none, pid)) return;
+  }
+}
+
+inline void forget(pid_t pid) {
+  for (auto& slot : g_children) {
+    pid_t same = pid;
+    if (slot.compare_exchange_strong(same, 0)) return;
+  }
+}
+
+// SIGTERM or SIGHUP: what ~Process does for every child (only async-signal-safe calls: kill,
+// waitpid, nanosleep), then the signal's default action, so the test still dies of it.
+inline void stopChildrenAndDie(int sig) {
+  for (auto& slot : g_children) {
+    if (const pid_t pid = slot.load(); pid > 0) ::kill(-pid, SIGINT);
+  }
+  for (int i = 0; i < 500; ++i) {  // 5 s for all to exit
+    bool running = false;
+    for (auto& slot : g_children) {
+      const pid_t pid = slot.load();
+      if (pid > 0 && ::waitpid(pid, nullptr, WNOHANG) == 0) running = true;
+    }
+    if (!running) break;
+    const timespec ten_ms{0, 10'000'000};
+    ::nanosleep(&ten_ms, nullptr);
+  }
+  for (auto& slot : g_children) {
+    if (const pid_t pid = slot.load(); pid > 0) ::kill(-pid, SIGKILL);
+  }
+  ::signal(sig, SIG_DFL);
+  ::raise(sig);
+}
+
+// Installed once, where the test has left these signals at their default (a node's own
+// handlers are kept).
+inline void stopChildrenOnSignals() {
+  static const bool installed = [] {
+    for (const int sig : {SIGTERM, SIGHUP}) {
+      struct sigaction now {};
+      if (::sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_DFL) {
+        struct sigaction sa {};
+        sa.sa_handler = stopChildrenAndDie;
+        sigemptyset(&sa.sa_mask);
+        ::sigaction(sig, &sa, nullptr);
+      }
+    }
+    return true;
+  }();
+  (void)installed;
+}
+
+}  // namespace detail
+
 class Process {
  public:
   /// Starts args[0] (a path, or a name looked up on the PATH) with its output in `log`.
@@ -42,7 +109,9 @@ class Process {
     posix_spawnattr_init(&attr);
     posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);  // its own group: kill its children too
     posix_spawnattr_setpgroup(&attr, 0);
+    detail::stopChildrenOnSignals();
     if (posix_spawnp(&pid_, argv[0], &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
+    if (pid_ > 0) detail::remember(pid_);
     posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
   }
@@ -55,6 +124,7 @@ class Process {
       if (wait(5.0) < 0) {
         ::kill(-pid_, SIGKILL);
         ::waitpid(pid_, nullptr, 0);
+        detail::forget(pid_);
       }
     }
   }
@@ -62,6 +132,7 @@ class Process {
   Process& operator=(const Process&) = delete;
 
   bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
   /// Sends s to the process (and, with group, to its children).
   void signal(int s, bool group = false) { ::kill(group ? -pid_ : pid_, s); }
   /// Exit code (128 + signal if killed), or -1 if it did not exit within `seconds`.
@@ -71,6 +142,7 @@ class Process {
       int st = 0;
       if (::waitpid(pid_, &st, WNOHANG) == pid_) {
         ::kill(-pid_, SIGKILL);  // anything it left in its group
+        detail::forget(pid_);
         pid_ = -1;
         return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
       }

@@ -864,6 +864,44 @@ TEST(BridgeConfig, EveryConfigurationKeyHasAFlag) {
   for (const std::string& k : keys) EXPECT_NE(printed.find(k + ": "), std::string::npos) << k;
 }
 
+// A test stopped by SIGTERM (a timeout, a kill) runs no destructor: its children were left
+// running (a drive_node and a roscore once). tests/process.h stops them from the signal, and
+// the test still dies of it.
+TEST(TestProcesses, AStoppedTestStopsItsChildren) {
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t test = ::fork();
+  ASSERT_GE(test, 0);
+  if (test == 0) {  // the stopped test: one child, then waits for the signal
+    ::close(pipe_fds[0]);
+    Process child({"sleep", "1000"}, "/tmp/odd_test_stopped_child.log");
+    const pid_t pid = child.pid();
+    if (::write(pipe_fds[1], &pid, sizeof pid) != sizeof pid) ::_exit(2);
+    for (;;) ::pause();
+  }
+  ::close(pipe_fds[1]);
+  pid_t child = 0;
+  ASSERT_EQ(::read(pipe_fds[0], &child, sizeof child), static_cast<ssize_t>(sizeof child));
+  ::close(pipe_fds[0]);
+  ASSERT_GT(child, 0);
+  ASSERT_EQ(::kill(child, 0), 0);  // running
+  ::kill(test, SIGTERM);
+  int st = 0;
+  ASSERT_EQ(::waitpid(test, &st, 0), test);
+  EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st;
+  // The child was reaped by the stopped test before it died: no such process (or, reparented
+  // and killed, a zombie for the moment init takes to reap it).
+  const std::string stat = "/proc/" + std::to_string(child) + "/stat";
+  bool gone = false;
+  for (int i = 0; i < 500 && !gone; ++i) {
+    const std::string s = readFile(stat);
+    gone = s.empty() || s.find(") Z ") != std::string::npos;
+    if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_TRUE(gone) << readFile(stat);
+  if (!gone) ::kill(child, SIGKILL);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
