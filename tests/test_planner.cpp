@@ -339,9 +339,14 @@ TEST(Planner, AGlobalPlannersPlanIsDrivenInAnyDirection) {
       << b.status().reason;
   EXPECT_NE(b.status().reason.find("under the radius rule's 0.56 m: strategy B joins a path by "
                                    "two arcs from the robot's pull direction, too tight for this "
-                                   "one here (strategy A turns onto it first)"),
+                                   "one lookahead (1 m) along it: a longer lookahead joins it more "
+                                   "gently; strategy A turns onto it first"),
             std::string::npos)
       << b.status().reason;
+  // ... which it does.
+  PlannerSettings longer = settings(PlannerSettings::Strategy::kB);
+  longer.lookahead = 3.0;
+  EXPECT_TRUE(Planner(loop.p, longer).setPlan(0, loop.odom(), plans[1].xy));
   // A plan to where the robot is (a replan at the goal) has arrived.
   ASSERT_TRUE(b.setPlan(0, loop.odom(), {{-0.5, 0}, {-0.2, 0.02}, {0.05, 0.03}}));
   EXPECT_EQ(b.status().reason, "at the plan's end");
@@ -414,11 +419,13 @@ TEST(Planner, FailsWithAReasonAndStops) {
 TEST(Planner, ARefusalCarriesNoFiguresOfTheGoalBefore) {
   DriveLoop loop(0.0);
   Planner planner(loop.p, settings());
-  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-3.0, 1.0, 0.0}));
+  ASSERT_TRUE(planner.setGoal(0, loop.odom(), {-3.0, 1.0, 1.0}));
   loop.run(planner, 3.0);
   ASSERT_EQ(planner.status().state, PlannerStatus::State::kDriving);
   ASSERT_GT(planner.status().replans, 0);
   ASSERT_GT(planner.status().distance_to_goal, 0.5);
+  ASSERT_GT(planner.status().path_error, 0.0);
+  ASSERT_GT(std::abs(planner.status().yaw_error), 0.0);
   EXPECT_FALSE(planner.setPath(0, loop.odom(), {{1, 1, 0}}));
   const PlannerStatus refused = planner.status();
   EXPECT_EQ(refused.state, PlannerStatus::State::kFailed);
@@ -440,10 +447,12 @@ TEST(Planner, ARefusalCarriesNoFiguresOfTheGoalBefore) {
   // Stale odometry while driving: failed where it was.
   ASSERT_TRUE(planner.setGoal(loop.t, loop.odom(), {-3.0, 1.0, 0.0}));
   loop.run(planner, 1.0);
-  const double distance = planner.status().distance_to_goal;
+  const PlannerStatus driving = planner.status();
+  ASSERT_GT(driving.replans, 0);
   planner.next(loop.t + 1.0, loop.odom(), loop.t, Vec2::Zero());
   EXPECT_EQ(planner.status().state, PlannerStatus::State::kFailed);
-  EXPECT_NEAR(planner.status().distance_to_goal, distance, 0.05);
+  EXPECT_NEAR(planner.status().distance_to_goal, driving.distance_to_goal, 0.05);
+  EXPECT_EQ(planner.status().replans, driving.replans);
 }
 
 // planner_node plans in its callback: a plan that took longer than the odometry's timeout has
@@ -566,7 +575,18 @@ TEST(Planner, APosePuttingItsBiarcIntoALoopIsRefusedNamingIt) {
     EXPECT_EQ(planner.status().reason,
               "no biarc joins pose 0 at (0 m, 0 m) to pose 1 at (3 m, 0 m) (in odom): they face "
               "the same way and the second does not lie ahead of the first; a path's "
-              "orientations are its tangents, each pose facing along it to the next");
+              "orientations are its tangents, each pose facing along it to the next, not "
+              "headings to turn to (send a goal for that)");
+    // "Drive 3 m, then face back": the second faces back along their line, where the biarc's
+    // joint falls on a pose.
+    for (const double x : {3.0, -3.0}) {
+      EXPECT_FALSE(planner.setPath(0, loop.odom(), {{0, 0, 0}, {x, 0, kPi}}));
+      EXPECT_NE(planner.status().reason.find("(in odom): the second faces back along the line "
+                                             "between them; a path's orientations are its "
+                                             "tangents"),
+                std::string::npos)
+          << planner.status().reason;
+    }
     // A repeated pose (within 1 cm) is left out, and counts in the poses' numbers.
     EXPECT_FALSE(planner.setPath(
         0, loop.odom(), {{0, 0, 0}, {0.005, 0, 0}, {2, 0, 0}, {1.98, 0, 0.01}, {4, 0, 0}}));
@@ -653,7 +673,7 @@ TEST(Planner, StrategyBJoinsAPathWhereItRunsTheRobotsWay) {
   // 2 m ahead it is joined.
   EXPECT_FALSE(b.setPath(3.0, start, {{0.39, 0.25, 0}, {3, 0.25, 0}}));
   EXPECT_NE(b.status().reason.find("which need more room: send a path that starts farther ahead "
-                                   "of the robot (strategy A turns onto it first)"),
+                                   "of the robot; strategy A turns onto it first"),
             std::string::npos)
       << b.status().reason;
   EXPECT_TRUE(b.setPath(3.0, start, {{2, 0.25, 0}, {4, 0.25, 0}})) << b.status().reason;

@@ -240,17 +240,19 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
         from_robot.appendSegment(arcs->first);
         from_robot.appendSegment(arcs->second);
         if (from_robot.minRadius() < s_.minRadius(p_.d1)) {
-          // A path running about the robot's way is joined within the rule from farther back;
-          // one across or against it is not joined at all.
-          const bool along = std::cos(first.heading - start_heading) > 0.0;
-          throw config::Error(
-              "joining the path at " + point(first.position) + " from the robot's " + drive +
-              " direction takes an arc of radius " + metres(from_robot.minRadius()) +
-              ", under the radius rule's " + metres(s_.minRadius(p_.d1)) +
-              ": strategy B joins a path by two arcs from the robot's " + drive + " direction, " +
-              (along ? "which need more room: send a path that starts farther ahead of the robot"
-                     : "too tight for this one here") +
-              " (strategy A turns onto it first)");
+          // The arcs widen with the distance to the join: joined at its start, the path could
+          // start farther ahead; joined lookahead along it, a longer lookahead would do.
+          const std::string remedy =
+              s_join == 0.0
+                  ? "which need more room: send a path that starts farther ahead of the robot"
+                  : "too tight for this one lookahead (" + metres(s_.lookahead) +
+                        ") along it: a longer lookahead joins it more gently";
+          throw config::Error("joining the path at " + point(first.position) +
+                              " from the robot's " + drive + " direction takes an arc of radius " +
+                              metres(from_robot.minRadius()) + ", under the radius rule's " +
+                              metres(s_.minRadius(p_.d1)) +
+                              ": strategy B joins a path by two arcs from the robot's " + drive +
+                              " direction, " + remedy + "; strategy A turns onto it first");
         }
       }
       const Path rest = reference.tail(s_join);
@@ -405,10 +407,13 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
   for (size_t i = 1; i < kept->size(); ++i) {
     const size_t a = (*kept)[i - 1], b = (*kept)[i];
     const auto arcs = biarc(positions[a], poses[a][2], positions[b], poses[b][2]);
-    if (!arcs) {
-      refuse("no biarc joins " + at(a) + " to " + at(b) +
-             " (in odom): they face the same way and the second does not lie ahead of the first; a "
-             "path's orientations are its tangents, each pose facing along it to the next");
+    if (!arcs) {  // facing the same way, b not ahead; or b on a's line, facing back
+      refuse("no biarc joins " + at(a) + " to " + at(b) + " (in odom): " +
+             (std::cos(poses[b][2] - poses[a][2]) > 0.0
+                  ? "they face the same way and the second does not lie ahead of the first"
+                  : "the second faces back along the line between them") +
+             "; a path's orientations are its tangents, each pose facing along it to the next, "
+             "not headings to turn to (send a goal for that)");
       return false;
     }
     if (const auto loop =

@@ -137,6 +137,8 @@ class PlannerNode {
   std::optional<PoseInOdom> inOdom(const geometry_msgs::PoseStamped& in, std::string* why) {
     geometry_msgs::PoseStamped out = in;
     if (!in.header.frame_id.empty() && in.header.frame_id != odom_frame_) {
+      // BufferCore's underscored calls are the only way tf2 has to ask for a frame and to
+      // list them; its lookup's own words name neither what it has nor what to do.
       if (!tf_buffer_._frameExists(in.header.frame_id)) {
         *why = "tf has no frame '" + in.header.frame_id + "' (" + knownFrames() +
                "): send it in '" + odom_frame_ + "' or a frame tf has";
@@ -189,8 +191,9 @@ class PlannerNode {
         g = odd::Pose2{p->position.x(), p->position.y(), p->heading.yaw};
       }
     }
-    if (g && !planner_.setGoal(monotonic(), q_, *g, v_)) why = planner_.status().reason;
-    if (!why.empty()) {
+    const bool ok = g && planner_.setGoal(monotonic(), q_, *g, v_);
+    if (!ok) {
+      if (g) why = planner_.status().reason;
       refuse("goal refused: " + why);  // a refused goal still ends the last one
       return false;
     }
@@ -279,18 +282,22 @@ class PlannerNode {
     for (size_t k = 0; k < tangents.size(); ++k) {
       poses.push_back({positions[k].x(), positions[k].y(), tangents[k]});
     }
-    if (why.empty() && !(tangents.empty() ? planner_.setPlan(monotonic(), q_, positions, v_)
-                                          : planner_.setPath(monotonic(), q_, poses, v_))) {
-      why = planner_.status().reason;
-    }
-    if (!why.empty()) {
+    const bool ok =
+        why.empty() && (tangents.empty() ? planner_.setPlan(monotonic(), q_, positions, v_)
+                                         : planner_.setPath(monotonic(), q_, poses, v_));
+    if (!ok) {
+      if (why.empty()) why = planner_.status().reason;
       refuse("path refused: " + why);
     } else {
       publishStatus();
       publishPath();
     }
-    // A path replaces an action goal, as a new goal would.
-    if (server_.isActive()) server_.setPreempted(result(), "preempted by a path on 'path'");
+    // A path replaces an action goal, as a new goal would; one refused stops it all the same.
+    if (server_.isActive()) {
+      server_.setPreempted(result(),
+                           ok ? "preempted by a path on 'path'"
+                              : "preempted by a path on 'path', " + planner_.status().reason);
+    }
   }
 
   void onTimer(const ros::TimerEvent&) {

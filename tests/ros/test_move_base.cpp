@@ -2,9 +2,10 @@
 // ODE): actionlib's SimpleActionClient on 'move_base' (move_base_msgs/MoveBaseAction), as
 // task-level code uses move_base. Eight goals on a 2 m ring around the robot, each from a reset
 // pose, reached in pull; a goal in 'map' (a static map -> odom); a cancel that brakes; a new
-// goal and a 2D Nav Goal preempting the action; an unknown frame aborting with the reason;
-// feedback at its rate; a three-pose path ending within the tolerance; a global planner's plan
-// (positions only) driven; a goal with a zero quaternion aborted, as move_base does.
+// goal and a 2D Nav Goal preempting the action; an unknown frame aborting with the reason; a
+// refused path preempting the action, saying why; feedback at its rate; a three-pose path ending
+// within the tolerance; a global planner's plan (positions only) driven; a goal with a zero
+// quaternion aborted, as move_base does.
 #include <actionlib/client/simple_action_client.h>
 #include <geometry_msgs/PoseStamped.h>
 #include <gtest/gtest.h>
@@ -240,10 +241,41 @@ TEST_F(Stack, AnUnknownFrameAbortsWithTheReason) {
   EXPECT_NE(client_.getState().getText().find("goal refused: tf has no frame 'nowhere' (it has "),
             std::string::npos)
       << client_.getState().getText();
-  EXPECT_NE(client_.getState().getText().find("'odom'"), std::string::npos)
+  EXPECT_NE(client_.getState().getText().find("(it has 'base_link'"), std::string::npos)
       << client_.getState().getText();
   ASSERT_TRUE(wait(2, [&] { return status_.state == PlannerStatus::FAILED; })) << status_.reason;
   EXPECT_NE(status_.reason.find("nowhere"), std::string::npos) << status_.reason;
+}
+
+// A path refused while an action goal is driven stops it: PREEMPTED, saying the path was
+// refused and why (it said only "preempted by a path"), and the status carries nothing of the
+// goal (its distance_to_goal and replans were the goal's).
+TEST_F(Stack, ARefusedPathPreemptsTheActionSayingWhy) {
+  client_.sendGoal(goalAt(-2, 0, 0, "odom"));
+  ASSERT_TRUE(wait(5, [&] { return status_.state == PlannerStatus::DRIVING; })) << status_.reason;
+  ASSERT_TRUE(wait(5, [&] { return status_.distance_to_goal > 0.1 && status_.replans > 0; }));
+  ros::Publisher path_pub = nh_.advertise<nav_msgs::Path>("path", 1, true);
+  ASSERT_TRUE(wait(5, [&] { return path_pub.getNumSubscribers() > 0; }));
+  nav_msgs::Path path;  // 3 m along x, the second pose facing back
+  path.header.frame_id = "odom";
+  for (const double x : {0.0, 3.0}) {
+    geometry_msgs::PoseStamped p;
+    p.pose.position.x = x;
+    p.pose.orientation.z = x > 0 ? 1.0 : 0.0;
+    p.pose.orientation.w = x > 0 ? 0.0 : 1.0;
+    path.poses.push_back(p);
+  }
+  path_pub.publish(path);
+  ASSERT_TRUE(client_.waitForResult(ros::Duration(5)));
+  EXPECT_EQ(client_.getState(), GoalState::PREEMPTED);
+  const std::string text = client_.getState().getText();
+  EXPECT_NE(text.find("preempted by a path on 'path', path refused: no biarc joins pose 0"),
+            std::string::npos)
+      << text;
+  ASSERT_TRUE(wait(2, [&] { return status_.state == PlannerStatus::FAILED; })) << status_.reason;
+  EXPECT_EQ(status_.reason.rfind("path refused: ", 0), 0u) << status_.reason;
+  EXPECT_EQ(status_.distance_to_goal, 0.0);
+  EXPECT_EQ(status_.replans, 0);
 }
 
 TEST_F(Stack, CancelBrakesToAStopAndFeedbackComesAtItsRate) {
