@@ -1,10 +1,12 @@
 // Child processes for the cross-process tests: started with posix_spawn, output to a log file,
-// stopped (SIGKILL) by the destructor if still running, so that a failing test leaves nothing
-// behind; and stopped the same way when the test itself is stopped by SIGTERM or SIGHUP (a
-// timeout, a kill), which runs no destructor: a drive_node and a roscore were left running.
+// stopped (SIGINT, then SIGKILL) by the destructor if still running, so that a failing test
+// leaves nothing behind; and stopped the same way when the test itself is stopped by SIGTERM,
+// SIGHUP or SIGINT (a timeout, a kill, Ctrl-C), which runs no destructor: an interrupted
+// test_node_params had left a drive_node and a roscore running.
 #pragma once
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -33,9 +35,11 @@ inline std::string readFile(const std::string& path) {
 namespace detail {
 
 // The process groups of the children running, for the signal handler (lock-free atomics, so
-// that it may read them).
+// that it may read them). A test running more at once leaves the rest to their destructors.
 constexpr int kMaxChildren = 64;
+static_assert(std::atomic<pid_t>::is_always_lock_free);
 inline std::atomic<pid_t> g_children[kMaxChildren];
+constexpr int kStopSignals[] = {SIGTERM, SIGHUP, SIGINT};
 
 inline void remember(pid_t pid) {
   for (auto& slot : g_children) {
@@ -51,13 +55,14 @@ inline void forget(pid_t pid) {
   }
 }
 
-// SIGTERM or SIGHUP: what ~Process does for every child (only async-signal-safe calls: kill,
-// waitpid, nanosleep), then the signal's default action, so the test still dies of it.
+// What ~Process does for every child, with only async-signal-safe calls (kill, waitpid,
+// nanosleep), then the signal's default action, so the test still dies of it. SIGKILL comes
+// after 1.5 s, not 5: rostest follows a timed-out test's SIGTERM with SIGKILL 2 s later.
 inline void stopChildrenAndDie(int sig) {
   for (auto& slot : g_children) {
     if (const pid_t pid = slot.load(); pid > 0) ::kill(-pid, SIGINT);
   }
-  for (int i = 0; i < 500; ++i) {  // 5 s for all to exit
+  for (int i = 0; i < 150; ++i) {
     bool running = false;
     for (auto& slot : g_children) {
       const pid_t pid = slot.load();
@@ -71,19 +76,26 @@ inline void stopChildrenAndDie(int sig) {
     if (const pid_t pid = slot.load(); pid > 0) ::kill(-pid, SIGKILL);
   }
   ::signal(sig, SIG_DFL);
-  ::raise(sig);
+  ::raise(sig);  // delivered once the handler returns
 }
 
-// Installed once, where the test has left these signals at their default (a node's own
-// handlers are kept).
+inline sigset_t stopSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (const int sig : kStopSignals) sigaddset(&set, sig);
+  return set;
+}
+
+// Installed once, for each of SIGTERM, SIGHUP and SIGINT the test has left at its default (a
+// node's own handlers are kept: roscpp's SIGINT, and an ignored SIGHUP under nohup).
 inline void stopChildrenOnSignals() {
   static const bool installed = [] {
-    for (const int sig : {SIGTERM, SIGHUP}) {
+    for (const int sig : kStopSignals) {
       struct sigaction now {};
       if (::sigaction(sig, nullptr, &now) == 0 && now.sa_handler == SIG_DFL) {
         struct sigaction sa {};
         sa.sa_handler = stopChildrenAndDie;
-        sigemptyset(&sa.sa_mask);
+        sa.sa_mask = stopSignals();  // one at a time
         ::sigaction(sig, &sa, nullptr);
       }
     }
@@ -107,11 +119,17 @@ class Process {
     posix_spawn_file_actions_adddup2(&fa, 1, 2);
     posix_spawnattr_t attr;
     posix_spawnattr_init(&attr);
-    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);  // its own group: kill its children too
-    posix_spawnattr_setpgroup(&attr, 0);
+    posix_spawnattr_setpgroup(&attr, 0);  // its own group (below): kill its children too
     detail::stopChildrenOnSignals();
+    // No stop between the spawn and its record; the child starts with the mask as it was.
+    const sigset_t stop = detail::stopSignals();
+    sigset_t before;
+    pthread_sigmask(SIG_BLOCK, &stop, &before);
+    posix_spawnattr_setsigmask(&attr, &before);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK);
     if (posix_spawnp(&pid_, argv[0], &fa, &attr, argv.data(), environ) != 0) pid_ = -1;
     if (pid_ > 0) detail::remember(pid_);
+    pthread_sigmask(SIG_SETMASK, &before, nullptr);
     posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
   }

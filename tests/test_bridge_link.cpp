@@ -874,32 +874,49 @@ TEST(TestProcesses, AStoppedTestStopsItsChildren) {
   ASSERT_GE(test, 0);
   if (test == 0) {  // the stopped test: one child, then waits for the signal
     ::close(pipe_fds[0]);
-    Process child({"sleep", "1000"}, "/tmp/odd_test_stopped_child.log");
+    Process child({"sleep", "1000"}, tmp("stopped_child.log"));
     const pid_t pid = child.pid();
     if (::write(pipe_fds[1], &pid, sizeof pid) != sizeof pid) ::_exit(2);
     for (;;) ::pause();
   }
   ::close(pipe_fds[1]);
+  // SIGTERM to the forked test, and its end; whatever fails below, it does not outlive this one.
+  int st = 0;
+  bool reaped = false;
+  const auto stop_test = [&] {
+    if (!reaped) ::kill(test, SIGTERM);
+    for (int i = 0; i < 1000 && !reaped; ++i) {  // 10 s
+      reaped = ::waitpid(test, &st, WNOHANG) == test;
+      if (!reaped) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!reaped) {
+      ::kill(test, SIGKILL);
+      ::waitpid(test, nullptr, 0);
+    }
+  };
+  struct Guard {
+    std::function<void()> f;
+    ~Guard() { f(); }
+  } guard{stop_test};
   pid_t child = 0;
   ASSERT_EQ(::read(pipe_fds[0], &child, sizeof child), static_cast<ssize_t>(sizeof child));
   ::close(pipe_fds[0]);
-  ASSERT_GT(child, 0);
-  ASSERT_EQ(::kill(child, 0), 0);  // running
-  ::kill(test, SIGTERM);
-  int st = 0;
-  ASSERT_EQ(::waitpid(test, &st, 0), test);
+  ASSERT_GT(child, 0) << "sleep did not start";
+  const std::string stat = "/proc/" + std::to_string(child) + "/stat";
+  ASSERT_NE(readFile(stat).find("(sleep) "), std::string::npos) << readFile(stat);
+  stop_test();
+  ASSERT_TRUE(reaped) << "the test did not die of SIGTERM within 10 s";
   EXPECT_TRUE(WIFSIGNALED(st) && WTERMSIG(st) == SIGTERM) << "status " << st;
   // The child was reaped by the stopped test before it died: no such process (or, reparented
   // and killed, a zombie for the moment init takes to reap it).
-  const std::string stat = "/proc/" + std::to_string(child) + "/stat";
   bool gone = false;
   for (int i = 0; i < 500 && !gone; ++i) {
     const std::string s = readFile(stat);
-    gone = s.empty() || s.find(") Z ") != std::string::npos;
+    gone = s.find("(sleep) ") == std::string::npos || s.find("(sleep) Z") != std::string::npos;
     if (!gone) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   EXPECT_TRUE(gone) << readFile(stat);
-  if (!gone) ::kill(child, SIGKILL);
+  if (!gone) ::kill(child, SIGKILL);  // still our sleep, by its name
 }
 
 }  // namespace
