@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <random>
 
 #include "offset_diff_drive/drive/drive_controller.h"
 #include "test_fixtures.h"
@@ -76,6 +77,34 @@ TEST_F(DriveTest, SpeedLimitsScaleTheWholeTwist) {
   EXPECT_LT(d.speed_scale, 1.0);
   const Vector3 full = axesFromTwist(p, 0.0, Vector3(10.0, 0.0, 1.0));
   EXPECT_LT(test::ratioError(d.axis_rates, full), kRatioTolerance);
+}
+
+// At the speed limit the rates sent are within it exactly: scaled by limit / |rate| they came
+// out a rounding above it (30.000000000000004 rad/s), which plc_bridge rejects as out of range
+// (192 of 4857 commands in a new user's run at full speed). Random headings, commands and
+// platform rates; the axis ratios kept.
+TEST_F(DriveTest, RatesAtTheSpeedLimitAreNeverAboveIt) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vector3 limits(p.wheel_speed_max, p.wheel_speed_max, p.platform_speed_max);
+  int at_limit = 0;
+  for (int i = 0; i < 20000; ++i) {
+    SetUp();
+    const double theta_c = kPi * u(rng);
+    placeChassis(theta_c);
+    const Vector3 command(5.0 * u(rng), 5.0 * u(rng), 3.0 * u(rng));  // beyond the limits
+    drive->mux().setCmdVel(0.0, command);
+    const DriveStep d = drive->step(0.0);
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_LE(std::abs(d.axis_rates[k]), limits[k])
+          << "axis " << k << " at theta_c " << theta_c << ", command " << command.transpose();
+    }
+    if ((d.axis_rates.cwiseAbs() - limits).maxCoeff() == 0.0) ++at_limit;
+    const Vector3 unlimited =
+        axesFromTwist(p, theta_c, Vector3(d.comp.v.x(), d.comp.v.y(), d.input.wp));
+    EXPECT_LT(test::ratioError(d.axis_rates, unlimited), kRatioTolerance);
+  }
+  EXPECT_GT(at_limit, 10000);  // one axis exactly at its limit: the case that rounded over
 }
 
 // The body's speed limits: forward and backward differ, the lateral and the turn rate have

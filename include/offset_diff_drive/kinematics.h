@@ -103,8 +103,16 @@ struct LimitedTwist {
   double scale;        ///< applied factor in (0, 1]; 1 when within limits
 };
 
+/// The axes' speed limits of p: wheel, wheel, platform [rad/s].
+Vector3 speedLimits(const RobotParams& p);
+/// Axis rates within the speed limits exactly, for rates within them in exact arithmetic whose
+/// rounding may pass one: limit / |rate| times the rate came out 6.000000000000001 rad/s, which
+/// the PLC's side rejects as out of range.
+Vector3 onSpeedLimits(const RobotParams& p, const Vector3& axis_rates);
+
 /// Inverse kinematics with the wheel and platform speed limits of p applied by uniformly scaling
-/// the twist, so the direction of motion (and the ratio of translation to rotation) is kept.
+/// the twist, so the direction of motion (and the ratio of translation to rotation) is kept. The
+/// rates are within the limits exactly (onSpeedLimits).
 LimitedTwist limitTwist(const RobotParams& p, double theta_c, const Vector3& twist);
 
 /// Advances c over dt [s] with the axis rates held constant, as the PLC does for one command

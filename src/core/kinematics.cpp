@@ -227,15 +227,24 @@ Vector3 axesFromTwist(const RobotParams& p, double theta_c, const Vector3& twist
   return inverseJacobian(p, theta_c) * twist;
 }
 
+Vector3 speedLimits(const RobotParams& p) {
+  return Vector3(p.wheel_speed_max, p.wheel_speed_max, p.platform_speed_max);
+}
+
+Vector3 onSpeedLimits(const RobotParams& p, const Vector3& axis_rates) {
+  const Vector3 limits = speedLimits(p);
+  return axis_rates.cwiseMax(-limits).cwiseMin(limits);
+}
+
 LimitedTwist limitTwist(const RobotParams& p, double theta_c, const Vector3& twist) {
   if (!twist.allFinite()) throw std::invalid_argument("limitTwist: non-finite twist");
   const Vector3 rates = axesFromTwist(p, theta_c, twist);
-  const Vector3 limits(p.wheel_speed_max, p.wheel_speed_max, p.platform_speed_max);
+  const Vector3 limits = speedLimits(p);
   double scale = 1.0;
   for (int i = 0; i < 3; ++i) {
     if (std::abs(rates[i]) > limits[i]) scale = std::min(scale, limits[i] / std::abs(rates[i]));
   }
-  return {scale * twist, scale * rates, scale};
+  return {scale * twist, onSpeedLimits(p, scale * rates), scale};
 }
 
 Configuration stepAxes(const RobotParams& p, const Configuration& c, const Vector3& axis_rates,

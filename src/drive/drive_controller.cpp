@@ -76,8 +76,7 @@ DriveSettings DriveSettings::defaults(const RobotParams& p) {
   band.offset_max = deg2rad(25.0);
   s.compensation.region = CompensationRegion({band});
   s.compensation.hysteresis = deg2rad(10.0);
-  s.odometry.spike_rate = Vector3(3 * p.wheel_speed_max, 3 * p.wheel_speed_max,
-                                  3 * p.platform_speed_max);
+  s.odometry.spike_rate = 3.0 * speedLimits(p);
   return s;
 }
 
@@ -188,6 +187,9 @@ DriveStep DriveController::step(double t) {
     d.axis_rates = d.dynamics.rates;
   }
   if (!d.axis_rates.allFinite()) throw std::runtime_error("drive: non-finite axis rates");
+  // The stages after limitTwist step from the last rates towards its, within the limits but for
+  // their rounding: what goes to the PLC is within them exactly.
+  d.axis_rates = onSpeedLimits(limited_, d.axis_rates);
   d.twist_out = jacobian(p_, theta_c) * d.axis_rates;
   d.enable = enabled_;
   d.reset = reset_pending_;

@@ -1,5 +1,6 @@
 #include "offset_diff_drive/settings/drive_node.h"
 
+#include "offset_diff_drive/kinematics.h"
 #include "offset_diff_drive/link/lcm_udpm.h"
 
 namespace odd::settings {
@@ -187,9 +188,7 @@ drive::DriveSettings driveSettings(const DriveNode& n, const RobotParams& robot)
   d.odometry.open_loop = n.open_loop;
   d.odometry.wheel_radius_multiplier = n.wheel_radius_multiplier;
   d.odometry.wheel_separation_multiplier = n.wheel_separation_multiplier;
-  d.odometry.spike_rate = n.encoder_spike_factor *
-                          Vector3(robot.wheel_speed_max, robot.wheel_speed_max,
-                                  robot.platform_speed_max);
+  d.odometry.spike_rate = n.encoder_spike_factor * speedLimits(robot);
   d.odometry.initial_beta = deg2rad(n.initial_caster_deg);
   d.validate(robot);
   return d;
