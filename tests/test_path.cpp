@@ -251,6 +251,20 @@ TEST(TurnThenStraight, ReachesAnyPointG1OnTheShorterSide) {
   const std::optional<Path> behind = turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(-3, 0));
   ASSERT_TRUE(behind);
   EXPECT_GT(behind->length(), 3.0);
+  // One side asked for: a point just left of the line behind is reached turning right too,
+  // the long way round (the planner's aim for strategy B keeps to one side); a point inside
+  // that side's circle is not reached at all.
+  const Vec2 left_behind(-3, 0.01);
+  const std::optional<Path> right = turnThenStraight(Vec2(0, 0), 0.0, 0.5, left_behind, -1);
+  const std::optional<Path> shortest = turnThenStraight(Vec2(0, 0), 0.0, 0.5, left_behind);
+  ASSERT_TRUE(right && shortest);
+  EXPECT_LT(right->segments().front().curvature, 0.0);
+  EXPECT_GT(shortest->segments().front().curvature, 0.0);
+  EXPECT_LT((right->at(right->length()).position - left_behind).norm(), 1e-9);
+  EXPECT_GT(right->length(), shortest->length());
+  EXPECT_EQ(turnThenStraight(Vec2(0, 0), 0.0, 0.5, left_behind, 1)->length(), shortest->length());
+  EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(0.2, 0.3), 1));  // in the left circle
+  EXPECT_TRUE(turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(0.2, 0.3), -1));
   EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.5, Vec2(0, 0)));
   EXPECT_FALSE(turnThenStraight(Vec2(0, 0), 0.0, 0.0, Vec2(1, 0)));
   EXPECT_FALSE(turnThenStraight(Vec2(0, 0), std::nan(""), 0.5, Vec2(1, 0)));

@@ -37,6 +37,13 @@ struct DriveLoop {
   double goal_offset_max = 0;  // the largest |gamma_goal - pi| the drive was asked for
   bool compensation_dropped = false;  // it stopped while moving in pull
   std::vector<double> setpoint_speeds;  // [m/s] of the planner's setpoints, every period
+  // The planner's odometry every this many periods, as planner_node's (chassis_state at
+  // drive_node's publish_rate, 50 Hz: every 5th period), and the last it had.
+  int odom_every = 1;
+  int periods = 0;
+  Configuration seen;
+  double seen_t = 0;
+  Vec2 seen_v = Vec2::Zero();
 
   explicit DriveLoop(double theta_c, const Vec2& at = Vec2::Zero())
       : DriveLoop(theta_c, test::moby(), at) {}
@@ -50,7 +57,12 @@ struct DriveLoop {
   double speed() const { return core.odometry().velocity().norm(); }
 
   void step(Planner& planner) {
-    const Setpoint sp = planner.next(t, odom(), t, core.odometry().velocity());
+    if (periods++ % odom_every == 0) {
+      seen = odom();
+      seen_t = t;
+      seen_v = core.odometry().velocity();
+    }
+    const Setpoint sp = planner.next(t, seen, seen_t, seen_v);
     setpoint_speeds.push_back(sp.v.norm());
     if (planner.status().state == PlannerStatus::State::kDriving || sp.v.norm() > 0) {
       core.mux().setSetpoint(t, {sp.v, sp.wp, sp.omega}, true);
@@ -100,6 +112,11 @@ TEST_P(Ring, EveryGoalAroundTheRobotIsReachedInPull) {
     const double bearing = deg2rad(45.0 * k);
     const Pose2 goal{2 * std::cos(bearing), 2 * std::sin(bearing), bearing};
     ASSERT_TRUE(planner.setGoal(0, loop.odom(), goal)) << planner.status().reason;
+    if (GetParam() == PlannerSettings::Strategy::kB) {
+      // B's aim: its track ends at the goal (straight behind it ended 7 cm off, the aim swinging
+      // from one side of the line to the other).
+      EXPECT_LT((planner.plannedPath().back() - Vec2(goal[0], goal[1])).norm(), 0.005);
+    }
     EXPECT_EQ(loop.run(planner, 120), PlannerStatus::State::kArrived) << planner.status().reason;
     EXPECT_LT((loop.robot.p() - Vec2(goal[0], goal[1])).norm(), 0.1);
     EXPECT_LT(std::abs(wrapAngle(loop.robot.q[kThetaP] - goal[2])), 0.1);
@@ -121,6 +138,28 @@ INSTANTIATE_TEST_SUITE_P(Planner, Ring,
                          ::testing::Values(PlannerSettings::Strategy::kA,
                                            PlannerSettings::Strategy::kB),
                          [](const auto& info) { return std::string(toString(info.param)); });
+
+// planner_node's odometry comes at 50 Hz, up to 20 ms old. Strategy B put its velocity at
+// gamma_goal from the chassis heading it was told, which lagged the turning chassis, and
+// drive_node's compensation (k = 2) doubled the lag: a U-turn to a goal 2 m behind ended
+// 0.28 m off in the stack (a new user's trial). The planner turns the heading on for the
+// odometry's age; both strategies reach the ring's goals with the odometry at 50 Hz as at 250.
+TEST_P(Ring, GoalsAreReachedWithTheOdometryAt50Hz) {
+  for (int k = 0; k < 8; ++k) {
+    SCOPED_TRACE("bearing " + std::to_string(45 * k) + " deg");
+    DriveLoop loop(0.0);
+    loop.odom_every = 5;
+    Planner planner(loop.p, settings(GetParam()));
+    const double bearing = deg2rad(45.0 * k);
+    const Vec2 goal(2 * std::cos(bearing), 2 * std::sin(bearing));
+    ASSERT_TRUE(planner.setGoal(0, loop.odom(), {goal.x(), goal.y(), bearing}));
+    EXPECT_EQ(loop.run(planner, 120), PlannerStatus::State::kArrived) << planner.status().reason;
+    EXPECT_LT((loop.robot.p() - goal).norm(), 0.03);
+    EXPECT_GE(loop.pullFraction(), 0.9);
+    std::printf("  %s goal at %3d deg, odometry at 50 Hz: %.3f m off\n", toString(GetParam()),
+                45 * k, (loop.robot.p() - goal).norm());
+  }
+}
 
 TEST(Planner, ThePlansKeepGammaGoalWithinTheOffsetAsked) {
   const RobotParams p = test::moby();

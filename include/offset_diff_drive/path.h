@@ -106,7 +106,9 @@ std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double dev
 /// (to the left or to the right) until it points at p1, then runs straight to it (a Dubins "CS"
 /// path; the heading at p1 is free). A side whose circle holds p1 is skipped; the two circles
 /// touch only at p0, so some side always serves. Empty when p1 is within 1e-9 m of p0 or the
-/// input is not finite. The arc is left out when p1 lies straight ahead.
-std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1);
+/// input is not finite. The arc is left out when p1 lies straight ahead. With `side` 1 (left)
+/// or -1 (right) only that side's turn is taken (empty where its circle holds p1).
+std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1,
+                                     int side = 0);
 
 }  // namespace odd

@@ -136,7 +136,8 @@ class Planner {
   /// the platform axis' velocity v [m/s]. Zero when idle, arrived or failed; fails when the
   /// odometry is older than odom_timeout. A plan whose first period comes more than
   /// odom_timeout after its request (planning took that long) starts its clock at that period,
-  /// and its odometry is judged from the next one on.
+  /// and its odometry is judged from the next one on. The strategies get the chassis heading
+  /// as it is at t: q's, turned on at the chassis rate last commanded for the odometry's age.
   Setpoint next(double t, const Configuration& q, double odom_t, const Vec2& v);
 
   const PlannerStatus& status() const { return status_; }
@@ -154,6 +155,7 @@ class Planner {
   // Already at the goal (goal_): nothing to drive but the platform's turn to yaw, if it has one.
   void atGoal(bool has_yaw, double yaw, const std::string& reason);
   void fail(const std::string& why);
+  Configuration turnedOn(const Configuration& q, double age) const;
   void startStatus(const std::string& reason);  // driving, counts reset
   void observeRegion(const Configuration& q, const Vec2& v);
   void useRobot(const RobotParams& p);  // p_, and the dynamics the strategies are given
@@ -170,6 +172,7 @@ class Planner {
   double t0_ = 0;
   bool first_period_ = false;  // the plan has not had a period yet
   int last_replans_ = 0;
+  Setpoint last_;  // the setpoint of the last period
   bool plan_changed_ = false;
   int moving_samples_ = 0, drive_samples_ = 0;  // since the goal, for drive_fraction
   PlannerStatus status_;

@@ -293,7 +293,8 @@ std::optional<Path> filletedPolyline(const std::vector<Vec2>& points, double dev
   return path;
 }
 
-std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1) {
+std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, const Vec2& p1,
+                                     int side) {
   if (!(p0.allFinite() && p1.allFinite() && std::isfinite(h0) && radius > 0.0 &&
         std::isfinite(radius)) ||
       (p1 - p0).norm() < 1e-9) {
@@ -307,8 +308,9 @@ std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, c
     return straight;
   }
   std::optional<Path> best;
-  for (const double side : {1.0, -1.0}) {  // left (CCW), right (CW)
-    const Vec2 centre = p0 + side * radius * perp(ahead);
+  for (const double turn : {1.0, -1.0}) {  // left (CCW), right (CW)
+    if (side != 0 && turn != side) continue;
+    const Vec2 centre = p0 + turn * radius * perp(ahead);
     const Vec2 to_goal = p1 - centre;
     const double dc = to_goal.norm();
     if (dc < radius * (1.0 + 1e-9)) continue;  // p1 inside this circle: no tangent from it
@@ -316,11 +318,11 @@ std::optional<Path> turnThenStraight(const Vec2& p0, double h0, double radius, c
     // the side of the turn: behind it for a left turn, ahead of it for a right turn.
     const double bearing = std::atan2(to_goal.y(), to_goal.x());
     const double at_start = std::atan2(p0.y() - centre.y(), p0.x() - centre.x());
-    const double at_tangent = bearing - side * std::acos(radius / dc);
-    double sweep = side * (at_tangent - at_start);  // the angle turned, in [0, 2 pi)
+    const double at_tangent = bearing - turn * std::acos(radius / dc);
+    double sweep = turn * (at_tangent - at_start);  // the angle turned, in [0, 2 pi)
     sweep = std::fmod(std::fmod(sweep, 2.0 * kPi) + 2.0 * kPi, 2.0 * kPi);
     Path path(p0, h0);
-    if (sweep * radius > 1e-9) path.append(side / radius, sweep * radius);
+    if (sweep * radius > 1e-9) path.append(turn / radius, sweep * radius);
     const double straight = std::sqrt(dc * dc - radius * radius);
     if (straight > 1e-9) path.append(0.0, straight);
     if (path.empty()) continue;

@@ -319,10 +319,15 @@ bool Planner::setGoal(double t, const Configuration& q, const Pose2& goal, const
   if (reference && s_.strategy == PlannerSettings::Strategy::kB) {
     // B drives open loop and leaves its reference wherever it turns (its track starts
     // asin(d1 kappa) off the tangent): aim the reference so that the track ends at the goal.
+    // The aim turns to the side the plan to the goal turns: for a goal straight behind, an aim
+    // on the other side of the line turned the other way, and the aim swung from side to side
+    // 7 cm off the goal, never converging.
+    const double first_turn = reference->segments().front().curvature;
+    const int side = first_turn > 0.0 ? 1 : first_turn < 0.0 ? -1 : 0;
     double best = std::numeric_limits<double>::infinity();
     Vec2 aim = goal_;
     for (int i = 0; i < 12 && best > 1e-3; ++i) {
-      const std::optional<Path> candidate = turnThenStraight(q.p(), heading, radius, aim);
+      const std::optional<Path> candidate = turnThenStraight(q.p(), heading, radius, aim, side);
       if (!candidate) break;
       const AxleIcrStrategy b(p_.d1, *candidate, s_.ramp_length, s_.limits, s_.drive);
       const Vec2 miss = goal_ - b.drivenTrack(q.p(), q.thetaC(), 0.005).back();
@@ -499,9 +504,26 @@ bool Planner::takePlanChanged() {
   return c;
 }
 
+// The odometry q, `age` [s] old: planner_node's comes with chassis_state at drive_node's
+// publish_rate (50 Hz, up to 20 ms old), and meanwhile the chassis has turned on at about the
+// rate last commanded (the drive's compensation holds it at gamma_goal from the motion). Strategy
+// B puts its velocity at gamma_goal from the chassis heading; from one 12 ms behind, the drive's
+// compensation (k = 2) saw the lag as a gamma error and doubled it, and a U-turn to a goal behind
+// ended 0.28 m off, 7 cm per 4 ms of lag.
+Configuration Planner::turnedOn(const Configuration& q, double age) const {
+  Configuration now = q;
+  const double dt = std::max(age, 0.0);  // (at most odom_timeout: older fails)
+  now.q[kThetaP] += last_.wp * dt;
+  now.q[kPhi] += (last_.wp - last_.omega) * dt;  // theta_c = theta_p - phi turns at omega
+  return now;
+}
+
 Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Vec2& v) {
   Setpoint sp;
-  if (status_.state != PlannerStatus::State::kDriving) return sp;
+  if (status_.state != PlannerStatus::State::kDriving) {
+    last_ = sp;
+    return sp;
+  }
   // A plan that took longer than the odometry's timeout (a long path timed by the dynamics;
   // planner_node plans in its callback) starts its clock at its first period rather than
   // 1.5 s into itself, and the odometry that came meanwhile, still queued behind this period
@@ -512,6 +534,7 @@ Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Ve
     t0_ = t;
   } else if (t - odom_t > s_.odom_timeout) {
     fail("odometry stale for " + std::to_string(t - odom_t) + " s: stopped");
+    last_ = sp;
     return sp;
   }
   observeRegion(q, v);
@@ -522,7 +545,8 @@ Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Ve
   if (source_) {
     status_.path_error = source_->referenceError(tau, q.p());
     moving = tau < source_->duration();
-    if (moving) sp = source_->next(tau, q, v);
+    // (A late start's odometry is from before the plan, while the drive braked.)
+    if (moving) sp = source_->next(tau, turnedOn(q, late_start ? 0.0 : t - odom_t), v);
     const int replans = source_->stats().replans;
     if (replans != last_replans_) plan_changed_ = true;
     last_replans_ = replans;
@@ -550,6 +574,7 @@ Setpoint Planner::next(double t, const Configuration& q, double odom_t, const Ve
       fail(why);
     }
   }
+  last_ = sp;
   return sp;
 }
 

@@ -876,6 +876,13 @@ def strategy_b_loaded(ctx, dynamic):
            "runner_rate_limited_steps": runner["rate_limited_steps"],
            "runner_max_path_error_m": runner["max_path_error_m"],
            "link": link_summary(log, t0, t0 + T)}
+    # Where B's track ends (its first planned_path): where open loop ends.
+    track_end = bag.plans()[0][1][-1]
+    x_end, y_end, _ = bag.truth_at(t0 + T)
+    track_gap = math.hypot(x_end - track_end[0], y_end - track_end[1])
+    path_end = scn.poses()[-1]
+    track_miss = math.hypot(track_end[0] - path_end[0], track_end[1] - path_end[1])
+    fig.update(end_from_track_end_m=track_gap, track_end_from_path_end_m=track_miss)
     acted = (f"acting in {fig['limiter_acting_samples']} of {fig['moving_samples']} moving "
              f"chassis_state samples, taking {100 * held:.2f} % of the command on average, at "
              f"most {100 * (1 - p5):.0f} % in 95 % of them; the runner with the same limiter: "
@@ -886,11 +893,17 @@ def strategy_b_loaded(ctx, dynamic):
             "held_back_mean", "scale_p5_where_acting", "max_path_error_m"))
         checks = [Check("drive_node's limiter holds the plan back by little",
                         held < 0.01 and p5 > 0.9, acted + " (bounds: 1 % on average, 10 %)"),
-                  Check("follows the path and arrives",
-                        np.max(err) < 0.3 and fig["planner_status"].startswith("arrived"),
+                  # Open loop, B ends where its own track (planned_path) ends, which is not
+                  # the path's end: 9 cm from it here, so "arrived" within the 10 cm tolerance
+                  # was luck (it held while the planner's odometry lagged the chassis, whose
+                  # error the drive's compensation doubled).
+                  Check("follows the path and its own track to the end",
+                        np.max(err) < 0.3 and track_gap < 0.05,
                         f"at most {np.max(err):.3f} m off the reference by ground truth (bound "
-                        f"0.3 m; the runner {runner['max_path_error_m']:.3f} m), "
-                        f"{fig['planner_status']} after {T:.1f} s")]
+                        f"0.3 m; the runner {runner['max_path_error_m']:.3f} m), ending "
+                        f"{track_gap:.3f} m from where its track ends (bound 0.05 m; the track "
+                        f"ends {track_miss:.3f} m from the path's end): {fig['planner_status']} "
+                        f"after {T:.1f} s")]
     else:
         checks = [Check("on the trapezoid's plan drive_node's limiter holds the command back",
                         held > 0.02 and p5 < 0.9, acted + f" ({d and d['limited_samples']}; "
