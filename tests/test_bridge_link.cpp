@@ -733,6 +733,13 @@ TEST_F(BridgeLink, LcmCommandsAreCheckedAndCountedByReason) {
                 s.commands_duplicate + s.commands_old);
   EXPECT_EQ(s.state, kRunning);
   EXPECT_NEAR(readRecord(l.record).back().v[0], 0.4, 1e-12);  // the restarted publisher drives
+  // Its status line says why commands were rejected (it gave only how many: a user could not
+  // tell 192 commands a rounding above the limit from anything else).
+  l.bridge->signal(SIGINT);
+  EXPECT_EQ(l.bridge->wait(3.0), 0);
+  EXPECT_NE(l.bridge->output().find(" rejected: bad_time 1, duplicate 7, old 6; stale periods"),
+            std::string::npos)
+      << l.bridge->output();
 }
 
 // roslaunch appends __name:= and __log:= to every command line; the bridge accepts them.

@@ -476,8 +476,9 @@ TEST(Planner, ARefusalCarriesNoFiguresOfTheGoalBefore) {
   EXPECT_EQ(refused.drive_fraction, 1.0);
   EXPECT_EQ(refused.drive_exits, 0);
   EXPECT_EQ(planner.next(loop.t, loop.odom(), loop.t, Vec2::Zero()).v, Vec2::Zero());
-  // A goal the planner refuses, the same.
+  // A goal the planner refuses, the same. (A goal taken says its distance at once.)
   ASSERT_TRUE(planner.setGoal(loop.t, loop.odom(), {-3.0, 1.0, 0.0}));
+  EXPECT_NEAR(planner.status().distance_to_goal, (loop.odom().p() - Vec2(-3, 1)).norm(), 1e-12);
   loop.run(planner, 1.0);
   ASSERT_GT(planner.status().distance_to_goal, 0.5);
   EXPECT_FALSE(planner.setGoal(loop.t, loop.odom(), {std::nan(""), 0.0, 0.0}));
@@ -676,6 +677,39 @@ TEST(Planner, StrategyATurnsFirstOntoAPathAgainstOrAcrossItsDriveDirection) {
     EXPECT_GE(loop.pullFraction(), 0.9);
     std::printf("  %s: %5.1f s, %5.1f %% in pull, %.3f m off the end\n", c.name, loop.t,
                 100 * loop.pullFraction(), (loop.robot.p() - end).norm());
+  }
+}
+
+// A recorded path: 41 poses 5 cm apart with 5 mm of noise across, each facing the next. Its
+// biarcs turn at radii of centimetres; refused naming the first such join and saying what to
+// send (it said only "strategy A reference: an arc of radius 0.0405 m from (-3.47, 2.24) m
+// breaks the radius rule"). Its positions alone are read as a route and driven.
+TEST(Planner, ANoisyRecordedPathIsRefusedNamingItsPosesAndItsPositionsAreDriven) {
+  for (const auto strategy : {PlannerSettings::Strategy::kA, PlannerSettings::Strategy::kB}) {
+    SCOPED_TRACE(toString(strategy));
+    DriveLoop loop(kPi);  // pulling along +x
+    Planner planner(loop.p, settings(strategy));
+    std::vector<Vec2> xy;
+    for (int k = 0; k <= 40; ++k) xy.emplace_back(0.05 * k, k % 2 ? 0.005 : -0.005);
+    std::vector<Pose2> poses;
+    for (size_t k = 0; k < xy.size(); ++k) {
+      const Vec2 d = xy[std::min(k + 1, xy.size() - 1)] - xy[k == xy.size() - 1 ? k - 1 : k];
+      poses.push_back({xy[k].x(), xy[k].y(), std::atan2(d.y(), d.x())});
+    }
+    EXPECT_FALSE(planner.setPath(0, loop.odom(), poses));
+    EXPECT_NE(
+        planner.status().reason.find("joining pose 0 at (0 m, -0.005 m) to pose 1 at (0.05 m, "
+                                     "0.005 m) (in odom) takes an arc of radius 0.0"),
+        std::string::npos)
+        << planner.status().reason;
+    EXPECT_NE(planner.status().reason.find(
+                  "under the radius rule's 0.56 m: the orientations turn tighter than the robot "
+                  "may (a recorded path's noise?); send the path smoothed, or its positions alone"),
+              std::string::npos)
+        << planner.status().reason;
+    ASSERT_TRUE(planner.setPlan(0, loop.odom(), xy)) << planner.status().reason;
+    EXPECT_EQ(loop.run(planner, 30), PlannerStatus::State::kArrived) << planner.status().reason;
+    EXPECT_LT((loop.robot.p() - xy.back()).norm(), 0.1);
   }
 }
 

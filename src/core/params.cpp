@@ -81,10 +81,9 @@ const std::vector<Field>& fields() {
   return kFields;
 }
 
+// As the schemas write numbers: 2000, not 2e+03; .nan, not -nan.
 std::string describe(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
+  return config::detail::formatNumber(v);
 }
 
 void check(const Field& f, double v) {

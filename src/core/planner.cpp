@@ -278,6 +278,7 @@ bool Planner::start(double t, const Configuration& q, const Vec2& v, Path refere
   last_replans_ = 0;
   plan_changed_ = true;
   startStatus(std::string("driving with strategy ") + toString(s_.strategy));
+  status_.distance_to_goal = (goal_ - q.p()).norm();  // before the first period, too
   return true;
 }
 
@@ -425,6 +426,18 @@ bool Planner::setPath(double t, const Configuration& q, const std::vector<Pose2>
             biarcLoopProblem(*arcs, positions[a], positions[b], s_.minRadius(p_.d1))) {
       refuse("joining " + at(a) + " to " + at(b) + " (in odom) " + *loop +
              ": send poses that each lie ahead of the one before");
+      return false;
+    }
+    // The first such join names its poses (the strategies' own check of the whole path named
+    // only a point of it, and said nothing of a recorded path's noise in its orientations).
+    const double kappa =
+        std::max(std::abs(arcs->first.curvature), std::abs(arcs->second.curvature));
+    if (kappa * s_.minRadius(p_.d1) > 1.0 + 1e-9) {
+      refuse("joining " + at(a) + " to " + at(b) + " (in odom) takes an arc of radius " +
+             metres(1.0 / kappa) + ", under the radius rule's " + metres(s_.minRadius(p_.d1)) +
+             ": the orientations turn tighter than the robot may (a recorded path's noise?); "
+             "send the path smoothed, or its positions alone (orientations left the identity) "
+             "to have it read as a route");
       return false;
     }
     path.appendSegment(arcs->first);

@@ -219,6 +219,7 @@ class DriveNode {
       }
       several_publishers_ = several;
     }
+    cmd_vel_moving_ = !tw.isZero();
     core_.mux().setCmdVel(t, several ? Vector3::Zero() : tw);
     period(t);  // at once: the bridge then sends it with its next frame, not one period later
   }
@@ -625,7 +626,17 @@ class DriveNode {
       core_.setPayload(req.mass, req.x, req.y, req.height);
     } catch (const odd::config::Error& e) {
       res.success = false;
-      res.message = std::string("payload refused: ") + e.what();
+      // The parameter set's checks name its keys; the caller sent the request's fields.
+      std::string why = e.what();
+      for (const auto& [key, field] : {std::pair{"'payload_mass'", "'mass' (payload_mass)"},
+                                       {"'payload_x'", "'x' (payload_x)"},
+                                       {"'payload_y'", "'y' (payload_y)"},
+                                       {"'h_payload'", "'height' (h_payload)"}}) {
+        if (const auto at = why.find(key); at != std::string::npos) {
+          why.replace(at, std::strlen(key), field);
+        }
+      }
+      res.message = "payload refused: " + why;
       ROS_WARN("drive_node: %s", res.message.c_str());
       return true;
     }
@@ -739,8 +750,10 @@ class DriveNode {
     st.add("cmd_vel timeout [s]", core_.settings().mux.cmd_vel_timeout);
     st.add("cmd_vel rejected (non-finite)", cmd_vel_rejected_);
     st.add("setpoints rejected", setpoint_rejected_);
-    if (d.cmd_vel_timed_out && d.source == Source::kNone) {
-      st.summary(Status::WARN, "cmd_vel timed out: braking to zero");
+    // A teleop that stops after a zero cmd_vel has ended normally: idle. One that stops while
+    // its last cmd_vel asked for motion was lost; that stays a warning until cmd_vel is back.
+    if (d.cmd_vel_timed_out && d.source == Source::kNone && cmd_vel_moving_) {
+      st.summary(Status::WARN, "cmd_vel stopped while asking for motion: braked to zero");
     } else if (!core_.enabled()) {
       st.summary(Status::WARN, "disabled (call ~enable)");
     } else {
@@ -855,6 +868,7 @@ class DriveNode {
   double bridge_seen_ = -1e9;
   int last_bridge_state_ = -100;
   bool cmd_vel_timed_out_ = false, setpoint_timed_out_ = false, several_publishers_ = false;
+  bool cmd_vel_moving_ = false;  // the last cmd_vel asked for motion
   RateCounter cmd_vel_rate_, setpoint_rate_, feedback_rate_, odom_rate_;
   std::int64_t cmd_vel_rejected_ = 0, setpoint_rejected_ = 0, spikes_seen_ = 0;
   std::int64_t periods_ = 0, limited_periods_ = 0, compensated_periods_ = 0;

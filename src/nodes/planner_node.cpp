@@ -289,6 +289,14 @@ class PlannerNode {
       if (why.empty()) why = planner_.status().reason;
       refuse("path refused: " + why);
     } else {
+      // As a goal is logged: what the path was read as, and what the planner does with it.
+      ROS_INFO("planner_node: path of %zu poses in '%s' read as %s, to (%.2f, %.2f) in '%s': %s",
+               positions.size(),
+               m->header.frame_id.empty() ? odom_frame_.c_str() : m->header.frame_id.c_str(),
+               tangents.empty() ? "a route (positions only: a global planner's plan)"
+                                : "poses with their tangents",
+               positions.back().x(), positions.back().y(), odom_frame_.c_str(),
+               planner_.status().reason.c_str());
       publishStatus();
       publishPath();
     }

@@ -20,6 +20,7 @@
 #include <ctime>
 #include <deque>
 #include <functional>
+#include <initializer_list>
 #include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <thread>
@@ -105,36 +106,55 @@ std::string timestamp() {
   return buf;
 }
 
-// One line of the bridge's health: the state, the link's counts (each rejection reason only
-// when it occurred), the commands, the timing.
-void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
-  const std::pair<const char*, std::int64_t> reasons[] = {
-      {"foreign", m.feedback_foreign},         {"short", m.feedback_short},
-      {"long", m.feedback_long},               {"bad_magic", m.feedback_bad_magic},
-      {"bad_version", m.feedback_bad_version}, {"bad_length", m.feedback_bad_length},
-      {"bad_crc", m.feedback_bad_crc},         {"bad_value", m.feedback_bad_value},
-      {"old_session", m.feedback_old_session}, {"duplicate", m.feedback_duplicate},
-      {"out_of_order", m.feedback_out_of_order}};
-  std::string rejected;
-  long n_rejected = 0;
+// Rejections counted by reason: their total, and those that occurred as ": short 2, bad_crc 1"
+// (nothing when none did).
+struct ByReason {
+  long total = 0;
+  std::string text;
+};
+ByReason byReason(std::initializer_list<std::pair<const char*, std::int64_t>> reasons) {
+  ByReason out;
   for (const auto& [name, n] : reasons) {
     if (n == 0) continue;
-    n_rejected += n;
-    rejected += (rejected.empty() ? ": " : ", ") + std::string(name) + " " + std::to_string(n);
+    out.total += n;
+    out.text += (out.text.empty() ? ": " : ", ") + std::string(name) + " " + std::to_string(n);
   }
+  return out;
+}
+
+// One line of the bridge's health: the state, the link's counts (each rejection reason only
+// when it occurred), the commands (so too), the timing.
+void printStatus(const odd_lcm::bridge_status_t& m, const char* what) {
+  const ByReason rejected = byReason({{"foreign", m.feedback_foreign},
+                                      {"short", m.feedback_short},
+                                      {"long", m.feedback_long},
+                                      {"bad_magic", m.feedback_bad_magic},
+                                      {"bad_version", m.feedback_bad_version},
+                                      {"bad_length", m.feedback_bad_length},
+                                      {"bad_crc", m.feedback_bad_crc},
+                                      {"bad_value", m.feedback_bad_value},
+                                      {"old_session", m.feedback_old_session},
+                                      {"duplicate", m.feedback_duplicate},
+                                      {"out_of_order", m.feedback_out_of_order}});
   const long bad_commands = m.commands_received - m.commands_accepted;
+  const ByReason commands_rejected = byReason({{"nonfinite", m.commands_nonfinite},
+                                               {"range", m.commands_range},
+                                               {"bad_time", m.commands_bad_time},
+                                               {"expired", m.commands_expired},
+                                               {"duplicate", m.commands_duplicate},
+                                               {"old", m.commands_old}});
   std::printf(
       "%s plc_bridge: %sstate %s (%s); sent %ld; feedback %ld, rejected %ld%s, unpublished %ld, "
       "missed periods %ld, sequence gaps %ld, late %ld, PLC sessions %ld; commands %ld "
-      "accepted, %ld rejected; stale periods %ld, misses %ld; lateness us p50 %.0f p99 %.0f "
+      "accepted, %ld rejected%s; stale periods %ld, misses %ld; lateness us p50 %.0f p99 %.0f "
       "p99.9 %.0f max %.0f\n",
       timestamp().c_str(), what, odd::link::toString(static_cast<odd::link::BridgeState>(m.state)),
-      m.reason.c_str(), long(m.frames_sent), long(m.feedback_received), n_rejected,
-      rejected.c_str(), long(m.feedback_unpublished), long(m.feedback_missed_periods),
+      m.reason.c_str(), long(m.frames_sent), long(m.feedback_received), rejected.total,
+      rejected.text.c_str(), long(m.feedback_unpublished), long(m.feedback_missed_periods),
       long(m.feedback_sequence_gaps), long(m.feedback_late), long(m.plc_sessions),
-      long(m.commands_accepted), bad_commands, long(m.stale_periods), long(m.deadline_misses),
-      m.lateness_total_us[1], m.lateness_total_us[2], m.lateness_total_us[3],
-      m.lateness_total_us[4]);
+      long(m.commands_accepted), bad_commands, commands_rejected.text.c_str(),
+      long(m.stale_periods), long(m.deadline_misses), m.lateness_total_us[1],
+      m.lateness_total_us[2], m.lateness_total_us[3], m.lateness_total_us[4]);
   std::fflush(stdout);
 }
 

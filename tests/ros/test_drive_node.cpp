@@ -299,19 +299,24 @@ TEST_F(DriveNodeTest, APullCommandWithAHeadingErrorIsCorrectedAsEq25Says) {
   s.drive(0, 0, 0, 0.0, 0.5);
 }
 
+// A cmd_vel stream lost while asking for motion brakes on its timeout and stays a warning; one
+// ended by a zero cmd_vel (a teleop let go) is idle, OK (it stayed a warning once at rest).
 TEST_F(DriveNodeTest, TheTimeoutBrakesToZero) {
   s.drive(0.2, 0.0, 0.0, 1.0, 0.0);  // then silence
   const std::int64_t last = monotonicNs();
   ros::WallDuration(1.2).sleep();
   EXPECT_TRUE(s.waitFor(2.5, [&] {  // the diagnostics come once a second
     std::lock_guard<std::mutex> l(s.mutex);
-    return s.diagnostics["drive_node: command"] == "cmd_vel timed out: braking to zero";
+    return s.diagnostics["drive_node: command"] ==
+           "cmd_vel stopped while asking for motion: braked to zero";
   })) << s.diagnostics["drive_node: command"];
-  std::lock_guard<std::mutex> l(s.mutex);
   std::int64_t zero_at = -1;
-  for (const auto& c : s.commands) {
-    if (c.monotonic_ns > last && zero_at < 0 && c.wheel_left == 0 && c.wheel_right == 0) {
-      zero_at = c.monotonic_ns;
+  {
+    std::lock_guard<std::mutex> l(s.mutex);
+    for (const auto& c : s.commands) {
+      if (c.monotonic_ns > last && zero_at < 0 && c.wheel_left == 0 && c.wheel_right == 0) {
+        zero_at = c.monotonic_ns;
+      }
     }
   }
   ASSERT_GT(zero_at, 0) << "the commands never reached zero";
@@ -319,6 +324,12 @@ TEST_F(DriveNodeTest, TheTimeoutBrakesToZero) {
   std::printf("last cmd_vel -> zero command: %.3f s (timeout 0.5 s, then 0.1 s of ramp)\n", brake);
   EXPECT_GT(brake, 0.45);
   EXPECT_LT(brake, 0.75);
+  s.drive(0.0, 0.0, 0.0, 0.3, 0.0);  // a zero cmd_vel, then silence
+  EXPECT_TRUE(s.waitFor(3.5, [&] {
+    std::lock_guard<std::mutex> l(s.mutex);
+    return s.diagnostics["drive_node: command"] ==
+           "idle: no fresh cmd_vel or setpoint, commanding zero";
+  })) << s.diagnostics["drive_node: command"];
 }
 
 TEST_F(DriveNodeTest, NonFiniteCmdVelIsDroppedAndCounted) {
@@ -378,7 +389,15 @@ TEST_F(DriveNodeTest, SetPayloadIsCheckedAndChassisStateFollowsIt) {
   bad.request.height = 0.5;
   ASSERT_TRUE(ros::service::call("drive_node/set_payload", bad));
   EXPECT_FALSE(bad.response.success);
-  EXPECT_NE(bad.response.message.find("payload_mass"), std::string::npos) << bad.response.message;
+  // Named as the request has it, and the parameter set's key beside it.
+  EXPECT_NE(bad.response.message.find("'mass' (payload_mass) = -5: must be"), std::string::npos)
+      << bad.response.message;
+  bad.request.mass = 10.0;
+  bad.request.height = std::nan("");
+  ASSERT_TRUE(ros::service::call("drive_node/set_payload", bad));
+  EXPECT_FALSE(bad.response.success);
+  EXPECT_NE(bad.response.message.find("'height' (h_payload) = .nan: must be"), std::string::npos)
+      << bad.response.message;
 
   offset_diff_drive::SetPayload good;
   good.request.mass = 100.0;
