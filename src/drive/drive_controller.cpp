@@ -187,8 +187,8 @@ DriveStep DriveController::step(double t) {
     d.axis_rates = d.dynamics.rates;
   }
   if (!d.axis_rates.allFinite()) throw std::runtime_error("drive: non-finite axis rates");
-  // The stages after limitTwist step from the last rates towards its, within the limits but for
-  // their rounding: what goes to the PLC is within them exactly.
+  // The stages after limitTwist step from the last rates towards the limited ones: within the
+  // limits but for their rounding. What goes to the PLC is within them exactly.
   d.axis_rates = onSpeedLimits(limited_, d.axis_rates);
   d.twist_out = jacobian(p_, theta_c) * d.axis_rates;
   d.enable = enabled_;
